@@ -1,0 +1,34 @@
+# Third-party dependencies, all Debian 12 packages (scripts/setup installs them).
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(tl-expected REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenSSL REQUIRED)
+find_package(CURL REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(fcl REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+# OMPL 1.5.2 exports variables, not a target, and its pkg-config file is broken on Debian 12:
+# wrap the variables in an imported target.
+find_package(ompl REQUIRED)
+if(NOT TARGET rb::ompl)
+  add_library(rb::ompl INTERFACE IMPORTED)
+  target_include_directories(rb::ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(rb::ompl INTERFACE ${OMPL_LIBRARIES})
+endif()
+
+# header-only libraries without a CMake package
+find_path(RB_MUSTACHE_INCLUDE kainjow/mustache.hpp REQUIRED)
+find_path(RB_HTTPLIB_INCLUDE httplib.h REQUIRED)
+
+if(RB_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(RB_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,18 @@
+// SHA-256 (OpenSSL) and base64, for cassette keys, prompt hashes and content-addressed images.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace replanbench {
+
+// Lower-case hex SHA-256 of the bytes.
+std::string Sha256Hex(std::string_view bytes);
+std::string Sha256Hex(const std::vector<std::uint8_t>& bytes);
+
+std::string Base64Encode(const std::vector<std::uint8_t>& bytes);
+std::vector<std::uint8_t> Base64Decode(std::string_view text);
+
+}  // namespace replanbench

@@ -1,0 +1,29 @@
+// Provenance recorded with every result (house style, practice 5).
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+namespace replanbench {
+
+// The project's source root: $REPLANBENCH_ROOT when set, else the source tree this binary was
+// built from. Models, prompts and scenarios are found below it by default.
+std::filesystem::path SourceRoot();
+// SourceRoot() / relative.
+std::filesystem::path DataPath(const std::filesystem::path& relative);
+
+struct Provenance {
+  std::string git_revision;  // "abc123...", with "-dirty" when the tree had changes
+  std::string compiler;      // "GCC 12.2.0"
+  std::string host;          // hostname
+  std::string build_type;    // "Release"
+  std::map<std::string, std::string> library_versions;  // name -> version
+};
+
+// Gathers the build-time and run-time facts. Modules add their libraries' versions with
+// RegisterLibraryVersion at start-up (e.g. sim adds MuJoCo's mj_versionString()).
+Provenance CollectProvenance();
+void RegisterLibraryVersion(const std::string& name, const std::string& version);
+
+}  // namespace replanbench

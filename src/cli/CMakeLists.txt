@@ -1,0 +1,7 @@
+add_executable(replanbench
+  main.cc
+  cmd_version.cc
+)
+target_compile_options(replanbench PRIVATE ${RB_WARNINGS})
+target_link_libraries(replanbench PRIVATE rb::common CLI11::CLI11)
+set_target_properties(replanbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

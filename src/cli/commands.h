@@ -1,0 +1,15 @@
+// Subcommands of the replanbench executable. Each Add*Command registers one CLI11 subcommand
+// with one options struct and one run function (house style, practice 14); the run function's
+// return value becomes the process exit code.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace replanbench::cli {
+
+// Exit code of the subcommand that ran.
+int& ExitCode();
+
+void AddVersionCommand(CLI::App& app);
+
+}  // namespace replanbench::cli

@@ -1,0 +1,42 @@
+// replanbench: simulation benchmark harness for VLM-driven replanning with dual correction.
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+#include "replanbench/common/error.h"
+
+namespace replanbench::cli {
+
+int& ExitCode() {
+  static int code = 0;
+  return code;
+}
+
+}  // namespace replanbench::cli
+
+int main(int argc, char** argv) {
+  using namespace replanbench;
+  CLI::App app{
+      "replanbench: a MuJoCo benchmark harness for VLM-driven replanning with internal and\n"
+      "external correction (Algorithm 1 of 'Replanning Human-Robot Collaborative Tasks with\n"
+      "Vision-Language Models via Semantic and Physical Dual-Correction').\n"
+      "Run 'replanbench COMMAND --help' for the options of each command."};
+  app.require_subcommand(1);
+  app.fallthrough();
+  cli::AddVersionCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const SimError& e) {
+    std::fprintf(stderr, "simulation error: %s\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return cli::ExitCode();
+}

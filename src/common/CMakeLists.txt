@@ -1,0 +1,21 @@
+rb_module(common
+  SOURCES
+    error.cc
+    hash.cc
+    image.cc
+    json_strict.cc
+    pose.cc
+    provenance.cc
+    rng.cc
+  PUBLIC_DEPS
+    Eigen3::Eigen
+    nlohmann_json::nlohmann_json
+    tl::expected
+  PRIVATE_DEPS
+    opencv_core opencv_imgproc opencv_imgcodecs
+    OpenSSL::Crypto
+    CURL::libcurl
+)
+target_compile_definitions(rb_common PRIVATE
+  RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RB_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
