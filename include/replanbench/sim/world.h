@@ -1,0 +1,129 @@
+// The loaded cell (constant model) and the per-episode simulation state (mutable data).
+//
+// House style practice 1: a World wraps one mjModel, is constant after Load and may be shared
+// by any number of threads through std::shared_ptr<const World>. A Sim owns one mjData for one
+// episode on one thread; it is move-only and not thread-safe.
+//
+// Frames: the world frame is the robot's WAIST frame (x towards the worker, y to the robot's
+// left, z up); the floor is at z = -0.97 m. Units: m, rad, kg, s, N.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+namespace replanbench::sim {
+
+class World {
+ public:
+  // Loads an MJCF file (with its includes). Throws InputError naming the file and MuJoCo's
+  // message when the file is missing or malformed.
+  static std::shared_ptr<const World> Load(const std::string& path);
+  // Loads MJCF text held in memory (tests); `name` stands for the file in messages.
+  static std::shared_ptr<const World> LoadXmlString(std::string_view xml,
+                                                    std::string_view name = "inline.xml");
+  // The default scene: DataPath("models/cell.xml").
+  static std::shared_ptr<const World> LoadCell();
+
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+  ~World();
+
+  const mjModel* model() const { return model_; }
+  const std::string& path() const { return path_; }
+  // Warnings MuJoCo printed while compiling the model (empty for a clean model).
+  const std::vector<std::string>& load_warnings() const { return load_warnings_; }
+  // Seconds mj_loadXML took.
+  double load_seconds() const { return load_seconds_; }
+
+  // Name lookups; each throws InputError("<file>: no <kind> named '<name>'") when absent.
+  int BodyId(std::string_view name) const;
+  int JointId(std::string_view name) const;
+  int SiteId(std::string_view name) const;
+  int ActuatorId(std::string_view name) const;
+  int CameraId(std::string_view name) const;
+  int GeomId(std::string_view name) const;
+  int KeyframeId(std::string_view name) const;
+  int TendonId(std::string_view name) const;
+  // Index into qpos / qvel of a named joint's first coordinate.
+  int JointQposAddress(std::string_view joint) const;
+  int JointDofAddress(std::string_view joint) const;
+  // Name of an object (empty string for an unnamed one).
+  std::string Name(mjtObj type, int id) const;
+
+  // The degrees of freedom Sim::Step gravity-compensates: every hinge and slide joint (the
+  // robot and its grippers), never a free joint.
+  const std::vector<int>& compensated_dofs() const { return compensated_dofs_; }
+
+ private:
+  World() = default;
+  int Lookup(mjtObj type, const char* kind, std::string_view name) const;
+  void Finish();
+
+  mjModel* model_ = nullptr;
+  std::string path_;
+  std::vector<std::string> load_warnings_;
+  double load_seconds_ = 0;
+  std::vector<int> compensated_dofs_;
+};
+
+// A snapshot of everything that determines the future of a Sim (house style: MuJoCo 2.2.2 has
+// no mj_getState). Restoring a State and stepping reproduces the original run bit for bit.
+struct State {
+  double time = 0;
+  std::vector<mjtNum> qpos, qvel, act, ctrl, qacc_warmstart, qfrc_applied, xfrc_applied;
+  std::vector<mjtNum> mocap_pos, mocap_quat;
+  std::array<int, mjNWARNING> warning_counts{};
+};
+
+class Sim {
+ public:
+  explicit Sim(std::shared_ptr<const World> world);
+  Sim(Sim&&) noexcept = default;
+  Sim& operator=(Sim&&) noexcept = default;
+  Sim(const Sim&) = delete;
+  Sim& operator=(const Sim&) = delete;
+
+  // Resets the data to a keyframe (qpos, qvel, act, ctrl, mocap, time) and runs mj_forward.
+  // Throws InputError when the keyframe does not exist.
+  void ResetToKeyframe(std::string_view keyframe);
+  // Advances n steps of model()->opt.timestep. Hinge and slide joints are gravity-compensated
+  // (qfrc_applied on those dofs is set to qfrc_bias before each step, like the robot's own
+  // servo feed-forward); position actuators then only correct tracking errors. Throws SimError
+  // when MuJoCo raises an error; the data is then reset to the model's defaults (a data after
+  // an error is never reused).
+  void Step(int n = 1);
+  // mj_forward: positions, velocities, forces for the current state, no time advance.
+  void Forward();
+
+  State Save() const;
+  // Restores a State saved from a Sim of the same World and runs mj_forward.
+  void Restore(const State& state);
+
+  mjData* data() { return data_.get(); }
+  const mjData* data() const { return data_.get(); }
+  const mjModel* model() const { return world_->model(); }
+  const World& world() const { return *world_; }
+  const std::shared_ptr<const World>& world_ptr() const { return world_; }
+
+  // Physics warnings seen since the last call: MuJoCo's warning-hook messages and increments of
+  // d->warning[] counters ("mjWARN_BADQACC x3 (info 7)").
+  std::vector<std::string> TakeWarnings();
+
+ private:
+  struct DataDeleter {
+    void operator()(mjData* d) const;
+  };
+  void CollectWarnings();
+
+  std::shared_ptr<const World> world_;
+  std::unique_ptr<mjData, DataDeleter> data_;
+  std::vector<std::string> warnings_;
+  std::array<int, mjNWARNING> seen_warning_counts_{};
+};
+
+}  // namespace replanbench::sim

@@ -1,0 +1,259 @@
+#include "replanbench/sim/world.h"
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <utility>
+
+#include "replanbench/common/check.h"
+#include "replanbench/common/error.h"
+#include "replanbench/common/provenance.h"
+#include "replanbench/sim/mujoco_guard.h"
+
+namespace replanbench::sim {
+
+namespace {
+
+std::string Trim(const char* s) {
+  std::string out(s);
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+World::~World() {
+  if (model_) mj_deleteModel(model_);
+}
+
+std::shared_ptr<const World> World::Load(const std::string& path) {
+  InstallMujocoHooks();
+  if (!std::filesystem::exists(path)) {
+    throw InputError(path + ": model file not found (expected an MJCF file such as "
+                            "models/cell.xml)");
+  }
+  std::shared_ptr<World> world(new World());
+  world->path_ = path;
+  char error[1024] = "";
+  mjModel* m = nullptr;
+  TakeThreadWarnings();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string guard_error = GuardedCall(
+      [&] { m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error)); });
+  world->load_seconds_ =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!guard_error.empty()) {
+    if (m) mj_deleteModel(m);
+    throw InputError(path + ": MuJoCo could not load the model: " + Trim(guard_error.c_str()));
+  }
+  if (!m) {
+    throw InputError(path + ": MuJoCo could not load the model: " + Trim(error));
+  }
+  world->model_ = m;
+  world->load_warnings_ = TakeThreadWarnings();
+  if (error[0]) world->load_warnings_.push_back(Trim(error));
+  world->Finish();
+  return world;
+}
+
+std::shared_ptr<const World> World::LoadXmlString(std::string_view xml, std::string_view name) {
+  InstallMujocoHooks();
+  std::shared_ptr<World> world(new World());
+  world->path_ = std::string(name);
+  auto vfs = std::make_unique<mjVFS>();
+  char error[1024] = "";
+  mjModel* m = nullptr;
+  const std::string file(name);
+  TakeThreadWarnings();
+  const std::string guard_error = GuardedCall([&] {
+    mj_defaultVFS(vfs.get());
+    if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), static_cast<int>(xml.size())) == 0) {
+      const int i = mj_findFileVFS(vfs.get(), file.c_str());
+      std::memcpy(vfs->filedata[i], xml.data(), xml.size());
+      m = mj_loadXML(file.c_str(), vfs.get(), error, sizeof(error));
+    }
+  });
+  mj_deleteVFS(vfs.get());
+  if (!guard_error.empty() || !m) {
+    if (m) mj_deleteModel(m);
+    throw InputError(file + ": MuJoCo could not load the model: " +
+                     Trim(guard_error.empty() ? error : guard_error.c_str()));
+  }
+  world->model_ = m;
+  world->load_warnings_ = TakeThreadWarnings();
+  if (error[0]) world->load_warnings_.push_back(Trim(error));
+  world->Finish();
+  return world;
+}
+
+std::shared_ptr<const World> World::LoadCell() {
+  return Load(DataPath("models/cell.xml").string());
+}
+
+void World::Finish() {
+  for (int j = 0; j < model_->njnt; ++j) {
+    const int type = model_->jnt_type[j];
+    if (type == mjJNT_HINGE || type == mjJNT_SLIDE) {
+      compensated_dofs_.push_back(model_->jnt_dofadr[j]);
+    }
+  }
+}
+
+int World::Lookup(mjtObj type, const char* kind, std::string_view name) const {
+  const std::string n(name);
+  const int id = mj_name2id(model_, type, n.c_str());
+  if (id < 0) throw InputError(path_ + ": no " + kind + " named '" + n + "'");
+  return id;
+}
+
+int World::BodyId(std::string_view name) const { return Lookup(mjOBJ_BODY, "body", name); }
+int World::JointId(std::string_view name) const { return Lookup(mjOBJ_JOINT, "joint", name); }
+int World::SiteId(std::string_view name) const { return Lookup(mjOBJ_SITE, "site", name); }
+int World::ActuatorId(std::string_view name) const {
+  return Lookup(mjOBJ_ACTUATOR, "actuator", name);
+}
+int World::CameraId(std::string_view name) const { return Lookup(mjOBJ_CAMERA, "camera", name); }
+int World::GeomId(std::string_view name) const { return Lookup(mjOBJ_GEOM, "geom", name); }
+int World::KeyframeId(std::string_view name) const {
+  return Lookup(mjOBJ_KEY, "keyframe", name);
+}
+int World::TendonId(std::string_view name) const { return Lookup(mjOBJ_TENDON, "tendon", name); }
+
+int World::JointQposAddress(std::string_view joint) const {
+  return model_->jnt_qposadr[JointId(joint)];
+}
+int World::JointDofAddress(std::string_view joint) const {
+  return model_->jnt_dofadr[JointId(joint)];
+}
+
+std::string World::Name(mjtObj type, int id) const {
+  const char* n = mj_id2name(model_, type, id);
+  return n ? n : "";
+}
+
+// ---- Sim ----
+
+void Sim::DataDeleter::operator()(mjData* d) const {
+  if (d) mj_deleteData(d);
+}
+
+Sim::Sim(std::shared_ptr<const World> world) : world_(std::move(world)) {
+  RB_CHECK(world_ != nullptr);
+  mjData* d = nullptr;
+  const mjModel* m = world_->model();
+  GuardedCallOrThrow("Sim: mj_makeData", [&] { d = mj_makeData(m); });
+  data_.reset(d);
+  GuardedCallOrThrow("Sim: mj_forward", [&] { mj_forward(m, d); });
+  CollectWarnings();
+}
+
+void Sim::ResetToKeyframe(std::string_view keyframe) {
+  const int key = world_->KeyframeId(keyframe);
+  const mjModel* m = world_->model();
+  mjData* d = data_.get();
+  GuardedCallOrThrow("Sim::ResetToKeyframe", [&] {
+    mj_resetDataKeyframe(m, d, key);
+    mj_forward(m, d);
+  });
+  seen_warning_counts_.fill(0);
+  CollectWarnings();
+}
+
+void Sim::Step(int n) {
+  const mjModel* m = world_->model();
+  mjData* d = data_.get();
+  const std::vector<int>& dofs = world_->compensated_dofs();
+  const int* dof = dofs.data();
+  const int ndof = static_cast<int>(dofs.size());
+  const std::string error = GuardedCall([&] {
+    for (int i = 0; i < n; ++i) {
+      // split step: qfrc_bias of this state feeds forward into qfrc_applied
+      mj_step1(m, d);
+      for (int k = 0; k < ndof; ++k) d->qfrc_applied[dof[k]] = d->qfrc_bias[dof[k]];
+      mj_step2(m, d);
+    }
+  });
+  if (!error.empty()) {
+    // a data after an error is never reused
+    GuardedCall([&] { mj_resetData(m, d); });
+    seen_warning_counts_.fill(0);
+    TakeThreadWarnings();
+    ThrowSimError("Sim::Step", error);
+  }
+  CollectWarnings();
+}
+
+void Sim::Forward() {
+  const mjModel* m = world_->model();
+  mjData* d = data_.get();
+  GuardedCallOrThrow("Sim::Forward", [&] { mj_forward(m, d); });
+  CollectWarnings();
+}
+
+State Sim::Save() const {
+  const mjModel* m = world_->model();
+  const mjData* d = data_.get();
+  State s;
+  s.time = d->time;
+  s.qpos.assign(d->qpos, d->qpos + m->nq);
+  s.qvel.assign(d->qvel, d->qvel + m->nv);
+  s.act.assign(d->act, d->act + m->na);
+  s.ctrl.assign(d->ctrl, d->ctrl + m->nu);
+  s.qacc_warmstart.assign(d->qacc_warmstart, d->qacc_warmstart + m->nv);
+  s.qfrc_applied.assign(d->qfrc_applied, d->qfrc_applied + m->nv);
+  s.xfrc_applied.assign(d->xfrc_applied, d->xfrc_applied + 6 * m->nbody);
+  s.mocap_pos.assign(d->mocap_pos, d->mocap_pos + 3 * m->nmocap);
+  s.mocap_quat.assign(d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
+  for (int i = 0; i < mjNWARNING; ++i) s.warning_counts[i] = d->warning[i].number;
+  return s;
+}
+
+void Sim::Restore(const State& s) {
+  const mjModel* m = world_->model();
+  mjData* d = data_.get();
+  RB_CHECK_MSG(s.qpos.size() == std::size_t(m->nq) && s.qvel.size() == std::size_t(m->nv) &&
+                   s.ctrl.size() == std::size_t(m->nu),
+               "State saved from a different World");
+  d->time = s.time;
+  std::copy(s.qpos.begin(), s.qpos.end(), d->qpos);
+  std::copy(s.qvel.begin(), s.qvel.end(), d->qvel);
+  std::copy(s.act.begin(), s.act.end(), d->act);
+  std::copy(s.ctrl.begin(), s.ctrl.end(), d->ctrl);
+  std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(), d->qacc_warmstart);
+  std::copy(s.qfrc_applied.begin(), s.qfrc_applied.end(), d->qfrc_applied);
+  std::copy(s.xfrc_applied.begin(), s.xfrc_applied.end(), d->xfrc_applied);
+  std::copy(s.mocap_pos.begin(), s.mocap_pos.end(), d->mocap_pos);
+  std::copy(s.mocap_quat.begin(), s.mocap_quat.end(), d->mocap_quat);
+  for (int i = 0; i < mjNWARNING; ++i) {
+    d->warning[i].number = s.warning_counts[i];
+    seen_warning_counts_[i] = s.warning_counts[i];
+  }
+  GuardedCallOrThrow("Sim::Restore", [&] { mj_forward(m, d); });
+  CollectWarnings();
+}
+
+void Sim::CollectWarnings() {
+  for (std::string& w : TakeThreadWarnings()) warnings_.push_back(std::move(w));
+  static constexpr const char* kNames[mjNWARNING] = {
+      "mjWARN_INERTIA", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL", "mjWARN_VGEOMFULL",
+      "mjWARN_BADQPOS", "mjWARN_BADQVEL",     "mjWARN_BADQACC",   "mjWARN_BADCTRL"};
+  const mjData* d = data_.get();
+  for (int i = 0; i < mjNWARNING; ++i) {
+    const int now = d->warning[i].number;
+    if (now > seen_warning_counts_[i]) {
+      warnings_.push_back(std::string(kNames[i]) + " x" +
+                          std::to_string(now - seen_warning_counts_[i]) + " (info " +
+                          std::to_string(d->warning[i].lastinfo) + ")");
+    }
+    seen_warning_counts_[i] = now;
+  }
+}
+
+std::vector<std::string> Sim::TakeWarnings() {
+  CollectWarnings();
+  std::vector<std::string> out;
+  out.swap(warnings_);
+  return out;
+}
+
+}  // namespace replanbench::sim
