@@ -1,0 +1,59 @@
+// VLM configurations: a JSON file that maps a name to settings (configs/vlm.json), loaded
+// strictly (unknown keys are errors naming the key), so the paper's three columns are data.
+//
+//   {"o4-mini": {"provider": "openai", "base_url": "https://api.openai.com/v1", "api": "chat",
+//                "model": "o4-mini-2025-04-16", "reasoning_effort": "medium",
+//                "max_output_tokens": 100000, "api_key_env": "OPENAI_API_KEY"}}
+//
+// Keys: provider (openai | vllm | ollama | llamacpp | lmstudio | synthetic), base_url, api
+// (chat | responses), model, reasoning_effort, temperature, max_output_tokens, api_key_env,
+// timeout_s, connect_timeout_s, max_retries, image_detail, and for synthetic models profile and
+// profiles_file.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace replanbench::vlm {
+
+enum class Provider { kOpenAi, kVllm, kOllama, kLlamaCpp, kLmStudio, kSynthetic };
+const char* ProviderName(Provider p);  // "openai", "vllm", ...
+
+enum class Api { kChat, kResponses };
+const char* ApiName(Api a);  // "chat", "responses"
+
+struct VlmConfig {
+  std::string name;                       // the key in the configuration file
+  Provider provider = Provider::kSynthetic;
+  std::string base_url;                   // ".../v1", without a trailing slash
+  Api api = Api::kChat;
+  std::string model;                      // model id or snapshot sent in requests
+  std::optional<std::string> reasoning_effort;  // none | minimal | low | medium | high | xhigh
+  std::optional<double> temperature;            // sent only where the provider allows it
+  std::optional<std::int64_t> max_output_tokens;
+  std::string api_key_env;                // environment variable holding the key; "" = none
+  double timeout_s = 120.0;               // total time per HTTP attempt, s
+  double connect_timeout_s = 10.0;        // connection phase, s
+  int max_retries = 2;                    // retries after the first attempt (SDK default 2)
+  std::string image_detail = "auto";      // auto | low | high
+  std::string profile;                    // synthetic: profile name (synthetic.h)
+  std::string profiles_file;              // synthetic: profile file; "" = the shipped one
+  std::string source;                     // file the configuration came from (for errors)
+
+  // Whether the configuration runs a reasoning model (effort set and not "none").
+  bool reasoning() const { return reasoning_effort && *reasoning_effort != "none"; }
+};
+
+// Loads every configuration in `file`. Throws InputError naming the file, the JSON path, what
+// was expected and what was found.
+std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& file);
+
+// Resolves a --vlm argument: "synthetic:PROFILE" needs no file (the shipped profiles file,
+// configs/synthetic_profiles.json); any other NAME is looked up in `config_file`. Throws
+// InputError when the name or file is unknown, listing the names that exist.
+VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file = {});
+
+}  // namespace replanbench::vlm
