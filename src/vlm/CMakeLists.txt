@@ -1,0 +1,20 @@
+rb_module(vlm
+  SOURCES
+    answer.cc
+    cassette.cc
+    client.cc
+    config.cc
+    http_backend.cc
+    loopback_server.cc
+    prompts.cc
+    synthetic.cc
+    types.cc
+    wire.cc
+  PUBLIC_DEPS
+    rb::common
+    nlohmann_json::nlohmann_json
+  PRIVATE_DEPS
+    CURL::libcurl
+    Threads::Threads
+)
+target_include_directories(rb_vlm SYSTEM PRIVATE ${RB_MUSTACHE_INCLUDE} ${RB_HTTPLIB_INCLUDE})

@@ -1,0 +1,168 @@
+#include "replanbench/vlm/cassette.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "replanbench/common/error.h"
+
+namespace replanbench::vlm {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kFormat = "replanbench-vlm-cassette";
+
+json EntryToJson(const CassetteEntry& e) {
+  return json{{"key", e.key},
+              {"role", e.role},
+              {"template_name", e.template_name},
+              {"template_hash", e.template_hash},
+              {"request", e.request},
+              {"response",
+               {{"status", e.response.status},
+                {"body", e.response.body},
+                {"duration_s", e.response.duration_s},
+                {"attempts", e.response.attempts},
+                {"model", e.model},
+                {"system_fingerprint", e.system_fingerprint}}}};
+}
+
+// leaves of a JSON value as "path = value" lines, for diffs
+void Leaves(const json& j, const std::string& path, std::vector<std::string>* out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) Leaves(it.value(), path + "." + it.key(), out);
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      Leaves(j[i], path + "[" + std::to_string(i) + "]", out);
+    }
+  } else {
+    std::string v = j.dump();
+    if (v.size() > 160) v = v.substr(0, 157) + "...";
+    out->push_back(path + " = " + v);
+  }
+}
+
+}  // namespace
+
+Cassette::Cassette(std::filesystem::path file) : file_(std::move(file)) {}
+
+Cassette Cassette::Load(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open cassette");
+  Cassette c(file);
+  std::string line;
+  std::size_t number = 0;
+  auto fail = [&](const std::string& expected, const std::string& found) {
+    throw InputError(file.string() + ":" + std::to_string(number) + ": expected " + expected +
+                     ", found " + found);
+  };
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty()) continue;
+    json j = json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) fail("a JSON object on one line", "invalid JSON");
+    if (number == 1) {
+      if (j.value("format", "") != kFormat) {
+        fail(std::string("a header {\"format\": \"") + kFormat + "\", \"version\": 1}",
+             j.dump().substr(0, 80));
+      }
+      if (!j.contains("version") || !j["version"].is_number_integer() ||
+          j["version"].get<int>() != kVersion) {
+        fail("version " + std::to_string(kVersion),
+             j.contains("version") ? j["version"].dump() : "no version");
+      }
+      continue;
+    }
+    try {
+      CassetteEntry e;
+      e.key = j.at("key").get<std::string>();
+      e.role = j.value("role", "");
+      e.template_name = j.value("template_name", "");
+      e.template_hash = j.value("template_hash", "");
+      e.request = j.at("request");
+      const json& r = j.at("response");
+      e.response.status = r.at("status").get<int>();
+      e.response.body = r.at("body").get<std::string>();
+      e.response.duration_s = r.value("duration_s", 0.0);
+      e.response.attempts = r.value("attempts", 1);
+      e.model = r.value("model", "");
+      e.system_fingerprint = r.value("system_fingerprint", "");
+      c.by_key_[e.key].push_back(c.entries_.size());
+      c.entries_.push_back(std::move(e));
+    } catch (const json::exception& ex) {
+      fail("an entry with key, request and response {status, body}", ex.what());
+    }
+  }
+  if (number == 0) fail("a header line", "an empty file");
+  return c;
+}
+
+const CassetteEntry* Cassette::Next(const std::string& key) {
+  auto it = by_key_.find(key);
+  if (it == by_key_.end()) return nullptr;
+  std::size_t& cursor = cursor_[key];
+  if (cursor >= it->second.size()) return nullptr;
+  return &entries_[it->second[cursor++]];
+}
+
+void Cassette::Append(CassetteEntry entry) {
+  const bool fresh = !std::filesystem::exists(file_) || std::filesystem::file_size(file_) == 0;
+  if (!file_.parent_path().empty()) std::filesystem::create_directories(file_.parent_path());
+  std::ofstream out(file_, std::ios::binary | std::ios::app);
+  if (!out) throw InputError(file_.string() + ": cannot write cassette");
+  if (fresh) out << json{{"format", kFormat}, {"version", kVersion}}.dump() << "\n";
+  out << EntryToJson(entry).dump() << "\n";
+  by_key_[entry.key].push_back(entries_.size());
+  // a recorded entry counts as replayed for this session (it was just served)
+  cursor_[entry.key] = by_key_[entry.key].size();
+  entries_.push_back(std::move(entry));
+}
+
+bool Cassette::Recordable(const WireResponse& r) {
+  if (r.status == 0) return false;
+  if (r.status == 408 || r.status == 409 || r.status == 429) return false;
+  if (r.status >= 500) return false;
+  return true;
+}
+
+std::string Cassette::DescribeMiss(const json& canonical, std::size_t max_lines) const {
+  if (entries_.empty()) return "the cassette " + file_.string() + " has no recorded requests";
+  std::vector<std::string> mine;
+  Leaves(canonical, "$", &mine);
+  const CassetteEntry* best = nullptr;
+  std::vector<std::string> best_only_here, best_only_there;
+  std::size_t best_score = SIZE_MAX;
+  for (const CassetteEntry& e : entries_) {
+    std::vector<std::string> theirs;
+    Leaves(e.request, "$", &theirs);
+    std::vector<std::string> a = mine, b = theirs, only_here, only_there;
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(only_here));
+    std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(only_there));
+    const std::size_t score = only_here.size() + only_there.size();
+    if (score < best_score) {
+      best_score = score;
+      best = &e;
+      best_only_here = std::move(only_here);
+      best_only_there = std::move(only_there);
+    }
+  }
+  std::ostringstream os;
+  os << "nearest recorded request: key " << best->key << " (role " << best->role << ", "
+     << best_score << " differing values)\n";
+  std::size_t lines = 0;
+  for (const auto& l : best_only_there) {
+    if (lines++ >= max_lines) break;
+    os << "- " << l << "\n";
+  }
+  for (const auto& l : best_only_here) {
+    if (lines++ >= max_lines) break;
+    os << "+ " << l << "\n";
+  }
+  if (lines > max_lines) os << "... (more differences)\n";
+  os << "('-' recorded, '+' this request)";
+  return os.str();
+}
+
+}  // namespace replanbench::vlm

@@ -1,0 +1,134 @@
+#include "replanbench/vlm/config.h"
+
+#include <algorithm>
+
+#include "replanbench/common/error.h"
+#include "replanbench/common/json_strict.h"
+#include "replanbench/common/provenance.h"
+
+namespace replanbench::vlm {
+namespace {
+
+const std::vector<std::string> kProviders = {"openai",   "vllm",     "ollama",
+                                             "llamacpp", "lmstudio", "synthetic"};
+const std::vector<std::string> kEfforts = {"none", "minimal", "low", "medium", "high", "xhigh"};
+
+Provider ProviderFrom(const std::string& s) {
+  if (s == "openai") return Provider::kOpenAi;
+  if (s == "vllm") return Provider::kVllm;
+  if (s == "ollama") return Provider::kOllama;
+  if (s == "llamacpp") return Provider::kLlamaCpp;
+  if (s == "lmstudio") return Provider::kLmStudio;
+  return Provider::kSynthetic;
+}
+
+VlmConfig ReadOne(JsonReader& r, const std::string& name) {
+  VlmConfig c;
+  c.name = name;
+  c.source = r.file();
+  c.provider = ProviderFrom(r.Enum("provider", kProviders));
+  const bool synthetic = c.provider == Provider::kSynthetic;
+  if (synthetic) {
+    c.profile = r.String("profile");
+    c.profiles_file = r.String("profiles_file", "");
+    c.model = r.String("model", "synthetic/" + c.profile);
+  } else {
+    c.base_url = r.String("base_url");
+    while (!c.base_url.empty() && c.base_url.back() == '/') c.base_url.pop_back();
+    if (!c.base_url.starts_with("http://") && !c.base_url.starts_with("https://")) {
+      r.Fail("base_url", "an http:// or https:// URL", "\"" + c.base_url + "\"");
+    }
+    c.model = r.String("model");
+  }
+  c.api = r.Enum("api", {"chat", "responses"}, "chat") == "chat" ? Api::kChat : Api::kResponses;
+  if (r.Has("reasoning_effort")) c.reasoning_effort = r.Enum("reasoning_effort", kEfforts);
+  c.temperature = r.OptionalNumber("temperature");
+  if (c.temperature && (*c.temperature < 0.0 || *c.temperature > 2.0)) {
+    r.Fail("temperature", "a number in [0, 2]", std::to_string(*c.temperature));
+  }
+  if (r.Has("max_output_tokens")) {
+    c.max_output_tokens = r.Int("max_output_tokens");
+    if (*c.max_output_tokens < 1) {
+      r.Fail("max_output_tokens", "a positive integer", std::to_string(*c.max_output_tokens));
+    }
+  }
+  c.api_key_env = r.String("api_key_env", "");
+  c.timeout_s = r.Number("timeout_s", c.timeout_s);
+  if (c.timeout_s <= 0.0) r.Fail("timeout_s", "a positive number of seconds", "<= 0");
+  c.connect_timeout_s = r.Number("connect_timeout_s", c.connect_timeout_s);
+  if (c.connect_timeout_s <= 0.0) {
+    r.Fail("connect_timeout_s", "a positive number of seconds", "<= 0");
+  }
+  c.max_retries = static_cast<int>(r.Int("max_retries", c.max_retries));
+  if (c.max_retries < 0 || c.max_retries > 10) {
+    r.Fail("max_retries", "an integer in [0, 10]", std::to_string(c.max_retries));
+  }
+  c.image_detail = r.Enum("image_detail", {"auto", "low", "high"}, "auto");
+  if (!synthetic && r.Has("profile")) {
+    r.Fail("profile", "no \"profile\" key (it is for provider \"synthetic\")", "one");
+  }
+  r.Finish();
+  // provider rules that the file can break
+  if (c.api == Api::kResponses && c.provider != Provider::kOpenAi &&
+      c.provider != Provider::kVllm && !synthetic) {
+    r.Fail("api", "\"chat\" (provider " + std::string(ProviderName(c.provider)) +
+                      " has no Responses API)", "\"responses\"");
+  }
+  if (c.provider == Provider::kOpenAi && c.api_key_env.empty()) {
+    r.Fail("api_key_env", "the name of the environment variable holding the API key",
+           "nothing");
+  }
+  if (c.provider == Provider::kOpenAi && c.reasoning() && c.temperature) {
+    r.Fail("temperature", "no temperature for a reasoning configuration (OpenAI rejects it "
+                          "unless reasoning_effort is \"none\")",
+           std::to_string(*c.temperature));
+  }
+  return c;
+}
+
+}  // namespace
+
+std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& file) {
+  const nlohmann::json j = ReadJsonFile(file);
+  JsonReader top(j, file.string());
+  std::map<std::string, VlmConfig> out;
+  for (const std::string& name : top.Keys()) {
+    if (name == "$comment") {
+      top.Raw(name);
+      continue;
+    }
+    JsonReader r = top.Object(name);
+    out.emplace(name, ReadOne(r, name));
+  }
+  top.Finish();
+  if (out.empty()) throw InputError(file.string() + ": expected at least one configuration");
+  return out;
+}
+
+VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file) {
+  if (spec.starts_with("synthetic:")) {
+    VlmConfig c;
+    c.name = spec;
+    c.provider = Provider::kSynthetic;
+    c.profile = spec.substr(10);
+    c.model = "synthetic/" + c.profile;
+    c.source = "--vlm " + spec;
+    if (c.profile.empty()) {
+      throw InputError("--vlm " + spec + ": expected synthetic:PROFILE, found no profile name");
+    }
+    return c;
+  }
+  const std::filesystem::path file =
+      config_file.empty() ? DataPath("configs/vlm.json") : config_file;
+  auto all = LoadVlmConfigs(file);
+  auto it = all.find(spec);
+  if (it == all.end()) {
+    std::string names;
+    for (const auto& [n, c] : all) names += (names.empty() ? "" : ", ") + n;
+    throw InputError(file.string() + ": no configuration named \"" + spec + "\" (found: " +
+                     names + "; or use synthetic:PROFILE)");
+  }
+  return it->second;
+}
+
+}  // namespace replanbench::vlm
