@@ -1,0 +1,13 @@
+rb_module(store
+  SOURCES
+    records.cc
+    schema.cc
+    sqlite.cc
+    store.cc
+    export.cc
+  PUBLIC_DEPS
+    rb::common
+    nlohmann_json::nlohmann_json
+  PRIVATE_DEPS
+    SQLite::SQLite3
+)

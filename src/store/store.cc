@@ -1,0 +1,504 @@
+#include "replanbench/store/store.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <system_error>
+#include <thread>
+
+#include "replanbench/common/check.h"
+#include "replanbench/common/hash.h"
+
+namespace replanbench::store {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Unwraps a Result<T> inside a function returning Result<U>.
+#define RB_TRY(expr)                                              \
+  do {                                                            \
+    auto rb_try_result_ = (expr);                                 \
+    if (!rb_try_result_) return tl::unexpected(rb_try_result_.error()); \
+  } while (0)
+
+std::int64_t SeedToSql(std::uint64_t seed) { return static_cast<std::int64_t>(seed); }
+
+std::string JsonArray(const std::vector<std::string>& items) {
+  return nlohmann::json(items).dump();
+}
+
+std::string OrEmptyObject(const std::string& s) { return s.empty() ? "{}" : s; }
+
+fs::path DatabasePath(const fs::path& dir_or_file) {
+  if (dir_or_file.filename() == kDatabaseFile) return dir_or_file;
+  if (fs::is_regular_file(dir_or_file)) return dir_or_file;
+  return dir_or_file / kDatabaseFile;
+}
+
+// BEGIN IMMEDIATE ... COMMIT, rolled back unless Commit() ran.
+class Transaction {
+ public:
+  explicit Transaction(Database& db) : db_(db) {}
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  ~Transaction() {
+    if (open_) (void)db_.Exec("ROLLBACK;");
+  }
+  Result<void> Begin() {
+    RB_TRY(db_.Exec("BEGIN IMMEDIATE;"));
+    open_ = true;
+    return {};
+  }
+  Result<void> Commit() {
+    RB_TRY(db_.Exec("COMMIT;"));
+    open_ = false;
+    return {};
+  }
+
+ private:
+  Database& db_;
+  bool open_ = false;
+};
+
+Result<void> CheckSchemaVersion(Database& db) {
+  auto version = db.QueryInt("PRAGMA user_version;");
+  if (!version) return tl::unexpected(version.error());
+  if (*version != kSchemaVersion) {
+    throw InputError::At(db.path().string(), "PRAGMA user_version",
+                         "results schema version " + std::to_string(kSchemaVersion),
+                         "version " + std::to_string(*version) +
+                             (*version == 0 ? " (not a replanbench results database)" : ""));
+  }
+  return {};
+}
+
+template <class T>
+T OrThrow(Result<T> r, const std::string& what) {
+  if (!r) throw InputError(what + ": " + r.error().message);
+  if constexpr (!std::is_void_v<T>) return std::move(*r);
+}
+
+}  // namespace
+
+nlohmann::json ProvenanceJson(const Provenance& p) {
+  nlohmann::json j;
+  j["git_revision"] = p.git_revision;
+  j["compiler"] = p.compiler;
+  j["host"] = p.host;
+  j["build_type"] = p.build_type;
+  j["library_versions"] = p.library_versions;
+  return j;
+}
+
+struct Store::Impl {
+  Database db;
+  fs::path dir;
+  bool writable = false;
+  std::mutex mutex;
+  // prepared once for the write path
+  Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call,
+      insert_image, finish_episode, episode_status, step_exists;
+
+  Result<void> PrepareWrites() {
+    auto prep = [&](Statement* st, const char* sql) -> Result<void> {
+      auto s = db.Prepare(sql);
+      if (!s) return tl::unexpected(s.error());
+      *st = std::move(*s);
+      return {};
+    };
+    RB_TRY(prep(&insert_config,
+                "INSERT OR IGNORE INTO configs (config_key, vlm_config, corrections, "
+                "scenario_set, seed, variant, synthetic, options_json) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"));
+    RB_TRY(prep(&insert_episode,
+                "INSERT INTO episodes (episode_key, run_id, config_key, scenario_id, "
+                "scenario_file, trial, task, arm, num_steps, seed, status, outcome, error, "
+                "started_utc, finished_utc, wall_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, "
+                "?10, 'running', NULL, '', ?11, NULL, NULL)"));
+    RB_TRY(prep(&insert_step,
+                "INSERT INTO steps (episode_key, step_index, instruction, category, "
+                "expectation_json, outcome, n_attempts, internal_rejections, "
+                "external_rejections, final_selection_json, judge_task_success, "
+                "judge_selection_valid, funnel_sampled, funnel_collision_free, "
+                "funnel_reachable, funnel_plannable, error, started_utc, finished_utc, wall_s) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
+                "?17, ?18, ?19, ?20)"));
+    RB_TRY(prep(&insert_attempt,
+                "INSERT INTO attempts (episode_key, step_index, attempt_index, selection_json, "
+                "selection_reason, format_valid, internal_verdict, internal_reason, executed, "
+                "execution_ok, external_verdict, external_reason, judge_task_success, "
+                "judge_selection_valid, judge_detail_json, truth_selection_consistent, "
+                "truth_execution_succeeded, before_image, after_image, initial_image) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
+                "?17, ?18, ?19, ?20)"));
+    RB_TRY(prep(&insert_call,
+                "INSERT INTO model_calls (episode_key, step_index, attempt_index, call_index, "
+                "role, backend, model_id, request_hash, prompt_template_hash, latency_s, "
+                "latency_modelled, prompt_tokens, completion_tokens, reasoning_tokens, "
+                "raw_answer, parsed_json, outcome_class, error, http_attempts) VALUES (?1, ?2, "
+                "?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)"));
+    RB_TRY(prep(&insert_image,
+                "INSERT OR IGNORE INTO images (sha256, width, height, kind) "
+                "VALUES (?1, ?2, ?3, ?4)"));
+    RB_TRY(prep(&finish_episode,
+                "UPDATE episodes SET status = 'complete', outcome = ?2, finished_utc = ?3, "
+                "wall_s = ?4, error = ?5 WHERE episode_key = ?1 AND status = 'running'"));
+    RB_TRY(prep(&episode_status, "SELECT status FROM episodes WHERE episode_key = ?1"));
+    return {};
+  }
+
+  Result<void> InsertImage(const std::optional<ImageRef>& ref) {
+    if (!ref) return {};
+    insert_image.Bind(1, ref->sha256).Bind(2, ref->width).Bind(3, ref->height).Bind(4, ref->kind);
+    return insert_image.Run();
+  }
+};
+
+Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Store::Store(Store&&) noexcept = default;
+Store& Store::operator=(Store&&) noexcept = default;
+Store::~Store() = default;
+
+Store Store::Create(const fs::path& dir, const RunRecord& run) {
+  std::error_code ec;
+  fs::create_directories(dir / "images", ec);
+  if (ec) throw InputError(dir.string() + ": cannot create the run directory: " + ec.message());
+  const fs::path file = dir / kDatabaseFile;
+  if (fs::exists(file)) {
+    throw InputError(file.string() +
+                     ": a results database exists already (resume it, or choose another --out)");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->dir = dir;
+  impl->writable = true;
+  impl->db = OrThrow(Database::Open(file, Database::Mode::kCreate), file.string());
+  Database& db = impl->db;
+  OrThrow(db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"), file.string());
+  {
+    Transaction tx(db);
+    OrThrow(tx.Begin(), file.string());
+    OrThrow(db.Exec(SchemaSql()), file.string());
+    OrThrow(db.Exec("PRAGMA user_version = " + std::to_string(kSchemaVersion) + ";"),
+            file.string());
+    auto st = OrThrow(db.Prepare("INSERT INTO runs (run_id, created_utc, git_revision, "
+                                 "grid_hash, shard_index, shard_count, provenance_json, "
+                                 "config_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"),
+                      file.string());
+    st.Bind(1, run.run_id)
+        .Bind(2, run.created_utc.empty() ? NowUtcIso() : run.created_utc)
+        .Bind(3, run.git_revision)
+        .Bind(4, run.grid_hash)
+        .Bind(5, run.shard_index)
+        .Bind(6, run.shard_count)
+        .Bind(7, OrEmptyObject(run.provenance_json))
+        .Bind(8, OrEmptyObject(run.config_json));
+    OrThrow(st.Run(), file.string() + ": writing the run record");
+    OrThrow(tx.Commit(), file.string());
+  }
+  OrThrow(impl->PrepareWrites(), file.string());
+  return Store(std::move(impl));
+}
+
+Store Store::Open(const fs::path& dir) {
+  const fs::path file = DatabasePath(dir);
+  if (!fs::exists(file)) {
+    throw InputError(file.string() + ": expected a results database (run.sqlite), found none");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->dir = file.parent_path();
+  impl->writable = true;
+  impl->db = OrThrow(Database::Open(file, Database::Mode::kReadWrite), file.string());
+  OrThrow(CheckSchemaVersion(impl->db), file.string());
+  OrThrow(impl->db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"),
+          file.string());
+  OrThrow(impl->PrepareWrites(), file.string());
+  return Store(std::move(impl));
+}
+
+Store Store::OpenReadOnly(const fs::path& dir) {
+  const fs::path file = DatabasePath(dir);
+  if (!fs::exists(file)) {
+    throw InputError(file.string() + ": expected a results database (run.sqlite), found none");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->dir = file.parent_path();
+  impl->db = OrThrow(Database::Open(file, Database::Mode::kReadOnly), file.string());
+  OrThrow(CheckSchemaVersion(impl->db), file.string());
+  return Store(std::move(impl));
+}
+
+std::vector<RunRecord> Store::Runs() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  auto st = OrThrow(impl_->db.Prepare("SELECT run_id, created_utc, git_revision, grid_hash, "
+                                      "shard_index, shard_count, provenance_json, config_json "
+                                      "FROM runs ORDER BY shard_index, run_id"),
+                    impl_->db.path().string());
+  std::vector<RunRecord> runs;
+  while (OrThrow(st.Step(), impl_->db.path().string())) {
+    RunRecord r;
+    r.run_id = st.Text(0);
+    r.created_utc = st.Text(1);
+    r.git_revision = st.Text(2);
+    r.grid_hash = st.Text(3);
+    r.shard_index = static_cast<int>(st.Int(4));
+    r.shard_count = static_cast<int>(st.Int(5));
+    r.provenance_json = st.Text(6);
+    r.config_json = st.Text(7);
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+const fs::path& Store::dir() const { return impl_->dir; }
+
+Database& Store::db() { return impl_->db; }
+
+Result<void> Store::BeginEpisode(const EpisodeRecord& e) {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Impl& m = *impl_;
+  auto run_id = m.db.QueryText("SELECT run_id FROM runs ORDER BY shard_index, run_id LIMIT 1");
+  if (!run_id) return tl::unexpected(run_id.error());
+  const std::string key = e.Key();
+  Transaction tx(m.db);
+  RB_TRY(tx.Begin());
+  const ConfigRecord& c = e.config;
+  m.insert_config.Bind(1, c.Key())
+      .Bind(2, c.vlm_config)
+      .Bind(3, CorrectionModeName(c.corrections))
+      .Bind(4, c.scenario_set)
+      .Bind(5, SeedToSql(c.seed))
+      .Bind(6, c.variant)
+      .Bind(7, c.synthetic)
+      .Bind(8, OrEmptyObject(c.options_json));
+  RB_TRY(m.insert_config.Run());
+  m.insert_episode.Bind(1, key)
+      .Bind(2, *run_id)
+      .Bind(3, c.Key())
+      .Bind(4, e.scenario_id)
+      .Bind(5, e.scenario_file)
+      .Bind(6, e.trial)
+      .Bind(7, e.task)
+      .Bind(8, e.arm)
+      .Bind(9, e.num_steps)
+      .Bind(10, SeedToSql(e.seed))
+      .Bind(11, e.started_utc.empty() ? NowUtcIso() : e.started_utc);
+  if (auto r = m.insert_episode.Run(); !r) {
+    return MakeError(ErrorCode::kInvalid, "episode " + key + ": " + r.error().message);
+  }
+  RB_TRY(tx.Commit());
+  return {};
+}
+
+Result<void> Store::CommitStep(const StepRecord& s) {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Impl& m = *impl_;
+  const std::string where = "episode " + s.episode_key + " step " + std::to_string(s.step_index);
+  Transaction tx(m.db);
+  RB_TRY(tx.Begin());
+  // the episode must be running
+  m.episode_status.Bind(1, s.episode_key);
+  auto row = m.episode_status.Step();
+  if (!row) {
+    m.episode_status.Reset();
+    return tl::unexpected(row.error());
+  }
+  const std::string status = *row ? m.episode_status.Text(0) : "";
+  m.episode_status.Reset();
+  if (status != "running") {
+    return MakeError(ErrorCode::kInvalid,
+                     where + ": expected a running episode, found " +
+                         (status.empty() ? std::string("none") : "status " + status));
+  }
+  m.insert_step.Bind(1, s.episode_key)
+      .Bind(2, s.step_index)
+      .Bind(3, s.instruction)
+      .Bind(4, s.category)
+      .Bind(5, OrEmptyObject(s.expectation_json))
+      .Bind(6, OutcomeName(s.outcome))
+      .Bind(7, static_cast<int>(s.attempts.size()))
+      .Bind(8, s.internal_rejections)
+      .Bind(9, s.external_rejections)
+      .Bind(10, JsonArray(s.final_selection))
+      .Bind(11, s.judge_task_success)
+      .Bind(12, s.judge_selection_valid)
+      .Bind(13, s.funnel.sampled)
+      .Bind(14, s.funnel.collision_free)
+      .Bind(15, s.funnel.reachable)
+      .Bind(16, s.funnel.plannable)
+      .Bind(17, s.error)
+      .Bind(18, s.started_utc)
+      .Bind(19, s.finished_utc)
+      .Bind(20, s.wall_s);
+  if (auto r = m.insert_step.Run(); !r) {
+    return MakeError(ErrorCode::kInvalid, where + ": " + r.error().message);
+  }
+  for (const AttemptRecord& a : s.attempts) {
+    RB_TRY(m.InsertImage(a.before_image));
+    RB_TRY(m.InsertImage(a.after_image));
+    RB_TRY(m.InsertImage(a.initial_image));
+    auto image = [](const std::optional<ImageRef>& ref) {
+      return ref ? std::optional<std::string>(ref->sha256) : std::nullopt;
+    };
+    m.insert_attempt.Bind(1, s.episode_key)
+        .Bind(2, s.step_index)
+        .Bind(3, a.attempt_index)
+        .Bind(4, JsonArray(a.selection))
+        .Bind(5, a.selection_reason)
+        .Bind(6, a.format_valid)
+        .Bind(7, InternalVerdictName(a.internal_verdict))
+        .Bind(8, a.internal_reason)
+        .Bind(9, a.executed)
+        .Bind(10, a.execution_ok)
+        .Bind(11, ExternalVerdictName(a.external_verdict))
+        .Bind(12, a.external_reason)
+        .Bind(13, a.judge_task_success)
+        .Bind(14, a.judge_selection_valid)
+        .Bind(15, a.judge_detail_json)
+        .Bind(16, a.truth_selection_consistent)
+        .Bind(17, a.truth_execution_succeeded);
+    int col = 18;
+    for (const auto& ref : {image(a.before_image), image(a.after_image), image(a.initial_image)}) {
+      if (ref) {
+        m.insert_attempt.Bind(col, *ref);
+      } else {
+        m.insert_attempt.BindNull(col);
+      }
+      ++col;
+    }
+    if (auto r = m.insert_attempt.Run(); !r) {
+      return MakeError(ErrorCode::kInvalid, where + " attempt " +
+                                                std::to_string(a.attempt_index) + ": " +
+                                                r.error().message);
+    }
+    for (const ModelCallRecord& c : a.calls) {
+      m.insert_call.Bind(1, s.episode_key)
+          .Bind(2, s.step_index)
+          .Bind(3, a.attempt_index)
+          .Bind(4, c.call_index)
+          .Bind(5, c.role)
+          .Bind(6, c.backend)
+          .Bind(7, c.model_id)
+          .Bind(8, c.request_hash)
+          .Bind(9, c.prompt_template_hash)
+          .Bind(10, c.latency_s)
+          .Bind(11, c.latency_modelled)
+          .Bind(12, c.prompt_tokens)
+          .Bind(13, c.completion_tokens)
+          .Bind(14, c.reasoning_tokens)
+          .Bind(15, c.raw_answer)
+          .Bind(16, c.parsed_json)
+          .Bind(17, c.outcome_class)
+          .Bind(18, c.error)
+          .Bind(19, c.http_attempts);
+      if (auto r = m.insert_call.Run(); !r) {
+        return MakeError(ErrorCode::kInvalid, where + " attempt " +
+                                                  std::to_string(a.attempt_index) + " call " +
+                                                  std::to_string(c.call_index) + ": " +
+                                                  r.error().message);
+      }
+    }
+  }
+  RB_TRY(tx.Commit());
+  return {};
+}
+
+Result<void> Store::FinishEpisode(const std::string& episode_key, Outcome outcome,
+                                  const std::string& finished_utc, double wall_s,
+                                  const std::string& error) {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Impl& m = *impl_;
+  Transaction tx(m.db);
+  RB_TRY(tx.Begin());
+  m.finish_episode.Bind(1, episode_key)
+      .Bind(2, OutcomeName(outcome))
+      .Bind(3, finished_utc.empty() ? NowUtcIso() : finished_utc)
+      .Bind(4, wall_s)
+      .Bind(5, error);
+  RB_TRY(m.finish_episode.Run());
+  if (m.db.Changes() != 1) {
+    return MakeError(ErrorCode::kInvalid,
+                     "episode " + episode_key + ": expected a running episode to finish");
+  }
+  RB_TRY(tx.Commit());
+  return {};
+}
+
+Result<std::set<std::string>> Store::CompletedEpisodeKeys() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  auto st = impl_->db.Prepare("SELECT episode_key FROM episodes WHERE status = 'complete'");
+  if (!st) return tl::unexpected(st.error());
+  std::set<std::string> keys;
+  while (true) {
+    auto row = st->Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) break;
+    keys.insert(st->Text(0));
+  }
+  return keys;
+}
+
+Result<int> Store::DiscardIncompleteEpisodes() {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Database& db = impl_->db;
+  Transaction tx(db);
+  RB_TRY(tx.Begin());
+  // the foreign keys cascade from episodes to steps, attempts and model calls
+  RB_TRY(db.Exec("DELETE FROM episodes WHERE status <> 'complete';"));
+  const int discarded = static_cast<int>(db.Changes());
+  RB_TRY(db.Exec(
+      "DELETE FROM images WHERE sha256 NOT IN ("
+      "SELECT before_image FROM attempts WHERE before_image IS NOT NULL UNION "
+      "SELECT after_image FROM attempts WHERE after_image IS NOT NULL UNION "
+      "SELECT initial_image FROM attempts WHERE initial_image IS NOT NULL);"));
+  RB_TRY(db.Exec("DELETE FROM configs WHERE config_key NOT IN "
+                 "(SELECT config_key FROM episodes);"));
+  RB_TRY(tx.Commit());
+  return discarded;
+}
+
+Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {
+  static std::atomic<unsigned> counter{0};
+  const std::vector<std::uint8_t> png = EncodePng(image);
+  ImageRef ref;
+  ref.sha256 = Sha256Hex(png);
+  ref.width = image.width;
+  ref.height = image.height;
+  ref.kind = kind;
+  const fs::path target = ImagePath(ref.sha256);
+  std::error_code ec;
+  if (fs::exists(target, ec)) return ref;
+  fs::create_directories(target.parent_path(), ec);
+  std::ostringstream tmp_name;
+  tmp_name << target.filename().string() << ".tmp." << ::getpid() << "."
+           << std::hash<std::thread::id>()(std::this_thread::get_id()) << "." << counter++;
+  const fs::path tmp = target.parent_path() / tmp_name.str();
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+    out.flush();
+    if (!out) {
+      fs::remove(tmp, ec);
+      return MakeError(ErrorCode::kIo, "cannot write " + tmp.string());
+    }
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    return MakeError(ErrorCode::kIo, "cannot rename into " + target.string() + ": " + ec.message());
+  }
+  return ref;
+}
+
+fs::path Store::ImagePath(const std::string& sha256) const {
+  return impl_->dir / "images" / (sha256 + ".png");
+}
+
+}  // namespace replanbench::store

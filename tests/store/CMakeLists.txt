@@ -1,0 +1,8 @@
+add_library(rb_store_fixture STATIC store_fixture.cc)
+target_compile_options(rb_store_fixture PRIVATE ${RB_WARNINGS})
+target_include_directories(rb_store_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rb_store_fixture PUBLIC rb::store GTest::gtest)
+
+rb_test(store_test
+  SOURCES store_test.cc
+  DEPS rb::store rb_store_fixture)
