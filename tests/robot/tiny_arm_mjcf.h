@@ -22,7 +22,7 @@ inline constexpr const char* kTinyArmsMjcf = R"(
   <worldbody>
     <geom name="bench" type="box" pos="0.45 0 -0.22" size="0.3 0.6 0.02"/>
     <body name="CHEST">
-      <geom name="torso" type="box" pos="-0.05 0 0.39" size="0.13 0.2 0.15"/>
+      <geom name="torso" type="box" pos="-0.05 0 0.39" size="0.13 0.09 0.15"/>
       <body name="LARM_JOINT0_Link" pos="0 0.145 0.37" quat="0.99144 -0.13053 0 0">
         <joint name="LARM_JOINT0" axis="0 0 1" range="-1.53 1.53"/>
         <geom type="capsule" fromto="0 0 -0.02 0 0 0.02" size="0.04"/>

@@ -1,0 +1,3 @@
+rb_test(plan_test
+  SOURCES collision_world_test.cc planner_test.cc
+  DEPS rb::plan)
