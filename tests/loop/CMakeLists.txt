@@ -1,0 +1,3 @@
+rb_test(loop_test
+  SOURCES algorithm_test.cc context_test.cc
+  DEPS rb::loop)
