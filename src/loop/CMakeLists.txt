@@ -3,6 +3,7 @@ rb_module(loop
     algorithm.cc
     context.cc
     options.cc
+    scenario.cc
   PUBLIC_DEPS
     rb::common
 )

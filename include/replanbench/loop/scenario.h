@@ -1,0 +1,118 @@
+// Scenarios: one episode each, as strict JSON (schema in scenarios/README.md).
+//
+// A scenario names the task, the start keyframe, the acting arm, the instruction list with the
+// ground truth each step is judged by, perturbations (lighting, occluders, faults at step k)
+// and its seed. Adversarial scenarios (the paper's isolated tests) put a forged input before one
+// correction model instead of running Algorithm 1. Loading is strict: a missing or unknown key,
+// a wrong type, an unknown arm, tool, keyframe or fault is an InputError naming the file, the
+// JSON path, what was expected and what was found.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "replanbench/loop/algorithm.h"
+
+namespace replanbench::loop {
+
+inline constexpr const char* kScenarioSchema = "replanbench.scenario/1";
+
+enum class Arm { kLeft, kRight };
+const char* ArmName(Arm a);  // "left", "right"
+
+// Fixation ground truth: the grasp must move along `axis` of the instruction frame (0 = x,
+// 1 = y, 2 = z) with `sign`, by at least `min_fraction` of the total travel range along it.
+struct DisplacementExpectation {
+  int axis = 0;
+  int sign = 1;
+  double min_fraction = 0.10;
+};
+
+enum class ToolRelation { kBigger, kSmaller };
+const char* ToolRelationName(ToolRelation r);  // "bigger", "smaller"
+
+// Tool ground truth: a named tool, or a relation to the tool held when the step starts.
+struct ToolExpectation {
+  std::string tool;                     // set for a named tool
+  std::optional<ToolRelation> relation; // set for a relation
+};
+
+struct ScenarioStep {
+  std::string instruction;
+  bool task_done = false;  // the instruction reads "Task Done": no expectation
+  std::optional<DisplacementExpectation> displacement;  // fixation
+  std::optional<ToolExpectation> tool;                  // tools
+};
+
+// A box that may hide the target from the camera, world frame (WAIST), m.
+struct Occluder {
+  std::string name;
+  std::array<double, 3> pos{};
+  std::array<double, 3> half_size{};
+};
+
+// A fault injected into the execution of attempt `attempt` of step `step` (0-based).
+struct Fault {
+  int step = 0;
+  int attempt = 0;
+  std::string kind;  // one of ScenarioVocabulary::fault_kinds
+};
+
+struct Perturbations {
+  double lighting = 1.0;  // scale of the light intensities (1 = nominal)
+  std::vector<Occluder> occluders;
+  std::vector<Fault> faults;
+};
+
+// An isolated test of one correction model (the paper's adversarial inputs).
+struct Adversarial {
+  enum class Check { kInternal, kExternal } check = Check::kInternal;
+  // internal: "opposite_selection" | "too_small_selection" | "wrong_tool"
+  // external: "no_execution" | "opposite_execution" | "wrong_tool"
+  std::string inject;
+};
+
+struct Scenario {
+  std::string id;
+  std::string file;  // the file it was loaded from
+  std::string description;
+  TaskKind task = TaskKind::kFixation;
+  std::string start_keyframe;
+  Arm arm = Arm::kLeft;
+  std::uint64_t seed = 0;
+  std::vector<ScenarioStep> steps;  // in order; a "Task Done" step can only be the last
+  Perturbations perturbations;
+  std::optional<Adversarial> adversarial;
+
+  // The instruction texts, for EpisodeSpec.
+  std::vector<std::string> Instructions() const;
+  // The number of steps that are judged (those before "Task Done").
+  int JudgedSteps() const;
+};
+
+// The names a scenario may use. Empty keyframes: any non-empty name passes here and the runner
+// checks it against the model.
+struct ScenarioVocabulary {
+  std::vector<std::string> tools;       // in increasing size, for bigger/smaller
+  std::vector<std::string> keyframes;
+  std::vector<std::string> fault_kinds;
+};
+// The cell's six drivers (hex_2mm ... hex_6mm) and the skills' fault kinds.
+const ScenarioVocabulary& DefaultVocabulary();
+
+Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
+                       const ScenarioVocabulary& vocabulary = DefaultVocabulary());
+Scenario LoadScenario(const std::filesystem::path& file,
+                      const ScenarioVocabulary& vocabulary = DefaultVocabulary());
+// A file, or every *.json below a folder (recursively, README and other files ignored), sorted
+// by path. Scenario ids must be unique across the set.
+std::vector<Scenario> LoadScenarios(const std::filesystem::path& file_or_folder,
+                                    const ScenarioVocabulary& vocabulary = DefaultVocabulary());
+
+}  // namespace replanbench::loop

@@ -1,0 +1,268 @@
+#include "replanbench/loop/scenario.h"
+
+#include <algorithm>
+#include <map>
+
+#include "replanbench/common/error.h"
+#include "replanbench/common/json_strict.h"
+
+namespace replanbench::loop {
+namespace {
+
+std::string Quoted(const std::string& s) { return "\"" + s + "\""; }
+
+std::string OneOf(const std::vector<std::string>& allowed) {
+  std::string out = "one of";
+  for (std::size_t i = 0; i < allowed.size(); ++i) out += (i ? ", " : " ") + Quoted(allowed[i]);
+  return out;
+}
+
+bool Contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+// a string from `allowed`, with the list in the error when it is not
+std::string NameIn(JsonReader& r, std::string_view key, const std::vector<std::string>& allowed,
+                   const char* what) {
+  const std::string v = r.String(key);
+  if (!Contains(allowed, v)) r.Fail(key, std::string(what) + ", " + OneOf(allowed), Quoted(v));
+  return v;
+}
+
+std::array<double, 3> Vec3At(JsonReader& r, std::string_view key, bool positive) {
+  const std::vector<double> v = r.Numbers(key);
+  if (v.size() != 3) {
+    r.Fail(key, "an array of 3 numbers", "an array of " + std::to_string(v.size()));
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (positive && !(v[i] > 0)) {
+      r.Fail(std::string(key) + "[" + std::to_string(i) + "]", "a positive number",
+             DescribeJson(v[i]));
+    }
+  }
+  return {v[0], v[1], v[2]};
+}
+
+DisplacementExpectation ParseDisplacement(JsonReader& e) {
+  DisplacementExpectation d;
+  const std::string axis = e.Enum("axis", {"x", "y", "z"});
+  d.axis = axis[0] - 'x';
+  const std::int64_t sign = e.Int("sign");
+  if (sign != 1 && sign != -1) e.Fail("sign", "1 or -1", std::to_string(sign));
+  d.sign = static_cast<int>(sign);
+  d.min_fraction = e.Number("min_fraction");
+  if (!(d.min_fraction > 0.0 && d.min_fraction <= 1.0)) {
+    e.Fail("min_fraction", "a number in (0, 1]", DescribeJson(d.min_fraction));
+  }
+  return d;
+}
+
+ToolExpectation ParseTool(JsonReader& e, const ScenarioVocabulary& vocabulary) {
+  ToolExpectation t;
+  const bool has_tool = e.Has("tool");
+  const bool has_relation = e.Has("relation");
+  if (has_tool == has_relation) {
+    e.Fail("", "exactly one of \"tool\" and \"relation\"",
+           has_tool ? "both" : "neither");
+  }
+  if (has_tool) {
+    t.tool = NameIn(e, "tool", vocabulary.tools, "a tool of the cell");
+  } else {
+    const std::string rel = e.Enum("relation", {"bigger", "smaller"});
+    t.relation = rel == "bigger" ? ToolRelation::kBigger : ToolRelation::kSmaller;
+  }
+  return t;
+}
+
+}  // namespace
+
+const char* ArmName(Arm a) { return a == Arm::kLeft ? "left" : "right"; }
+
+const char* ToolRelationName(ToolRelation r) {
+  return r == ToolRelation::kBigger ? "bigger" : "smaller";
+}
+
+std::vector<std::string> Scenario::Instructions() const {
+  std::vector<std::string> out;
+  for (const ScenarioStep& s : steps) out.push_back(s.instruction);
+  return out;
+}
+
+int Scenario::JudgedSteps() const {
+  int n = 0;
+  for (const ScenarioStep& s : steps) n += s.task_done ? 0 : 1;
+  return n;
+}
+
+const ScenarioVocabulary& DefaultVocabulary() {
+  static const ScenarioVocabulary v{
+      {"hex_2mm", "hex_2.5mm", "hex_3mm", "hex_4mm", "hex_5mm", "hex_6mm"},
+      {},
+      {"no_motion", "wrong_direction", "stall", "slip", "drop"}};
+  return v;
+}
+
+Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
+                       const ScenarioVocabulary& vocabulary) {
+  JsonReader r(j, origin);
+  Scenario s;
+  s.file = origin;
+
+  const std::string schema = r.String("schema");
+  if (schema != kScenarioSchema) r.Fail("schema", Quoted(kScenarioSchema), Quoted(schema));
+  s.id = r.String("id");
+  const bool id_ok = !s.id.empty() && std::all_of(s.id.begin(), s.id.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+  if (!id_ok) r.Fail("id", "a non-empty name of [a-z0-9_-]", Quoted(s.id));
+  s.description = r.String("description", "");
+  s.task = r.Enum("task", {"fixation", "tools"}) == "fixation" ? TaskKind::kFixation
+                                                               : TaskKind::kTools;
+  s.start_keyframe = r.String("start_keyframe");
+  if (s.start_keyframe.empty()) r.Fail("start_keyframe", "a keyframe name", "\"\"");
+  if (!vocabulary.keyframes.empty() && !Contains(vocabulary.keyframes, s.start_keyframe)) {
+    r.Fail("start_keyframe", "a keyframe of the cell, " + OneOf(vocabulary.keyframes),
+           Quoted(s.start_keyframe));
+  }
+  s.arm = r.Enum("arm", {"left", "right"}) == "left" ? Arm::kLeft : Arm::kRight;
+  const std::int64_t seed = r.Int("seed");
+  if (seed < 0) r.Fail("seed", "a non-negative integer", std::to_string(seed));
+  s.seed = static_cast<std::uint64_t>(seed);
+
+  // steps
+  std::vector<JsonReader> steps = r.Objects("steps");
+  if (steps.empty()) r.Fail("steps", "at least one step", "an empty array");
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    JsonReader& st = steps[i];
+    ScenarioStep step;
+    step.instruction = st.String("instruction");
+    if (step.instruction.empty()) st.Fail("instruction", "a non-empty instruction", "\"\"");
+    step.task_done = IsTaskDone(step.instruction);
+    if (!s.steps.empty() && s.steps.back().task_done) {
+      st.Fail("", "no step after \"Task Done\" (it would never run)", "a step");
+    }
+    if (step.task_done) {
+      if (st.Has("expect")) st.Fail("expect", "no expectation on a \"Task Done\" step", "one");
+    } else {
+      JsonReader e = st.Object("expect");
+      if (s.task == TaskKind::kFixation) {
+        step.displacement = ParseDisplacement(e);
+      } else {
+        step.tool = ParseTool(e, vocabulary);
+        if (step.tool->relation && s.steps.empty()) {
+          e.Fail("relation", "a named \"tool\" on the first step (no tool is held yet)",
+                 Quoted(ToolRelationName(*step.tool->relation)));
+        }
+      }
+      e.Finish();
+    }
+    st.Finish();
+    s.steps.push_back(std::move(step));
+  }
+  if (s.JudgedSteps() == 0) r.Fail("steps", "at least one step before \"Task Done\"", "none");
+
+  // perturbations
+  if (r.Has("perturbations")) {
+    JsonReader p = r.Object("perturbations");
+    s.perturbations.lighting = p.Number("lighting", 1.0);
+    if (!(s.perturbations.lighting > 0.0)) {
+      p.Fail("lighting", "a positive light scale", DescribeJson(s.perturbations.lighting));
+    }
+    if (p.Has("occluders")) {
+      for (JsonReader& o : p.Objects("occluders")) {
+        Occluder occ;
+        occ.name = o.String("name");
+        occ.pos = Vec3At(o, "pos", false);
+        occ.half_size = Vec3At(o, "half_size", true);
+        o.Finish();
+        s.perturbations.occluders.push_back(occ);
+      }
+    }
+    if (p.Has("faults")) {
+      for (JsonReader& f : p.Objects("faults")) {
+        Fault fault;
+        const std::int64_t step = f.Int("step");
+        if (step < 0 || step >= s.JudgedSteps()) {
+          f.Fail("step", "a step index in [0, " + std::to_string(s.JudgedSteps()) + ")",
+                 std::to_string(step));
+        }
+        fault.step = static_cast<int>(step);
+        const std::int64_t attempt = f.Int("attempt", 0);
+        if (attempt < 0) f.Fail("attempt", "a non-negative attempt index", std::to_string(attempt));
+        fault.attempt = static_cast<int>(attempt);
+        fault.kind = NameIn(f, "kind", vocabulary.fault_kinds, "a fault kind");
+        f.Finish();
+        s.perturbations.faults.push_back(fault);
+      }
+    }
+    p.Finish();
+  }
+
+  // adversarial
+  if (r.Has("adversarial")) {
+    JsonReader a = r.Object("adversarial");
+    Adversarial adv;
+    const std::string check = a.Enum("check", {"internal", "external"});
+    adv.check = check == "internal" ? Adversarial::Check::kInternal : Adversarial::Check::kExternal;
+    std::vector<std::string> injects;
+    if (adv.check == Adversarial::Check::kInternal) {
+      injects = s.task == TaskKind::kFixation
+                    ? std::vector<std::string>{"opposite_selection", "too_small_selection"}
+                    : std::vector<std::string>{"wrong_tool"};
+    } else {
+      injects = s.task == TaskKind::kFixation
+                    ? std::vector<std::string>{"no_execution", "opposite_execution"}
+                    : std::vector<std::string>{"no_execution", "wrong_tool"};
+    }
+    adv.inject = NameIn(a, "inject", injects,
+                        (std::string("an injection for a ") + check + " " +
+                         TaskKindName(s.task) + " case")
+                            .c_str());
+    a.Finish();
+    if (s.JudgedSteps() != 1) {
+      r.Fail("steps", "exactly one judged step in an adversarial case",
+             std::to_string(s.JudgedSteps()) + " steps");
+    }
+    s.adversarial = adv;
+  }
+  r.Finish();
+  return s;
+}
+
+Scenario LoadScenario(const std::filesystem::path& file, const ScenarioVocabulary& vocabulary) {
+  return ParseScenario(ReadJsonFile(file), file.string(), vocabulary);
+}
+
+std::vector<Scenario> LoadScenarios(const std::filesystem::path& file_or_folder,
+                                    const ScenarioVocabulary& vocabulary) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  if (fs::is_directory(file_or_folder)) {
+    for (const auto& e : fs::recursive_directory_iterator(file_or_folder)) {
+      if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) {
+      throw InputError(file_or_folder.string() + ": expected scenario files (*.json), found none");
+    }
+  } else if (fs::is_regular_file(file_or_folder)) {
+    files.push_back(file_or_folder);
+  } else {
+    throw InputError(file_or_folder.string() +
+                     ": expected a scenario file or folder, found nothing at that path");
+  }
+  std::vector<Scenario> out;
+  std::map<std::string, std::string> seen;
+  for (const fs::path& f : files) {
+    Scenario s = LoadScenario(f, vocabulary);
+    auto [it, inserted] = seen.emplace(s.id, s.file);
+    if (!inserted) {
+      throw InputError::At(s.file, "$.id", "an id unique in the scenario set",
+                           Quoted(s.id) + " (also in " + it->second + ")");
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace replanbench::loop
