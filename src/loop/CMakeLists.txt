@@ -1,0 +1,9 @@
+rb_module(loop
+  SOURCES
+    algorithm.cc
+    context.cc
+    options.cc
+    scenario.cc
+  PUBLIC_DEPS
+    rb::common
+)
