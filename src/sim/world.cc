@@ -229,6 +229,8 @@ void Sim::Restore(const State& s) {
     seen_warning_counts_[i] = s.warning_counts[i];
   }
   GuardedCallOrThrow("Sim::Restore", [&] { mj_forward(m, d); });
+  // mj_forward's solver may leave its own warm start behind: put the saved one back
+  std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(), d->qacc_warmstart);
   CollectWarnings();
 }
 

@@ -1,4 +1,6 @@
 rb_test(sim_test
   SOURCES
     fk_test.cc
+    cell_test.cc
+    sim_test.cc
   DEPS rb::sim)
