@@ -17,7 +17,7 @@
   <visual>
     <global offwidth="1920" offheight="1080"/>
     <quality shadowsize="4096" offsamples="4"/>
-    <headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35" specular="0.05 0.05 0.05"/>
+    <headlight ambient="0.22 0.22 0.22" diffuse="0.25 0.25 0.25" specular="0.05 0.05 0.05"/>
     <map znear="0.02" zfar="20"/>
   </visual>
 
@@ -25,6 +25,9 @@
     <texture name="floor" type="2d" builtin="checker" rgb1="0.42 0.43 0.45" rgb2="0.38 0.39 0.41"
              width="256" height="256"/>
     <material name="floor" texture="floor" texrepeat="8 8" reflectance="0"/>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.8 0.82 0.85" rgb2="0.5 0.52 0.55"
+             width="256" height="256"/>
+    <material name="wall" rgba="0.78 0.77 0.74 1"/>
     <material name="aluminium" rgba="0.78 0.8 0.83 1" specular="0.6" shininess="0.5"/>
     <material name="bench_top" rgba="0.33 0.36 0.34 1" specular="0.1"/>
   </asset>
@@ -36,10 +39,10 @@
       <position kp="1000"/>
     </default>
     <default class="robot_base">
-      <geom contype="2" conaffinity="1" rgba="0.85 0.86 0.88 1" density="0"/>
+      <geom contype="2" conaffinity="1" rgba="0.5 0.52 0.55 1" density="0"/>
     </default>
     <default class="robot_link">
-      <geom contype="2" conaffinity="1" rgba="0.92 0.93 0.94 1" density="0"/>
+      <geom contype="2" conaffinity="1" rgba="0.86 0.87 0.88 1" density="0"/>
     </default>
     <default class="robot_dark">
       <geom contype="0" conaffinity="0" group="1" rgba="0.25 0.27 0.3 1" density="0"/>

@@ -5,24 +5,33 @@
      hex drivers, the worker-side webcam and the lights. -->
 <mujocoinclude>
   <worldbody>
-    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.55 0.55 0.55" specular="0.1 0.1 0.1" castshadow="true"/>
-    <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.3 0.3 0.3" specular="0 0 0" castshadow="false"/>
-    <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
-    <camera name="webcam" pos="1.55 -0.05 0.42" xyaxes="-0.00819644597 0.999966409 0 -0.392074124 -0.00321372232 0.919928015" fovy="43.3"/>
+    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
+    <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
+    <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
+    <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
+    <camera name="webcam" pos="1.75 -0.05 0.9" xyaxes="0 1 -0 -0.386112011 0 0.922451904" fovy="43.3"/>
     <site name="handover" pos="0.62 -0.05 0" size="0.01" group="4" rgba="0 0.6 1 1"/>
-    <geom name="bench_top" class="bench_top" type="box" pos="0.555 0 -0.2" size="0.375 0.6 0.01"/>
-    <geom class="frame" type="box" pos="0.2 -0.58 -0.59" size="0.02 0.02 0.38"/>
-    <geom class="frame" type="box" pos="0.2 0.58 -0.59" size="0.02 0.02 0.38"/>
-    <geom class="frame" type="box" pos="0.91 -0.58 -0.59" size="0.02 0.02 0.38"/>
-    <geom class="frame" type="box" pos="0.91 0.58 -0.59" size="0.02 0.02 0.38"/>
-    <geom class="frame" type="box" pos="0.555 -0.58 -0.23" size="0.335 0.02 0.02"/>
-    <geom class="frame" type="box" pos="0.555 0.58 -0.23" size="0.335 0.02 0.02"/>
-    <geom class="frame" type="box" pos="0.2 0 -0.23" size="0.02 0.56 0.02"/>
-    <geom class="frame" type="box" pos="0.91 0 -0.23" size="0.02 0.56 0.02"/>
+    <geom name="bench_top" class="bench_top" type="box" pos="0.555 0 -0.2" size="0.335 0.56 0.01"/>
+    <geom class="frame" type="box" pos="0.2 -0.58 -0.6" size="0.02 0.02 0.37"/>
+    <geom class="frame" type="box" pos="0.2 0.58 -0.6" size="0.02 0.02 0.37"/>
+    <geom class="frame" type="box" pos="0.91 -0.58 -0.6" size="0.02 0.02 0.37"/>
+    <geom class="frame" type="box" pos="0.91 0.58 -0.6" size="0.02 0.02 0.37"/>
+    <geom class="frame" type="box" pos="0.555 -0.58 -0.21" size="0.335 0.02 0.02"/>
+    <geom class="slot" type="box" pos="0.555 -0.58 -0.1898" size="0.335 0.005 0.0003"/>
+    <geom class="frame" type="box" pos="0.555 0.58 -0.21" size="0.335 0.02 0.02"/>
+    <geom class="slot" type="box" pos="0.555 0.58 -0.1898" size="0.335 0.005 0.0003"/>
+    <geom class="frame" type="box" pos="0.2 0 -0.21" size="0.02 0.6 0.02"/>
+    <geom class="slot" type="box" pos="0.2 0 -0.1898" size="0.005 0.6 0.0003"/>
+    <geom class="frame" type="box" pos="0.91 0 -0.21" size="0.02 0.6 0.02"/>
+    <geom class="slot" type="box" pos="0.91 0 -0.1898" size="0.005 0.6 0.0003"/>
     <geom class="frame" type="box" pos="0.555 -0.58 -0.85" size="0.335 0.02 0.02"/>
+    <geom class="slot" type="box" pos="0.555 -0.58 -0.8298" size="0.335 0.005 0.0003"/>
     <geom class="frame" type="box" pos="0.555 0.58 -0.85" size="0.335 0.02 0.02"/>
-    <geom class="frame" type="box" pos="0.2 0 -0.85" size="0.02 0.56 0.02"/>
-    <geom class="frame" type="box" pos="0.91 0 -0.85" size="0.02 0.56 0.02"/>
+    <geom class="slot" type="box" pos="0.555 0.58 -0.8298" size="0.335 0.005 0.0003"/>
+    <geom class="frame" type="box" pos="0.2 0 -0.85" size="0.02 0.6 0.02"/>
+    <geom class="slot" type="box" pos="0.2 0 -0.8298" size="0.005 0.6 0.0003"/>
+    <geom class="frame" type="box" pos="0.91 0 -0.85" size="0.02 0.6 0.02"/>
+    <geom class="slot" type="box" pos="0.91 0 -0.8298" size="0.005 0.6 0.0003"/>
     <body name="shelf">
       <geom class="shelf" type="box" pos="0.47 0.354 -0.04" size="0.08 0.006 0.15"/>
       <geom class="shelf" type="box" pos="0.47 0.566 -0.04" size="0.08 0.006 0.15"/>

@@ -62,7 +62,7 @@ FIXATION_R = [-0.314082951673, -0.514847907796, -0.639491976566, -1.199761197746
 # RARM_tcp at (0.36, -0.315, 0.02), gripper x = +y_W, approach z = +x_W (facing the stand)
 TOOLS_R = [-0.463093176606, 0.215559598781, -1.740016263226, -1.663306234295,
            -1.105557798202, 0.365236891370]
-HEAD_DOWN = (0, 0, 0.6)     # neck pitch looking down at the bench
+HEAD_DOWN = (0, 0, 1.0)     # neck pitch 57 deg down: the head cameras see the work area
 GRIP_OPEN = 0.0
 GRIP_CLOSED = 0.14
 
@@ -82,20 +82,23 @@ def bench():
     x0, x1 = BENCH_X
     xc, hx = (x0 + x1) / 2, (x1 - x0) / 2
     top_t = 0.02
-    g.append(box((xc, 0, BENCH_TOP - top_t / 2), (hx, BENCH_Y, top_t / 2), "bench_top",
-                 "bench_top"))
     h = PROFILE / 2
-    rail_z = BENCH_TOP - top_t - h
+    # the board sits inside the top rails, flush with them
+    g.append(box((xc, 0, BENCH_TOP - top_t / 2), (hx - 2 * h, BENCH_Y - 2 * h, top_t / 2),
+                 "bench_top", "bench_top"))
+    rail_z = BENCH_TOP - h
     low_z = FLOOR + 0.12
-    leg_h = (rail_z + h - FLOOR) / 2
+    leg_h = (rail_z - h - FLOOR) / 2
     for lx in (x0 + h, x1 - h):
         for ly in (-BENCH_Y + h, BENCH_Y - h):
             g.append(box((lx, ly, FLOOR + leg_h), (h, h, leg_h), "frame"))
     for z in (rail_z, low_z):
         for ly in (-BENCH_Y + h, BENCH_Y - h):
             g.append(box((xc, ly, z), (hx - 2 * h, h, h), "frame"))
+            g.append(box((xc, ly, z + h + 0.0002), (hx - 2 * h, 0.005, 0.0003), "slot"))
         for lx in (x0 + h, x1 - h):
-            g.append(box((lx, 0, z), (h, BENCH_Y - 2 * h, h), "frame"))
+            g.append(box((lx, 0, z), (h, BENCH_Y, h), "frame"))
+            g.append(box((lx, 0, z + h + 0.0002), (0.005, BENCH_Y, 0.0003), "slot"))
     return "\n    ".join(g)
 
 
@@ -225,8 +228,8 @@ def object_poses():
 
 
 def webcam():
-    pos = (1.55, -0.05, 0.42)
-    target = (0.33, -0.06, -0.10)
+    pos = (1.75, -0.05, 0.9)
+    target = (0.35, -0.05, 0.314)
     f = [t - p for t, p in zip(target, pos)]
     n = math.sqrt(sum(x * x for x in f))
     f = [x / n for x in f]
@@ -253,9 +256,10 @@ def objects_xml():
      hex drivers, the worker-side webcam and the lights. -->
 <mujocoinclude>
   <worldbody>
-    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.55 0.55 0.55" specular="0.1 0.1 0.1" castshadow="true"/>
-    <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.3 0.3 0.3" specular="0 0 0" castshadow="false"/>
-    <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
+    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
+    <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
+    <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
+    <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
     {webcam()}
     <site name="handover" pos="{fmt(HANDOVER)}" size="0.01" group="4" rgba="0 0.6 1 1"/>
     {bench()}

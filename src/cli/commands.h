@@ -11,5 +11,7 @@ namespace replanbench::cli {
 int& ExitCode();
 
 void AddVersionCommand(CLI::App& app);
+void AddInfoCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

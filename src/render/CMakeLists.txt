@@ -1,0 +1,11 @@
+# The link line stays free of EGL, GLX and GUI libraries: MuJoCo 2.2.2's GL loader probes
+# eglGetProcAddress before OSMesaGetProcAddress, so only libOSMesa may provide GL here.
+rb_module(render
+  SOURCES
+    renderer.cc
+  PUBLIC_DEPS
+    rb::common
+    rb::sim
+  PRIVATE_DEPS
+    PkgConfig::OSMESA
+)

@@ -1,0 +1,3 @@
+rb_test(render_test
+  SOURCES render_test.cc
+  DEPS rb::render)
