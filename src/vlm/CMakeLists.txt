@@ -1,3 +1,8 @@
+# Debian's cpp-httplib is a compiled library whose header must see the same feature macros it
+# was built with (OpenSSL, zlib, brotli change the layout of httplib::Request): take them from
+# its pkg-config file.
+pkg_check_modules(RB_CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+
 rb_module(vlm
   SOURCES
     answer.cc
@@ -15,6 +20,7 @@ rb_module(vlm
     nlohmann_json::nlohmann_json
   PRIVATE_DEPS
     CURL::libcurl
+    PkgConfig::RB_CPP_HTTPLIB
     Threads::Threads
 )
-target_include_directories(rb_vlm SYSTEM PRIVATE ${RB_MUSTACHE_INCLUDE} ${RB_HTTPLIB_INCLUDE})
+target_include_directories(rb_vlm SYSTEM PRIVATE ${RB_MUSTACHE_INCLUDE})

@@ -140,7 +140,9 @@ std::size_t BalancedEnd(std::string_view s, std::size_t start) {
 
 // the first balanced {...} that parses as a JSON object
 bool FirstObject(std::string_view s, json* out, bool* whole) {
-  for (std::size_t start = s.find('{'); start != std::string_view::npos;
+  constexpr int kMaxStarts = 64;  // bounds the work on pathological text
+  int starts = 0;
+  for (std::size_t start = s.find('{'); start != std::string_view::npos && starts++ < kMaxStarts;
        start = s.find('{', start + 1)) {
     const std::size_t end = BalancedEnd(s, start);
     if (end == std::string_view::npos) continue;

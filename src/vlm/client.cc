@@ -270,6 +270,7 @@ Response ScriptedClient::Call(const Request& request) {
                             {"choices",
                              nlohmann::json::array({{{"index", 0},
                                                      {"message", message},
+                                                     {"logprobs", nullptr},
                                                      {"finish_reason", item.finish_reason}}})}}
                  .dump();
   }

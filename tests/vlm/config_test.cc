@@ -1,0 +1,159 @@
+#include "replanbench/vlm/config.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "replanbench/common/error.h"
+#include "replanbench/vlm/synthetic.h"
+
+namespace replanbench::vlm {
+namespace {
+
+std::filesystem::path WriteTemp(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::path(RB_BINARY_DIR) / "vlm_test_tmp";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / name;
+  std::ofstream(file) << text;
+  return file;
+}
+
+std::string ErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::filesystem::path kConfigs = std::filesystem::path(RB_SOURCE_DIR) / "configs/vlm.json";
+
+TEST(VlmConfigTest, ShippedFileHasThePaperColumns) {
+  const auto all = LoadVlmConfigs(kConfigs);
+  const VlmConfig& o4 = all.at("o4-mini");
+  EXPECT_EQ(o4.provider, Provider::kOpenAi);
+  EXPECT_EQ(o4.reasoning_effort.value(), "medium");
+  EXPECT_EQ(o4.max_output_tokens.value(), 100000);
+  EXPECT_FALSE(o4.temperature);
+  EXPECT_EQ(o4.api_key_env, "OPENAI_API_KEY");
+  const VlmConfig& medium = all.at("5.4-mini-medium");
+  EXPECT_EQ(medium.max_output_tokens.value(), 128000);
+  EXPECT_TRUE(medium.reasoning());
+  const VlmConfig& none = all.at("5.4-mini-none");
+  EXPECT_EQ(none.reasoning_effort.value(), "none");
+  EXPECT_DOUBLE_EQ(none.temperature.value(), 0.1);
+  EXPECT_FALSE(none.reasoning());
+  EXPECT_EQ(none.model, medium.model);  // the same snapshot, as in the paper
+  EXPECT_EQ(all.at("o4-mini-responses").api, Api::kResponses);
+  EXPECT_EQ(all.at("ollama-qwen2.5vl-7b").provider, Provider::kOllama);
+  EXPECT_EQ(all.at("synthetic-o4-mini").profile, "o4-mini");
+}
+
+TEST(VlmConfigTest, UnknownKeyIsAnErrorNamingTheKey) {
+  const auto f = WriteTemp("unknown_key.json", R"({"m": {"provider": "vllm",
+      "base_url": "http://127.0.0.1:8000/v1", "model": "x", "temprature": 0.1}})");
+  const std::string e = ErrorOf([&] { LoadVlmConfigs(f); });
+  EXPECT_NE(e.find("temprature"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown_key.json"), std::string::npos) << e;
+}
+
+TEST(VlmConfigTest, BadValuesAreErrorsNamingThePath) {
+  struct Case {
+    std::string body, expect;
+  } cases[] = {
+      {R"({"m": {"provider": "azure", "base_url": "http://x/v1", "model": "x"}})", "$.m.provider"},
+      {R"({"m": {"provider": "vllm", "base_url": "x/v1", "model": "x"}})", "base_url"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://x/v1"}})", "$.m.model"},
+      {R"({"m": {"provider": "openai", "base_url": "http://x/v1", "model": "x"}})", "api_key_env"},
+      {R"({"m": {"provider": "openai", "base_url": "http://x/v1", "model": "o4-mini",
+          "api_key_env": "K", "reasoning_effort": "medium", "temperature": 0.2}})",
+       "temperature"},
+      {R"({"m": {"provider": "ollama", "base_url": "http://x/v1", "model": "x",
+          "api": "responses"}})", "$.m.api"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://x/v1", "model": "x",
+          "reasoning_effort": "extreme"}})", "reasoning_effort"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://x/v1", "model": "x",
+          "max_retries": 50}})", "max_retries"},
+      {R"({"m": {"provider": "synthetic"}})", "profile"},
+  };
+  int i = 0;
+  for (const auto& c : cases) {
+    const auto f = WriteTemp("bad_" + std::to_string(i++) + ".json", c.body);
+    const std::string e = ErrorOf([&] { LoadVlmConfigs(f); });
+    EXPECT_NE(e.find(c.expect), std::string::npos) << c.body << " -> " << e;
+  }
+}
+
+TEST(VlmConfigTest, SyntheticSpecNeedsNoFile) {
+  const VlmConfig c = ParseVlmSpec("synthetic:5.4-mini-none", "/nonexistent/vlm.json");
+  EXPECT_EQ(c.provider, Provider::kSynthetic);
+  EXPECT_EQ(c.profile, "5.4-mini-none");
+  EXPECT_NE(ErrorOf([] { ParseVlmSpec("synthetic:"); }), "");
+}
+
+TEST(VlmConfigTest, UnknownNameListsTheKnownOnes) {
+  const std::string e = ErrorOf([] { ParseVlmSpec("gpt-9", kConfigs); });
+  EXPECT_NE(e.find("gpt-9"), std::string::npos);
+  EXPECT_NE(e.find("o4-mini"), std::string::npos);
+  EXPECT_EQ(ParseVlmSpec("5.4-mini-none", kConfigs).name, "5.4-mini-none");
+}
+
+TEST(SyntheticProfilesTest, ShippedProfilesLoad) {
+  const auto p = LoadSyntheticProfiles();
+  ASSERT_EQ(p.size(), 3u);
+  EXPECT_GT(p.at("5.4-mini-none").p_opposite, p.at("o4-mini").p_opposite);
+  EXPECT_EQ(p.at("5.4-mini-none").p_out_of_set, 0.0);
+  EXPECT_GT(p.at("o4-mini").p_out_of_set, 0.0);
+  EXPECT_DOUBLE_EQ(p.at("o4-mini").latency.at(Role::kSelectFixation).mean_s, 17.7);
+  EXPECT_DOUBLE_EQ(p.at("5.4-mini-medium").latency.at(Role::kSelectFixation).mean_s, 19.5);
+  EXPECT_DOUBLE_EQ(p.at("5.4-mini-none").latency.at(Role::kSelectFixation).mean_s, 3.59);
+  // o4-mini's external checker: false negatives grow strongly with occlusion
+  Oracle clear, occluded;
+  occluded.visible_fraction_after = 0.4;
+  EXPECT_GT(p.at("o4-mini").ExternalFalseNegative(occluded),
+            3 * p.at("o4-mini").ExternalFalseNegative(clear));
+  EXPECT_LT(p.at("5.4-mini-medium").ExternalFalseNegative(clear), 0.01);
+}
+
+TEST(SyntheticProfilesTest, StrictLoading) {
+  const std::string base = std::string(
+      R"({"p": {"selection": {"p_opposite": 0.1, "p_too_small": 0.1, "p_out_of_set": 0.1,
+        "p_fallback_invalid": 0.1}, "tools": {"p_wrong_tool": 0, "p_out_of_set": 0},
+        "internal": {"detection": 1, "false_alarm": 0},
+        "external": {"fn_logit_base": -3, "fn_logit_occlusion": 1, "fn_logit_lighting": 1,
+                     "false_positive": 0},
+        "format": {"p_code_fence": 0, "p_prose_wrap": 0, "p_plain_text": 0, "p_truncated": 0,
+                   "p_wrong_keys": 0},
+        "latency": {"select_fixation": {"mean_s": 1, "sigma": 0.3},
+                    "select_tools": {"mean_s": 1, "sigma": 0.3},
+                    "internal": {"mean_s": 1, "sigma": 0.3},
+                    "external": {"mean_s": 1, "sigma": 0.3}},
+        "tokens": {"reasoning_tokens_median": 0, "reasoning_tokens_sigma": 0.5,
+                   "tokens_per_image": 765}}})");
+  EXPECT_EQ(LoadSyntheticProfiles(WriteTemp("prof_ok.json", base)).size(), 1u);
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = base;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  std::string e = ErrorOf([&] {
+    LoadSyntheticProfiles(WriteTemp("prof_a.json", with("\"p_opposite\": 0.1", "\"p_opposite\": 1.5")));
+  });
+  EXPECT_NE(e.find("$.p.selection.p_opposite"), std::string::npos) << e;
+  e = ErrorOf([&] {
+    LoadSyntheticProfiles(WriteTemp("prof_b.json", with("\"false_alarm\": 0", "\"false_alarm\": 0, \"bias\": 1")));
+  });
+  EXPECT_NE(e.find("bias"), std::string::npos) << e;
+  e = ErrorOf([&] {
+    LoadSyntheticProfiles(WriteTemp("prof_c.json", with("\"p_too_small\": 0.1", "\"p_too_small\": 0.95")));
+  });
+  EXPECT_NE(e.find("summing"), std::string::npos) << e;
+  e = ErrorOf([&] {
+    LoadSyntheticProfiles(WriteTemp("prof_d.json", with("\"external\": {\"mean_s\": 1, \"sigma\": 0.3}", "\"extern\": {\"mean_s\": 1, \"sigma\": 0.3}")));
+  });
+  EXPECT_NE(e.find("external"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace replanbench::vlm
