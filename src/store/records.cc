@@ -21,7 +21,7 @@ bool ParseName(std::string_view name, const char* const (&names)[N], E* out) {
 
 constexpr const char* kCorrectionNames[] = {"none", "internal", "external", "full"};
 constexpr const char* kOutcomeNames[] = {"Success", "SelectionFailure", "ExecutionFailure",
-                                         "InfraError", "NotReached"};
+                                         "InfraError", "NotReached", "Unexecutable"};
 constexpr const char* kInternalNames[] = {"not_run", "accept", "reject_format", "reject",
                                           "error"};
 constexpr const char* kExternalNames[] = {"not_run", "yes", "no", "error"};

@@ -41,7 +41,8 @@ CREATE TABLE episodes (
   seed INTEGER NOT NULL,
   status TEXT NOT NULL CHECK (status IN ('running', 'complete')),
   outcome TEXT CHECK (outcome IS NULL OR outcome IN
-      ('Success', 'SelectionFailure', 'ExecutionFailure', 'InfraError', 'NotReached')),
+      ('Success', 'SelectionFailure', 'ExecutionFailure', 'InfraError', 'NotReached',
+       'Unexecutable')),
   error TEXT NOT NULL,
   started_utc TEXT NOT NULL,
   finished_utc TEXT,
@@ -56,7 +57,8 @@ CREATE TABLE steps (
   category TEXT NOT NULL,
   expectation_json TEXT NOT NULL CHECK (json_valid(expectation_json)),
   outcome TEXT NOT NULL CHECK (outcome IN
-      ('Success', 'SelectionFailure', 'ExecutionFailure', 'InfraError', 'NotReached')),
+      ('Success', 'SelectionFailure', 'ExecutionFailure', 'InfraError', 'NotReached',
+       'Unexecutable')),
   n_attempts INTEGER NOT NULL,
   internal_rejections INTEGER NOT NULL,
   external_rejections INTEGER NOT NULL,
@@ -67,6 +69,7 @@ CREATE TABLE steps (
   funnel_collision_free INTEGER,
   funnel_reachable INTEGER,
   funnel_plannable INTEGER,
+  context_json TEXT NOT NULL CHECK (json_valid(context_json)),
   error TEXT NOT NULL,
   started_utc TEXT NOT NULL,
   finished_utc TEXT NOT NULL,
@@ -103,6 +106,7 @@ CREATE TABLE attempts (
   before_image TEXT REFERENCES images (sha256),
   after_image TEXT REFERENCES images (sha256),
   initial_image TEXT REFERENCES images (sha256),
+  error TEXT NOT NULL,
   PRIMARY KEY (episode_key, step_index, attempt_index),
   FOREIGN KEY (episode_key, step_index) REFERENCES steps (episode_key, step_index)
       ON DELETE CASCADE

@@ -124,17 +124,17 @@ struct Store::Impl {
                 "expectation_json, outcome, n_attempts, internal_rejections, "
                 "external_rejections, final_selection_json, judge_task_success, "
                 "judge_selection_valid, funnel_sampled, funnel_collision_free, "
-                "funnel_reachable, funnel_plannable, error, started_utc, finished_utc, wall_s) "
-                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
-                "?17, ?18, ?19, ?20)"));
+                "funnel_reachable, funnel_plannable, context_json, error, started_utc, "
+                "finished_utc, wall_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
+                "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21)"));
     RB_TRY(prep(&insert_attempt,
                 "INSERT INTO attempts (episode_key, step_index, attempt_index, selection_json, "
                 "selection_reason, format_valid, internal_verdict, internal_reason, executed, "
                 "execution_ok, external_verdict, external_reason, judge_task_success, "
                 "judge_selection_valid, judge_detail_json, truth_selection_consistent, "
-                "truth_execution_succeeded, before_image, after_image, initial_image) "
+                "truth_execution_succeeded, before_image, after_image, initial_image, error) "
                 "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
-                "?17, ?18, ?19, ?20)"));
+                "?17, ?18, ?19, ?20, ?21)"));
     RB_TRY(prep(&insert_call,
                 "INSERT INTO model_calls (episode_key, step_index, attempt_index, call_index, "
                 "role, backend, model_id, request_hash, prompt_template_hash, latency_s, "
@@ -331,10 +331,11 @@ Result<void> Store::CommitStep(const StepRecord& s) {
       .Bind(14, s.funnel.collision_free)
       .Bind(15, s.funnel.reachable)
       .Bind(16, s.funnel.plannable)
-      .Bind(17, s.error)
-      .Bind(18, s.started_utc)
-      .Bind(19, s.finished_utc)
-      .Bind(20, s.wall_s);
+      .Bind(17, s.context_json.empty() ? std::string("[]") : s.context_json)
+      .Bind(18, s.error)
+      .Bind(19, s.started_utc)
+      .Bind(20, s.finished_utc)
+      .Bind(21, s.wall_s);
   if (auto r = m.insert_step.Run(); !r) {
     return MakeError(ErrorCode::kInvalid, where + ": " + r.error().message);
   }
@@ -371,6 +372,7 @@ Result<void> Store::CommitStep(const StepRecord& s) {
       }
       ++col;
     }
+    m.insert_attempt.Bind(21, a.error);
     if (auto r = m.insert_attempt.Run(); !r) {
       return MakeError(ErrorCode::kInvalid, where + " attempt " +
                                                 std::to_string(a.attempt_index) + ": " +

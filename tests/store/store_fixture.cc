@@ -68,6 +68,8 @@ StepRecord MakeStep(const EpisodeRecord& e, int step_index, int attempts, bool s
   s.funnel.collision_free = 61;
   s.funnel.reachable = 40;
   s.funnel.plannable = 33;
+  s.context_json = R"([{"kind":"instruction","text":"a little more to the left, please"},)"
+                   R"({"kind":"target","text":"12, 40, 7"},{"kind":"success","text":"Success"}])";
   s.started_utc = NowUtcIso();
   s.finished_utc = NowUtcIso();
   s.wall_s = 1.25;

@@ -35,9 +35,18 @@ bool ParseCorrectionMode(std::string_view name, CorrectionMode* out);
 
 // Outcome of a step or an episode. kInfraError (HTTP failure after retries, planner crash,
 // simulator error) is kept apart from the task failures; the report never counts it as a model
-// failure. kNotReached marks a step after the episode ended (Algorithm 1 returns on a failure).
-enum class Outcome { kSuccess, kSelectionFailure, kExecutionFailure, kInfraError, kNotReached };
-// "Success", "SelectionFailure", "ExecutionFailure", "InfraError", "NotReached".
+// failure. kNotReached marks a step after the episode ended (Algorithm 1 returns on a failure);
+// kUnexecutable an unexecutable selection (invalid format, unknown id) with internal correction
+// off under the fail-the-step option. Both count as task failures.
+enum class Outcome {
+  kSuccess,
+  kSelectionFailure,
+  kExecutionFailure,
+  kInfraError,
+  kNotReached,
+  kUnexecutable,
+};
+// "Success", "SelectionFailure", "ExecutionFailure", "InfraError", "NotReached", "Unexecutable".
 const char* OutcomeName(Outcome outcome);
 bool ParseOutcome(std::string_view name, Outcome* out);
 
@@ -169,6 +178,7 @@ struct AttemptRecord {
   std::optional<ImageRef> before_image;   // x_t shown to the models
   std::optional<ImageRef> after_image;    // x_new after execution
   std::optional<ImageRef> initial_image;  // the step's initial image, when the option keeps it
+  std::string error;            // the failed call's or the simulator's error, else empty
   std::vector<ModelCallRecord> calls;
 };
 
@@ -190,6 +200,9 @@ struct StepRecord {
   std::optional<bool> judge_task_success;
   std::optional<bool> judge_selection_valid;
   FunnelCounts funnel;
+  // The step's entries of the persistent reasoning context l_current, in order, as a JSON
+  // array of {"kind": "instruction"|"target"|"logic"|"physical"|"success", "text": ...}.
+  std::string context_json = "[]";
   std::string error;            // the infrastructure error when outcome == kInfraError
   std::string started_utc;
   std::string finished_utc;
