@@ -107,7 +107,7 @@ struct CollisionWorld::Entry {
 };
 
 PairList BuildPairs(const mjModel* m, const std::vector<int>& moving_bodies,
-                    const BodyPairFilter& allowed) {
+                    const BodyPairFilter& allowed, bool respect_masks) {
   std::vector<char> moving(m->nbody, 0);
   for (int b : moving_bodies) moving[b] = 1;
   PairList out;
@@ -118,7 +118,7 @@ PairList BuildPairs(const mjModel* m, const std::vector<int>& moving_bodies,
       const int b1 = m->geom_bodyid[g1];
       const int b2 = m->geom_bodyid[g2];
       if (!moving[b1] && !moving[b2]) continue;
-      if (!MaskCompatible(m, g1, g2)) continue;
+      if (respect_masks && !MaskCompatible(m, g1, g2)) continue;
       if (BodiesFiltered(m, b1, b2)) continue;
       // adjacent links never count, also below a body welded to the world
       if (m->body_parentid[b1] == b2 || m->body_parentid[b2] == b1) continue;
@@ -130,7 +130,8 @@ PairList BuildPairs(const mjModel* m, const std::vector<int>& moving_bodies,
 }
 
 PairList BuildGroupPairs(const mjModel* m, const std::vector<int>& group_bodies,
-                         const std::vector<int>& ignore_bodies, const BodyPairFilter& allowed) {
+                         const std::vector<int>& ignore_bodies, const BodyPairFilter& allowed,
+                         bool respect_masks) {
   std::vector<char> group(m->nbody, 0), ignore(m->nbody, 0);
   for (int b : group_bodies) group[b] = 1;
   for (int b : ignore_bodies) ignore[b] = 1;
@@ -140,11 +141,45 @@ PairList BuildGroupPairs(const mjModel* m, const std::vector<int>& group_bodies,
     for (int g2 = 0; g2 < m->ngeom; ++g2) {
       const int b2 = m->geom_bodyid[g2];
       if (!Collidable(m, g2) || group[b2] || ignore[b2]) continue;
-      if (!MaskCompatible(m, g1, g2)) continue;
+      if (respect_masks && !MaskCompatible(m, g1, g2)) continue;
       if (allowed && allowed(m->geom_bodyid[g1], b2)) continue;
       out.pairs.emplace_back(g1, g2);
     }
   }
+  return out;
+}
+
+PairList ArmPlanningPairs(CollisionWorld* world, const robot::ArmModel& arm,
+                          const std::vector<int>& extra_moving, const BodyPairFilter& allowed,
+                          const double* reference_qpos) {
+  const mjModel* m = world->model();
+  std::vector<int> moving = arm.subtree_bodies();
+  moving.insert(moving.end(), extra_moving.begin(), extra_moving.end());
+  PairList all = BuildPairs(m, moving, allowed, /*respect_masks=*/false);
+  // the robot: the subtree of the arm's top-level ancestor
+  int top = arm.root_body();
+  while (m->body_parentid[top] != 0) top = m->body_parentid[top];
+  std::vector<char> robot(m->nbody, 0);
+  for (int b = 1; b < m->nbody; ++b) {
+    for (int p = b; p > 0; p = m->body_parentid[p]) {
+      if (p == top) {
+        robot[b] = 1;
+        break;
+      }
+    }
+  }
+  std::vector<double> saved(world->qpos(), world->qpos() + m->nq);
+  world->SetQpos(reference_qpos);
+  PairList out;
+  for (const auto& pr : all.pairs) {
+    const int b1 = m->geom_bodyid[pr.first], b2 = m->geom_bodyid[pr.second];
+    if (robot[b1] && robot[b2]) {
+      PairList one{{pr}};
+      if (world->InCollision(one)) continue;
+    }
+    out.pairs.push_back(pr);
+  }
+  world->SetQpos(saved.data());
   return out;
 }
 

@@ -28,6 +28,8 @@
 namespace replanbench::plan {
 
 // Geom pairs to check, as MuJoCo geom ids.
+class CollisionWorld;
+
 struct PairList {
   std::vector<std::pair<int, int>> pairs;
   std::size_t size() const { return pairs.size(); }
@@ -47,13 +49,24 @@ using BodyPairFilter = std::function<bool(int body1, int body2)>;
 // moving x moving. MuJoCo's filters apply (contype/conaffinity, same weld body, parent-child
 // when filterparent is on, <exclude> pairs); adjacent (parent-child) bodies are always left out,
 // as MoveIt's allowed-collision matrix does; then `allowed` (may be empty).
+// With respect_masks false the contype/conaffinity filter is skipped (the cell disables robot
+// self-contacts in MuJoCo, but the planner must still avoid them).
 PairList BuildPairs(const mjModel* m, const std::vector<int>& moving_bodies,
-                    const BodyPairFilter& allowed = {});
+                    const BodyPairFilter& allowed = {}, bool respect_masks = true);
 
 // Pairs between the geoms of `group_bodies` and every other collidable geom outside the group
 // and outside `ignore_bodies`, with MuJoCo's contype/conaffinity filter and `allowed`.
 PairList BuildGroupPairs(const mjModel* m, const std::vector<int>& group_bodies,
-                         const std::vector<int>& ignore_bodies, const BodyPairFilter& allowed = {});
+                         const std::vector<int>& ignore_bodies, const BodyPairFilter& allowed = {},
+                         bool respect_masks = true);
+
+// Planning pairs for one arm: its subtree plus `extra_moving` (attached objects) against
+// everything, masks ignored. Pairs between two bodies of the robot (the subtree of the arm's
+// top-level ancestor) that already collide at `reference_qpos` (the home keyframe: structural
+// overlaps of the link primitives) are left out, as MoveIt's "default" collisions are.
+PairList ArmPlanningPairs(CollisionWorld* world, const robot::ArmModel& arm,
+                          const std::vector<int>& extra_moving, const BodyPairFilter& allowed,
+                          const double* reference_qpos);
 
 class CollisionWorld {
  public:

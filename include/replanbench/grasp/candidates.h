@@ -1,0 +1,137 @@
+// Object-fixation Action Targets: grasp candidates on the extrusion an arm holds, and the
+// funnel that filters them (the paper's GraspGen + collision + MoveIt feasibility, rebuilt).
+//
+// Sampling (seeded, 100 by default): a grasp puts the TCP on the piece's centre line at
+// position s along its axis (uniform over the free length: the length minus a pad half-width
+// and a margin at each end), with the closing direction x_T along one of the two face normals
+// (an antipodal grip across a pair of 40 mm faces), the approach z_T along the other face normal
+// from one of its two sides (four approach directions around the profile, two finger
+// orientations each), tilted about x_T by up to +-15 degrees. The pre-grasp is the grasp backed
+// off along -z_T by FunnelOptions::pregrasp_distance.
+//
+// Funnel, in order, each stage on the survivors of the previous one:
+//   sampled -> collision-free: the open gripper alone (FCL, padded) at the pre-grasp and at the
+//              grasp, against everything but its own arm;
+//           -> reachable: IK for grasp and pre-grasp within limits (several seeds);
+//           -> plannable: the approach segment is free and RRT-Connect finds a path from the
+//              retreat configuration (the current grasp backed off) to the pre-grasp, checked
+//              best-first (closest pre-grasp in joint space first) with a small budget each.
+// Candidate ids are the sampling indices (0..N-1): stable whatever the filters remove.
+// Frames: X_WT is the TCP pose in W; p_I/q_I the same grasp in the instruction frame.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "replanbench/common/error.h"
+#include "replanbench/common/pose.h"
+#include "replanbench/plan/planner.h"
+#include "replanbench/robot/arm.h"
+
+namespace replanbench::grasp {
+
+using robot::VecX;
+
+enum class Stage { kSampled = 0, kCollisionFree = 1, kReachable = 2, kPlannable = 3 };
+const char* StageName(Stage s);
+
+// The held piece: a body whose collision boxes form a long prism.
+struct Piece {
+  int body = -1;
+  std::string name;
+  Pose X_WO;                  // body pose in W
+  Vec3 axis_O = Vec3::UnitZ();  // unit long axis in the body frame
+  Vec3 normal1_O, normal2_O;  // unit face normals in the body frame (normal1 x normal2 = axis)
+  double half_length = 0.0;   // m
+  double half_width = 0.0;    // m, half the profile (0.02 for a 40 mm profile)
+  Vec3 AxisW() const { return X_WO.linear() * axis_O; }
+  Vec3 CentreW() const { return X_WO.translation(); }
+};
+
+// Reads a piece's geometry from its collidable box geoms and its pose from `d`. Throws
+// InputError when the body is unknown or has no box geom.
+Piece ReadPiece(const mjModel* m, const mjData* d, const std::string& body_name);
+// The body squeezed between both pads of `arm`'s gripper in `d` (contacts after mj_forward),
+// or -1.
+int HeldBody(const mjModel* m, const mjData* d, const robot::ArmModel& arm);
+
+struct GraspCandidate {
+  int id = -1;
+  Stage stage = Stage::kSampled;   // the last funnel stage passed
+  std::string rejection;           // why the next stage rejected it (empty when plannable)
+  double s = 0.0;                  // m along the piece axis from its centre
+  int face = 0;                    // 0..3: approach direction around the profile
+  int flip = 0;                    // 0/1: finger orientation
+  double tilt = 0.0;               // rad about the closing axis
+  Pose X_WT;                       // TCP at the grasp, W
+  Pose X_WT_pre;                   // TCP at the pre-grasp, W
+  Vec3 p_I = Vec3::Zero();         // grasp point in the instruction frame (WAIST origin)
+  Quat q_I = Quat::Identity();     // TCP orientation in the instruction frame
+  VecX q_grasp, q_pregrasp;        // IK solutions (empty before the reachable stage)
+  double plan_time = 0.0;          // s spent in the plannable stage
+};
+
+struct FunnelCounts {
+  int sampled = 0, collision_free = 0, reachable = 0, plannable = 0;
+  // wall-clock seconds of each stage over the whole set
+  double t_sample = 0, t_collision = 0, t_ik = 0, t_plan = 0;
+};
+
+struct FunnelOptions {
+  int num_samples = 100;
+  double end_margin = 0.005;        // m beyond the pad half-width at each end of the piece
+  double pad_half_width = 0.035;    // m, half the pad length along the piece
+  double max_tilt = 15.0 * M_PI / 180.0;
+  double pregrasp_distance = 0.10;  // m back along the approach axis
+  double retreat_distance = 0.10;   // m the current grasp backs off before moving
+  double padding = plan::kPlanningPadding;
+  robot::IkOptions ik;
+  plan::PlannerOptions planner = FastFeasibility();
+  int max_plannable = 0;            // stop after this many plannable (0: check all)
+  static plan::PlannerOptions FastFeasibility() {
+    plan::PlannerOptions o;
+    o.time_limit = 0.25;
+    o.max_iterations = 1500;
+    o.simplify = false;
+    return o;
+  }
+};
+
+struct CandidateSet {
+  std::string arm;           // "left" / "right"
+  std::string piece;         // body name
+  std::uint64_t seed = 0;
+  Pose X_WO;                 // the piece's pose when sampled
+  Pose X_WT_current;         // the current grasp (TCP) when sampled
+  Vec3 p_I_current = Vec3::Zero();
+  VecX q_start;              // the arm's configuration when sampled
+  VecX q_retreat;            // start of the feasibility plans (empty when the retreat failed)
+  FunnelCounts funnel;
+  std::vector<GraspCandidate> all;  // every sample, in id order, with its stage
+  // The feasible set O (stage kPlannable), in id order.
+  std::vector<const GraspCandidate*> Feasible() const;
+  const GraspCandidate* Find(int id) const;  // in `all`; null when absent
+};
+
+// Runs the funnel for the piece `arm` holds in `d` (the arm's current state). Throws InputError
+// when the arm holds nothing. `home_qpos` is the reference for structural robot overlaps
+// (nullptr: the model's "home" keyframe, else qpos0).
+CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm arm,
+                                std::uint64_t seed, const FunnelOptions& options = {},
+                                const InstructionFrame& frame = InstructionFrame());
+
+// The instruction-frame coordinates of a world point / orientation (WAIST origin).
+Vec3 ToInstructionPoint(const InstructionFrame& frame, const Vec3& p_W);
+
+// JSON (pretty, stable key order). Loading is strict: unknown keys, wrong types and missing
+// fields are InputErrors naming the file and the JSON path.
+std::string CandidateSetToJson(const CandidateSet& set, bool feasible_only = false);
+void SaveCandidateSet(const CandidateSet& set, const std::filesystem::path& file);
+CandidateSet LoadCandidateSet(const std::filesystem::path& file);
+CandidateSet ParseCandidateSet(const std::string& text, const std::string& origin);
+
+}  // namespace replanbench::grasp

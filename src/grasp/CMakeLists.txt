@@ -1,0 +1,10 @@
+rb_module(grasp
+  SOURCES
+    candidates.cc
+    tools.cc
+  PUBLIC_DEPS
+    rb::common
+    rb::robot
+    rb::plan
+    mujoco::mujoco
+)

@@ -1,0 +1,496 @@
+#include "replanbench/grasp/candidates.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+
+#include <nlohmann/json.hpp>
+
+#include "replanbench/common/check.h"
+#include "replanbench/common/json_strict.h"
+#include "replanbench/common/rng.h"
+#include "replanbench/plan/collision_world.h"
+
+namespace replanbench::grasp {
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+Pose Translate(const Vec3& t) {
+  Pose X = Pose::Identity();
+  X.translation() = t;
+  return X;
+}
+
+Pose BodyPoseW(const mjData* d, int b) {
+  return MakePose(Vec3(d->xpos + 3 * b), QuatFromWxyz(d->xquat + 4 * b));
+}
+
+// The largest collidable box of a body, or -1.
+int MainBox(const mjModel* m, int body) {
+  int best = -1;
+  double vol = 0.0;
+  for (int g = m->body_geomadr[body]; g >= 0 && g < m->body_geomadr[body] + m->body_geomnum[body];
+       ++g) {
+    if (m->geom_type[g] != mjGEOM_BOX) continue;
+    if (m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0) continue;
+    const double* s = m->geom_size + 3 * g;
+    if (s[0] * s[1] * s[2] > vol) {
+      vol = s[0] * s[1] * s[2];
+      best = g;
+    }
+  }
+  return best;
+}
+
+// The open configuration of an arm's gripper: the model's default (qpos0) for its joints.
+void OpenGripper(const mjModel* m, const robot::ArmModel& arm, double* qpos) {
+  for (int b : arm.gripper_bodies()) {
+    for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+      qpos[m->jnt_qposadr[j]] = m->qpos0[m->jnt_qposadr[j]];
+    }
+  }
+}
+
+const double* HomeQpos(const mjModel* m) {
+  const int k = mj_name2id(m, mjOBJ_KEY, "home");
+  return k >= 0 ? m->key_qpos + k * m->nq : m->qpos0;
+}
+
+}  // namespace
+
+const char* StageName(Stage s) {
+  switch (s) {
+    case Stage::kSampled: return "sampled";
+    case Stage::kCollisionFree: return "collision_free";
+    case Stage::kReachable: return "reachable";
+    case Stage::kPlannable: return "plannable";
+  }
+  return "sampled";
+}
+
+Vec3 ToInstructionPoint(const InstructionFrame& frame, const Vec3& p_W) {
+  return frame.ToInstruction(p_W);
+}
+
+Piece ReadPiece(const mjModel* m, const mjData* d, const std::string& body_name) {
+  const int b = mj_name2id(m, mjOBJ_BODY, body_name.c_str());
+  if (b < 0) throw InputError("model: no body named '" + body_name + "'");
+  const int g = MainBox(m, b);
+  if (g < 0) throw InputError("model: body '" + body_name + "' has no collidable box geom");
+  Piece p;
+  p.body = b;
+  p.name = body_name;
+  p.X_WO = BodyPoseW(d, b);
+  const double* s = m->geom_size + 3 * g;
+  const int k = static_cast<int>(std::max_element(s, s + 3) - s);
+  const Eigen::Matrix3d R_OG = QuatFromWxyz(m->geom_quat + 4 * g).toRotationMatrix();
+  p.axis_O = R_OG.col(k);
+  p.normal1_O = R_OG.col((k + 1) % 3);
+  p.normal2_O = R_OG.col((k + 2) % 3);
+  p.half_length = s[k];
+  p.half_width = s[(k + 1) % 3];
+  return p;
+}
+
+int HeldBody(const mjModel* m, const mjData* d, const robot::ArmModel& arm) {
+  // the free body whose main box contains the TCP (inflated by 5 mm)
+  const Vec3 p_tcp(d->site_xpos + 3 * arm.tcp_site());
+  for (int b = 1; b < m->nbody; ++b) {
+    if (m->body_jntnum[b] != 1 || m->jnt_type[m->body_jntadr[b]] != mjJNT_FREE) continue;
+    const int g = MainBox(m, b);
+    if (g < 0) continue;
+    Pose X_WG = MakePose(Vec3(d->geom_xpos + 3 * g), Quat::Identity());
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R(r, c) = d->geom_xmat[9 * g + 3 * r + c];
+    X_WG.linear() = R;
+    const Vec3 p_G = X_WG.inverse() * p_tcp;
+    const double* s = m->geom_size + 3 * g;
+    if (std::abs(p_G.x()) <= s[0] + 0.005 && std::abs(p_G.y()) <= s[1] + 0.005 &&
+        std::abs(p_G.z()) <= s[2] + 0.005) {
+      return b;
+    }
+  }
+  return -1;
+}
+
+std::vector<const GraspCandidate*> CandidateSet::Feasible() const {
+  std::vector<const GraspCandidate*> out;
+  for (const auto& c : all) {
+    if (c.stage == Stage::kPlannable) out.push_back(&c);
+  }
+  return out;
+}
+
+const GraspCandidate* CandidateSet::Find(int id) const {
+  for (const auto& c : all) {
+    if (c.id == id) return &c;
+  }
+  return nullptr;
+}
+
+CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm which,
+                                std::uint64_t seed, const FunnelOptions& opt,
+                                const InstructionFrame& frame) {
+  const robot::ArmModel arm =
+      robot::ArmModel::Create(m, robot::NextageArmSpec(which), "model");
+  const int held = HeldBody(m, d, arm);
+  if (held < 0) {
+    throw InputError(std::string("grasp: the ") + robot::ArmName(which) +
+                     " arm holds no piece in this state (no free body around its TCP)");
+  }
+  const Piece piece = ReadPiece(m, d, mj_id2name(m, mjOBJ_BODY, held));
+
+  CandidateSet set;
+  set.arm = robot::ArmName(which);
+  set.piece = piece.name;
+  set.seed = seed;
+  set.X_WO = piece.X_WO;
+  set.q_start = arm.Get(d->qpos);
+
+  robot::Kinematics kin(m, arm);
+  kin.SetBaseQpos(d->qpos);
+  set.X_WT_current = kin.Fk(set.q_start);
+  set.p_I_current = frame.ToInstruction(set.X_WT_current.translation());
+
+  // sampling
+  double t0 = Now();
+  Rng rng(DeriveSeed(seed, 0, "grasp.sample"));
+  const double reach = piece.half_length - opt.pad_half_width - opt.end_margin;
+  for (int i = 0; i < opt.num_samples; ++i) {
+    GraspCandidate c;
+    c.id = i;
+    c.s = rng.Uniform(-reach, reach);
+    c.face = static_cast<int>(rng.UniformInt(4));
+    c.flip = static_cast<int>(rng.UniformInt(2));
+    c.tilt = rng.Uniform(-opt.max_tilt, opt.max_tilt);
+    const Vec3 n1 = piece.normal1_O, n2 = piece.normal2_O;
+    Vec3 x, z;
+    switch (c.face) {
+      case 0: z = -n2; x = n1; break;
+      case 1: z = n2; x = n1; break;
+      case 2: z = -n1; x = n2; break;
+      default: z = n1; x = n2; break;
+    }
+    if (c.flip) x = -x;
+    Eigen::Matrix3d R_OT;
+    R_OT.col(0) = x;
+    R_OT.col(1) = z.cross(x);
+    R_OT.col(2) = z;
+    R_OT = R_OT * Eigen::AngleAxisd(c.tilt, Vec3::UnitX()).toRotationMatrix();
+    Pose X_OT = Pose::Identity();
+    X_OT.linear() = R_OT;
+    X_OT.translation() = c.s * piece.axis_O;
+    c.X_WT = piece.X_WO * X_OT;
+    c.X_WT_pre = c.X_WT * Translate(Vec3(0, 0, -opt.pregrasp_distance));
+    c.p_I = frame.ToInstruction(c.X_WT.translation());
+    c.q_I = frame.ToInstruction(Quat(c.X_WT.linear()));
+    set.all.push_back(c);
+  }
+  set.funnel.sampled = opt.num_samples;
+  set.funnel.t_sample = Now() - t0;
+
+  // collision: the open gripper alone at pre-grasp and grasp
+  t0 = Now();
+  std::vector<double> q_open(d->qpos, d->qpos + m->nq);
+  OpenGripper(m, arm, q_open.data());
+  plan::CollisionWorld world(m, opt.padding);
+  world.SetQpos(q_open.data());
+  std::vector<int> arm_links;
+  for (int b : arm.subtree_bodies()) {
+    if (std::find(arm.gripper_bodies().begin(), arm.gripper_bodies().end(), b) ==
+        arm.gripper_bodies().end()) {
+      arm_links.push_back(b);
+    }
+  }
+  const plan::PairList gripper_pairs =
+      plan::BuildGroupPairs(m, arm.gripper_bodies(), arm_links, {}, /*respect_masks=*/false);
+  for (auto& c : set.all) {
+    bool hit = false;
+    for (const Pose* X : {&c.X_WT_pre, &c.X_WT}) {
+      world.SetQpos(q_open.data());
+      world.MoveBodiesRigidly(arm.gripper_bodies(), (*X) * set.X_WT_current.inverse());
+      if (world.InCollision(gripper_pairs)) {
+        hit = true;
+        c.rejection = X == &c.X_WT ? "gripper collides at the grasp"
+                                   : "gripper collides at the pre-grasp";
+        break;
+      }
+    }
+    if (!hit) {
+      c.stage = Stage::kCollisionFree;
+      ++set.funnel.collision_free;
+    }
+  }
+  world.SetQpos(q_open.data());
+  set.funnel.t_collision = Now() - t0;
+
+  // IK reachability
+  t0 = Now();
+  Rng ik_rng(DeriveSeed(seed, 0, "grasp.ik"));
+  for (auto& c : set.all) {
+    if (c.stage != Stage::kCollisionFree) continue;
+    auto g = robot::SolveIk(kin, c.X_WT, set.q_start, ik_rng, opt.ik);
+    if (!g) {
+      c.rejection = "no IK solution at the grasp";
+      continue;
+    }
+    auto p = robot::SolveIk(kin, c.X_WT_pre, g->q, ik_rng, opt.ik);
+    if (!p) {
+      c.rejection = "no IK solution at the pre-grasp";
+      continue;
+    }
+    if ((p->q - g->q).cwiseAbs().maxCoeff() > 1.0) {
+      c.rejection = "approach needs a joint flip (> 1 rad)";
+      continue;
+    }
+    c.q_grasp = g->q;
+    c.q_pregrasp = p->q;
+    c.stage = Stage::kReachable;
+    ++set.funnel.reachable;
+  }
+  set.funnel.t_ik = Now() - t0;
+
+  // planner feasibility from the retreat configuration, best-first
+  t0 = Now();
+  plan::JointPlanner planner(
+      &world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
+  const double step = planner.SegmentStep(opt.planner);
+  const int held_body = piece.body;
+  const std::vector<int> gripper = arm.gripper_bodies();
+  auto gripper_or_held = [&](int b1, int b2) {
+    const bool g1 = std::find(gripper.begin(), gripper.end(), b1) != gripper.end();
+    const bool g2 = std::find(gripper.begin(), gripper.end(), b2) != gripper.end();
+    return (g1 && b2 == held_body) || (g2 && b1 == held_body);
+  };
+  const plan::PairList release_pairs =
+      plan::ArmPlanningPairs(&world, arm, {}, gripper_or_held, HomeQpos(m));
+  auto retreat = robot::SolveIk(
+      kin, set.X_WT_current * Translate(Vec3(0, 0, -opt.retreat_distance)), set.q_start,
+      ik_rng, opt.ik);
+  bool retreat_ok = false;
+  if (retreat) {
+    planner.set_pairs(release_pairs);
+    retreat_ok = planner.SegmentValid(set.q_start, retreat->q, step);
+    planner.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
+  }
+  if (retreat_ok) set.q_retreat = retreat->q;
+  std::vector<GraspCandidate*> order;
+  for (auto& c : set.all) {
+    if (c.stage == Stage::kReachable) order.push_back(&c);
+  }
+  if (retreat_ok) {
+    std::stable_sort(order.begin(), order.end(), [&](const auto* a, const auto* b) {
+      return (a->q_pregrasp - set.q_retreat).norm() < (b->q_pregrasp - set.q_retreat).norm();
+    });
+  }
+  for (GraspCandidate* c : order) {
+    const double tc = Now();
+    if (!retreat_ok) {
+      c->rejection = "the current grasp cannot retreat";
+      continue;
+    }
+    if (opt.max_plannable > 0 && set.funnel.plannable >= opt.max_plannable) {
+      c->rejection = "not checked (enough plannable candidates)";
+      continue;
+    }
+    if (!planner.IsValid(c->q_grasp) || !planner.SegmentValid(c->q_pregrasp, c->q_grasp, step)) {
+      c->rejection = "approach segment collides";
+      c->plan_time = Now() - tc;
+      continue;
+    }
+    plan::PlanStatus status;
+    auto path = planner.Plan(set.q_retreat, c->q_pregrasp, opt.planner,
+                             static_cast<std::uint64_t>(c->id), &status);
+    c->plan_time = Now() - tc;
+    if (!path) {
+      c->rejection = std::string("planner: ") + plan::PlanStatusName(status);
+      continue;
+    }
+    c->stage = Stage::kPlannable;
+    c->rejection.clear();
+    ++set.funnel.plannable;
+  }
+  set.funnel.t_plan = Now() - t0;
+  return set;
+}
+
+// ---- JSON ----
+
+namespace {
+
+nlohmann::json PoseJson(const Pose& X) {
+  const Quat q(X.linear());
+  const Vec3 p = X.translation();
+  return {{"p", {p.x(), p.y(), p.z()}}, {"q", {q.x(), q.y(), q.z(), q.w()}}};
+}
+
+nlohmann::json VecJson(const VecX& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+Pose ReadPose(JsonReader& r) {
+  const auto p = r.Numbers("p");
+  const auto q = r.Numbers("q");
+  if (p.size() != 3) r.Fail("p", "3 numbers", std::to_string(p.size()) + " numbers");
+  if (q.size() != 4) r.Fail("q", "4 numbers (qx, qy, qz, qw)", std::to_string(q.size()));
+  r.Finish();
+  return MakePose(Vec3(p[0], p[1], p[2]), Quat(q[3], q[0], q[1], q[2]).normalized());
+}
+
+VecX ReadVec(JsonReader& r, const char* key) {
+  const auto v = r.Numbers(key);
+  VecX out(static_cast<int>(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) out[static_cast<int>(i)] = v[i];
+  return out;
+}
+
+Vec3 ReadVec3(JsonReader& r, const char* key) {
+  const auto v = r.Numbers(key);
+  if (v.size() != 3) r.Fail(key, "3 numbers", std::to_string(v.size()) + " numbers");
+  return Vec3(v[0], v[1], v[2]);
+}
+
+}  // namespace
+
+std::string CandidateSetToJson(const CandidateSet& set, bool feasible_only) {
+  nlohmann::ordered_json j;
+  j["format"] = "replanbench.grasp_candidates.v1";
+  j["arm"] = set.arm;
+  j["piece"] = set.piece;
+  j["seed"] = set.seed;
+  j["X_WO"] = PoseJson(set.X_WO);
+  j["X_WT_current"] = PoseJson(set.X_WT_current);
+  j["p_I_current"] = {set.p_I_current.x(), set.p_I_current.y(), set.p_I_current.z()};
+  j["q_start"] = VecJson(set.q_start);
+  j["q_retreat"] = VecJson(set.q_retreat);
+  j["funnel"] = {{"sampled", set.funnel.sampled},
+                 {"collision_free", set.funnel.collision_free},
+                 {"reachable", set.funnel.reachable},
+                 {"plannable", set.funnel.plannable},
+                 {"t_sample", set.funnel.t_sample},
+                 {"t_collision", set.funnel.t_collision},
+                 {"t_ik", set.funnel.t_ik},
+                 {"t_plan", set.funnel.t_plan}};
+  nlohmann::ordered_json cands = nlohmann::ordered_json::array();
+  for (const auto& c : set.all) {
+    if (feasible_only && c.stage != Stage::kPlannable) continue;
+    nlohmann::ordered_json e;
+    e["id"] = c.id;
+    e["stage"] = StageName(c.stage);
+    e["rejection"] = c.rejection;
+    e["s"] = c.s;
+    e["face"] = c.face;
+    e["flip"] = c.flip;
+    e["tilt"] = c.tilt;
+    e["X_WT"] = PoseJson(c.X_WT);
+    e["X_WT_pre"] = PoseJson(c.X_WT_pre);
+    e["p_I"] = {c.p_I.x(), c.p_I.y(), c.p_I.z()};
+    e["q_I"] = {c.q_I.x(), c.q_I.y(), c.q_I.z(), c.q_I.w()};
+    e["q_grasp"] = VecJson(c.q_grasp);
+    e["q_pregrasp"] = VecJson(c.q_pregrasp);
+    e["plan_time"] = c.plan_time;
+    cands.push_back(e);
+  }
+  j["candidates"] = cands;
+  return j.dump(2);
+}
+
+void SaveCandidateSet(const CandidateSet& set, const std::filesystem::path& file) {
+  std::ofstream out(file);
+  if (!out) throw InputError(file.string() + ": cannot open for writing");
+  out << CandidateSetToJson(set) << "\n";
+}
+
+CandidateSet ParseCandidateSet(const std::string& text, const std::string& origin) {
+  const nlohmann::json j = ParseJson(text, origin);
+  JsonReader r(j, origin);
+  const std::string format = r.String("format");
+  if (format != "replanbench.grasp_candidates.v1") {
+    r.Fail("format", "\"replanbench.grasp_candidates.v1\"", "\"" + format + "\"");
+  }
+  CandidateSet set;
+  set.arm = r.Enum("arm", {"left", "right"});
+  set.piece = r.String("piece");
+  const std::int64_t seed = r.Int("seed");
+  if (seed < 0) r.Fail("seed", "a non-negative integer", std::to_string(seed));
+  set.seed = static_cast<std::uint64_t>(seed);
+  {
+    JsonReader p = r.Object("X_WO");
+    set.X_WO = ReadPose(p);
+  }
+  {
+    JsonReader p = r.Object("X_WT_current");
+    set.X_WT_current = ReadPose(p);
+  }
+  set.p_I_current = ReadVec3(r, "p_I_current");
+  set.q_start = ReadVec(r, "q_start");
+  set.q_retreat = ReadVec(r, "q_retreat");
+  {
+    JsonReader f = r.Object("funnel");
+    set.funnel.sampled = static_cast<int>(f.Int("sampled"));
+    set.funnel.collision_free = static_cast<int>(f.Int("collision_free"));
+    set.funnel.reachable = static_cast<int>(f.Int("reachable"));
+    set.funnel.plannable = static_cast<int>(f.Int("plannable"));
+    set.funnel.t_sample = f.Number("t_sample");
+    set.funnel.t_collision = f.Number("t_collision");
+    set.funnel.t_ik = f.Number("t_ik");
+    set.funnel.t_plan = f.Number("t_plan");
+    f.Finish();
+  }
+  for (JsonReader& e : r.Objects("candidates")) {
+    GraspCandidate c;
+    c.id = static_cast<int>(e.Int("id"));
+    const std::string stage =
+        e.Enum("stage", {"sampled", "collision_free", "reachable", "plannable"});
+    c.stage = stage == "sampled"          ? Stage::kSampled
+              : stage == "collision_free" ? Stage::kCollisionFree
+              : stage == "reachable"      ? Stage::kReachable
+                                          : Stage::kPlannable;
+    c.rejection = e.String("rejection");
+    c.s = e.Number("s");
+    c.face = static_cast<int>(e.Int("face"));
+    c.flip = static_cast<int>(e.Int("flip"));
+    c.tilt = e.Number("tilt");
+    {
+      JsonReader p = e.Object("X_WT");
+      c.X_WT = ReadPose(p);
+    }
+    {
+      JsonReader p = e.Object("X_WT_pre");
+      c.X_WT_pre = ReadPose(p);
+    }
+    c.p_I = ReadVec3(e, "p_I");
+    const auto q = e.Numbers("q_I");
+    if (q.size() != 4) e.Fail("q_I", "4 numbers (qx, qy, qz, qw)", std::to_string(q.size()));
+    c.q_I = Quat(q[3], q[0], q[1], q[2]).normalized();
+    c.q_grasp = ReadVec(e, "q_grasp");
+    c.q_pregrasp = ReadVec(e, "q_pregrasp");
+    c.plan_time = e.Number("plan_time");
+    e.Finish();
+    if (set.Find(c.id) != nullptr) {
+      e.Fail("id", "a unique candidate id", "a duplicate id " + std::to_string(c.id));
+    }
+    set.all.push_back(c);
+  }
+  r.Finish();
+  return set;
+}
+
+CandidateSet LoadCandidateSet(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string() + ": cannot open candidate set");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return ParseCandidateSet(text, file.string());
+}
+
+}  // namespace replanbench::grasp
