@@ -1,7 +1,14 @@
 add_executable(replanbench
   main.cc
   cmd_version.cc
+  cmd_candidates.cc
+  cmd_execute.cc
 )
 target_compile_options(replanbench PRIVATE ${RB_WARNINGS})
 target_link_libraries(replanbench PRIVATE rb::common CLI11::CLI11)
+target_link_libraries(replanbench PRIVATE rb::grasp rb::sim rb::skills)
+if(TARGET rb_render)  # execute writes webcam PNGs when the render module is built
+  target_link_libraries(replanbench PRIVATE rb::render)
+  target_compile_definitions(replanbench PRIVATE RB_HAVE_RENDER)
+endif()
 set_target_properties(replanbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -11,5 +11,7 @@ namespace replanbench::cli {
 int& ExitCode();
 
 void AddVersionCommand(CLI::App& app);
+void AddCandidatesCommand(CLI::App& app);
+void AddExecuteCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

@@ -187,7 +187,7 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     R_OT = R_OT * Eigen::AngleAxisd(c.tilt, Vec3::UnitX()).toRotationMatrix();
     Pose X_OT = Pose::Identity();
     X_OT.linear() = R_OT;
-    X_OT.translation() = c.s * piece.axis_O;
+    X_OT.translation() = c.s * piece.axis_O - opt.grasp_depth * z;
     c.X_WT = piece.X_WO * X_OT;
     c.X_WT_pre = c.X_WT * Translate(Vec3(0, 0, -opt.pregrasp_distance));
     c.p_I = frame.ToInstruction(c.X_WT.translation());
@@ -201,7 +201,7 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
   t0 = Now();
   std::vector<double> q_open(d->qpos, d->qpos + m->nq);
   OpenGripper(m, arm, q_open.data());
-  plan::CollisionWorld world(m, opt.padding);
+  plan::CollisionWorld world(m, opt.contact_padding);
   world.SetQpos(q_open.data());
   std::vector<int> arm_links;
   for (int b : arm.subtree_bodies()) {
@@ -260,8 +260,13 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
 
   // planner feasibility from the retreat configuration, best-first
   t0 = Now();
+  // the free-space search keeps the planning padding; the last centimetres near the piece
+  // (retreat, approach, grasp) are checked with the small contact padding
+  plan::CollisionWorld plan_world(m, opt.padding);
+  plan_world.SetQpos(q_open.data());
   plan::JointPlanner planner(
-      &world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
+      &plan_world, arm, plan::ArmPlanningPairs(&plan_world, arm, {}, {}, HomeQpos(m)));
+  plan::JointPlanner near(&world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
   const double step = planner.SegmentStep(opt.planner);
   const int held_body = piece.body;
   const std::vector<int> gripper = arm.gripper_bodies();
@@ -277,9 +282,9 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
       ik_rng, opt.ik);
   bool retreat_ok = false;
   if (retreat) {
-    planner.set_pairs(release_pairs);
-    retreat_ok = planner.SegmentValid(set.q_start, retreat->q, step);
-    planner.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
+    near.set_pairs(release_pairs);
+    retreat_ok = near.SegmentValid(set.q_start, retreat->q, step) && planner.IsValid(retreat->q);
+    near.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
   }
   if (retreat_ok) set.q_retreat = retreat->q;
   std::vector<GraspCandidate*> order;
@@ -301,7 +306,7 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
       c->rejection = "not checked (enough plannable candidates)";
       continue;
     }
-    if (!planner.IsValid(c->q_grasp) || !planner.SegmentValid(c->q_pregrasp, c->q_grasp, step)) {
+    if (!near.IsValid(c->q_grasp) || !near.SegmentValid(c->q_pregrasp, c->q_grasp, step)) {
       c->rejection = "approach segment collides";
       c->plan_time = Now() - tc;
       continue;

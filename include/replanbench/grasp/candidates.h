@@ -6,12 +6,14 @@
 // and a margin at each end), with the closing direction x_T along one of the two face normals
 // (an antipodal grip across a pair of 40 mm faces), the approach z_T along the other face normal
 // from one of its two sides (four approach directions around the profile, two finger
-// orientations each), tilted about x_T by up to +-15 degrees. The pre-grasp is the grasp backed
-// off along -z_T by FunnelOptions::pregrasp_distance.
+// orientations each), tilted about x_T by up to +-10 degrees, the TCP 5 mm off the centre line
+// towards the approach side (so the 30 mm pads sit on the upper part of the faces of a piece
+// lying on the bench, as in the fixation keyframe). The pre-grasp is the grasp backed off along
+// -z_T by FunnelOptions::pregrasp_distance.
 //
 // Funnel, in order, each stage on the survivors of the previous one:
-//   sampled -> collision-free: the open gripper alone (FCL, padded) at the pre-grasp and at the
-//              grasp, against everything but its own arm;
+//   sampled -> collision-free: the open gripper alone (FCL, 1 mm padding) at the pre-grasp and
+//              at the grasp, against everything but its own arm;
 //           -> reachable: IK for grasp and pre-grasp within limits (several seeds);
 //           -> plannable: the approach segment is free and RRT-Connect finds a path from the
 //              retreat configuration (the current grasp backed off) to the pre-grasp, checked
@@ -85,7 +87,9 @@ struct FunnelOptions {
   int num_samples = 100;
   double end_margin = 0.005;        // m beyond the pad half-width at each end of the piece
   double pad_half_width = 0.035;    // m, half the pad length along the piece
-  double max_tilt = 15.0 * M_PI / 180.0;
+  double max_tilt = 10.0 * M_PI / 180.0;
+  double grasp_depth = 0.005;       // m the TCP sits off the centre line towards the approach
+  double contact_padding = 0.001;   // m, padding of the near-contact checks (gripper, approach)
   double pregrasp_distance = 0.10;  // m back along the approach axis
   double retreat_distance = 0.10;   // m the current grasp backs off before moving
   double padding = plan::kPlanningPadding;

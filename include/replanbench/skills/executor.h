@@ -1,0 +1,126 @@
+// Executing Action Targets in the simulator: regrasp, pick tool, hand over, return tool, with
+// configurable fault injection.
+//
+// Every skill plans with plan::JointPlanner (RRT-Connect + FCL against the current simulator
+// state), time-parameterises the path (<= 1.0 rad/s, 1.5 rad/s^2, stopping at each waypoint) and
+// tracks it with the arm's position actuators, one setpoint per physics step (the model's
+// timestep, 2 ms in the cell; sim::Sim::Step gravity-compensates the joints). Gripper phases
+// have fixed durations (ExecutorOptions). Every step is monitored with MuJoCo's own contacts:
+// a contact of the moving arm against anything but the part it is meant to touch, and a
+// bystander object moved by more than 1 cm, are execution faults.
+//
+// Not thread-safe: one Executor per thread; the model is only read.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "replanbench/grasp/candidates.h"
+#include "replanbench/grasp/tools.h"
+#include "replanbench/plan/planner.h"
+#include "replanbench/robot/arm.h"
+#include "replanbench/sim/world.h"
+
+namespace replanbench::skills {
+
+using robot::Arm;
+
+enum class FaultKind {
+  kNone,
+  kGraspSlip,       // the grip opens after closing: the piece / tool is no longer held
+  kMissedPick,      // the approach stops short: the gripper closes on nothing
+  kBlockedMotion,   // the transfer motion stops at FaultSpec::blocked_fraction of its duration
+  kWrongCandidate,  // FaultSpec::substitute is executed instead of the selected candidate
+};
+const char* FaultKindName(FaultKind k);
+// "none", "grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"; false if unknown.
+bool ParseFaultKind(const std::string& s, FaultKind* out);
+
+struct FaultSpec {
+  FaultKind kind = FaultKind::kNone;
+  double blocked_fraction = 0.5;  // kBlockedMotion: share of the transfer executed
+  double missed_offset = 0.06;    // kMissedPick: m the approach stops short
+  std::optional<grasp::GraspCandidate> substitute;  // kWrongCandidate (regrasp)
+  int substitute_slot = -1;                         // kWrongCandidate (pick tool)
+};
+
+// A different feasible candidate than `selected_id`, drawn from `rng` (nullopt when O has no
+// other).
+std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSet& set,
+                                                        int selected_id, Rng& rng);
+
+struct ExecutorOptions {
+  double max_velocity = 1.0;       // rad/s
+  double max_acceleration = 1.5;   // rad/s^2
+  double retreat_distance = 0.10;  // m, back along the approach axis after opening
+  double lift_distance = 0.16;     // m, tool lift out of / descent into the stand
+  double open_time = 0.3;          // s of simulation per gripper opening
+  double close_time = 0.5;         // s per gripper closing
+  double settle_time = 0.1;        // s after each tracked motion
+  double closed_ctrl = 0.14;       // gripper command closed (m of closure)
+  double open_ctrl = 0.0;
+  double contact_tolerance = 0.001;  // m of penetration below which a contact is a touch
+  double knock_distance = 0.01;      // m a bystander may move before it counts as knocked
+  plan::PlannerOptions planner = DefaultPlanner();
+  robot::IkOptions ik;
+  std::uint64_t seed = 1;
+  static plan::PlannerOptions DefaultPlanner() {
+    plan::PlannerOptions o;
+    o.time_limit = 2.0;
+    o.max_iterations = 20000;
+    return o;
+  }
+};
+
+struct ExecutionReport {
+  std::string skill;            // "regrasp", "pick_tool", "hand_over", "return_tool"
+  bool completed = false;       // every phase ran (says nothing about the outcome)
+  std::string failure;          // why it stopped early ("planning failed: ...")
+  std::string fault_injected;   // FaultKindName of the injected fault
+  int executed_candidate = -1;  // regrasp: the id actually executed
+  int executed_slot = -1;       // pick tool: the slot actually picked
+  std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...
+  std::vector<std::string> knocked;              // bystander bodies moved > knock_distance
+  bool held = false;            // both pads on the part at the end
+  double position_error = -1;   // m, final TCP vs target (regrasp)
+  double rotation_error = -1;   // rad
+  double sim_time = 0;          // s simulated
+  int physics_steps = 0;
+  double plan_time = 0;         // s planning
+  double wall_time = 0;         // s
+  bool Faulted() const { return !unexpected_contacts.empty() || !knocked.empty(); }
+};
+
+class Executor {
+ public:
+  explicit Executor(const mjModel* m, ExecutorOptions options = {});
+
+  // Regrasp: open, retreat, plan to the pre-grasp, approach, close, verify the hold, while the
+  // other arm keeps holding its piece (its setpoints are left alone).
+  ExecutionReport ExecuteRegrasp(sim::Sim& sim, Arm arm, const grasp::GraspCandidate& candidate,
+                                 const FaultSpec& fault = {});
+  // Tools (the right arm, next to the stand): pick the driver in `slot`, lift it out.
+  ExecutionReport PickTool(sim::Sim& sim, int slot, const FaultSpec& fault = {});
+  // Carry the held driver to the handover site in front of the worker.
+  ExecutionReport HandOver(sim::Sim& sim, const FaultSpec& fault = {});
+  // Put the held driver back into `slot`, open, retreat.
+  ExecutionReport ReturnTool(sim::Sim& sim, int slot, const FaultSpec& fault = {});
+
+  const robot::ArmModel& arm(Arm a) const { return a == Arm::kLeft ? left_ : right_; }
+  const std::vector<grasp::ToolInfo>& tools() const { return tools_; }
+  static constexpr Arm kToolArm = Arm::kRight;
+
+ private:
+  struct Run;
+  const mjModel* m_;
+  ExecutorOptions opt_;
+  robot::ArmModel left_, right_;
+  std::vector<grasp::ToolInfo> tools_;
+};
+
+// Both pads of `arm`'s gripper touch `body` (MuJoCo contacts of the current data, within 1 mm).
+bool PadsHold(const mjModel* m, const mjData* d, const robot::ArmModel& arm, int body);
+
+}  // namespace replanbench::skills

@@ -1,0 +1,88 @@
+// Ground-truth judges: the simulator's own verdict on a step, from simulator state only (never
+// a model). The benchmark scores the models' verdicts against these.
+//
+// Fixation rule (the paper's): the grasp point (the TCP of the arm that regrasps) moves along
+// the instruction's axis in the instruction frame with the instructed sign, by at least 10 % of
+// the travel range, without an unexpected contact, and the piece is still held.
+// Travel range: the extent along that axis (instruction frame) of the grasp points of the
+// feasible set O and the current grasp, on that piece; floored at kMinTravelRange (50 mm) so an
+// axis along which the piece offers no travel (up/down on a lying piece) still needs 5 mm.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "replanbench/common/pose.h"
+#include "replanbench/grasp/candidates.h"
+#include "replanbench/robot/arm.h"
+#include "replanbench/sim/world.h"
+#include "replanbench/skills/executor.h"
+
+namespace replanbench::judge {
+
+inline constexpr double kMinTravelRange = 0.05;  // m
+inline constexpr double kMinFraction = 0.10;     // of the travel range
+
+struct FixationExpectation {
+  robot::Arm arm = robot::Arm::kLeft;
+  std::string piece;            // body the arm must hold
+  int axis = 0;                 // instruction-frame axis: 0 = x (left/right), 1 = y (up/down)
+  int sign = +1;
+  double travel_range = kMinTravelRange;  // m
+  double min_fraction = kMinFraction;
+  double MinDisplacement() const { return min_fraction * travel_range; }
+};
+
+// The expectation for "move the grasp towards `direction`" on the set's piece.
+FixationExpectation MakeFixationExpectation(const grasp::CandidateSet& set,
+                                            Direction direction);
+// The travel range of a set along an instruction axis (see the header comment).
+double TravelRange(const grasp::CandidateSet& set, int axis,
+                   const InstructionFrame& frame = InstructionFrame());
+
+struct JudgeResult {
+  bool success = false;
+  bool direction_ok = false;
+  bool distance_ok = false;
+  bool held = false;
+  bool no_unexpected_contact = true;
+  double displacement = 0;      // m along the axis, signed, instruction frame
+  std::string reason;           // one line: what failed, or "ok"
+};
+
+// Grasp point (TCP of `arm`) in the instruction frame for a simulator state.
+Vec3 GraspPointI(const sim::Sim& sim, robot::Arm arm, const InstructionFrame& frame = {});
+
+// Judges a fixation step from the states before and after it. `report` supplies the unexpected
+// contacts the executor observed in MuJoCo during the motion (nullptr: none known).
+JudgeResult JudgeFixationStep(sim::Sim& before, sim::Sim& after,
+                              const FixationExpectation& expectation,
+                              const skills::ExecutionReport* report = nullptr,
+                              const InstructionFrame& frame = {});
+
+struct SelectionVerdict {
+  int id = -1;
+  bool exists = false;   // in the feasible set O
+  bool valid = false;    // exists and satisfies the direction-and-distance rule
+  double displacement = 0;  // m, candidate grasp point minus current grasp point, on the axis
+};
+struct SelectionResult {
+  std::vector<SelectionVerdict> verdicts;
+  bool all_valid = false;  // the paper's Selection Success: all selected ids valid
+};
+SelectionResult SelectionValidity(const grasp::CandidateSet& set,
+                                  const std::vector<int>& selected_ids,
+                                  const FixationExpectation& expectation);
+
+struct ToolJudgeResult {
+  bool success = false;
+  bool in_gripper = false;      // the expected driver is held by both pads
+  bool at_handover = false;     // the driver's origin within 3 cm of the handover site
+  bool others_in_stand = false; // every other driver within 1 cm of its slot
+  std::string reason;
+};
+// Tool step: the driver of `expected_slot` is in the tool arm's gripper at the handover pose,
+// the other drivers in the stand.
+ToolJudgeResult JudgeToolStep(const sim::Sim& after, int expected_slot);
+
+}  // namespace replanbench::judge

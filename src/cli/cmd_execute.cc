@@ -1,0 +1,182 @@
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "replanbench/common/error.h"
+#include "replanbench/common/image.h"
+#include "replanbench/grasp/candidates.h"
+#include "replanbench/skills/executor.h"
+#include "replanbench/skills/judge.h"
+#include "replanbench/sim/world.h"
+#ifdef RB_HAVE_RENDER
+#include "replanbench/render/renderer.h"
+#endif
+
+namespace replanbench::cli {
+
+namespace {
+
+struct ExecuteOptions {
+  std::string model;
+  std::string keyframe;  // default: fixation, or tools with --tool
+  std::string arm = "left";
+  std::uint64_t seed = 1;
+  int candidate = -1;
+  int tool = -1;
+  std::string axis = "x";
+  std::string sign = "+";
+  std::string fault = "none";
+  std::string out;
+  int width = 640, height = 360;
+};
+
+nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
+  return {{"skill", r.skill},
+          {"completed", r.completed},
+          {"failure", r.failure},
+          {"fault_injected", r.fault_injected},
+          {"executed_candidate", r.executed_candidate},
+          {"executed_slot", r.executed_slot},
+          {"unexpected_contacts", r.unexpected_contacts},
+          {"knocked", r.knocked},
+          {"held", r.held},
+          {"position_error_m", r.position_error},
+          {"rotation_error_rad", r.rotation_error},
+          {"sim_time_s", r.sim_time},
+          {"physics_steps", r.physics_steps},
+          {"plan_time_s", r.plan_time},
+          {"wall_time_s", r.wall_time}};
+}
+
+void WriteWebcam([[maybe_unused]] const sim::World& world, [[maybe_unused]] const mjData* d,
+                 [[maybe_unused]] const std::filesystem::path& file,
+                 [[maybe_unused]] const ExecuteOptions& o) {
+#ifdef RB_HAVE_RENDER
+  static std::unique_ptr<render::Renderer> renderer;
+  if (!renderer) renderer = std::make_unique<render::Renderer>(world);
+  WritePng(renderer->Rgb(d, "webcam", o.width, o.height), file);
+#else
+  std::fprintf(stderr, "note: built without the render module; %s not written\n",
+               file.string().c_str());
+#endif
+}
+
+int RunExecute(const ExecuteOptions& o) {
+  if (o.out.empty()) throw InputError("--out: a directory is required");
+  skills::FaultSpec fault;
+  if (!skills::ParseFaultKind(o.fault, &fault.kind)) {
+    throw InputError("--fault: expected none, grasp_slip, missed_pick, blocked_motion or "
+                     "wrong_candidate, found '" + o.fault + "'");
+  }
+  const bool tool_mode = o.tool >= 0;
+  if (!tool_mode && o.candidate < 0) throw InputError("--candidate ID or --tool SLOT is required");
+  std::filesystem::create_directories(o.out);
+  auto world = o.model.empty() ? sim::World::LoadCell() : sim::World::Load(o.model);
+  sim::Sim sim(world);
+  sim.ResetToKeyframe(!o.keyframe.empty() ? o.keyframe : tool_mode ? "tools" : "fixation");
+  sim::Sim before(world);
+  before.Restore(sim.Save());
+  skills::ExecutorOptions eo;
+  eo.seed = o.seed;
+  skills::Executor exec(world->model(), eo);
+  nlohmann::ordered_json out;
+  out["synthetic"] = "simulated cell; judge = simulator ground truth";
+  WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "before.png", o);
+  Rng rng(DeriveSeed(o.seed, 0, "cli.execute"));
+
+  if (tool_mode) {
+    if (o.tool > 5) throw InputError("--tool: expected a slot 0..5, found " + std::to_string(o.tool));
+    if (fault.kind == skills::FaultKind::kWrongCandidate) fault.substitute_slot = (o.tool + 1) % 6;
+    const auto pick = exec.PickTool(sim, o.tool, fault);
+    const auto hand = pick.completed ? exec.HandOver(sim) : skills::ExecutionReport{};
+    WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "after.png", o);
+    const auto j = judge::JudgeToolStep(sim, o.tool);
+    out["pick"] = ReportJson(pick);
+    out["hand_over"] = ReportJson(hand);
+    out["judge"] = {{"success", j.success}, {"in_gripper", j.in_gripper},
+                    {"at_handover", j.at_handover}, {"others_in_stand", j.others_in_stand},
+                    {"reason", j.reason}};
+    std::printf("tool slot %d: pick %s, hand-over %s; judge: %s (%s)\n", o.tool,
+                pick.completed ? "completed" : pick.failure.c_str(),
+                hand.completed ? "completed" : hand.failure.c_str(),
+                j.success ? "SUCCESS" : "FAILURE", j.reason.c_str());
+  } else {
+    robot::Arm arm;
+    if (!robot::ParseArm(o.arm, &arm)) throw InputError("--arm: expected left or right");
+    Direction dir;
+    if (o.axis == "x" && (o.sign == "+" || o.sign == "-")) {
+      dir = o.sign == "+" ? Direction::kLeft : Direction::kRight;
+    } else if (o.axis == "y" && (o.sign == "+" || o.sign == "-")) {
+      dir = o.sign == "+" ? Direction::kUp : Direction::kDown;
+    } else {
+      throw InputError("--axis/--sign: expected x|y and +|-, found '" + o.axis + "' '" + o.sign +
+                       "'");
+    }
+    const grasp::CandidateSet set =
+        grasp::GenerateCandidates(world->model(), sim.data(), arm, o.seed);
+    const grasp::GraspCandidate* c = set.Find(o.candidate);
+    if (!c || c->stage != grasp::Stage::kPlannable) {
+      std::string ids;
+      for (const auto* f : set.Feasible()) ids += " " + std::to_string(f->id);
+      throw InputError("--candidate: " + std::to_string(o.candidate) +
+                       " is not in the feasible set O of seed " + std::to_string(o.seed) +
+                       " (feasible:" + ids + ")");
+    }
+    if (fault.kind == skills::FaultKind::kWrongCandidate) {
+      fault.substitute = skills::PickWrongCandidate(set, c->id, rng);
+    }
+    const auto rep = exec.ExecuteRegrasp(sim, arm, *c, fault);
+    WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "after.png", o);
+    const auto e = judge::MakeFixationExpectation(set, dir);
+    const auto j = judge::JudgeFixationStep(before, sim, e, &rep);
+    const auto sel = judge::SelectionValidity(set, {c->id}, e);
+    out["execution"] = ReportJson(rep);
+    out["instruction"] = {{"direction", DirectionName(dir)}, {"axis", e.axis}, {"sign", e.sign},
+                          {"travel_range_m", e.travel_range},
+                          {"min_displacement_m", e.MinDisplacement()}};
+    out["judge"] = {{"success", j.success}, {"direction_ok", j.direction_ok},
+                    {"distance_ok", j.distance_ok}, {"held", j.held},
+                    {"no_unexpected_contact", j.no_unexpected_contact},
+                    {"displacement_m", j.displacement}, {"reason", j.reason}};
+    out["selection_valid"] = sel.all_valid;
+    std::printf("regrasp candidate %d (executed %d): %s; final error %.1f mm / %.1f deg; "
+                "judge (%s): %s (%s), displacement %+.1f mm, travel range %.0f mm\n",
+                c->id, rep.executed_candidate, rep.completed ? "completed" : rep.failure.c_str(),
+                rep.position_error * 1e3, rep.rotation_error * 180 / M_PI, DirectionName(dir),
+                j.success ? "SUCCESS" : "FAILURE", j.reason.c_str(), j.displacement * 1e3,
+                e.travel_range * 1e3);
+  }
+  std::ofstream f(std::filesystem::path(o.out) / "verdict.json");
+  f << out.dump(2) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void AddExecuteCommand(CLI::App& app) {
+  auto o = std::make_shared<ExecuteOptions>();
+  auto* sub = app.add_subcommand(
+      "execute",
+      "Execute one regrasp (--candidate ID) or tool pick + hand-over (--tool SLOT) in the "
+      "simulated cell; write before/after webcam PNGs and the simulator judge's verdict");
+  sub->add_option("--model", o->model, "MJCF file (default: models/cell.xml)");
+  sub->add_option("--keyframe", o->keyframe, "start state (default fixation, tools with --tool)");
+  sub->add_option("--arm", o->arm, "left or right")->capture_default_str();
+  sub->add_option("--seed", o->seed, "candidate and planning seed")->capture_default_str();
+  sub->add_option("--candidate", o->candidate, "grasp candidate id (from 'candidates')");
+  sub->add_option("--tool", o->tool, "tool stand slot 0..5");
+  sub->add_option("--axis", o->axis, "instruction axis: x (left/right) or y (up/down)")
+      ->capture_default_str();
+  sub->add_option("--sign", o->sign, "instruction sign: + or -")->capture_default_str();
+  sub->add_option("--fault", o->fault,
+                  "inject: none, grasp_slip, missed_pick, blocked_motion, wrong_candidate")
+      ->capture_default_str();
+  sub->add_option("--out", o->out, "output directory")->required();
+  sub->callback([o] { ExitCode() = RunExecute(*o); });
+}
+
+}  // namespace replanbench::cli

@@ -1,0 +1,11 @@
+rb_module(skills
+  SOURCES
+    executor.cc
+    judge.cc
+  PUBLIC_DEPS
+    rb::common
+    rb::sim
+    rb::robot
+    rb::grasp
+    rb::plan
+)

@@ -1,0 +1,560 @@
+#include "replanbench/skills/executor.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "replanbench/common/check.h"
+#include "replanbench/plan/collision_world.h"
+
+namespace replanbench::skills {
+
+namespace {
+
+using robot::VecX;
+
+Pose Translate(const Vec3& t) {
+  Pose X = Pose::Identity();
+  X.translation() = t;
+  return X;
+}
+
+const double* HomeQpos(const mjModel* m) {
+  const int k = mj_name2id(m, mjOBJ_KEY, "home");
+  return k >= 0 ? m->key_qpos + k * m->nq : m->qpos0;
+}
+
+std::string BodyName(const mjModel* m, int b) {
+  const char* n = mj_id2name(m, mjOBJ_BODY, b);
+  return n ? n : "body" + std::to_string(b);
+}
+
+std::string GeomLabel(const mjModel* m, int g) {
+  const char* n = mj_id2name(m, mjOBJ_GEOM, g);
+  return n ? n : BodyName(m, m->geom_bodyid[g]);
+}
+
+bool Contains(const std::vector<int>& v, int x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
+// The finger bodies of a gripper: gripper bodies that carry a joint.
+std::vector<int> FingerBodies(const mjModel* m, const robot::ArmModel& arm) {
+  std::vector<int> out;
+  for (int b : arm.gripper_bodies()) {
+    if (m->body_jntnum[b] > 0) out.push_back(b);
+  }
+  return out;
+}
+
+int GripperBase(const mjModel* m, const robot::ArmModel& arm) {
+  for (int b : arm.gripper_bodies()) {
+    if (m->body_jntnum[b] == 0) return b;
+  }
+  return arm.flange_body();
+}
+
+}  // namespace
+
+const char* FaultKindName(FaultKind k) {
+  switch (k) {
+    case FaultKind::kNone: return "none";
+    case FaultKind::kGraspSlip: return "grasp_slip";
+    case FaultKind::kMissedPick: return "missed_pick";
+    case FaultKind::kBlockedMotion: return "blocked_motion";
+    case FaultKind::kWrongCandidate: return "wrong_candidate";
+  }
+  return "none";
+}
+
+bool ParseFaultKind(const std::string& s, FaultKind* out) {
+  for (FaultKind k : {FaultKind::kNone, FaultKind::kGraspSlip, FaultKind::kMissedPick,
+                      FaultKind::kBlockedMotion, FaultKind::kWrongCandidate}) {
+    if (s == FaultKindName(k)) {
+      *out = k;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSet& set,
+                                                        int selected_id, Rng& rng) {
+  std::vector<const grasp::GraspCandidate*> others;
+  for (const auto* c : set.Feasible()) {
+    if (c->id != selected_id) others.push_back(c);
+  }
+  if (others.empty()) return std::nullopt;
+  return *others[rng.UniformInt(others.size())];
+}
+
+bool PadsHold(const mjModel* m, const mjData* d, const robot::ArmModel& arm, int body) {
+  const std::vector<int> fingers = FingerBodies(m, arm);
+  std::set<int> touching;
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& c = d->contact[i];
+    if (c.dist > 0.001) continue;
+    const int b1 = m->geom_bodyid[c.geom1], b2 = m->geom_bodyid[c.geom2];
+    if (b1 == body && Contains(fingers, b2)) touching.insert(b2);
+    if (b2 == body && Contains(fingers, b1)) touching.insert(b1);
+  }
+  return !fingers.empty() && touching.size() == fingers.size();
+}
+
+// One skill execution: tracking, gripper phases, contact monitoring, planning.
+struct Executor::Run {
+  const mjModel* m;
+  sim::Sim& sim;
+  const ExecutorOptions& opt;
+  const robot::ArmModel& arm;
+  ExecutionReport& rep;
+  std::vector<int> act;   // arm actuators, by joint order
+  int grip_act = -1;
+  int touch_body = -1;    // the part the gripper may touch
+  int attached = -1;      // the part carried (moves with the gripper in planning)
+  std::set<std::string> contacts;
+  std::vector<Vec3> start_pos;  // every body's position at the start
+  VecX commanded;               // last arm setpoint
+
+  Run(const mjModel* model, sim::Sim& s, const ExecutorOptions& o, const robot::ArmModel& a,
+      ExecutionReport& r)
+      : m(model), sim(s), opt(o), arm(a), rep(r) {
+    for (int j : arm.joint_ids()) {
+      const int id = mj_name2id(m, mjOBJ_ACTUATOR, mj_id2name(m, mjOBJ_JOINT, j));
+      RB_CHECK_MSG(id >= 0, "every arm joint needs a position actuator of the same name");
+      act.push_back(id);
+    }
+    grip_act = mj_name2id(m, mjOBJ_ACTUATOR, arm.spec().gripper_actuator.c_str());
+    RB_CHECK_MSG(grip_act >= 0, "the gripper actuator is missing");
+    const mjData* d = sim.data();
+    for (int b = 0; b < m->nbody; ++b) start_pos.emplace_back(d->xpos + 3 * b);
+    commanded.resize(arm.dof());
+    for (int i = 0; i < arm.dof(); ++i) commanded[i] = d->ctrl[act[i]];
+  }
+
+  VecX Q() const { return arm.Get(sim.data()->qpos); }
+  Pose Tcp() const {
+    const mjData* d = sim.data();
+    const int s = arm.tcp_site();
+    Pose X = Pose::Identity();
+    X.translation() = Vec3(d->site_xpos + 3 * s);
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R(r, c) = d->site_xmat[9 * s + 3 * r + c];
+    X.linear() = R;
+    return X;
+  }
+
+  void CheckContacts() {
+    const mjData* d = sim.data();
+    const auto& sub = arm.subtree_bodies();
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      if (c.dist > -opt.contact_tolerance) continue;
+      const int b1 = m->geom_bodyid[c.geom1], b2 = m->geom_bodyid[c.geom2];
+      const bool a1 = Contains(sub, b1), a2 = Contains(sub, b2);
+      if (!a1 && !a2) continue;
+      const int other = a1 ? b2 : b1;
+      const int mine = a1 ? b1 : b2;
+      if (Contains(arm.gripper_bodies(), mine) && (other == touch_body || other == attached)) {
+        continue;
+      }
+      contacts.insert(GeomLabel(m, a1 ? c.geom1 : c.geom2) + " vs " +
+                      GeomLabel(m, a1 ? c.geom2 : c.geom1));
+    }
+  }
+
+  void StepOnce() {
+    sim.Step(1);
+    ++rep.physics_steps;
+    rep.sim_time += m->opt.timestep;
+    CheckContacts();
+  }
+
+  void Hold(double seconds) {
+    const int n = static_cast<int>(std::ceil(seconds / m->opt.timestep));
+    for (int i = 0; i < n; ++i) StepOnce();
+  }
+
+  // Tracks the trajectory; stop_time < 0 runs it to the end. Then settles.
+  void Track(const plan::TimedTrajectory& tr, double stop_time = -1) {
+    const double T = stop_time >= 0 ? std::min(stop_time, tr.Duration()) : tr.Duration();
+    const int n = static_cast<int>(std::ceil(T / m->opt.timestep));
+    mjData* d = sim.data();
+    for (int i = 1; i <= n; ++i) {
+      commanded = tr.Position(std::min(T, i * m->opt.timestep));
+      for (int k = 0; k < arm.dof(); ++k) d->ctrl[act[k]] = commanded[k];
+      StepOnce();
+    }
+    Hold(opt.settle_time);
+  }
+
+  void MoveStraight(const VecX& goal) {
+    Track(plan::TimeParameterize({commanded, goal}, opt.max_velocity, opt.max_acceleration));
+  }
+
+  void Gripper(double ctrl, double seconds) {
+    sim.data()->ctrl[grip_act] = ctrl;
+    Hold(seconds);
+  }
+
+  Result<robot::IkSolution> Ik(const Pose& X, const VecX& seed, Rng& rng) {
+    robot::Kinematics kin(m, arm);
+    kin.SetBaseQpos(sim.data()->qpos);
+    return robot::SolveIk(kin, X, seed, rng, opt.ik);
+  }
+
+  // Plans from the current setpoint to `goal` against the current simulator state.
+  Result<plan::JointPath> PlanTo(const VecX& goal, std::uint64_t call_seed) {
+    const auto t0 = std::chrono::steady_clock::now();
+    plan::CollisionWorld world(m, plan::kPlanningPadding);
+    std::vector<double> q(sim.data()->qpos, sim.data()->qpos + m->nq);
+    arm.Set(commanded, q.data());
+    world.SetQpos(q.data());
+    std::vector<int> extra;
+    if (attached >= 0) {
+      world.Attach(attached, GripperBase(m, arm));
+      extra.push_back(attached);
+    }
+    const int tb = touch_body;
+    const std::vector<int> grip = arm.gripper_bodies();
+    auto allowed = [tb, grip](int b1, int b2) {
+      // the carried part may touch its own gripper
+      return (b1 == tb && Contains(grip, b2)) || (b2 == tb && Contains(grip, b1));
+    };
+    plan::JointPlanner planner(&world, arm,
+                               plan::ArmPlanningPairs(&world, arm, extra, allowed, HomeQpos(m)));
+    auto path = planner.Plan(commanded, goal, opt.planner, call_seed);
+    rep.plan_time +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return path;
+  }
+
+  void Finish() {
+    rep.unexpected_contacts.assign(contacts.begin(), contacts.end());
+    const mjData* d = sim.data();
+    for (int b = 1; b < m->nbody; ++b) {
+      if (m->body_jntnum[b] != 1 || m->jnt_type[m->body_jntadr[b]] != mjJNT_FREE) continue;
+      if (b == touch_body || b == attached) continue;
+      if ((Vec3(d->xpos + 3 * b) - start_pos[b]).norm() > opt.knock_distance) {
+        rep.knocked.push_back(BodyName(m, b));
+      }
+    }
+  }
+};
+
+Executor::Executor(const mjModel* m, ExecutorOptions options)
+    : m_(m),
+      opt_(std::move(options)),
+      left_(robot::ArmModel::Create(m, robot::NextageArmSpec(Arm::kLeft), "model")),
+      right_(robot::ArmModel::Create(m, robot::NextageArmSpec(Arm::kRight), "model")),
+      tools_(grasp::ToolCatalogue(m, "model")) {}
+
+ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
+                                         const grasp::GraspCandidate& selected,
+                                         const FaultSpec& fault) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExecutionReport rep;
+  rep.skill = "regrasp";
+  rep.fault_injected = FaultKindName(fault.kind);
+  const grasp::GraspCandidate& cand =
+      fault.kind == FaultKind::kWrongCandidate && fault.substitute ? *fault.substitute : selected;
+  rep.executed_candidate = cand.id;
+  const robot::ArmModel& a = arm(which);
+  Run run(m_, sim, opt_, a, rep);
+  Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(cand.id), "skills.regrasp"));
+  auto done = [&]() {
+    run.Finish();
+    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
+    rep.wall_time =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+
+  run.touch_body = grasp::HeldBody(m_, sim.data(), a);
+  if (run.touch_body < 0) {
+    rep.failure = "the arm holds no piece";
+    return done();
+  }
+  // goal configurations: from the candidate, else by IK
+  VecX q_grasp = cand.q_grasp, q_pre = cand.q_pregrasp;
+  if (q_grasp.size() != a.dof() || q_pre.size() != a.dof()) {
+    auto g = run.Ik(cand.X_WT, run.Q(), rng);
+    if (!g) {
+      rep.failure = "no IK solution for the candidate";
+      return done();
+    }
+    auto p = run.Ik(cand.X_WT_pre, g->q, rng);
+    if (!p) {
+      rep.failure = "no IK solution for the pre-grasp";
+      return done();
+    }
+    q_grasp = g->q;
+    q_pre = p->q;
+  }
+
+  // open and retreat
+  run.Gripper(opt_.open_ctrl, opt_.open_time);
+  auto retreat = run.Ik(run.Tcp() * Translate(Vec3(0, 0, -opt_.retreat_distance)), run.Q(), rng);
+  if (!retreat) {
+    rep.failure = "no IK solution for the retreat";
+    return done();
+  }
+  run.MoveStraight(retreat->q);
+
+  // transfer to the pre-grasp
+  auto path = run.PlanTo(q_pre, static_cast<std::uint64_t>(cand.id));
+  if (!path) {
+    rep.failure = "planning failed: " + path.error().message;
+    return done();
+  }
+  const plan::TimedTrajectory tr =
+      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+  if (fault.kind == FaultKind::kBlockedMotion) {
+    run.Track(tr, fault.blocked_fraction * tr.Duration());
+    rep.failure = "motion blocked";
+    return done();
+  }
+  run.Track(tr);
+
+  // approach (stopping short for a missed pick), close, verify
+  if (fault.kind == FaultKind::kMissedPick) {
+    auto shortq = run.Ik(cand.X_WT * Translate(Vec3(0, 0, -fault.missed_offset)), q_grasp, rng);
+    run.MoveStraight(shortq ? shortq->q : q_pre);
+  } else {
+    run.MoveStraight(q_grasp);
+  }
+  run.Gripper(opt_.closed_ctrl, opt_.close_time);
+  if (fault.kind == FaultKind::kGraspSlip) {
+    run.Gripper(opt_.open_ctrl, opt_.open_time);
+  }
+  const Pose X = run.Tcp();
+  rep.position_error = robot::PositionError(X, cand.X_WT);
+  rep.rotation_error = robot::RotationError(X, cand.X_WT);
+  rep.completed = true;
+  return done();
+}
+
+namespace {
+
+// Top-down grasp of a driver handle: z_T down, closing x_T along +-x_W (across the stand's row).
+Pose ToolGraspPose(const Vec3& p, bool flip) {
+  Eigen::Matrix3d R;
+  const Vec3 x = flip ? Vec3(-1, 0, 0) : Vec3(1, 0, 0);
+  const Vec3 z(0, 0, -1);
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  Pose X = Pose::Identity();
+  X.linear() = R;
+  X.translation() = p;
+  return X;
+}
+
+constexpr double kTcpAboveDriver = 0.17;  // m, TCP height above the driver's origin when held
+
+}  // namespace
+
+ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fault) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExecutionReport rep;
+  rep.skill = "pick_tool";
+  rep.fault_injected = FaultKindName(fault.kind);
+  const int use_slot = fault.kind == FaultKind::kWrongCandidate && fault.substitute_slot >= 0
+                           ? fault.substitute_slot
+                           : slot;
+  rep.executed_slot = use_slot;
+  const robot::ArmModel& a = arm(kToolArm);
+  Run run(m_, sim, opt_, a, rep);
+  Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(use_slot), "skills.pick"));
+  auto done = [&]() {
+    run.Finish();
+    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
+    rep.wall_time =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  const grasp::ToolInfo* tool = nullptr;
+  for (const auto& t : tools_) {
+    if (t.slot == use_slot) tool = &t;
+  }
+  if (!tool) {
+    rep.failure = "no driver in slot " + std::to_string(use_slot);
+    return done();
+  }
+  run.touch_body = tool->body;
+  const Vec3 p_driver(sim.data()->xpos + 3 * tool->body);
+  // the finger orientation with the closer IK solution
+  Result<robot::IkSolution> grasp_q = MakeError(ErrorCode::kNoSolution, "none");
+  Pose X_grasp;
+  for (bool flip : {false, true}) {
+    const Pose X = ToolGraspPose(p_driver + Vec3(0, 0, kTcpAboveDriver), flip);
+    auto s = run.Ik(X, run.Q(), rng);
+    if (s && (!grasp_q || (s->q - run.Q()).norm() < (grasp_q->q - run.Q()).norm())) {
+      grasp_q = s;
+      X_grasp = X;
+    }
+  }
+  if (!grasp_q) {
+    rep.failure = "no IK solution for the pick";
+    return done();
+  }
+  auto pre = run.Ik(X_grasp * Translate(Vec3(0, 0, -0.10)), grasp_q->q, rng);
+  if (!pre) {
+    rep.failure = "no IK solution above the driver";
+    return done();
+  }
+  run.Gripper(opt_.open_ctrl, 0.1);
+  auto path = run.PlanTo(pre->q, static_cast<std::uint64_t>(use_slot));
+  if (!path) {
+    rep.failure = "planning failed: " + path.error().message;
+    return done();
+  }
+  const plan::TimedTrajectory tr =
+      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+  if (fault.kind == FaultKind::kBlockedMotion) {
+    run.Track(tr, fault.blocked_fraction * tr.Duration());
+    rep.failure = "motion blocked";
+    return done();
+  }
+  run.Track(tr);
+  if (fault.kind == FaultKind::kMissedPick) {
+    auto s = run.Ik(X_grasp * Translate(Vec3(0, 0, -fault.missed_offset - 0.03)), grasp_q->q,
+                    rng);
+    run.MoveStraight(s ? s->q : pre->q);
+  } else {
+    run.MoveStraight(grasp_q->q);
+  }
+  run.Gripper(opt_.closed_ctrl, opt_.close_time);
+  if (fault.kind == FaultKind::kGraspSlip) run.Gripper(opt_.open_ctrl, opt_.open_time);
+  // lift out of the stand
+  auto lift = run.Ik(X_grasp * Translate(Vec3(0, 0, -opt_.lift_distance)), grasp_q->q, rng);
+  if (!lift) {
+    rep.failure = "no IK solution for the lift";
+    return done();
+  }
+  run.attached = tool->body;
+  run.MoveStraight(lift->q);
+  rep.completed = true;
+  return done();
+}
+
+ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExecutionReport rep;
+  rep.skill = "hand_over";
+  rep.fault_injected = FaultKindName(fault.kind);
+  const robot::ArmModel& a = arm(kToolArm);
+  Run run(m_, sim, opt_, a, rep);
+  Rng rng(DeriveSeed(opt_.seed, 0, "skills.handover"));
+  auto done = [&]() {
+    run.Finish();
+    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
+    rep.wall_time =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  for (const auto& t : tools_) {
+    if (PadsHold(m_, sim.data(), a, t.body)) run.touch_body = t.body;
+  }
+  if (run.touch_body < 0) {
+    rep.failure = "no driver in the gripper";
+    return done();
+  }
+  run.attached = run.touch_body;
+  const int site = mj_name2id(m_, mjOBJ_SITE, "handover");
+  if (site < 0) {
+    rep.failure = "the model has no handover site";
+    return done();
+  }
+  // keep the current hand orientation; the driver's origin goes to the handover site
+  const Pose X_now = run.Tcp();
+  const Vec3 p_driver(sim.data()->xpos + 3 * run.touch_body);
+  Pose X_goal = X_now;
+  X_goal.translation() =
+      Vec3(sim.data()->site_xpos + 3 * site) + (X_now.translation() - p_driver);
+  auto goal = run.Ik(X_goal, run.Q(), rng);
+  if (!goal) {
+    rep.failure = "no IK solution at the handover pose";
+    return done();
+  }
+  auto path = run.PlanTo(goal->q, 1);
+  if (!path) {
+    rep.failure = "planning failed: " + path.error().message;
+    return done();
+  }
+  const plan::TimedTrajectory tr =
+      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+  if (fault.kind == FaultKind::kBlockedMotion) {
+    run.Track(tr, fault.blocked_fraction * tr.Duration());
+    rep.failure = "motion blocked";
+    return done();
+  }
+  run.Track(tr);
+  if (fault.kind == FaultKind::kGraspSlip) run.Gripper(opt_.open_ctrl, opt_.open_time + 0.3);
+  rep.completed = true;
+  return done();
+}
+
+ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& fault) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExecutionReport rep;
+  rep.skill = "return_tool";
+  rep.fault_injected = FaultKindName(fault.kind);
+  rep.executed_slot = slot;
+  const robot::ArmModel& a = arm(kToolArm);
+  Run run(m_, sim, opt_, a, rep);
+  Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(slot), "skills.return"));
+  auto done = [&]() {
+    run.Finish();
+    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
+    rep.wall_time =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  for (const auto& t : tools_) {
+    if (PadsHold(m_, sim.data(), a, t.body)) run.touch_body = t.body;
+  }
+  const int site = mj_name2id(m_, mjOBJ_SITE, ("slot_" + std::to_string(slot)).c_str());
+  if (run.touch_body < 0 || site < 0) {
+    rep.failure = run.touch_body < 0 ? "no driver in the gripper" : "no such slot";
+    return done();
+  }
+  run.attached = run.touch_body;
+  const Pose X_now = run.Tcp();
+  const Vec3 p_driver(sim.data()->xpos + 3 * run.touch_body);
+  const Vec3 p_slot(sim.data()->site_xpos + 3 * site);
+  Pose X_in = X_now;
+  X_in.translation() = p_slot + (X_now.translation() - p_driver) + Vec3(0, 0, 0.003);
+  Pose X_above = X_in;
+  X_above.translation() += Vec3(0, 0, opt_.lift_distance);
+  auto above = run.Ik(X_above, run.Q(), rng);
+  auto in = above ? run.Ik(X_in, above->q, rng) : above;
+  if (!above || !in) {
+    rep.failure = "no IK solution above the slot";
+    return done();
+  }
+  auto path = run.PlanTo(above->q, 100 + static_cast<std::uint64_t>(slot));
+  if (!path) {
+    rep.failure = "planning failed: " + path.error().message;
+    return done();
+  }
+  const plan::TimedTrajectory tr =
+      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+  if (fault.kind == FaultKind::kBlockedMotion) {
+    run.Track(tr, fault.blocked_fraction * tr.Duration());
+    rep.failure = "motion blocked";
+    return done();
+  }
+  run.Track(tr);
+  run.MoveStraight(in->q);
+  run.Gripper(opt_.open_ctrl, opt_.open_time);
+  auto up = run.Ik(X_in * Translate(Vec3(0, 0, -0.10)), in->q, rng);
+  run.attached = -1;
+  if (up) run.MoveStraight(up->q);
+  rep.completed = true;
+  return done();
+}
+
+}  // namespace replanbench::skills
