@@ -13,5 +13,7 @@ int& ExitCode();
 void AddVersionCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddCandidatesCommand(CLI::App& app);
+void AddExecuteCommand(CLI::App& app);
 
 }  // namespace replanbench::cli
