@@ -9,11 +9,11 @@ const char* EntryKindName(EntryKind kind) {
     case EntryKind::kInstruction:
       return "instruction";
     case EntryKind::kLogicFeedback:
-      return "logic_feedback";
+      return "logic";
     case EntryKind::kTarget:
       return "target";
     case EntryKind::kPhysicalFeedback:
-      return "physical_feedback";
+      return "physical";
     case EntryKind::kSuccess:
       return "success";
   }
@@ -72,14 +72,22 @@ std::string ReasoningContext::Render(std::size_t begin, std::size_t end) const {
   return out;
 }
 
+std::vector<std::string> ReasoningContext::Lines(std::size_t begin, std::size_t end) const {
+  std::vector<std::string> out;
+  for (std::size_t i = begin; i < end && i < entries_.size(); ++i) {
+    out.push_back(RenderEntry(entries_[i]));
+  }
+  return out;
+}
+
 std::string ReasoningContext::Render() const { return Render(0, entries_.size()); }
 
 PromptView ReasoningContext::View() const {
   PromptView view;
   view.instruction = current_instruction_;
   if (step_ < 0) return view;
-  view.history = Render(0, current_begin_);
-  view.feedback = Render(current_begin_ + 1, entries_.size());
+  view.history = Lines(0, current_begin_);
+  view.feedback = Lines(current_begin_ + 1, entries_.size());
   return view;
 }
 

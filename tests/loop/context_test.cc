@@ -29,19 +29,20 @@ TEST(ReasoningContextTest, ViewSplitsHistoryAndFeedbackAroundTheInstruction) {
   c.AddInstruction("A touch lower");
   PromptView v = c.View();
   EXPECT_EQ(v.instruction, "A touch lower");
-  EXPECT_EQ(v.history,
-            "Instruction: Move a little more to the left\n"
-            "Selected Action Target: 4, 7, 9\n"
-            "Success");
-  EXPECT_EQ(v.feedback, "");
+  EXPECT_EQ(v.history, (std::vector<std::string>{"Instruction: Move a little more to the left",
+                                                 "Selected Action Target: 4, 7, 9", "Success"}));
+  EXPECT_TRUE(v.feedback.empty());
   c.AddTarget("1, 2, 3");
   c.AddPhysicalFeedback("The gripper did not move.");
   v = c.View();
   EXPECT_EQ(v.feedback,
-            "Selected Action Target: 1, 2, 3\n"
-            "External correction feedback: The gripper did not move.");
+            (std::vector<std::string>{"Selected Action Target: 1, 2, 3",
+                                      "External correction feedback: The gripper did not move."}));
   // every entry is in exactly one part of the view
-  EXPECT_EQ(c.Render(), v.history + "\nInstruction: A touch lower\n" + v.feedback);
+  std::vector<std::string> all = v.history;
+  all.push_back("Instruction: A touch lower");
+  all.insert(all.end(), v.feedback.begin(), v.feedback.end());
+  EXPECT_EQ(c.Lines(0, c.entries().size()), all);
 }
 
 }  // namespace

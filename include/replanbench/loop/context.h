@@ -22,7 +22,7 @@ enum class EntryKind {
   kSuccess,           // the step was verified (or executed with external correction off)
 };
 
-// "instruction", "logic_feedback", "target", "physical_feedback", "success".
+// "instruction", "logic", "target", "physical", "success" (the store's context_json kinds).
 const char* EntryKindName(EntryKind kind);
 
 struct ContextEntry {
@@ -39,8 +39,8 @@ struct ContextEntry {
 // the three hold every entry of l_current.
 struct PromptView {
   std::string instruction;
-  std::string history;   // one line per entry, "" when there is none
-  std::string feedback;  // one line per entry, "" when there is none
+  std::vector<std::string> history;   // one line per entry (RenderEntry)
+  std::vector<std::string> feedback;  // one line per entry (RenderEntry)
 };
 
 class ReasoningContext {
@@ -62,6 +62,7 @@ class ReasoningContext {
   std::string Render() const;
   // Entries with index in [begin, end), one line each.
   std::string Render(std::size_t begin, std::size_t end) const;
+  std::vector<std::string> Lines(std::size_t begin, std::size_t end) const;
   PromptView View() const;
 
   // "Instruction: ...", "Internal correction feedback: ...", "Selected Action Target: ...",
