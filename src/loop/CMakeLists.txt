@@ -2,8 +2,11 @@ rb_module(loop
   SOURCES
     algorithm.cc
     context.cc
+    episode_runner.cc
+    kinematic_environment.cc
     options.cc
     scenario.cc
   PUBLIC_DEPS
     rb::common
+    rb::store
 )

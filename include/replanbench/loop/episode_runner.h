@@ -1,0 +1,175 @@
+// The episode runner: plays scenarios through Algorithm 1 (algorithm.h) against an Environment
+// (the simulated cell, or the kinematic stand-in) with model clients, filling the synthetic
+// models' Oracle from the environment's ground truth, and writes every call, verdict, image and
+// judge result into the results database (store/store.h), one transaction per step.
+//
+//   KinematicEnvironmentFactory env;                 // or the MuJoCo cell's factory
+//   VlmModelFactory models(ParseVlmSpec("synthetic:o4-mini"), client_options);
+//   RunConfig config;  config.loop.corrections = Corrections::kFull; ...
+//   Store store = Store::Create(out, MakeRunRecord(config, models, env));
+//   EpisodeRunner runner(config, env, models, &store);
+//   EpisodeResult r = runner.Run(scenario);          // one episode, committed step by step
+//
+// RunScenarios adds resume: incomplete episodes are discarded, completed ones skipped.
+//
+// Thread safety: EpisodeRunner::Run keeps all per-episode state in per-episode objects (the
+// Environment, the models, the context, the call log), so an ablation driver may call Run from
+// several threads at once when the factories' Make methods are thread-safe (the Store locks
+// itself).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "replanbench/loop/algorithm.h"
+#include "replanbench/loop/environment.h"
+#include "replanbench/loop/options.h"
+#include "replanbench/loop/scenario.h"
+#include "replanbench/store/records.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::loop {
+
+// Model calls of one episode, keyed by (step, attempt), in call order. The model adapters add
+// to it; the runner takes each attempt's calls when it records the attempt.
+class CallLog {
+ public:
+  void Add(int step, int attempt, store::ModelCallRecord call);
+  std::vector<store::ModelCallRecord> Take(int step, int attempt);
+
+ private:
+  std::map<std::pair<int, int>, std::vector<store::ModelCallRecord>> calls_;
+};
+
+// What the model adapters of one episode may use.
+struct EpisodeModelContext {
+  const Scenario* scenario = nullptr;
+  Environment* environment = nullptr;  // prompt facts and the Oracle's ground truth
+  CallLog* calls = nullptr;
+  const LoopOptions* options = nullptr;
+  std::uint64_t episode_seed = 0;  // model sampling seeds derive from it per step and role
+  // The candidate order shown in prompts (ids of O; shuffled per seed with the option).
+  std::vector<std::string> prompt_order;
+};
+
+// The three models of one episode.
+struct EpisodeModels {
+  std::unique_ptr<Selector> selector;
+  std::unique_ptr<InternalChecker> internal;
+  std::unique_ptr<ExternalChecker> external;
+};
+
+class ModelFactory {
+ public:
+  virtual ~ModelFactory() = default;
+  // The context outlives the models.
+  virtual EpisodeModels Make(const EpisodeModelContext& context) = 0;
+  virtual std::string Name() const = 0;  // the --vlm argument, e.g. "synthetic:o4-mini"
+  virtual bool Synthetic() const = 0;    // results are labelled synthetic
+  // Prompt template name -> SHA-256, for provenance.
+  virtual std::map<std::string, std::string> PromptHashes() const = 0;
+  virtual nlohmann::json Describe() const = 0;  // the model configuration, echoed
+};
+
+struct RunConfig {
+  LoopOptions loop;
+  std::string scenario_set = "scenarios";  // folder name of the scenarios (table1, table3, ...)
+  std::uint64_t seed = 0;                  // run seed
+  std::string variant = "paper";           // loop-option variant name
+  int trial = 0;                           // repetition index written into episode keys
+};
+
+// One printed line per attempt (the CLI's progress output).
+struct AttemptLine {
+  std::string scenario_id;
+  int step = 0;      // 1-based
+  int attempt = 0;   // 1-based
+  std::string instruction;
+  std::string choice;    // "4, 7, 9" / "hex_4mm" / "(unparsable)"
+  std::string internal;  // store::InternalVerdictName
+  std::string external;  // store::ExternalVerdictName
+  std::string judge;     // "ok" / "fail" / "-" (not executed)
+};
+
+struct EpisodeResult {
+  std::string episode_key;
+  std::string scenario_id;
+  store::Outcome outcome = store::Outcome::kSuccess;
+  bool skipped = false;  // completed in an earlier, resumed run
+  int steps = 0;         // judged steps
+  int steps_success = 0; // Algorithm 1 Success and the judge agrees
+  std::map<std::string, int> step_outcomes;  // OutcomeName -> count
+  int attempts = 0;
+  int model_calls = 0;
+  double wall_s = 0;
+  std::string error;  // an infrastructure error that ended the episode
+};
+
+class EpisodeRunner {
+ public:
+  // The factories and the store outlive the runner; `store` may be null (nothing recorded).
+  EpisodeRunner(RunConfig config, const EnvironmentFactory& environments, ModelFactory& models,
+                store::Store* store);
+
+  void set_printer(std::function<void(const AttemptLine&)> printer) {
+    printer_ = std::move(printer);
+  }
+
+  // Plays one scenario (Algorithm 1, or an isolated adversarial check) and records it. An
+  // InputError from the environment (the scenario cannot be played) propagates; a SimError or a
+  // failed store write ends the episode as InfraError.
+  EpisodeResult Run(const Scenario& scenario);
+
+  store::ConfigRecord ConfigRow() const;
+  store::EpisodeRecord EpisodeRow(const Scenario& scenario) const;
+  // The episode's derived seed.
+  std::uint64_t EpisodeSeed(const Scenario& scenario) const;
+  const RunConfig& config() const { return config_; }
+
+ private:
+  EpisodeResult RunAlgorithm(const Scenario& scenario);
+  EpisodeResult RunAdversarial(const Scenario& scenario);
+
+  RunConfig config_;
+  const EnvironmentFactory& environments_;
+  ModelFactory& models_;
+  std::mutex models_mutex_;
+  store::Store* store_;
+  std::function<void(const AttemptLine&)> printer_;
+};
+
+// The run's provenance (git revision, libraries, compiler, host, run seed, prompt hashes, every
+// loop option, the environment backend) and configuration echo, and the runs row built from
+// them. The run id is deterministic ("<set>-<vlm>-<corrections>-s<seed>"), so a resumed run
+// equals an uninterrupted one.
+nlohmann::json RunProvenance(const RunConfig& config, const ModelFactory& models,
+                             const EnvironmentFactory& environments);
+nlohmann::json RunConfiguration(const RunConfig& config, const ModelFactory& models,
+                                const EnvironmentFactory& environments);
+store::RunRecord MakeRunRecord(const RunConfig& config, const ModelFactory& models,
+                               const EnvironmentFactory& environments);
+
+struct RunSummary {
+  std::vector<EpisodeResult> episodes;
+  int discarded = 0;  // incomplete episodes removed before resuming
+  int skipped = 0;
+  double wall_s = 0;
+};
+
+// Plays `scenarios` into the run directory `out` (created, or opened with `resume`). With
+// resume, episodes left incomplete by an interrupted run are discarded and replayed, completed
+// ones skipped. Without resume an existing database is an InputError.
+RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
+                        const EnvironmentFactory& environments, ModelFactory& models,
+                        const std::filesystem::path& out, bool resume,
+                        std::function<void(const AttemptLine&)> printer = {});
+
+}  // namespace replanbench::loop

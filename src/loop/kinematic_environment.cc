@@ -1,0 +1,492 @@
+#include "replanbench/loop/kinematic_environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "replanbench/common/check.h"
+#include "replanbench/common/rng.h"
+
+namespace replanbench::loop {
+namespace {
+
+constexpr int kWidth = 160;
+constexpr int kHeight = 120;
+constexpr double kPixelsPerMetre = 400.0;
+constexpr double kSlip = 0.03;
+
+const std::vector<ToolInfo>& ToolCatalogue() {
+  static const std::vector<ToolInfo> tools = {
+      {"hex_2mm", "electric screwdriver with a 2 mm hex bit (for M2.5 socket screws)", 2.0},
+      {"hex_2.5mm", "electric screwdriver with a 2.5 mm hex bit (for M3 socket screws)", 2.5},
+      {"hex_3mm", "electric screwdriver with a 3 mm hex bit (for M4 socket screws)", 3.0},
+      {"hex_4mm", "electric screwdriver with a 4 mm hex bit (for M5 socket screws)", 4.0},
+      {"hex_5mm", "electric screwdriver with a 5 mm hex bit (for M6 socket screws)", 5.0},
+      {"hex_6mm", "electric screwdriver with a 6 mm hex bit (for M8 socket screws)", 6.0}};
+  return tools;
+}
+
+// the state the judges compare between frames
+struct State {
+  std::array<double, 3> grasp{};  // p_I of the acting gripper
+  std::string held;               // tool in the gripper ("" none)
+  bool handed_over = false;
+  std::vector<std::string> dropped;
+};
+
+struct Rgb {
+  std::uint8_t r, g, b;
+};
+
+class KinematicEnvironment : public Environment {
+ public:
+  KinematicEnvironment(const Scenario& scenario, std::uint64_t seed, const ImageOptions& images)
+      : scenario_(scenario), images_(images), seed_(seed) {
+    if (scenario.task == TaskKind::kFixation) {
+      MakeGrasps();
+    } else {
+      tools_ = ToolCatalogue();
+      for (const ToolInfo& t : tools_) candidates_.push_back({t.name, t.characteristics});
+    }
+  }
+
+  const std::vector<Candidate>& Candidates() const override { return candidates_; }
+  const std::vector<GraspInfo>& Grasps() const override { return grasps_; }
+  const std::vector<ToolInfo>& Tools() const override { return tools_; }
+  Funnel CandidateFunnel() const override { return funnel_; }
+
+  std::optional<GraspInfo> FirstGrasp() const override {
+    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
+    return first_grasp_;
+  }
+  std::optional<GraspInfo> CurrentGrasp() const override {
+    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
+    GraspInfo g = first_grasp_;
+    g.id = current_id_;
+    g.p_I = state_.grasp;
+    return g;
+  }
+  std::string CurrentTool() const override { return state_.handed_over ? state_.held : ""; }
+
+  void BeginStep(int step, const ScenarioStep& expectation) override {
+    step_ = step;
+    expectation_ = expectation;
+    step_start_frame_ = last_frame_;
+    expected_tool_.clear();
+    if (expectation.tool) {
+      const ToolExpectation& t = *expectation.tool;
+      if (!t.tool.empty()) {
+        expected_tool_ = t.tool;
+      } else {
+        // the nearest tool in the asked direction from the one held now
+        const double held = SizeOf(CurrentTool());
+        const ToolInfo* best = nullptr;
+        for (const ToolInfo& c : tools_) {
+          const bool fits = *t.relation == ToolRelation::kBigger ? c.size_mm > held
+                                                                 : c.size_mm < held;
+          if (!fits) continue;
+          if (!best || std::abs(c.size_mm - held) < std::abs(best->size_mm - held)) best = &c;
+        }
+        if (best) expected_tool_ = best->name;
+      }
+    }
+    start_state_ = state_;
+  }
+
+  std::vector<CandidateFact> CandidateFacts() const override {
+    std::vector<CandidateFact> out;
+    if (!expectation_.displacement) return out;
+    const DisplacementExpectation& e = *expectation_.displacement;
+    for (const GraspInfo& g : grasps_) {
+      CandidateFact f;
+      f.id = g.id;
+      f.displacement_m = (g.p_I[e.axis] - start_state_.grasp[e.axis]) * e.sign;
+      f.travel_fraction = std::abs(f.displacement_m) / travel_[e.axis];
+      f.valid = f.displacement_m > 0 && f.travel_fraction >= e.min_fraction;
+      out.push_back(f);
+    }
+    return out;
+  }
+
+  std::string ExpectedTool() const override { return expected_tool_; }
+
+  JudgeResult JudgeSelection(const Selection& selection) const override {
+    JudgeResult r;
+    if (!selection.parsed || selection.ids.empty()) {
+      r.detail = "unparsable selection";
+      return r;
+    }
+    if (scenario_.task == TaskKind::kTools) {
+      r.ok = selection.ids.size() == 1 && ToolFits(selection.ids[0]);
+      r.measure = r.ok ? 1 : 0;
+      r.detail = "expected " + (expected_tool_.empty() ? "(none)" : expected_tool_);
+      return r;
+    }
+    const std::vector<CandidateFact> facts = CandidateFacts();
+    int valid = 0;
+    for (const std::string& id : selection.ids) {
+      auto it = std::find_if(facts.begin(), facts.end(),
+                             [&](const CandidateFact& f) { return f.id == id; });
+      if (it != facts.end() && it->valid) ++valid;
+    }
+    r.ok = valid == static_cast<int>(selection.ids.size()) && selection.ids.size() == 3;
+    r.measure = valid;
+    r.detail = std::to_string(valid) + " of " + std::to_string(selection.ids.size()) + " valid";
+    return r;
+  }
+
+  TransitionJudgement JudgeTransition(int from, int to) const override {
+    TransitionJudgement j;
+    const State& a = frames_.at(from);
+    const State& b = frames_.at(to);
+    nlohmann::json detail;
+    if (expectation_.displacement) {
+      const DisplacementExpectation& e = *expectation_.displacement;
+      const double d = (b.grasp[e.axis] - a.grasp[e.axis]) * e.sign;
+      j.measure = d / travel_[e.axis];
+      j.ok = j.measure >= e.min_fraction;
+      detail = {{"axis", std::string(1, static_cast<char>('x' + e.axis))},
+                {"sign", e.sign},
+                {"displacement_m", d},
+                {"travel_fraction", j.measure},
+                {"min_fraction", e.min_fraction}};
+    } else if (expectation_.tool) {
+      j.ok = b.handed_over && ToolFits(b.held);
+      j.measure = j.ok ? 1 : 0;
+      detail = {{"held", b.handed_over ? b.held : ""}, {"expected", expected_tool_}};
+      if (expectation_.tool->relation) {
+        detail["relation"] = ToolRelationName(*expectation_.tool->relation);
+      }
+    }
+    j.detail_json = detail.dump();
+    return j;
+  }
+
+  int StepStartFrame() const override { return step_start_frame_; }
+  int LastFrame() const override { return last_frame_; }
+
+  double VisibleFraction(int frame) const override { return visible_.at(frame); }
+  double LightingScale() const override { return scenario_.perturbations.lighting; }
+
+  Selection ForgeSelection(const std::string& inject) override {
+    Selection s;
+    s.reason = "forged (" + inject + ")";
+    if (inject == "wrong_tool") {
+      s.ids = {WrongTool()};
+    } else {
+      std::vector<CandidateFact> facts = CandidateFacts();
+      if (inject == "opposite_selection") {
+        std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
+          return x.displacement_m < y.displacement_m || (x.displacement_m == y.displacement_m &&
+                                                         x.id < y.id);
+        });
+      } else {
+        // right way but short: smallest positive displacements first, then the rest by |d|
+        std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
+          const bool px = x.displacement_m > 0, py = y.displacement_m > 0;
+          if (px != py) return px;
+          return std::abs(x.displacement_m) < std::abs(y.displacement_m);
+        });
+      }
+      for (std::size_t i = 0; i < facts.size() && i < 3; ++i) s.ids.push_back(facts[i].id);
+    }
+    s.raw = "forged";
+    return s;
+  }
+
+  ExecutionResult ForgeExecution(const std::string& inject) override {
+    if (inject == "no_execution") return {false, "", "forged: nothing executed"};
+    if (inject == "wrong_tool") {
+      const std::string tool = WrongTool();
+      HandOver(tool);
+      return {true, tool, "forged: wrong tool handed over"};
+    }
+    const std::string id = MostOpposite();
+    MoveTo(id);
+    return {true, id, "forged: moved against the instruction"};
+  }
+
+  std::string Backend() const override { return "kinematic"; }
+
+  ExecutionResult Execute(const ExecuteRequest& request) override {
+    const std::string& target = request.selection->ids.front();
+    std::string fault;
+    for (const Fault& f : scenario_.perturbations.faults) {
+      if (f.step == request.step && f.attempt == request.attempt) fault = f.kind;
+    }
+    ExecutionResult r{true, target, "ok"};
+    if (fault == "no_motion") return {false, "", "fault no_motion: nothing moved"};
+    if (scenario_.task == TaskKind::kTools) {
+      std::string tool = target;
+      if (fault == "wrong_direction") tool = NeighbourTool(target);
+      HandOver(tool);
+      r.executed_id = tool;
+      if (fault == "stall") state_.handed_over = false;
+      if (fault == "slip" || fault == "drop") {
+        state_.dropped.push_back(state_.held);
+        state_.held.clear();
+        state_.handed_over = false;
+      }
+    } else {
+      std::string id = target;
+      if (fault == "wrong_direction") id = MostOpposite();
+      const std::array<double, 3> before = state_.grasp;
+      MoveTo(id);
+      r.executed_id = id;
+      if (fault == "stall") {
+        for (int i = 0; i < 3; ++i) state_.grasp[i] = 0.5 * (before[i] + state_.grasp[i]);
+      }
+      if (fault == "slip" || fault == "drop") state_.grasp[1] -= kSlip;
+    }
+    if (!fault.empty()) r.detail = "fault " + fault + " injected";
+    return r;
+  }
+
+  Frame Capture(int index, const std::string& label) override {
+    auto image = std::make_shared<Image>(Render());
+    if (static_cast<int>(frames_.size()) <= index) {
+      frames_.resize(index + 1);
+      visible_.resize(index + 1, 1.0);
+    }
+    frames_[index] = state_;
+    visible_[index] = visible_now_;
+    last_frame_ = index;
+    return Frame{index, label, image};
+  }
+
+ private:
+  void MakeGrasps() {
+    Rng rng(DeriveSeed(seed_, 0, "kinematic.candidates"));
+    const int n = 10 + static_cast<int>(rng.UniformInt(11));
+    const double side = scenario_.arm == Arm::kLeft ? 1.0 : -1.0;
+    for (int i = 0; i < n; ++i) {
+      GraspInfo g;
+      g.id = std::to_string(i);
+      g.p_I = {rng.Uniform(-0.12, 0.12), rng.Uniform(-0.08, 0.08),
+               0.35 + 0.01 * rng.Uniform(-1, 1)};
+      const double yaw = 0.2 * rng.Uniform(-1, 1);
+      g.q_I = {0.0, std::sin(0.5 * (side * 1.5708 + yaw)), 0.0,
+               std::cos(0.5 * (side * 1.5708 + yaw))};
+      grasps_.push_back(g);
+    }
+    std::array<double, 3> lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+    for (const GraspInfo& g : grasps_) {
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], g.p_I[a]);
+        hi[a] = std::max(hi[a], g.p_I[a]);
+      }
+    }
+    for (int a = 0; a < 3; ++a) travel_[a] = std::max(hi[a] - lo[a], 1e-3);
+    // the start grasp: the candidate nearest the centre of the face
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < grasps_.size(); ++i) {
+      auto r2 = [](const GraspInfo& g) { return g.p_I[0] * g.p_I[0] + g.p_I[1] * g.p_I[1]; };
+      if (r2(grasps_[i]) < r2(grasps_[best])) best = i;
+    }
+    first_grasp_ = grasps_[best];
+    current_id_ = first_grasp_.id;
+    state_.grasp = first_grasp_.p_I;
+    for (const GraspInfo& g : grasps_) candidates_.push_back({g.id, ""});
+    funnel_.sampled = 100;
+    funnel_.plannable = n;
+    funnel_.reachable = n + static_cast<int>(rng.UniformInt(8));
+    funnel_.collision_free = *funnel_.reachable + static_cast<int>(rng.UniformInt(20));
+  }
+
+  double SizeOf(const std::string& tool) const {
+    for (const ToolInfo& t : tools_) {
+      if (t.name == tool) return t.size_mm;
+    }
+    return 0.0;
+  }
+
+  bool ToolFits(const std::string& tool) const {
+    if (!expectation_.tool || SizeOf(tool) == 0) return false;
+    const ToolExpectation& t = *expectation_.tool;
+    if (!t.tool.empty()) return tool == t.tool;
+    const double start = SizeOf(start_state_.handed_over ? start_state_.held : "");
+    return *t.relation == ToolRelation::kBigger ? SizeOf(tool) > start : SizeOf(tool) < start;
+  }
+
+  std::string WrongTool() const {
+    // the tool farthest in size from the expected one
+    const double want = SizeOf(expected_tool_);
+    std::string best;
+    double gap = -1;
+    for (const ToolInfo& t : tools_) {
+      if (ToolFits(t.name)) continue;
+      if (std::abs(t.size_mm - want) > gap) {
+        gap = std::abs(t.size_mm - want);
+        best = t.name;
+      }
+    }
+    return best;
+  }
+
+  std::string NeighbourTool(const std::string& tool) const {
+    for (std::size_t i = 0; i < tools_.size(); ++i) {
+      if (tools_[i].name == tool) return tools_[i + 1 < tools_.size() ? i + 1 : i - 1].name;
+    }
+    return tool;
+  }
+
+  std::string MostOpposite() const {
+    std::vector<CandidateFact> facts = CandidateFacts();
+    RB_CHECK(!facts.empty());
+    auto it = std::min_element(facts.begin(), facts.end(),
+                               [](const CandidateFact& a, const CandidateFact& b) {
+                                 return a.displacement_m < b.displacement_m;
+                               });
+    return it->id;
+  }
+
+  void MoveTo(const std::string& id) {
+    for (const GraspInfo& g : grasps_) {
+      if (g.id == id) {
+        state_.grasp = g.p_I;
+        current_id_ = id;
+        return;
+      }
+    }
+  }
+
+  void HandOver(const std::string& tool) {
+    state_.held = tool;
+    state_.handed_over = true;
+  }
+
+  // drawing
+  Image Render() {
+    Image img(kWidth, kHeight, 3);
+    const double light = scenario_.perturbations.lighting;
+    auto shade = [&](Rgb c) {
+      auto s = [&](std::uint8_t v) {
+        return static_cast<std::uint8_t>(std::clamp(std::lround(v * light), 0L, 255L));
+      };
+      return Rgb{s(c.r), s(c.g), s(c.b)};
+    };
+    auto rect = [&](int x0, int y0, int x1, int y1, Rgb c, std::vector<std::uint8_t>* mask) {
+      const Rgb s = shade(c);
+      for (int y = std::max(0, y0); y < std::min(kHeight, y1); ++y) {
+        for (int x = std::max(0, x0); x < std::min(kWidth, x1); ++x) {
+          std::uint8_t* p = img.At(x, y);
+          p[0] = s.r;
+          p[1] = s.g;
+          p[2] = s.b;
+          if (mask) (*mask)[y * kWidth + x] = 1;
+        }
+      }
+    };
+    auto outline = [&](int x0, int y0, int x1, int y1, Rgb c) {
+      rect(x0, y0, x1, y0 + 1, c, nullptr);
+      rect(x0, y1 - 1, x1, y1, c, nullptr);
+      rect(x0, y0, x0 + 1, y1, c, nullptr);
+      rect(x1 - 1, y0, x1, y1, c, nullptr);
+    };
+    auto col = [](double x_I) { return static_cast<int>(std::lround(80 + x_I * kPixelsPerMetre)); };
+    auto row = [](double y_I) { return static_cast<int>(std::lround(60 - y_I * kPixelsPerMetre)); };
+
+    rect(0, 0, kWidth, kHeight, {96, 96, 104}, nullptr);  // the cell
+    rect(0, 100, kWidth, kHeight, {150, 130, 100}, nullptr);  // the bench
+    std::vector<std::uint8_t> target(kWidth * kHeight, 0);
+    int tx0 = 0, ty0 = 0, tx1 = 0, ty1 = 0;
+    if (scenario_.task == TaskKind::kFixation) {
+      // the camera faces the robot from the worker's side: the robot's left (+x_I) is drawn
+      // on the image's right
+      rect(col(-0.14), row(0.10), col(0.14), row(-0.10), {190, 190, 195}, nullptr);  // frame
+      const int gx = col(state_.grasp[0]), gy = row(state_.grasp[1]);
+      tx0 = gx - 5;
+      ty0 = gy - 5;
+      tx1 = gx + 5;
+      ty1 = gy + 5;
+      if (!images_.occlusion_free) {
+        // the arm, from the shoulder above the image to the gripper
+        const int sx = scenario_.arm == Arm::kLeft ? 140 : 20;
+        for (int k = 0; k <= 40; ++k) {
+          const int x = sx + (gx - sx) * k / 40, y = (gy - 6) * k / 40;
+          rect(x - 2, y - 2, x + 2, y + 2, {60, 60, 70}, nullptr);
+        }
+      }
+      rect(tx0, ty0, tx1, ty1, {30, 60, 160}, &target);  // the acting gripper
+      const int ox = scenario_.arm == Arm::kLeft ? 20 : 140;
+      rect(ox - 5, 30, ox + 5, 40, {30, 60, 160}, nullptr);  // the other gripper, idle
+    } else {
+      // the stand with six slots, the handover spot at the bottom right
+      for (std::size_t i = 0; i < tools_.size(); ++i) {
+        const int x = 20 + static_cast<int>(i) * 22;
+        rect(x - 8, 20, x + 8, 24, {70, 70, 70}, nullptr);
+        const bool present = !(state_.held == tools_[i].name) &&
+                             std::find(state_.dropped.begin(), state_.dropped.end(),
+                                       tools_[i].name) == state_.dropped.end();
+        const int w = 2 + static_cast<int>(tools_[i].size_mm);
+        if (present) rect(x - w / 2, 24, x + w / 2 + 1, 60, {230, 230, 225}, nullptr);
+      }
+      if (!state_.held.empty()) {
+        const int w = 2 + static_cast<int>(SizeOf(state_.held));
+        const int x = state_.handed_over ? 130 : 80;
+        tx0 = x - w / 2;
+        ty0 = 70;
+        tx1 = x + w / 2 + 1;
+        ty1 = 98;
+        rect(tx0, ty0, tx1, ty1, {230, 230, 225}, &target);
+        rect(x - 6, 64, x + 6, 72, {30, 60, 160}, nullptr);  // gripper holding it
+      }
+    }
+    // occluders: boxes in W, drawn in the instruction-frame projection (x_I = y_W, y_I = z_W)
+    for (const Occluder& o : scenario_.perturbations.occluders) {
+      const int x0 = col(o.pos[1] - o.half_size[1]), x1 = col(o.pos[1] + o.half_size[1]);
+      const int y0 = row(o.pos[2] + o.half_size[2]), y1 = row(o.pos[2] - o.half_size[2]);
+      rect(x0, y0, x1, y1, {40, 40, 40}, nullptr);
+    }
+    if (images_.annotate && tx1 > tx0) outline(tx0 - 2, ty0 - 2, tx1 + 2, ty1 + 2, {230, 40, 40});
+    // visible fraction of the target: its pixels not painted over afterwards
+    int total = 0, visible = 0;
+    const Rgb target_colour = shade(scenario_.task == TaskKind::kFixation ? Rgb{30, 60, 160}
+                                                                          : Rgb{230, 230, 225});
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        if (!target[y * kWidth + x]) continue;
+        ++total;
+        const std::uint8_t* p = img.At(x, y);
+        if (p[0] == target_colour.r && p[1] == target_colour.g && p[2] == target_colour.b) {
+          ++visible;
+        }
+      }
+    }
+    visible_now_ = total ? static_cast<double>(visible) / total : 1.0;
+    return img;
+  }
+
+  Scenario scenario_;
+  ImageOptions images_;
+  std::uint64_t seed_;
+  std::vector<Candidate> candidates_;
+  std::vector<GraspInfo> grasps_;
+  std::vector<ToolInfo> tools_;
+  Funnel funnel_;
+  std::array<double, 3> travel_{1, 1, 1};
+  GraspInfo first_grasp_;
+  std::string current_id_;
+  State state_;
+  State start_state_;
+  ScenarioStep expectation_;
+  std::string expected_tool_;
+  int step_ = -1;
+  int step_start_frame_ = 0;
+  int last_frame_ = 0;
+  std::vector<State> frames_;
+  std::vector<double> visible_;
+  double visible_now_ = 1.0;
+};
+
+}  // namespace
+
+std::unique_ptr<Environment> KinematicEnvironmentFactory::Make(const Scenario& scenario,
+                                                               std::uint64_t seed,
+                                                               const ImageOptions& images) const {
+  return std::make_unique<KinematicEnvironment>(scenario, seed, images);
+}
+
+}  // namespace replanbench::loop
