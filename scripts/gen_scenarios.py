@@ -32,9 +32,9 @@ PHRASES = {
              "Bring the grip down slightly", "A little lower, please", "Bring the {arm} hand down a bit"],
 }
 
-TOOLS = ["hex_2mm", "hex_2.5mm", "hex_3mm", "hex_4mm", "hex_5mm", "hex_6mm"]
-TOOL_WORDS = {"hex_2mm": "2 mm", "hex_2.5mm": "2.5 mm", "hex_3mm": "3 mm", "hex_4mm": "4 mm",
-              "hex_5mm": "5 mm", "hex_6mm": "6 mm"}
+TOOLS = ["driver_2", "driver_2_5", "driver_3", "driver_4", "driver_5", "driver_6"]
+TOOL_WORDS = {"driver_2": "2 mm", "driver_2_5": "2.5 mm", "driver_3": "3 mm", "driver_4": "4 mm",
+              "driver_5": "5 mm", "driver_6": "6 mm"}
 TOOL_INITIAL = ["Take the {size} hex driver", "Hand me the {size} hex driver, please",
                 "I need the {size} hex driver", "Pass me the driver with the {size} bit"]
 TOOL_BIGGER = ["Take a bigger one", "That one is too small, a bigger one please",
@@ -42,8 +42,9 @@ TOOL_BIGGER = ["Take a bigger one", "That one is too small, a bigger one please"
 TOOL_SMALLER = ["Take a smaller one", "That one is too big, a smaller one please",
                 "I need a smaller bit"]
 
-KEYFRAME = {"fixation": {"left": "fixation_left", "right": "fixation_right"},
-            "tools": {"left": "tools_home", "right": "tools_home"}}
+# keyframes of models/cell.xml (models/keyframes.xml); the tool stand is on the robot's right
+KEYFRAME = {"fixation": {"left": "fixation", "right": "fixation"},
+            "tools": {"left": "tools", "right": "tools"}}
 TOOL_ARM = "right"
 TASK_DONE = {"instruction": "Task Done"}
 

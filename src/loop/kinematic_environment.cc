@@ -19,12 +19,12 @@ constexpr double kSlip = 0.03;
 
 const std::vector<ToolInfo>& ToolCatalogue() {
   static const std::vector<ToolInfo> tools = {
-      {"hex_2mm", "electric screwdriver with a 2 mm hex bit (for M2.5 socket screws)", 2.0},
-      {"hex_2.5mm", "electric screwdriver with a 2.5 mm hex bit (for M3 socket screws)", 2.5},
-      {"hex_3mm", "electric screwdriver with a 3 mm hex bit (for M4 socket screws)", 3.0},
-      {"hex_4mm", "electric screwdriver with a 4 mm hex bit (for M5 socket screws)", 4.0},
-      {"hex_5mm", "electric screwdriver with a 5 mm hex bit (for M6 socket screws)", 5.0},
-      {"hex_6mm", "electric screwdriver with a 6 mm hex bit (for M8 socket screws)", 6.0}};
+      {"driver_2", "electric screwdriver with a 2 mm hex bit (for M2.5 socket screws)", 2.0},
+      {"driver_2_5", "electric screwdriver with a 2.5 mm hex bit (for M3 socket screws)", 2.5},
+      {"driver_3", "electric screwdriver with a 3 mm hex bit (for M4 socket screws)", 3.0},
+      {"driver_4", "electric screwdriver with a 4 mm hex bit (for M5 socket screws)", 4.0},
+      {"driver_5", "electric screwdriver with a 5 mm hex bit (for M6 socket screws)", 5.0},
+      {"driver_6", "electric screwdriver with a 6 mm hex bit (for M8 socket screws)", 6.0}};
   return tools;
 }
 

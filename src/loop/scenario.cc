@@ -96,7 +96,7 @@ int Scenario::JudgedSteps() const {
 
 const ScenarioVocabulary& DefaultVocabulary() {
   static const ScenarioVocabulary v{
-      {"hex_2mm", "hex_2.5mm", "hex_3mm", "hex_4mm", "hex_5mm", "hex_6mm"},
+      {"driver_2", "driver_2_5", "driver_3", "driver_4", "driver_5", "driver_6"},
       {},
       {"no_motion", "wrong_direction", "stall", "slip", "drop"}};
   return v;

@@ -16,7 +16,7 @@ const char* kValid = R"({
   "schema": "replanbench.scenario/1",
   "id": "case_1",
   "task": "fixation",
-  "start_keyframe": "fixation_left",
+  "start_keyframe": "fixation",
   "arm": "left",
   "seed": 7,
   "steps": [
@@ -126,9 +126,9 @@ TEST(ScenarioTest, UnknownArmTaskAxisFault) {
 nlohmann::json ValidTools() {
   auto j = Valid();
   j["task"] = "tools";
-  j["start_keyframe"] = "tools_home";
+  j["start_keyframe"] = "tools";
   j["steps"] = nlohmann::json::parse(R"([
-    {"instruction": "Take the 4 mm hex driver", "expect": {"tool": "hex_4mm"}},
+    {"instruction": "Take the 4 mm hex driver", "expect": {"tool": "driver_4"}},
     {"instruction": "Take a bigger one", "expect": {"relation": "bigger"}}])");
   j.erase("perturbations");
   return j;
@@ -136,19 +136,19 @@ nlohmann::json ValidTools() {
 
 TEST(ScenarioTest, ToolsAndUnknownTool) {
   const Scenario s = ParseScenario(ValidTools(), "case.json");
-  EXPECT_EQ(s.steps[0].tool->tool, "hex_4mm");
+  EXPECT_EQ(s.steps[0].tool->tool, "driver_4");
   EXPECT_EQ(s.steps[1].tool->relation, ToolRelation::kBigger);
   auto j = ValidTools();
-  j["steps"][0]["expect"]["tool"] = "hex_7mm";
+  j["steps"][0]["expect"]["tool"] = "driver_7";
   EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[0].expect.tool: expected a tool of the cell, one "
-                        "of \"hex_2mm\", \"hex_2.5mm\", \"hex_3mm\", \"hex_4mm\", \"hex_5mm\", "
-                        "\"hex_6mm\", found \"hex_7mm\"");
+                        "of \"driver_2\", \"driver_2_5\", \"driver_3\", \"driver_4\", \"driver_5\", "
+                        "\"driver_6\", found \"driver_7\"");
   j = ValidTools();
   j["steps"][0]["expect"] = {{"relation", "bigger"}};
   EXPECT_NE(ErrorOf(j).find("$.steps[0].expect.relation: expected a named \"tool\" on the first"),
             std::string::npos);
   j = ValidTools();
-  j["steps"][1]["expect"]["tool"] = "hex_5mm";
+  j["steps"][1]["expect"]["tool"] = "driver_5";
   EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[1].expect: expected exactly one of \"tool\" and "
                         "\"relation\", found both");
 }
@@ -184,7 +184,7 @@ TEST(ScenarioTest, KeyframesCheckedWhenTheVocabularyNamesThem) {
     FAIL() << "accepted an unknown keyframe";
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "case.json: at $.start_keyframe: expected a keyframe of the cell, one "
-                           "of \"home\", found \"fixation_left\"");
+                           "of \"home\", found \"fixation\"");
   }
 }
 

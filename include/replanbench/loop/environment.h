@@ -32,7 +32,7 @@ struct GraspInfo {
 };
 
 struct ToolInfo {
-  std::string name;             // the candidate id, e.g. "hex_4mm"
+  std::string name;             // the candidate id, e.g. "driver_4"
   std::string characteristics;  // as the tool prompt lists it
   double size_mm = 0;           // bit size, for bigger/smaller
 };

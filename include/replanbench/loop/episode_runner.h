@@ -93,7 +93,7 @@ struct AttemptLine {
   int step = 0;      // 1-based
   int attempt = 0;   // 1-based
   std::string instruction;
-  std::string choice;    // "4, 7, 9" / "hex_4mm" / "(unparsable)"
+  std::string choice;    // "4, 7, 9" / "driver_4" / "(unparsable)"
   std::string internal;  // store::InternalVerdictName
   std::string external;  // store::ExternalVerdictName
   std::string judge;     // "ok" / "fail" / "-" (not executed)

@@ -7,7 +7,7 @@
 //
 // Fixation: 10-20 grasp candidates (the paper's funnel range) drawn per episode seed on the
 // frame's face in the instruction frame, x in [-0.12, 0.12] m, y in [-0.08, 0.08] m; executing a
-// selection moves the grasp to its first id. Tools: the six drivers hex_2mm ... hex_6mm; executing
+// selection moves the grasp to its first id. Tools: the six drivers driver_2 ... driver_6; executing
 // returns the held tool and hands the selected one over. Faults: no_motion (nothing moves),
 // wrong_direction (the most opposite candidate / the neighbouring tool), stall (half-way; the
 // tool is picked but not handed over), slip (the grasp slides 3 cm down; the tool is dropped),

@@ -103,7 +103,7 @@ struct ScenarioVocabulary {
   std::vector<std::string> keyframes;
   std::vector<std::string> fault_kinds;
 };
-// The cell's six drivers (hex_2mm ... hex_6mm) and the skills' fault kinds.
+// The cell's six drivers (driver_2 ... driver_6) and the skills' fault kinds.
 const ScenarioVocabulary& DefaultVocabulary();
 
 Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
