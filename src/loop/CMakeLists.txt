@@ -6,7 +6,9 @@ rb_module(loop
     kinematic_environment.cc
     options.cc
     scenario.cc
+    vlm_models.cc
   PUBLIC_DEPS
     rb::common
     rb::store
+    rb::vlm
 )

@@ -1,0 +1,200 @@
+// replanbench run: plays scenarios through Algorithm 1 and writes a results database.
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "commands.h"
+#include "replanbench/common/error.h"
+#include "replanbench/loop/episode_runner.h"
+#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/scenario.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/vlm/client.h"
+#include "replanbench/vlm/config.h"
+#include "replanbench/vlm/prompts.h"
+
+namespace replanbench::cli {
+namespace {
+
+struct RunOptions {
+  std::string scenario;
+  std::string vlm;
+  std::string vlm_config;
+  std::string corrections = "full";
+  std::string cassette;
+  std::string record_mode = "none";
+  std::string out;
+  std::uint64_t seed = 0;
+  bool resume = false;
+  std::string env = "kinematic";
+  std::string after_failure = "end_episode";
+  std::string unexecutable = "no_op";
+  std::string before_image = "replace";
+  bool external_sees_history = false;
+  bool annotate_images = false;
+  bool shuffle_candidates = false;
+  bool occlusion_free = false;
+  std::string variant = "paper";
+  bool quiet = false;
+};
+
+std::uintmax_t TreeBytes(const std::filesystem::path& dir) {
+  std::uintmax_t total = 0;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec)) {
+    if (e.is_regular_file(ec)) total += e.file_size(ec);
+  }
+  return total;
+}
+
+template <class E>
+E ParseOption(const std::string& flag, const std::string& value, bool (*parse)(std::string_view, E*),
+              const char* allowed) {
+  E e{};
+  if (!parse(value, &e)) {
+    throw InputError("--" + flag + ": expected one of " + allowed + ", found \"" + value + "\"");
+  }
+  return e;
+}
+
+int Run(const RunOptions& o) {
+  namespace fs = std::filesystem;
+  loop::RunConfig config;
+  config.seed = o.seed;
+  config.variant = o.variant;
+  config.loop.corrections = ParseOption<loop::Corrections>(
+      "corrections", o.corrections, loop::ParseCorrections, "none, internal, external, full");
+  config.loop.after_failure = ParseOption<loop::AfterFailure>(
+      "after-failure", o.after_failure, loop::ParseAfterFailure, "end_episode, continue");
+  config.loop.unexecutable = ParseOption<loop::Unexecutable>(
+      "unexecutable", o.unexecutable, loop::ParseUnexecutable, "no_op, fail_step");
+  config.loop.before_image = ParseOption<loop::BeforeImage>(
+      "before-image", o.before_image, loop::ParseBeforeImage,
+      "replace, keep_initial, initial_only");
+  config.loop.external_sees_history = o.external_sees_history;
+  config.loop.annotate_images = o.annotate_images;
+  config.loop.shuffle_candidates = o.shuffle_candidates;
+  config.loop.occlusion_free_render = o.occlusion_free;
+
+  // scenarios: a file or a folder; the set is named after the folder
+  const fs::path scenario_path(o.scenario);
+  const std::vector<loop::Scenario> scenarios = loop::LoadScenarios(scenario_path);
+  fs::path set_dir = fs::is_directory(scenario_path) ? scenario_path : scenario_path.parent_path();
+  config.scenario_set = fs::weakly_canonical(set_dir).filename().string();
+  if (config.scenario_set.empty()) config.scenario_set = "scenarios";
+
+  // models
+  vlm::ClientOptions client_options;
+  client_options.seed = o.seed;
+  if (!o.cassette.empty()) {
+    client_options.cassette = o.cassette;
+    if (!vlm::ParseRecordMode(o.record_mode, &client_options.record_mode)) {
+      throw InputError("--record-mode: expected one of none, once, new_episodes, all, found \"" +
+                       o.record_mode + "\"");
+    }
+  }
+  const vlm::VlmConfig vlm_config = vlm::ParseVlmSpec(o.vlm, o.vlm_config);
+  loop::VlmModelFactory models(o.vlm, vlm::MakeClient(vlm_config, client_options),
+                               vlm::PromptSet::Load());
+
+  // the world
+  if (o.env != "kinematic") {
+    throw InputError("--env: expected \"kinematic\" (the MuJoCo cell backend is not linked into "
+                     "this build yet), found \"" + o.env + "\"");
+  }
+  loop::KinematicEnvironmentFactory environments;
+
+  std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu -> %s\n",
+              scenarios.size(), o.scenario.c_str(), o.vlm.c_str(),
+              models.Synthetic() ? " (synthetic: results are synthetic)" : "",
+              o.corrections.c_str(), environments.Backend().c_str(),
+              static_cast<unsigned long long>(o.seed), o.out.c_str());
+  auto printer = [&](const loop::AttemptLine& l) {
+    if (o.quiet) return;
+    std::printf("%s s%d a%d | %s | choice %s | internal %s | external %s | judge %s\n",
+                l.scenario_id.c_str(), l.step, l.attempt, l.instruction.c_str(), l.choice.c_str(),
+                l.internal.c_str(), l.external.c_str(), l.judge.c_str());
+    std::fflush(stdout);
+  };
+  const loop::RunSummary summary =
+      loop::RunScenarios(scenarios, config, environments, models, o.out, o.resume, printer);
+
+  // the summary
+  std::map<std::string, int> outcomes;
+  int steps = 0, success = 0, attempts = 0, calls = 0, episodes = 0, infra = 0;
+  for (const loop::EpisodeResult& e : summary.episodes) {
+    if (e.skipped) continue;
+    ++episodes;
+    steps += e.steps;
+    success += e.steps_success;
+    attempts += e.attempts;
+    calls += e.model_calls;
+    if (e.outcome == store::Outcome::kInfraError) ++infra;
+    for (const auto& [name, n] : e.step_outcomes) outcomes[name] += n;
+  }
+  const std::uintmax_t bytes = TreeBytes(o.out);
+  std::printf("summary: %d episode(s) played, %d skipped (complete), %d discarded (incomplete)\n",
+              episodes, summary.skipped, summary.discarded);
+  std::printf("  steps %d, task success %d (%.1f%%; Algorithm 1 Success and the judge agrees)\n",
+              steps, success, steps ? 100.0 * success / steps : 0.0);
+  std::printf("  step outcomes:");
+  for (const auto& [name, n] : outcomes) std::printf(" %s %d", name.c_str(), n);
+  std::printf("\n  attempts %d, model calls %d, infrastructure errors %d\n", attempts, calls,
+              infra);
+  std::printf("  wall %.2f s; database %s: %.1f KiB (%.1f KiB per step)\n", summary.wall_s,
+              o.out.c_str(), bytes / 1024.0, steps ? bytes / 1024.0 / steps : 0.0);
+  return 0;
+}
+
+}  // namespace
+
+void AddRunCommand(CLI::App& app) {
+  auto opts = std::make_shared<RunOptions>();
+  auto* sub = app.add_subcommand(
+      "run",
+      "Play scenarios through Algorithm 1 (selection, internal and external correction) and "
+      "write every call, verdict, image and judge result to OUT/run.sqlite (one transaction per "
+      "step). Synthetic models (--vlm synthetic:PROFILE) give synthetic results, labelled so. "
+      "--env kinematic is a physics-free stand-in for the cell (see docs/ARCHITECTURE.md#loop).");
+  sub->add_option("--scenario", opts->scenario, "scenario file or folder (every *.json below it)")
+      ->required();
+  sub->add_option("--vlm", opts->vlm, "VLM configuration name, or synthetic:PROFILE")->required();
+  sub->add_option("--vlm-config", opts->vlm_config,
+                  "VLM configuration file (configs/vlm.json); not needed for synthetic:PROFILE");
+  sub->add_option("--corrections", opts->corrections, "none | internal | external | full")
+      ->capture_default_str();
+  sub->add_option("--cassette", opts->cassette, "record/replay cassette file (JSON lines)");
+  sub->add_option("--record-mode", opts->record_mode, "none | once | new_episodes | all")
+      ->capture_default_str();
+  sub->add_option("--out", opts->out, "run directory (run.sqlite + images/)")->required();
+  sub->add_option("--seed", opts->seed, "run seed")->capture_default_str();
+  sub->add_flag("--resume", opts->resume,
+                "continue an interrupted run in OUT: incomplete episodes are replayed, complete "
+                "ones skipped");
+  sub->add_option("--env", opts->env, "world backend: kinematic")->capture_default_str();
+  sub->add_option("--after-failure", opts->after_failure,
+                  "after a SelectionFailure/ExecutionFailure: end_episode (Algorithm 1 returns) "
+                  "| continue")
+      ->capture_default_str();
+  sub->add_option("--unexecutable", opts->unexecutable,
+                  "an unexecutable selection with internal correction off: no_op | fail_step")
+      ->capture_default_str();
+  sub->add_option("--before-image", opts->before_image,
+                  "the external check's before image on a retry: replace (the paper) | "
+                  "keep_initial | initial_only")
+      ->capture_default_str();
+  sub->add_flag("--external-sees-history", opts->external_sees_history,
+                "give the external model the reasoning context (the paper: instruction only)");
+  sub->add_flag("--annotate-images", opts->annotate_images,
+                "label the end-effectors and the target in the images");
+  sub->add_flag("--shuffle-candidates", opts->shuffle_candidates,
+                "shuffle the candidate order per episode seed");
+  sub->add_flag("--occlusion-free", opts->occlusion_free,
+                "diagnostic render with the arms see-through");
+  sub->add_option("--variant", opts->variant, "name of this loop-option variant")
+      ->capture_default_str();
+  sub->add_flag("--quiet", opts->quiet, "no per-attempt lines");
+  sub->callback([opts] { ExitCode() = Run(*opts); });
+}
+
+}  // namespace replanbench::cli

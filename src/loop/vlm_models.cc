@@ -1,0 +1,264 @@
+#include "replanbench/loop/vlm_models.h"
+
+#include "replanbench/common/rng.h"
+#include "replanbench/vlm/answer.h"
+#include "replanbench/vlm/wire.h"
+
+namespace replanbench::loop {
+namespace {
+
+vlm::GraspText ToText(const GraspInfo& g) { return vlm::GraspText{g.id, g.p_I, g.q_I}; }
+
+std::uint64_t SampleSeed(const EpisodeModelContext& c, int step, int attempt, const char* role) {
+  return DeriveSeed(c.episode_seed, static_cast<std::uint64_t>(step) * 1000 + attempt, role);
+}
+
+// the prompt facts every role shares: grasps / tools in prompt order
+void FillCandidates(const EpisodeModelContext& c, vlm::PromptInputs* in) {
+  const Environment& env = *c.environment;
+  if (c.scenario->task == TaskKind::kFixation) {
+    if (auto g = env.FirstGrasp()) in->first_grasp = ToText(*g);
+    if (auto g = env.CurrentGrasp()) in->current_grasp = ToText(*g);
+    for (const std::string& id : c.prompt_order) {
+      for (const GraspInfo& g : env.Grasps()) {
+        if (g.id == id) in->candidates.push_back(ToText(g));
+      }
+    }
+  } else {
+    for (const std::string& id : c.prompt_order) {
+      for (const ToolInfo& t : env.Tools()) {
+        if (t.name == id) in->tools.push_back(vlm::ToolText{t.name, t.characteristics});
+      }
+    }
+    in->current_tool = env.CurrentTool();
+  }
+}
+
+nlohmann::json ParsedJson(vlm::Role role, const vlm::Answer& a) {
+  switch (role) {
+    case vlm::Role::kSelectFixation:
+      return {{"ids", a.ids}, {"reason", a.reason}};
+    case vlm::Role::kSelectTools:
+      return {{"tool", a.tool}, {"reason", a.reason}};
+    case vlm::Role::kInternal:
+    case vlm::Role::kExternal:
+      break;
+  }
+  return {{"verdict", vlm::VerdictName(a.verdict)}, {"reason", a.reason}};
+}
+
+// the call, logged as a store row
+vlm::Response CallAndLog(vlm::Client& client, const vlm::Request& request,
+                         const EpisodeModelContext& c, int step, int attempt, const char* role) {
+  vlm::Response r = client.Call(request);
+  store::ModelCallRecord rec;
+  rec.role = role;
+  rec.backend = vlm::ProviderName(client.config().provider);
+  rec.model_id = r.model.empty() ? client.config().model : r.model;
+  rec.request_hash = !r.cassette_key.empty()
+                         ? r.cassette_key
+                         : vlm::CassetteKey(vlm::BuildWireRequest(client.config(), request));
+  rec.prompt_template_hash = request.template_hash;
+  rec.latency_s = r.latency_s;
+  rec.latency_modelled = r.latency_modelled;
+  rec.prompt_tokens = r.usage.prompt_tokens;
+  rec.completion_tokens = r.usage.completion_tokens;
+  rec.reasoning_tokens = r.usage.reasoning_tokens;
+  rec.raw_answer = r.raw_text;
+  rec.parsed_json = r.ok() ? ParsedJson(request.role, r.answer).dump() : "";
+  rec.outcome_class = vlm::OutcomeName(r.outcome);
+  rec.error = r.error;
+  rec.http_attempts = r.http_attempts;
+  c.calls->Add(step, attempt, std::move(rec));
+  return r;
+}
+
+// transport and HTTP failures are infrastructure; every other failed answer is a bad answer
+bool Infrastructure(const vlm::Response& r) {
+  return r.outcome == vlm::Outcome::kTransport || r.outcome == vlm::Outcome::kHttpError;
+}
+
+tl::unexpected<Error> InfraError(const vlm::Response& r, const char* role) {
+  return MakeError(r.outcome == vlm::Outcome::kTransport ? ErrorCode::kTransport
+                                                         : ErrorCode::kHttpStatus,
+                   std::string(role) + " model call failed (" + vlm::OutcomeName(r.outcome) +
+                       "): " + r.error);
+}
+
+Result<Verdict> ToVerdict(const vlm::Response& r, const char* role) {
+  if (Infrastructure(r)) return InfraError(r, role);
+  Verdict v;
+  v.raw = r.raw_text;
+  v.parsed = r.ok() && r.answer.verdict != vlm::Verdict::kNone;
+  v.yes = v.parsed && r.answer.verdict == vlm::Verdict::kYes;
+  v.reason = r.answer.reason;
+  return v;
+}
+
+class VlmSelector : public Selector {
+ public:
+  VlmSelector(vlm::Client& client, const vlm::PromptSet& prompts, EpisodeModelContext c)
+      : client_(client), prompts_(prompts), c_(std::move(c)) {}
+
+  Result<Selection> Select(const SelectionRequest& q) override {
+    const vlm::Role role = q.task == TaskKind::kFixation ? vlm::Role::kSelectFixation
+                                                         : vlm::Role::kSelectTools;
+    vlm::PromptInputs in;
+    const PromptView view = q.context->View();
+    in.instruction = view.instruction;
+    in.history = view.history;
+    in.feedback = view.feedback;
+    FillCandidates(c_, &in);
+    in.current_image = q.image->image;
+    vlm::Request request =
+        prompts_.Render(vlm::PromptSet::NameFor(role, TaskKindName(q.task)), role, in);
+    vlm::Oracle oracle;
+    if (q.task == TaskKind::kFixation) {
+      for (const CandidateFact& f : c_.environment->CandidateFacts()) {
+        oracle.candidates.push_back({f.id, f.displacement_m, f.travel_fraction, f.valid});
+      }
+    } else {
+      oracle.expected_tool = c_.environment->ExpectedTool();
+    }
+    request.oracle = oracle;
+    request.sample_seed = SampleSeed(c_, q.step, q.attempt, "selection");
+    const vlm::Response r = CallAndLog(client_, request, c_, q.step, q.attempt, "selection");
+    if (Infrastructure(r)) return InfraError(r, "selection");
+
+    Selection s;
+    s.raw = r.raw_text;
+    vlm::Answer answer = r.answer;
+    bool parsed = r.ok();
+    if (r.outcome == vlm::Outcome::kInvalidIds) {
+      // keep the ids so that format validation names the offending one
+      vlm::ParseResult again = vlm::ParseAnswer(role, r.raw_text, r.finish_reason, {});
+      if (again.outcome == vlm::Outcome::kOk) {
+        answer = again.answer;
+        parsed = true;
+      }
+    }
+    if (!parsed) {
+      s.parsed = false;
+      s.parse_error = std::string(vlm::OutcomeName(r.outcome)) + ": " + r.error;
+      return s;
+    }
+    s.ids = role == vlm::Role::kSelectFixation ? answer.ids : std::vector<std::string>{answer.tool};
+    s.reason = answer.reason;
+    return s;
+  }
+
+ private:
+  vlm::Client& client_;
+  const vlm::PromptSet& prompts_;
+  EpisodeModelContext c_;
+};
+
+class VlmInternal : public InternalChecker {
+ public:
+  VlmInternal(vlm::Client& client, const vlm::PromptSet& prompts, EpisodeModelContext c)
+      : client_(client), prompts_(prompts), c_(std::move(c)) {}
+
+  Result<Verdict> Check(const InternalRequest& q) override {
+    vlm::PromptInputs in;
+    in.instruction = *q.instruction;
+    FillCandidates(c_, &in);
+    in.proposal.reason = q.selection->reason;
+    if (q.task == TaskKind::kFixation) {
+      in.proposal.ids = q.selection->ids;
+    } else if (!q.selection->ids.empty()) {
+      in.proposal.tool = q.selection->ids.front();
+    }
+    in.current_image = q.image->image;
+    vlm::Request request = prompts_.Render(
+        vlm::PromptSet::NameFor(vlm::Role::kInternal, TaskKindName(q.task)), vlm::Role::kInternal,
+        in);
+    vlm::Oracle oracle;
+    oracle.proposal_consistent = c_.environment->JudgeSelection(*q.selection).ok;
+    request.oracle = oracle;
+    request.sample_seed = SampleSeed(c_, q.step, q.attempt, "internal");
+    return ToVerdict(CallAndLog(client_, request, c_, q.step, q.attempt, "internal"), "internal");
+  }
+
+ private:
+  vlm::Client& client_;
+  const vlm::PromptSet& prompts_;
+  EpisodeModelContext c_;
+};
+
+class VlmExternal : public ExternalChecker {
+ public:
+  VlmExternal(vlm::Client& client, const vlm::PromptSet& prompts, EpisodeModelContext c)
+      : client_(client), prompts_(prompts), c_(std::move(c)) {}
+
+  Result<Verdict> Check(const ExternalRequest& q) override {
+    vlm::PromptInputs in;
+    in.instruction = *q.instruction;
+    // the template's before image is the last of the frames given (x_t, or the initial one)
+    in.before_image = q.before.back()->image;
+    in.after_image = q.after->image;
+    vlm::Request request = prompts_.Render(
+        vlm::PromptSet::NameFor(vlm::Role::kExternal, TaskKindName(q.task)), vlm::Role::kExternal,
+        in);
+    std::vector<vlm::ContentPart> extra;
+    if (q.before.size() > 1) {
+      extra.push_back(vlm::ContentPart::Text(
+          "<figure_0> The environment before the first attempt at this instruction:\n"));
+      extra.push_back(vlm::ContentPart::Picture(q.before.front()->image));
+    }
+    if (q.history) {
+      std::string text = "- Previous action history:";
+      const auto lines = q.history->Lines(0, q.history->entries().size());
+      if (lines.empty()) text += " (none)";
+      for (const std::string& l : lines) text += "\n  - " + l;
+      extra.push_back(vlm::ContentPart::Text(text + "\n"));
+    }
+    request.user_content.insert(request.user_content.begin(), extra.begin(), extra.end());
+    const Environment& env = *c_.environment;
+    vlm::Oracle oracle;
+    oracle.execution_succeeded = env.JudgeTransition(q.before.front()->index, q.after->index).ok;
+    oracle.visible_fraction_before = env.VisibleFraction(q.before.front()->index);
+    oracle.visible_fraction_after = env.VisibleFraction(q.after->index);
+    oracle.lighting_scale = env.LightingScale();
+    request.oracle = oracle;
+    request.sample_seed = SampleSeed(c_, q.step, q.attempt, "external");
+    return ToVerdict(CallAndLog(client_, request, c_, q.step, q.attempt, "external"), "external");
+  }
+
+ private:
+  vlm::Client& client_;
+  const vlm::PromptSet& prompts_;
+  EpisodeModelContext c_;
+};
+
+}  // namespace
+
+VlmModelFactory::VlmModelFactory(std::string name, std::unique_ptr<vlm::Client> client,
+                                 vlm::PromptSet prompts)
+    : name_(std::move(name)), client_(std::move(client)), prompts_(std::move(prompts)) {}
+
+EpisodeModels VlmModelFactory::Make(const EpisodeModelContext& context) {
+  EpisodeModels m;
+  m.selector = std::make_unique<VlmSelector>(*client_, prompts_, context);
+  m.internal = std::make_unique<VlmInternal>(*client_, prompts_, context);
+  m.external = std::make_unique<VlmExternal>(*client_, prompts_, context);
+  return m;
+}
+
+bool VlmModelFactory::Synthetic() const {
+  return client_->config().provider == vlm::Provider::kSynthetic;
+}
+
+nlohmann::json VlmModelFactory::Describe() const {
+  const vlm::VlmConfig& c = client_->config();
+  nlohmann::json j = {{"name", c.name},
+                      {"provider", vlm::ProviderName(c.provider)},
+                      {"model", c.model},
+                      {"api", vlm::ApiName(c.api)}};
+  if (c.reasoning_effort) j["reasoning_effort"] = *c.reasoning_effort;
+  if (c.temperature) j["temperature"] = *c.temperature;
+  if (c.max_output_tokens) j["max_output_tokens"] = *c.max_output_tokens;
+  if (!c.profile.empty()) j["profile"] = c.profile;
+  return j;
+}
+
+}  // namespace replanbench::loop
