@@ -15,5 +15,6 @@ void AddInfoCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddCandidatesCommand(CLI::App& app);
 void AddExecuteCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

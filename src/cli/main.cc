@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   cli::AddRenderCommand(app);
   cli::AddCandidatesCommand(app);
   cli::AddExecuteCommand(app);
+  cli::AddRunCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
