@@ -16,5 +16,6 @@ void AddRenderCommand(CLI::App& app);
 void AddCandidatesCommand(CLI::App& app);
 void AddExecuteCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
+void AddAblateCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   cli::AddCandidatesCommand(app);
   cli::AddExecuteCommand(app);
   cli::AddRunCommand(app);
+  cli::AddAblateCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

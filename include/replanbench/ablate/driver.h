@@ -1,0 +1,79 @@
+// The ablation driver: plays every episode of a grid (grid.h) through the episode runner into
+// ONE results database, in parallel threads, with progress and an ETA, resumable.
+//
+// Determinism: every episode's seeds derive from (run seed, configuration, scenario), never
+// from the thread or the order it ran in, so the database's rows are the same for any --jobs
+// (CanonicalDump in store.h compares them).
+//
+// Threads: each worker has its own model clients (one VlmModelFactory per VLM per thread) and
+// its own Environment per episode (own mjData, renderer and planner); the Store serialises the
+// writes. A cassette being recorded needs --jobs 1 (one writer).
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "replanbench/ablate/grid.h"
+#include "replanbench/loop/environment.h"
+#include "replanbench/store/records.h"
+#include "replanbench/vlm/client.h"
+
+namespace replanbench::ablate {
+
+// The world backend by name: "kinematic" (the physics-free stand-in) or "mujoco" (the cell).
+std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend);
+
+struct AblateOptions {
+  std::filesystem::path out;       // run directory: run.sqlite + images/
+  bool resume = false;             // continue an interrupted run in `out`
+  int jobs = 1;                    // worker threads
+  Shard shard;                     // this process's shard of the grid
+  std::string env_override;        // "" = the grid's env
+  vlm::ClientOptions client;       // cassette, record mode, request dumps
+  // Set from another thread or a signal handler to stop after the episodes in progress.
+  std::atomic<bool>* stop = nullptr;
+};
+
+// One finished episode, for progress output.
+struct Progress {
+  int done = 0;                    // episodes finished or skipped so far (this shard)
+  int total = 0;                   // episodes of this shard
+  int steps_done = 0;
+  int steps_total = 0;
+  double elapsed_s = 0;
+  double eta_s = 0;                // remaining, extrapolated from the steps played this session
+  const WorkUnit* unit = nullptr;
+  std::string outcome;             // store::OutcomeName of the episode, or "skipped"
+  int steps = 0;                   // judged steps of the episode
+  int steps_success = 0;
+};
+
+struct AblateSummary {
+  int grid_units = 0;              // episodes in the whole grid
+  int shard_units = 0;             // episodes of this shard
+  int played = 0;
+  int skipped = 0;                 // complete in an earlier session (resume)
+  int discarded = 0;               // incomplete episodes removed before resuming
+  int infra_errors = 0;
+  int steps = 0;
+  int steps_success = 0;
+  double wall_s = 0;
+  bool interrupted = false;
+  std::string run_id;
+};
+
+// Plays the grid. Without `resume` an existing database in `out` is an InputError; with it,
+// incomplete episodes are discarded and replayed, complete ones skipped, and the grid must be
+// the one the run was made with (grid hash). `progress` is called under a lock after each
+// episode.
+AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
+                          const AblateOptions& options,
+                          const std::function<void(const Progress&)>& progress = {});
+
+// Formats seconds as "1:05:09" / "4:07".
+std::string FormatDuration(double seconds);
+
+}  // namespace replanbench::ablate

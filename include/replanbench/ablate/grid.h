@@ -1,0 +1,80 @@
+// An ablation grid: VLM configurations × correction configurations × scenario sets × seeds,
+// loaded strictly from JSON (grids/README.md documents the format), expanded into episodes
+// (work units) in one deterministic order, and split into shards.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "replanbench/loop/options.h"
+#include "replanbench/loop/scenario.h"
+
+namespace replanbench::ablate {
+
+// One block of the grid: a scenario set run under some correction configurations.
+struct Experiment {
+  std::filesystem::path scenarios;               // folder or file, relative to the source root
+  std::vector<loop::Corrections> corrections;    // Table 3's rows
+  std::string scenario_set;                      // folder name (table1, table3, adversarial)
+};
+
+// Price of a model, US dollars per million tokens (for --plan and the report's cost column).
+struct Price {
+  double input_usd_per_mtok = 0;
+  double output_usd_per_mtok = 0;
+};
+
+struct Grid {
+  std::string name;                   // "paper"
+  std::string description;
+  std::filesystem::path file;         // where it was loaded from
+  std::vector<std::string> vlms;      // --vlm names: "synthetic:o4-mini", or names in vlm_config
+  std::filesystem::path vlm_config;   // VLM configuration file ("" when all are synthetic)
+  std::string env = "mujoco";         // world backend: "mujoco" | "kinematic"
+  std::vector<std::uint64_t> seeds;   // run seeds; each seed is one repetition of the grid
+  std::vector<Experiment> experiments;
+  loop::LoopOptions loop;             // the loop options of every cell (corrections per cell)
+  std::string variant = "paper";      // name of this loop-option variant
+  std::map<std::string, Price> pricing;  // model id or VLM name -> price
+  nlohmann::json source;              // the file's JSON, for the configuration echo
+};
+
+// Loads a grid; every error names the file, the JSON path, what was expected and found.
+// Scenario paths are resolved against the source root (common/provenance.h) when relative.
+Grid LoadGrid(const std::filesystem::path& file);
+Grid ParseGrid(const nlohmann::json& j, const std::string& origin);
+
+// SHA-256 of the grid's canonical JSON: shards of one grid share it, and merge checks it.
+std::string GridHash(const Grid& grid);
+
+// One episode of the grid.
+struct WorkUnit {
+  int index = 0;                  // position in the grid's canonical order
+  std::string vlm;
+  loop::Corrections corrections = loop::Corrections::kFull;
+  const Experiment* experiment = nullptr;
+  std::uint64_t seed = 0;
+  const loop::Scenario* scenario = nullptr;
+};
+
+// Loaded scenarios of every experiment, by experiment index; they back the WorkUnits.
+using ScenarioLibrary = std::vector<std::vector<loop::Scenario>>;
+ScenarioLibrary LoadScenarioLibrary(const Grid& grid);
+
+// Expands the grid in its canonical order: seed, experiment, vlm, corrections, scenario.
+std::vector<WorkUnit> ExpandGrid(const Grid& grid, const ScenarioLibrary& library);
+
+// "K/N" with 0 <= K < N: shard K of N. Unit i belongs to shard i mod N.
+struct Shard {
+  int index = 0;
+  int count = 1;
+};
+Shard ParseShard(const std::string& text);  // InputError on a malformed value
+std::vector<WorkUnit> SelectShard(const std::vector<WorkUnit>& units, const Shard& shard);
+
+}  // namespace replanbench::ablate

@@ -1,0 +1,12 @@
+rb_module(ablate
+  SOURCES
+    driver.cc
+    grid.cc
+  PUBLIC_DEPS
+    rb::loop
+    rb::store
+    rb::vlm
+  PRIVATE_DEPS
+    rb::common
+    Threads::Threads
+)

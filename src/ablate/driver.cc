@@ -1,0 +1,223 @@
+#include "replanbench/ablate/driver.h"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "replanbench/common/error.h"
+#include "replanbench/common/provenance.h"
+#include "replanbench/loop/episode_runner.h"
+#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/store/store.h"
+#include "replanbench/vlm/config.h"
+#include "replanbench/vlm/prompts.h"
+
+namespace replanbench::ablate {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+loop::RunConfig CellConfig(const Grid& grid, const WorkUnit& u) {
+  loop::RunConfig c;
+  c.loop = grid.loop;
+  c.loop.corrections = u.corrections;
+  c.scenario_set = u.experiment->scenario_set;
+  c.seed = u.seed;
+  c.variant = grid.variant;
+  return c;
+}
+
+std::unique_ptr<loop::VlmModelFactory> MakeModels(const Grid& grid, const std::string& vlm,
+                                                  const vlm::ClientOptions& client) {
+  const std::filesystem::path config_file =
+      grid.vlm_config.empty() ? std::filesystem::path()
+                              : (grid.vlm_config.is_absolute() ? grid.vlm_config
+                                                               : DataPath(grid.vlm_config));
+  const vlm::VlmConfig config = vlm::ParseVlmSpec(vlm, config_file);
+  return std::make_unique<loop::VlmModelFactory>(vlm, vlm::MakeClient(config, client),
+                                                 vlm::PromptSet::Load());
+}
+
+store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::string& backend,
+                         const loop::ModelFactory& sample_models) {
+  store::RunRecord run;
+  run.run_id = grid.name;
+  if (o.shard.count > 1) {
+    run.run_id += "-shard" + std::to_string(o.shard.index) + "of" + std::to_string(o.shard.count);
+  }
+  run.created_utc = store::NowUtcIso();
+  const Provenance p = CollectProvenance();
+  run.git_revision = p.git_revision;
+  run.grid_hash = GridHash(grid);
+  run.shard_index = o.shard.index;
+  run.shard_count = o.shard.count;
+  nlohmann::json prov = store::ProvenanceJson(p);
+  prov["grid"] = grid.name;
+  prov["grid_file"] = grid.file.string();
+  prov["run_seeds"] = grid.seeds;
+  prov["threads"] = o.jobs;
+  prov["env_backend"] = backend;
+  prov["prompt_template_hashes"] = sample_models.PromptHashes();
+  prov["loop_options"] = loop::ToJson(grid.loop);
+  prov["loop_options_note"] =
+      "corrections vary per configuration; after_failure, unexecutable, before_image and "
+      "external_sees_history are the documented choices where the paper is loose "
+      "(docs/ARCHITECTURE.md, loop)";
+  run.provenance_json = prov.dump();
+  nlohmann::json config;
+  config["grid"] = grid.source;
+  nlohmann::json pricing = nlohmann::json::object();
+  for (const auto& [model, price] : grid.pricing) {
+    pricing[model] = {{"input_usd_per_mtok", price.input_usd_per_mtok},
+                      {"output_usd_per_mtok", price.output_usd_per_mtok}};
+  }
+  config["pricing"] = pricing;
+  run.config_json = config.dump();
+  return run;
+}
+
+}  // namespace
+
+std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend) {
+  if (backend == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
+  throw InputError("env: expected \"kinematic\", found \"" + backend + "\"");
+}
+
+std::string FormatDuration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  long s = std::lround(seconds);
+  char buf[32];
+  if (s >= 3600) {
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
+  }
+  return buf;
+}
+
+AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
+                          const AblateOptions& o,
+                          const std::function<void(const Progress&)>& progress) {
+  const auto start = Clock::now();
+  if (o.jobs < 1) throw InputError("--jobs: expected an integer >= 1, found " +
+                                   std::to_string(o.jobs));
+  if (o.jobs > 1 && !o.client.cassette.empty() && o.client.record_mode != vlm::RecordMode::kNone) {
+    throw InputError("--jobs " + std::to_string(o.jobs) +
+                     ": a cassette that is being recorded needs --jobs 1 (one writer); replay "
+                     "(--record-mode none) may use any number of jobs");
+  }
+  const std::string backend = o.env_override.empty() ? grid.env : o.env_override;
+  const std::unique_ptr<loop::EnvironmentFactory> env = MakeEnvironmentFactory(backend);
+
+  const std::vector<WorkUnit> all = ExpandGrid(grid, library);
+  const std::vector<WorkUnit> units = SelectShard(all, o.shard);
+  AblateSummary summary;
+  summary.grid_units = static_cast<int>(all.size());
+  summary.shard_units = static_cast<int>(units.size());
+
+  // the database: new, or resumed after checking it is this grid's
+  const bool exists = std::filesystem::exists(o.out / store::kDatabaseFile);
+  if (exists && !o.resume) {
+    throw InputError(o.out.string() + ": a run database exists already; pass --resume to "
+                     "continue it or choose another --out");
+  }
+  std::unique_ptr<loop::VlmModelFactory> sample = MakeModels(grid, grid.vlms.front(), o.client);
+  store::Store db = exists ? store::Store::Open(o.out)
+                           : store::Store::Create(o.out, MakeRun(grid, o, backend, *sample));
+  std::set<std::string> completed;
+  if (exists) {
+    const auto runs = db.Runs();
+    if (!runs.empty() && runs.front().grid_hash != GridHash(grid)) {
+      throw InputError(o.out.string() + ": the run was made with another grid (hash " +
+                       runs.front().grid_hash.substr(0, 12) + "), not " + grid.file.string() +
+                       " (hash " + GridHash(grid).substr(0, 12) + ")");
+    }
+    Result<int> discarded = db.DiscardIncompleteEpisodes();
+    if (!discarded) throw InputError(o.out.string() + ": " + discarded.error().ToString());
+    summary.discarded = *discarded;
+    Result<std::set<std::string>> keys = db.CompletedEpisodeKeys();
+    if (!keys) throw InputError(o.out.string() + ": " + keys.error().ToString());
+    completed = *keys;
+  }
+  summary.run_id = db.Runs().empty() ? grid.name : db.Runs().front().run_id;
+
+  // progress bookkeeping
+  int steps_total = 0;
+  for (const WorkUnit& u : units) steps_total += u.scenario->JudgedSteps();
+  std::mutex mu;
+  int done = 0, steps_done = 0, steps_played = 0;
+  std::atomic<std::size_t> next{0};
+
+  std::exception_ptr failure;
+  std::atomic<bool> failed{false};
+  auto work = [&]() {
+    std::map<std::string, std::unique_ptr<loop::VlmModelFactory>> models;
+    for (;;) {
+      if ((o.stop && o.stop->load()) || failed.load()) return;
+      const std::size_t i = next.fetch_add(1);
+      if (i >= units.size()) return;
+      const WorkUnit& u = units[i];
+      auto& factory = models[u.vlm];
+      if (!factory) factory = MakeModels(grid, u.vlm, o.client);
+      loop::EpisodeRunner runner(CellConfig(grid, u), *env, *factory, &db);
+      const std::string key = runner.EpisodeRow(*u.scenario).Key();
+      loop::EpisodeResult r;
+      const bool skip = completed.count(key) > 0;
+      if (!skip) r = runner.Run(*u.scenario);
+      std::lock_guard<std::mutex> lock(mu);
+      const int steps = u.scenario->JudgedSteps();
+      ++done;
+      steps_done += steps;
+      Progress p;
+      if (skip) {
+        ++summary.skipped;
+        p.outcome = "skipped";
+      } else {
+        ++summary.played;
+        steps_played += steps;
+        summary.steps += r.steps;
+        summary.steps_success += r.steps_success;
+        if (r.outcome == store::Outcome::kInfraError) ++summary.infra_errors;
+        p.outcome = store::OutcomeName(r.outcome);
+        p.steps = r.steps;
+        p.steps_success = r.steps_success;
+      }
+      p.done = done;
+      p.total = static_cast<int>(units.size());
+      p.steps_done = steps_done;
+      p.steps_total = steps_total;
+      p.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+      p.eta_s = steps_played > 0
+                    ? p.elapsed_s / steps_played * (steps_total - steps_done)
+                    : NAN;
+      p.unit = &u;
+      if (progress) progress(p);
+    }
+  };
+  // an exception (a scenario the world cannot play, a bad configuration) stops every worker
+  // and is rethrown once they have finished their episodes
+  auto worker = [&]() {
+    try {
+      work();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!failure) failure = std::current_exception();
+      failed = true;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < o.jobs; ++t) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+
+  summary.interrupted = done < static_cast<int>(units.size());
+  summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace replanbench::ablate

@@ -1,0 +1,127 @@
+// replanbench ablate: a grid of VLM configurations x correction configurations x scenario sets
+// x seeds, played into one results database.
+#include <csignal>
+#include <cstdio>
+
+#include "commands.h"
+#include "replanbench/ablate/driver.h"
+#include "replanbench/ablate/grid.h"
+#include "replanbench/common/error.h"
+
+namespace replanbench::cli {
+namespace {
+
+struct AblateCliOptions {
+  std::string grid;
+  std::string out;
+  bool resume = false;
+  int jobs = 1;
+  std::string shard = "0/1";
+  std::string env;
+  std::string cassette;
+  std::string record_mode = "none";
+  std::string dump_requests;
+  bool quiet = false;
+};
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void OnInterrupt(int) {
+  g_stop = true;
+  // a second Ctrl-C kills at once: every finished step is already committed
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+int RunAblate(const AblateCliOptions& c) {
+  const ablate::Grid grid = ablate::LoadGrid(c.grid);
+  const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
+  ablate::AblateOptions o;
+  o.out = c.out;
+  o.resume = c.resume;
+  o.jobs = c.jobs;
+  o.shard = ablate::ParseShard(c.shard);
+  o.env_override = c.env;
+  o.client.dump_requests_dir = c.dump_requests;
+  if (!c.cassette.empty()) {
+    o.client.cassette = c.cassette;
+    if (!vlm::ParseRecordMode(c.record_mode, &o.client.record_mode)) {
+      throw InputError("--record-mode: expected one of none, once, new_episodes, all, found \"" +
+                       c.record_mode + "\"");
+    }
+  }
+  o.stop = &g_stop;
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+
+  const auto units = ablate::ExpandGrid(grid, library);
+  bool synthetic = false;
+  for (const auto& v : grid.vlms) synthetic |= v.rfind("synthetic:", 0) == 0;
+  std::printf("ablate: grid %s (%s): %zu VLM configuration(s) x %zu experiment(s) x %zu seed(s) "
+              "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
+              grid.name.c_str(), c.grid.c_str(), grid.vlms.size(), grid.experiments.size(),
+              grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
+              (c.env.empty() ? grid.env : c.env).c_str(), c.out.c_str());
+  if (synthetic) {
+    std::printf("ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "
+                "so in the database and the report\n");
+  }
+  std::fflush(stdout);
+  auto progress = [&](const ablate::Progress& p) {
+    if (c.quiet && p.done != p.total && p.done % 50 != 0) return;
+    std::printf("[%4d/%d %5.1f%%] %-28s %-22s %-8s %-17s %d/%d steps | %s elapsed, ETA %s\n",
+                p.done, p.total, 100.0 * p.steps_done / std::max(1, p.steps_total),
+                p.unit->scenario->id.c_str(), p.unit->vlm.c_str(),
+                loop::CorrectionsName(p.unit->corrections), p.outcome.c_str(), p.steps_success,
+                p.steps, ablate::FormatDuration(p.elapsed_s).c_str(),
+                ablate::FormatDuration(p.eta_s).c_str());
+    std::fflush(stdout);
+  };
+  const ablate::AblateSummary s = ablate::RunAblation(grid, library, o, progress);
+  std::printf("ablate: %d episode(s) played, %d skipped (complete), %d discarded (incomplete), "
+              "%d infrastructure error(s); steps %d, successful %d; wall %s\n",
+              s.played, s.skipped, s.discarded, s.infra_errors, s.steps, s.steps_success,
+              ablate::FormatDuration(s.wall_s).c_str());
+  if (s.interrupted) {
+    std::printf("ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
+                "  replanbench ablate --grid %s --out %s --resume\n",
+                c.out.c_str(), c.grid.c_str(), c.out.c_str());
+    return 130;
+  }
+  std::printf("ablate: database %s/run.sqlite; tables: replanbench report --db %s --out DIR\n",
+              c.out.c_str(), c.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void AddAblateCommand(CLI::App& app) {
+  auto o = std::make_shared<AblateCliOptions>();
+  auto* sub = app.add_subcommand(
+      "ablate",
+      "Run an ablation grid (VLM configurations x correction configurations x scenario sets x "
+      "seeds, grids/README.md) through the episode runner into one results database, with "
+      "progress and an ETA. Interrupt with Ctrl-C: finished steps are kept; --resume continues. "
+      "grids/paper.json is the paper's evaluation (Tables 1 and 3, the adversarial checks).");
+  sub->add_option("--grid", o->grid, "grid file (JSON), e.g. grids/paper.json")->required();
+  sub->add_option("--out", o->out, "run directory (run.sqlite + images/)")->required();
+  sub->add_flag("--resume", o->resume,
+                "continue an interrupted run in OUT: incomplete episodes are replayed, complete "
+                "ones skipped; the grid must be the same");
+  sub->add_option("--jobs,-j", o->jobs, "episodes played in parallel threads")
+      ->capture_default_str();
+  sub->add_option("--shard", o->shard,
+                  "K/N: play only shard K (0-based) of N; merge shard databases with "
+                  "'replanbench merge'")
+      ->capture_default_str();
+  sub->add_option("--env", o->env, "override the grid's world backend: mujoco | kinematic");
+  sub->add_option("--cassette", o->cassette, "record/replay cassette for every model call");
+  sub->add_option("--record-mode", o->record_mode, "none | once | new_episodes | all")
+      ->capture_default_str();
+  sub->add_option("--dump-requests", o->dump_requests,
+                  "write each request body as sent (without secrets) into this folder");
+  sub->add_flag("--quiet", o->quiet, "one progress line per 50 episodes");
+  sub->callback([o] { ExitCode() = RunAblate(*o); });
+}
+
+}  // namespace replanbench::cli

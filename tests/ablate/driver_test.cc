@@ -1,0 +1,116 @@
+#include "replanbench/ablate/driver.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "replanbench/store/store.h"
+
+namespace replanbench::ablate {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("rb_ablate_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+// The canonical dump without the runs row (its provenance names the thread count).
+std::string Dump(const fs::path& dir) {
+  store::Store s = store::Store::OpenReadOnly(dir);
+  auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
+  EXPECT_TRUE(dump.has_value());
+  std::string text = dump.value_or("");
+  const auto configs = text.find("## configs");
+  return configs == std::string::npos ? text : text.substr(configs);
+}
+
+// The first differing line of two dumps ("" when equal), so a failure stays readable.
+std::string FirstDifference(const std::string& a, const std::string& b) {
+  std::size_t i = 0;
+  while (i < a.size() && i < b.size() && a[i] == b[i]) ++i;
+  if (i == a.size() && i == b.size()) return "";
+  const std::size_t line = a.rfind('\n', i) == std::string::npos ? 0 : a.rfind('\n', i) + 1;
+  return "first difference at byte " + std::to_string(i) + ":\n  " +
+         a.substr(line, a.find('\n', i) - line).substr(0, 300) + "\nvs\n  " +
+         b.substr(line, b.find('\n', i) - line).substr(0, 300);
+}
+
+class DriverTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    grid_ = LoadGrid(std::string(RB_TEST_DATA_DIR) + "/ablate/small_grid.json");
+    lib_ = LoadScenarioLibrary(grid_);
+  }
+  Grid grid_;
+  ScenarioLibrary lib_;
+};
+
+TEST_F(DriverTest, ResultsAreIdenticalForAnyNumberOfJobs) {
+  AblateOptions one;
+  one.out = TempDir("j1");
+  const AblateSummary s1 = RunAblation(grid_, lib_, one);
+  AblateOptions three = one;
+  three.out = TempDir("j3");
+  three.jobs = 3;
+  const AblateSummary s3 = RunAblation(grid_, lib_, three);
+  EXPECT_EQ(s1.played, s1.grid_units);
+  EXPECT_EQ(s3.played, s3.grid_units);
+  EXPECT_EQ(s1.steps_success, s3.steps_success);
+  EXPECT_EQ(FirstDifference(Dump(one.out), Dump(three.out)), "");
+  fs::remove_all(one.out);
+  fs::remove_all(three.out);
+}
+
+TEST_F(DriverTest, InterruptedRunResumesToTheSameDatabase) {
+  AblateOptions full;
+  full.out = TempDir("full");
+  RunAblation(grid_, lib_, full);
+
+  // stop after a few episodes, then resume
+  AblateOptions part;
+  part.out = TempDir("part");
+  std::atomic<bool> stop{false};
+  part.stop = &stop;
+  int seen = 0;
+  const AblateSummary first = RunAblation(grid_, lib_, part, [&](const Progress&) {
+    if (++seen == 5) stop = true;
+  });
+  EXPECT_TRUE(first.interrupted);
+  EXPECT_EQ(first.played, 5);
+
+  // without --resume an existing run is refused
+  EXPECT_THROW(RunAblation(grid_, lib_, part), InputError);
+  part.resume = true;
+  part.stop = nullptr;
+  const AblateSummary second = RunAblation(grid_, lib_, part);
+  EXPECT_FALSE(second.interrupted);
+  EXPECT_EQ(second.skipped, 5);
+  EXPECT_EQ(second.played + second.skipped, second.grid_units);
+  EXPECT_EQ(FirstDifference(Dump(full.out), Dump(part.out)), "");
+
+  // resuming with another grid is refused
+  Grid other = grid_;
+  other.source["name"] = "other";
+  EXPECT_THROW(RunAblation(other, lib_, part), InputError);
+  fs::remove_all(full.out);
+  fs::remove_all(part.out);
+}
+
+TEST_F(DriverTest, ShardsCoverTheGridOnce) {
+  int total = 0;
+  for (int k = 0; k < 2; ++k) {
+    AblateOptions o;
+    o.out = TempDir("shard" + std::to_string(k));
+    o.shard = ParseShard(std::to_string(k) + "/2");
+    const AblateSummary s = RunAblation(grid_, lib_, o);
+    total += s.played;
+    fs::remove_all(o.out);
+  }
+  EXPECT_EQ(total, static_cast<int>(ExpandGrid(grid_, lib_).size()));
+}
+
+}  // namespace
+}  // namespace replanbench::ablate
