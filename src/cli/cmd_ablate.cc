@@ -69,7 +69,7 @@ int RunAblate(const AblateCliOptions& c) {
   std::fflush(stdout);
   auto progress = [&](const ablate::Progress& p) {
     if (c.quiet && p.done != p.total && p.done % 50 != 0) return;
-    std::printf("[%4d/%d %5.1f%%] %-28s %-22s %-8s %-17s %d/%d steps | %s elapsed, ETA %s\n",
+    std::printf("[%4d/%d %5.1f%%] %-26s %-25s %-8s %-16s %d/%d steps | %s elapsed, ETA %s\n",
                 p.done, p.total, 100.0 * p.steps_done / std::max(1, p.steps_total),
                 p.unit->scenario->id.c_str(), p.unit->vlm.c_str(),
                 loop::CorrectionsName(p.unit->corrections), p.outcome.c_str(), p.steps_success,
