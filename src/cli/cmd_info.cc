@@ -16,10 +16,14 @@ struct InfoOptions {
 
 const char* JointType(int t) {
   switch (t) {
-    case mjJNT_FREE: return "free";
-    case mjJNT_BALL: return "ball";
-    case mjJNT_SLIDE: return "slide";
-    default: return "hinge";
+    case mjJNT_FREE:
+      return "free";
+    case mjJNT_BALL:
+      return "ball";
+    case mjJNT_SLIDE:
+      return "slide";
+    default:
+      return "hinge";
   }
 }
 
@@ -28,8 +32,8 @@ int RunInfo(const InfoOptions& o) {
   auto world = sim::World::Load(model);
   const mjModel* m = world->model();
   std::printf("model %s (loaded in %.1f ms)\n", model.c_str(), 1e3 * world->load_seconds());
-  std::printf("nq %d  nv %d  nu %d  timestep %g s  integrator %d  cone %s\n\n", m->nq, m->nv,
-              m->nu, m->opt.timestep, m->opt.integrator,
+  std::printf("nq %d  nv %d  nu %d  timestep %g s  integrator %d  cone %s\n\n", m->nq, m->nv, m->nu,
+              m->opt.timestep, m->opt.integrator,
               m->opt.cone == mjCONE_ELLIPTIC ? "elliptic" : "pyramidal");
   std::printf("bodies (%d): name, mass kg, parent\n", m->nbody);
   for (int b = 0; b < m->nbody; ++b) {

@@ -21,8 +21,8 @@ constexpr int kMaxGeoms = 2000;
 Quality ParseQuality(std::string_view text, std::string_view what) {
   if (text == "fast") return Quality::kFast;
   if (text == "high") return Quality::kHigh;
-  throw InputError(std::string(what) + ": expected 'fast' or 'high', found '" +
-                   std::string(text) + "'");
+  throw InputError(std::string(what) + ": expected 'fast' or 'high', found '" + std::string(text) +
+                   "'");
 }
 
 const char* QualityName(Quality q) { return q == Quality::kFast ? "fast" : "high"; }
@@ -126,8 +126,8 @@ Renderer::Renderer(const sim::World& world, RenderOptions options)
 
 Renderer::~Renderer() {
   // the MuJoCo contexts are freed while this renderer's GL context is current
-  if (gl_) OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, gl_->width,
-                             gl_->height);
+  if (gl_)
+    OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, gl_->width, gl_->height);
   plain_.reset();
   main_.reset();
 }
@@ -135,18 +135,17 @@ Renderer::~Renderer() {
 Renderer::MjContext& Renderer::PlainContext() {
   if (options_.quality == Quality::kFast) return *main_;
   if (!plain_) {
-    plain_ = std::make_unique<MjContext>(world_.model(), options_.max_width,
-                                         options_.max_height, 0, 0);
+    plain_ =
+        std::make_unique<MjContext>(world_.model(), options_.max_width, options_.max_height, 0, 0);
   }
   return *plain_;
 }
 
 void Renderer::Prepare(const mjData* data, std::string_view camera, int width, int height,
                        Pass pass, int only_body) {
-  if (width <= 0 || height <= 0 || width > options_.max_width ||
-      height > options_.max_height) {
-    throw InputError("render: requested " + std::to_string(width) + "x" +
-                     std::to_string(height) + ", expected a size within the renderer's " +
+  if (width <= 0 || height <= 0 || width > options_.max_width || height > options_.max_height) {
+    throw InputError("render: requested " + std::to_string(width) + "x" + std::to_string(height) +
+                     ", expected a size within the renderer's " +
                      std::to_string(options_.max_width) + "x" +
                      std::to_string(options_.max_height));
   }
@@ -264,8 +263,7 @@ std::vector<int> Renderer::ReadSegment(MjContext& context, int width, int height
   return out;
 }
 
-Segmentation Renderer::Segment(const mjData* data, std::string_view camera, int width,
-                               int height) {
+Segmentation Renderer::Segment(const mjData* data, std::string_view camera, int width, int height) {
   Prepare(data, camera, width, height, Pass::kSegment, -1);
   Segmentation seg;
   seg.width = width;
@@ -274,8 +272,8 @@ Segmentation Renderer::Segment(const mjData* data, std::string_view camera, int 
   return seg;
 }
 
-double Renderer::VisibleFraction(const mjData* data, std::string_view camera,
-                                 std::string_view body, int width, int height) {
+double Renderer::VisibleFraction(const mjData* data, std::string_view camera, std::string_view body,
+                                 int width, int height) {
   const int id = world_.BodyId(body);
   Prepare(data, camera, width, height, Pass::kSegment, -1);
   const std::vector<int> full = ReadSegment(PlainContext(), width, height);

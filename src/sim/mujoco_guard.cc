@@ -1,12 +1,12 @@
 #include "replanbench/sim/mujoco_guard.h"
 
+#include <mujoco/mujoco.h>
+
 #include <csetjmp>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
-
-#include <mujoco/mujoco.h>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/provenance.h"

@@ -29,8 +29,9 @@ World::~World() {
 std::shared_ptr<const World> World::Load(const std::string& path) {
   InstallMujocoHooks();
   if (!std::filesystem::exists(path)) {
-    throw InputError(path + ": model file not found (expected an MJCF file such as "
-                            "models/cell.xml)");
+    throw InputError(path +
+                     ": model file not found (expected an MJCF file such as "
+                     "models/cell.xml)");
   }
   std::shared_ptr<World> world(new World());
   world->path_ = path;
@@ -38,8 +39,8 @@ std::shared_ptr<const World> World::Load(const std::string& path) {
   mjModel* m = nullptr;
   TakeThreadWarnings();
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string guard_error = GuardedCall(
-      [&] { m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error)); });
+  const std::string guard_error =
+      GuardedCall([&] { m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error)); });
   world->load_seconds_ =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!guard_error.empty()) {
@@ -114,9 +115,7 @@ int World::ActuatorId(std::string_view name) const {
 }
 int World::CameraId(std::string_view name) const { return Lookup(mjOBJ_CAMERA, "camera", name); }
 int World::GeomId(std::string_view name) const { return Lookup(mjOBJ_GEOM, "geom", name); }
-int World::KeyframeId(std::string_view name) const {
-  return Lookup(mjOBJ_KEY, "keyframe", name);
-}
+int World::KeyframeId(std::string_view name) const { return Lookup(mjOBJ_KEY, "keyframe", name); }
 int World::TendonId(std::string_view name) const { return Lookup(mjOBJ_TENDON, "tendon", name); }
 
 int World::JointQposAddress(std::string_view joint) const {

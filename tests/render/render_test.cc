@@ -1,11 +1,10 @@
 // Off-screen rendering of the cell: non-blank images, segmentation, depth, visibility.
+#include <gtest/gtest.h>
 #include <link.h>
 
 #include <cmath>
 #include <memory>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/image.h"

@@ -1,12 +1,12 @@
 // The cell model: clean load, the names other modules code against, keyframes at rest,
 // grippers that hold, drivers that stay in their slots.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
 #include <array>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <Eigen/Dense>
-#include <gtest/gtest.h>
 
 #include "sim_test_util.h"
 
@@ -145,8 +145,8 @@ TEST_F(CellTest, FixationPadsTouchTheirExtrusions) {
       bool touching = false;
       for (int c = 0; c < sim.data()->ncon; ++c) {
         const mjContact& con = sim.data()->contact[c];
-        touching |= (con.geom1 == pad && con.geom2 == geom) ||
-                    (con.geom2 == pad && con.geom1 == geom);
+        touching |=
+            (con.geom1 == pad && con.geom2 == geom) || (con.geom2 == pad && con.geom1 == geom);
       }
       EXPECT_TRUE(touching) << arm << " pad " << f << " on " << piece;
     }

@@ -1,9 +1,9 @@
 // Forward kinematics of models/nextage.xml against the reference sheet's FK table
 // (../shared/reference/nextage-cell.md, section 5): the ARM_JOINT5_Link origin in WAIST.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "sim_test_util.h"
 
@@ -70,8 +70,8 @@ TEST_F(FkTest, InitialPoseOrientationMatchesTheReference) {
   const double* wxyz = sim.data()->xquat + 4 * world->BodyId("LARM_JOINT5_Link");
   // reference (x y z w) = (-0.00011, -0.70773, -0.00002, 0.70648), 5 significant digits
   const double ref[4] = {0.70648, -0.00011, -0.70773, -0.00002};
-  const double dot = std::abs(wxyz[0] * ref[0] + wxyz[1] * ref[1] + wxyz[2] * ref[2] +
-                              wxyz[3] * ref[3]);
+  const double dot =
+      std::abs(wxyz[0] * ref[0] + wxyz[1] * ref[1] + wxyz[2] * ref[2] + wxyz[3] * ref[3]);
   EXPECT_NEAR(dot, 1.0, 1e-4);
 }
 

@@ -1,10 +1,10 @@
 // World and Sim: errors, lookups, warnings, state, determinism.
+#include <gtest/gtest.h>
+
 #include <cstring>
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/common/error.h"
 #include "sim_test_util.h"

@@ -2,11 +2,11 @@
 // fails a test on any MuJoCo warning (house style, practice 12).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/sim/mujoco_guard.h"
 #include "replanbench/sim/world.h"

@@ -9,11 +9,11 @@
 // Sim::Forward, Sim::Step or Sim::ResetToKeyframe); the data is read, never modified.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <memory>
 #include <string_view>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "replanbench/common/image.h"
 #include "replanbench/sim/world.h"
@@ -29,7 +29,7 @@ Quality ParseQuality(std::string_view text, std::string_view what = "--quality")
 const char* QualityName(Quality q);
 
 struct RenderOptions {
-  int max_width = 1280;   // largest frame this renderer will draw, px
+  int max_width = 1280;  // largest frame this renderer will draw, px
   int max_height = 720;
   Quality quality = Quality::kFast;
 };

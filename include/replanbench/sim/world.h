@@ -8,13 +8,13 @@
 // left, z up); the floor is at z = -0.97 m. Units: m, rad, kg, s, N.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <array>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 namespace replanbench::sim {
 

@@ -1,0 +1,7 @@
+# Google Benchmark programs (house style, practice 13: benchmarks are not tests).
+add_executable(bench_render bench_render.cc)
+target_compile_options(bench_render PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_render PRIVATE rb::sim rb::render PkgConfig::OSMESA
+                      benchmark::benchmark)
+target_compile_definitions(bench_render PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
