@@ -12,7 +12,7 @@
 <mujoco model="nextage_cell">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" cone="elliptic" impratio="10"/>
-  <size nconmax="500" njmax="2000"/>
+  <size nconmax="200" njmax="600"/>
 
   <visual>
     <global offwidth="1920" offheight="1080"/>
@@ -26,7 +26,7 @@
              width="256" height="256"/>
     <material name="floor" texture="floor" texrepeat="8 8" reflectance="0"/>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.8 0.82 0.85" rgb2="0.5 0.52 0.55"
-             width="256" height="256"/>
+             width="64" height="64"/>
     <material name="wall" rgba="0.78 0.77 0.74 1"/>
     <material name="aluminium" rgba="0.78 0.8 0.83 1" specular="0.6" shininess="0.5"/>
     <material name="bench_top" rgba="0.33 0.36 0.34 1" specular="0.1"/>

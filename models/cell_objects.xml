@@ -10,7 +10,7 @@
     <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
     <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
     <camera name="webcam" pos="1.75 -0.05 0.9" xyaxes="0 1 -0 -0.386112011 0 0.922451904" fovy="43.3"/>
-    <site name="handover" pos="0.62 -0.05 0" size="0.01" group="4" rgba="0 0.6 1 1"/>
+    <site name="handover" pos="0.55 -0.05 0.15" size="0.01" group="4" rgba="0 0.6 1 1"/>
     <geom name="bench_top" class="bench_top" type="box" pos="0.555 0 -0.2" size="0.335 0.56 0.01"/>
     <geom class="frame" type="box" pos="0.2 -0.58 -0.6" size="0.02 0.02 0.37"/>
     <geom class="frame" type="box" pos="0.2 0.58 -0.6" size="0.02 0.02 0.37"/>

@@ -46,7 +46,8 @@ SHELF_X, SHELF_Y = 0.47, 0.46               # shelf centre on the bench, robot's
 SHELF_BOARDS = [BENCH_TOP + 0.012, BENCH_TOP + 0.16]   # board tops
 BRACKETS = [(0, -0.05), (0, 0.03), (1, -0.05), (1, 0.03)]  # (board, y offset)
 
-HANDOVER = (0.62, -0.05, 0.0)
+# reachable by the right arm with approach +x (models/tools/solve_keyframes.cc), above the stand
+HANDOVER = (0.55, -0.05, 0.15)
 
 # ------------------------------------------------------------------------------ keyframe data
 DEG = math.pi / 180

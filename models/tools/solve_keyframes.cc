@@ -5,13 +5,14 @@
 //   /tmp/solve_keyframes models/cell.xml ARM x y z  xGx xGy xGz  zGx zGy zGz
 //
 // prints the six joint angles (rad) that put ARM_tcp at p with gripper x axis xG (closing) and
-// z axis zG (approach), starting from the home keyframe.
+// z axis zG (approach), starting from the home keyframe, then from deterministic restarts.
 #include <mujoco/mujoco.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 int main(int argc, char** argv) {
   if (argc != 12) {
@@ -44,8 +45,20 @@ int main(int argc, char** argv) {
     dof[i] = m->jnt_dofadr[jid[i]];
     qadr[i] = m->jnt_qposadr[jid[i]];
   }
-  double jacp[3 * 200], jacr[3 * 200];
+  std::vector<double> jacp(3 * m->nv), jacr(3 * m->nv);
   double e[6] = {0};
+  double best = 1e9, best_q[6] = {0};
+  unsigned seed = 12345;
+  for (int attempt = 0; attempt < 60; ++attempt) {
+  if (attempt > 0) {
+    // deterministic restarts spread over the joint ranges
+    for (int i = 0; i < 6; ++i) {
+      seed = seed * 1103515245u + 12345u;
+      const double u = ((seed >> 8) & 0xffff) / 65535.0;
+      const double lo = m->jnt_range[2 * jid[i]], hi = m->jnt_range[2 * jid[i] + 1];
+      d->qpos[qadr[i]] = lo + 0.1 * (hi - lo) + 0.8 * u * (hi - lo);
+    }
+  }
   for (int it = 0; it < 2000; ++it) {
     mj_kinematics(m, d);
     mj_comPos(m, d);
@@ -61,7 +74,7 @@ int main(int argc, char** argv) {
     double n = 0;
     for (double v : e) n += v * v;
     if (std::sqrt(n) < 1e-12) break;
-    mj_jacSite(m, d, jacp, jacr, site);
+    mj_jacSite(m, d, jacp.data(), jacr.data(), site);
     // J (6x6) restricted to the arm dofs
     double J[36], JJt[36], sol[6];
     for (int r = 0; r < 3; ++r) {
@@ -86,8 +99,14 @@ int main(int argc, char** argv) {
   }
   double n = 0;
   for (double v : e) n += v * v;
-  std::printf("residual %.3g\n[", std::sqrt(n));
-  for (int i = 0; i < 6; ++i) std::printf("%s%.12f", i ? ", " : "", d->qpos[qadr[i]]);
+  if (std::sqrt(n) < best) {
+    best = std::sqrt(n);
+    for (int i = 0; i < 6; ++i) best_q[i] = d->qpos[qadr[i]];
+  }
+  if (best < 1e-9) break;
+  }
+  std::printf("residual %.3g\n[", best);
+  for (int i = 0; i < 6; ++i) std::printf("%s%.12f", i ? ", " : "", best_q[i]);
   std::printf("]\n");
   return 0;
 }

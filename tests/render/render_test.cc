@@ -5,6 +5,8 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/image.h"
@@ -183,6 +185,29 @@ TEST_F(RenderTest, HighQualityRendersAndHeadCamerasSeeTheBench) {
             50);
   for (int id : seg.body) ASSERT_GE(id, -1);
   for (int id : seg.body) ASSERT_LT(id, world->model()->nbody);
+}
+
+// One World shared by threads, one Sim and one Renderer per thread: every thread draws the same
+// picture as a single thread does.
+TEST_F(RenderTest, ThreadsWithTheirOwnRenderersAgree) {
+  auto world = Cell();
+  sim::Sim ref_sim(world);
+  ref_sim.ResetToKeyframe("fixation");
+  ref_sim.Step(20);
+  const std::string expected = PixelHash(SharedRenderer().Rgb(ref_sim.data(), "webcam", 160, 120));
+  std::vector<std::string> hashes(3);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&, t] {
+      sim::Sim sim(world);
+      sim.ResetToKeyframe("fixation");
+      sim.Step(20);
+      Renderer renderer(*world, {160, 120, Quality::kFast});
+      hashes[t] = PixelHash(renderer.Rgb(sim.data(), "webcam", 160, 120));
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (const std::string& h : hashes) EXPECT_EQ(h, expected);
 }
 
 TEST_F(RenderTest, BadRequestsAreInputErrors) {

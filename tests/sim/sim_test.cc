@@ -4,6 +4,7 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "replanbench/common/error.h"
@@ -146,6 +147,38 @@ TEST_F(SimTest, RestoreReplaysBitForBit) {
   }
   EXPECT_EQ(std::memcmp(first.data(), sim.data()->qpos, first.size() * sizeof(double)), 0)
       << "largest difference " << worst << " at qpos[" << where << "]";
+}
+
+// Errors are caught on the thread that raised them while other threads keep stepping.
+TEST_F(SimTest, ThreadsStepIndependentlyAndErrorsStayOnTheirThread) {
+  auto broken = World::LoadXmlString(R"(
+    <mujoco><size nstack="500"/>
+      <worldbody>
+        <body pos="0 0 0.5"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+        <body pos="0 0 1.0"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+        <geom type="plane" size="1 1 0.1"/>
+      </worldbody>
+    </mujoco>)",
+                                     "tiny_stack.xml");
+  Sim reference(Cell());
+  const std::vector<double> expected = RunSequence(reference);
+  std::vector<std::vector<double>> results(2);
+  std::vector<std::string> errors(2);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t) {
+    threads.emplace_back([&, t] {
+      Sim sim(Cell());
+      results[t] = RunSequence(sim);
+      Sim bad(broken);
+      errors[t] = ErrorOf([&] { bad.Step(1000); });
+      TakeThreadWarnings();
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (int t = 0; t < 2; ++t) {
+    EXPECT_EQ(std::memcmp(results[t].data(), expected.data(), expected.size() * sizeof(double)), 0);
+    EXPECT_NE(errors[t].find("Sim::Step: MuJoCo error"), std::string::npos) << errors[t];
+  }
 }
 
 TEST_F(SimTest, SimsAreMovable) {
