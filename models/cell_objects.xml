@@ -5,7 +5,7 @@
      hex drivers, the worker-side webcam and the lights. -->
 <mujocoinclude>
   <worldbody>
-    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
+    <light name="key" pos="1.3 -0.4 2.1" dir="-0.4 0.15 -0.9" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
     <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
     <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
     <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
