@@ -18,10 +18,12 @@
           <body name="HEAD_JOINT1_Link">
             <inertial pos="-0.035 0 0.084" mass="0.081" diaginertia="0.000624375 0.000686475 0.0007155"/>
             <joint name="HEAD_JOINT1" class="arm" axis="0 1 0" range="-0.349066 1.22173"/>
-            <geom class="robot_link" type="box" pos="-0.035 0 0.084" size="0.12 0.11 0.105"/>
-            <geom class="robot_dark" type="box" pos="0.08 0 0.095" size="0.008 0.1 0.035"/>
-            <geom class="robot_lens" type="cylinder" pos="0.088 0.069754 0.095" quat="0.707107 0 0.707107 0" size="0.016 0.004"/>
-            <geom class="robot_lens" type="cylinder" pos="0.088 -0.069754 0.095" quat="0.707107 0 0.707107 0" size="0.016 0.004"/>
+            <!-- the sheet's 0.24 m deep head box, shortened at the front to x = 0.055 so that
+                 the face, the lenses and the box all lie behind the cameras at x = 0.059959 -->
+            <geom class="robot_link" type="box" pos="-0.05 0 0.084" size="0.105 0.11 0.105"/>
+            <geom class="robot_dark" type="box" pos="0.0535 0 0.095" size="0.002 0.1 0.035"/>
+            <geom class="robot_lens" type="cylinder" pos="0.0565 0.069754 0.095" quat="0.707107 0 0.707107 0" size="0.016 0.001"/>
+            <geom class="robot_lens" type="cylinder" pos="0.0565 -0.069754 0.095" quat="0.707107 0 0.707107 0" size="0.016 0.001"/>
             <!-- head cameras (VRML): 640 x 480, field of view 0.5777 rad; MuJoCo cameras look
                  along their -z with +y up, so the camera frame is rotated to look along +x -->
             <camera name="head_left" pos="0.059959 0.069754 0.095" xyaxes="0 -1 0 0 0 1" fovy="33.1"/>
