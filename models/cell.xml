@@ -75,6 +75,12 @@
     <default class="stand">
       <geom contype="1" conaffinity="3" rgba="0.2 0.22 0.25 1"/>
     </default>
+    <default class="stand_visual">
+      <geom contype="0" conaffinity="0" group="1" rgba="0.2 0.22 0.25 1"/>
+    </default>
+    <default class="stand_collision">
+      <geom contype="1" conaffinity="3" group="3"/>
+    </default>
     <default class="driver_collision">
       <geom contype="1" conaffinity="3" group="3" density="0" friction="0.9 0.01 0.0001"/>
     </default>

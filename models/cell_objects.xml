@@ -41,15 +41,16 @@
       <geom class="shelf" type="box" pos="0.47 0.46 0.116" size="0.08 0.112 0.006"/>
     </body>
     <body name="tool_stand">
-      <geom class="stand" type="box" pos="0.457 -0.315 -0.095" size="0.017 0.225 0.005"/>
-      <geom class="stand" type="box" pos="0.503 -0.315 -0.095" size="0.017 0.225 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.112 -0.095" size="0.006 0.022 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.175 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.245 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.315 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.385 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.455 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.518 -0.095" size="0.006 0.022 0.005"/>
+      <geom name="tool_stand_plate" class="stand_collision" type="box" pos="0.48 -0.315 -0.095" size="0.04 0.225 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.457 -0.315 -0.095" size="0.017 0.225 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.503 -0.315 -0.095" size="0.017 0.225 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.112 -0.095" size="0.006 0.022 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.175 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.245 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.315 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.385 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.455 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.518 -0.095" size="0.006 0.022 0.005"/>
       <geom class="stand" type="box" pos="0.48 -0.1 -0.145" size="0.01 0.01 0.045"/>
       <geom class="stand" type="box" pos="0.48 -0.1 -0.187" size="0.04 0.02 0.003"/>
       <geom class="stand" type="box" pos="0.48 -0.53 -0.145" size="0.01 0.01 0.045"/>
@@ -105,7 +106,6 @@
       <freejoint name="driver_2"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_2_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_2_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.95 0.95 0.93 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.2 0.2 0.2 1"/>
@@ -117,7 +117,6 @@
       <freejoint name="driver_2_5"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_2_5_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_2_5_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.95 0.8 0.1 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.2 0.2 0.2 1"/>
@@ -129,7 +128,6 @@
       <freejoint name="driver_3"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_3_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_3_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.15 0.65 0.25 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>
@@ -141,7 +139,6 @@
       <freejoint name="driver_4"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_4_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_4_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.12 0.3 0.85 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>
@@ -153,7 +150,6 @@
       <freejoint name="driver_5"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_5_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_5_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.85 0.12 0.1 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>
@@ -165,7 +161,6 @@
       <freejoint name="driver_6"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_6_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_6_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.5 0.2 0.7 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>

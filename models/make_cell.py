@@ -149,22 +149,25 @@ def shelf():
 
 
 def tool_stand():
-    """Holder plate with six 12 mm square holes (bits hang through), on two posts."""
+    """Holder plate with six 12 mm square holes (bits hang through), on two posts. For contact
+    economy the plate collides as one solid box (invisible) and the holes are drawn only; the
+    drivers' bits are visual, so a driver rests on the plate by its handle."""
     g, sites = [], []
     hole, d = 0.006, 0.04          # half hole, half plate depth (x)
     t = 0.005                      # half plate thickness
     z = STAND_TOP - t
     ys = [SLOT_Y0 + i * SLOT_PITCH for i in range(6)]
     y_hi, y_lo = ys[0] + 0.05, ys[-1] - 0.05
-    # front and back strips
+    g.append(box((STAND_X, (y_hi + y_lo) / 2, z), (d, (y_hi - y_lo) / 2, t), "stand_collision",
+                 "tool_stand_plate"))
+    # drawn plate: front and back strips, separators between the holes and at the two ends
     g.append(box((STAND_X - (d + hole) / 2, (y_hi + y_lo) / 2, z),
-                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand"))
+                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand_visual"))
     g.append(box((STAND_X + (d + hole) / 2, (y_hi + y_lo) / 2, z),
-                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand"))
-    # separators between the holes and at the two ends
+                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand_visual"))
     edges = [y_hi] + [y for yy in ys for y in (yy + hole, yy - hole)] + [y_lo]
     for a, b in zip(edges[0::2], edges[1::2]):
-        g.append(box((STAND_X, (a + b) / 2, z), (hole, (a - b) / 2, t), "stand"))
+        g.append(box((STAND_X, (a + b) / 2, z), (hole, (a - b) / 2, t), "stand_visual"))
     # posts and feet
     for y in (y_hi - 0.01, y_lo + 0.01):
         g.append(box((STAND_X, y, (BENCH_TOP + z - t) / 2), (0.01, 0.01, (z - t - BENCH_TOP) / 2),
@@ -181,13 +184,12 @@ def tool_stand():
 
 def driver(name, bit_mm, rgba, band, pos):
     """Electric screwdriver: handle (visual cylinder 40 x 200 mm on a 40 mm square collision box),
-    a coloured cap and band, and a 1/4" hex bit 50 mm long pointing down. 0.5 kg."""
+    a coloured cap and band, and a 1/4" hex bit 50 mm long pointing down (drawn only). 0.5 kg."""
     tip = bit_mm / 2000
     return f"""<body name="{name}" pos="{fmt(pos)}">
       <freejoint name="{name}"/>
       <inertial pos="0 0 0.09" mass="{DRIVER_MASS}" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="{name}_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="{name}_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="{rgba}"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="{band}"/>

@@ -228,7 +228,9 @@ void Sim::Restore(const State& s) {
     seen_warning_counts_[i] = s.warning_counts[i];
   }
   GuardedCallOrThrow("Sim::Restore", [&] { mj_forward(m, d); });
-  // mj_forward's solver may leave its own warm start behind: put the saved one back
+  // mj_forward renormalises free-joint quaternions in qpos (not idempotent in the last bit) and
+  // leaves its own warm start behind: put the saved ones back so stepping replays bit for bit
+  std::copy(s.qpos.begin(), s.qpos.end(), d->qpos);
   std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(), d->qacc_warmstart);
   CollectWarnings();
 }
