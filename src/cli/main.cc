@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   cli::AddVersionCommand(app);
   cli::AddInfoCommand(app);
   cli::AddRenderCommand(app);
+  cli::AddCandidatesCommand(app);
+  cli::AddExecuteCommand(app);
+  cli::AddRunCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
