@@ -11,5 +11,6 @@ namespace replanbench::cli {
 int& ExitCode();
 
 void AddVersionCommand(CLI::App& app);
+void AddVlmCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

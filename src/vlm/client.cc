@@ -75,7 +75,11 @@ class BackendClient : public Client {
         record_(record) {}
 
   Response Call(const Request& request) override {
-    const WireRequest wire = BuildWireRequest(config_, request);
+    // a synthetic model without cassette or dumps never needs the body (PNG encoding is most
+    // of a synthetic call's cost)
+    const bool need_wire =
+        !backend_->modelled() || cassette_ || !options_.dump_requests_dir.empty();
+    const WireRequest wire = need_wire ? BuildWireRequest(config_, request) : WireRequest{};
     const Api api = config_.provider == Provider::kSynthetic ? Api::kChat : config_.api;
     std::string key;
     nlohmann::json canonical;

@@ -127,6 +127,7 @@ class HttpBackend : public Backend {
     HeaderList headers;
     headers.Add("Content-Type: application/json");
     headers.Add("Accept: application/json");
+    headers.Add("Expect:");  // no 100-continue round trip for large bodies
     if (!key_.empty()) headers.Add("Authorization: Bearer " + key_);
     char errbuf[CURL_ERROR_SIZE] = {0};
     curl_easy_setopt(h, CURLOPT_URL, url.c_str());

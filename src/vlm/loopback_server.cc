@@ -32,6 +32,7 @@ LoopbackServer::LoopbackServer(Handler handler) : server_(std::make_unique<httpl
     for (const auto& [k, v] : out.headers) res.set_header(k, v);
     res.set_content(out.body, out.content_type.c_str());
   };
+  server_->set_tcp_nodelay(true);  // no Nagle + delayed-ACK stall per response
   server_->Post(".*", serve);
   server_->Get(".*", serve);
   port_ = server_->bind_to_any_port("127.0.0.1");
