@@ -9,6 +9,7 @@
 
 #include "backend.h"
 #include "replanbench/common/error.h"
+#include "replanbench/common/provenance.h"
 #include "replanbench/common/rng.h"
 
 namespace replanbench::vlm::internal {
@@ -16,7 +17,10 @@ namespace {
 
 void GlobalInit() {
   static std::once_flag once;
-  std::call_once(once, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
+  std::call_once(once, [] {
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    RegisterLibraryVersion("libcurl", curl_version_info(CURLVERSION_NOW)->version);
+  });
 }
 
 // one move-only owner per C handle

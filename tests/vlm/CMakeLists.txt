@@ -5,10 +5,22 @@ rb_test(vlm_test
     config_test.cc
     http_test.cc
     prompts_test.cc
+    scripted_test.cc
     synthetic_test.cc
     wire_test.cc
-  DEPS rb::vlm)
+  DEPS rb::vlm
+  LABELS vlm)
 target_compile_definitions(vlm_test PRIVATE RB_VLM_TEST=1)
 
 # the OpenAPI validation shells out to python3; kept in its own binary so it can be run alone
-rb_test(vlm_spec_test SOURCES spec_test.cc DEPS rb::vlm)
+rb_test(vlm_spec_test SOURCES spec_test.cc DEPS rb::vlm LABELS vlm)
+
+# the CLI makes one synthetic call end to end
+if(TARGET replanbench)
+  add_test(NAME vlm_cli_ask
+    COMMAND replanbench vlm ask --vlm synthetic:o4-mini --role select_fixation
+            --instruction "Move a little more to the left"
+            --candidates ${PROJECT_SOURCE_DIR}/tests/data/vlm/fixation_candidates.json --seed 3)
+  set_tests_properties(vlm_cli_ask PROPERTIES LABELS vlm
+    PASS_REGULAR_EXPRESSION "outcome +ok.*latency .*modelled, not slept")
+endif()

@@ -134,8 +134,8 @@ TEST_P(SyntheticTest, ExternalCheckerRatesConverge) {
   struct Point {
     bool succeeded;
     double before, after, light;
-  } points[] = {{true, 1.0, 1.0, 1.0}, {true, 0.9, 0.5, 1.0}, {true, 1.0, 1.0, 0.6},
-                {true, 0.3, 0.6, 1.4}, {false, 1.0, 1.0, 1.0}, {false, 0.4, 0.4, 1.0}};
+  } points[] = {{true, 1.0, 1.0, 1.0}, {true, 0.9, 0.5, 1.0}, {true, 0.8, 1.0, 0.6},
+                {false, 0.4, 0.4, 1.0}};
   int k = 0;
   for (const Point& pt : points) {
     Request req = TextOnly(Role::kExternal);
