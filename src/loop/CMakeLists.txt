@@ -1,0 +1,14 @@
+rb_module(loop
+  SOURCES
+    algorithm.cc
+    context.cc
+    episode_runner.cc
+    kinematic_environment.cc
+    options.cc
+    scenario.cc
+    vlm_models.cc
+  PUBLIC_DEPS
+    rb::common
+    rb::store
+    rb::vlm
+)
