@@ -17,5 +17,6 @@ void AddCandidatesCommand(CLI::App& app);
 void AddExecuteCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
 void AddAblateCommand(CLI::App& app);
+void AddVlmCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

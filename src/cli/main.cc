@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   cli::AddExecuteCommand(app);
   cli::AddRunCommand(app);
   cli::AddAblateCommand(app);
+  cli::AddVlmCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -9,6 +9,7 @@
 
 #include "backend.h"
 #include "replanbench/common/error.h"
+#include "replanbench/common/provenance.h"
 #include "replanbench/common/rng.h"
 
 namespace replanbench::vlm::internal {
@@ -16,7 +17,10 @@ namespace {
 
 void GlobalInit() {
   static std::once_flag once;
-  std::call_once(once, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
+  std::call_once(once, [] {
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    RegisterLibraryVersion("libcurl", curl_version_info(CURLVERSION_NOW)->version);
+  });
 }
 
 // one move-only owner per C handle
@@ -127,6 +131,7 @@ class HttpBackend : public Backend {
     HeaderList headers;
     headers.Add("Content-Type: application/json");
     headers.Add("Accept: application/json");
+    headers.Add("Expect:");  // no 100-continue round trip for large bodies
     if (!key_.empty()) headers.Add("Authorization: Bearer " + key_);
     char errbuf[CURL_ERROR_SIZE] = {0};
     curl_easy_setopt(h, CURLOPT_URL, url.c_str());
