@@ -11,5 +11,7 @@ namespace replanbench::cli {
 int& ExitCode();
 
 void AddVersionCommand(CLI::App& app);
+void AddReportCommand(CLI::App& app);
+void AddExportCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

@@ -1,0 +1,178 @@
+// Metrics computed from a results database only (the report never reruns anything).
+//
+// Definitions (docs/ARCHITECTURE.md, section report, says the same for users):
+//   - Task Success of a step: Algorithm 1 ended the step with Success AND the simulator judge
+//     says the final state fulfils the instruction. Steps the episode never reached
+//     (NotReached, or missing rows up to episodes.num_steps) count as failures.
+//   - Selection Success of a step (the paper's strict metric): the judge says every candidate
+//     of the final executed selection is valid, and the step did not end in SelectionFailure
+//     or Unexecutable. Counted over reached steps only (a NotReached step selected nothing).
+//   - Infrastructure errors (InfraError steps, and the NotReached steps after an episode that
+//     ended in InfraError) are left out of both denominators and counted apart.
+//   - Checker confusion matrices: positive = the action really is fine (the ground truth
+//     truth_selection_consistent / truth_execution_succeeded), predicted positive = accept /
+//     YES. A false negative is a correct action rejected (the paper's external false
+//     negatives); a false positive is a faulty action let through. Only attempts where the
+//     checker ran and the truth is known count.
+//   - Intervals: ClusteredWilson (stats.h), clusters = episodes (trials).
+//   - Paired tests: McNemar on Task Success between two correction configurations of the same
+//     VLM configuration, scenario set and variant, paired on (scenario, trial, seed, step).
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "replanbench/report/stats.h"
+#include "replanbench/store/records.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::report {
+
+struct CallRow {
+  std::string role, backend, model_id, outcome_class, raw_answer, parsed_json, error;
+  double latency_s = 0;
+  bool latency_modelled = false;
+  std::optional<std::int64_t> prompt_tokens, completion_tokens, reasoning_tokens;
+  int http_attempts = 0;
+};
+
+struct AttemptRow {
+  int attempt_index = 0;
+  std::string selection_json, selection_reason, internal_verdict, internal_reason,
+      external_verdict, external_reason, judge_detail_json, error;
+  bool format_valid = false, executed = false;
+  std::optional<bool> execution_ok, judge_task_success, judge_selection_valid,
+      truth_selection_consistent, truth_execution_succeeded;
+  std::optional<std::string> before_image, after_image, initial_image;  // sha256
+  std::vector<CallRow> calls;
+};
+
+struct StepRow {
+  int step_index = 0;
+  bool recorded = false;  // false: no row (the episode ended first); outcome is NotReached
+  std::string instruction, category, final_selection_json, error, context_json;
+  store::Outcome outcome = store::Outcome::kNotReached;
+  int n_attempts = 0, internal_rejections = 0, external_rejections = 0;
+  std::optional<bool> judge_task_success, judge_selection_valid;
+  std::vector<AttemptRow> attempts;
+};
+
+struct ConfigRow {
+  std::string key, vlm_config, scenario_set, variant;
+  store::CorrectionMode corrections = store::CorrectionMode::kFull;
+  std::int64_t seed = 0;
+  bool synthetic = false;
+};
+
+struct EpisodeRow {
+  std::string key, config_key, scenario_id, scenario_file, task, arm, error;
+  int trial = 0, num_steps = 0;
+  std::int64_t seed = 0;
+  store::Outcome outcome = store::Outcome::kSuccess;
+  double wall_s = 0;
+  std::vector<StepRow> steps;  // 1..max(num_steps, recorded), gaps filled as NotReached
+
+  // Steps that count (infrastructure failures left out), with their success flags.
+  bool InfraStep(const StepRow& s) const;
+};
+
+struct RunData {
+  std::filesystem::path dir;
+  std::vector<store::RunRecord> runs;
+  std::map<std::string, ConfigRow> configs;
+  std::vector<EpisodeRow> episodes;  // complete episodes, ordered by key
+  int incomplete_episodes = 0;       // status 'running': left out of every metric
+  nlohmann::json pricing = nlohmann::json::object();  // runs[0].config_json.pricing
+};
+
+RunData LoadRun(store::Store& store);
+
+bool StepTaskSuccess(const StepRow& s);
+bool StepSelectionSuccess(const StepRow& s);
+
+// A grid cell without its seed (seeds add trials).
+struct CellKey {
+  std::string vlm_config, scenario_set, variant;
+  store::CorrectionMode corrections = store::CorrectionMode::kFull;
+  auto Tie() const { return std::tie(vlm_config, scenario_set, variant, corrections); }
+  bool operator<(const CellKey& o) const { return Tie() < o.Tie(); }
+  bool operator==(const CellKey& o) const { return Tie() == o.Tie(); }
+};
+
+struct Confusion {
+  int tp = 0;  // correct action accepted
+  int fn = 0;  // correct action rejected (false negative)
+  int fp = 0;  // faulty action accepted (false positive)
+  int tn = 0;  // faulty action rejected (detected)
+  int Total() const { return tp + fn + fp + tn; }
+  void Add(bool truth_ok, bool accepted);
+};
+
+struct CellMetrics {
+  CellKey key;
+  bool synthetic = false;
+  int episodes = 0;
+  ClusteredProportion task;       // over counted steps
+  ClusteredProportion selection;  // over reached counted steps
+  std::map<store::Outcome, int> outcomes;  // every step, NotReached and InfraError included
+  int infra_steps = 0;            // left out of the denominators
+  double attempts_per_step = 0;   // over recorded, counted steps
+  std::map<int, int> attempts_histogram;  // attempts -> steps
+  Confusion internal, external;
+  std::map<int, Confusion> internal_by_turn, external_by_turn;  // step_index 1..
+  double selection_latency_mean_s = 0;  // mean latency of the selection calls
+  bool selection_latency_modelled = false;
+  int selection_calls = 0;
+};
+
+std::vector<CellMetrics> ComputeCellMetrics(const RunData& run);
+
+struct LatencyRow {
+  std::string vlm_config, role;
+  bool modelled = false;
+  bool synthetic = false;
+  int calls = 0;
+  double mean_s = 0, median_s = 0, p90_s = 0, sd_s = 0;
+};
+// Per VLM configuration, role and kind (measured / modelled); `scenario_set` empty = all sets.
+std::vector<LatencyRow> ComputeLatency(const RunData& run, const std::string& scenario_set = "");
+
+struct TokenRow {
+  std::string vlm_config, role, model_id;
+  bool synthetic = false;
+  int calls = 0;
+  std::int64_t prompt = 0, completion = 0, reasoning = 0;
+  std::optional<double> cost_usd;  // only when the run's pricing names the model
+};
+std::vector<TokenRow> ComputeTokens(const RunData& run);
+
+struct PairedTest {
+  std::string vlm_config, scenario_set, variant;
+  store::CorrectionMode a = store::CorrectionMode::kNone, b = store::CorrectionMode::kFull;
+  bool synthetic = false;
+  int pairs = 0, both = 0, neither = 0;
+  McNemarResult test;  // test.b = A succeeded and B failed; test.c = the reverse
+};
+std::vector<PairedTest> ComputePairedTests(const RunData& run);
+
+// Adversarial detection: per VLM configuration, for each checker, the cases (steps of category
+// adversarial_internal / adversarial_external) and how many the checker caught on the first
+// faulty attempt it saw.
+struct DetectionRow {
+  std::string vlm_config;
+  bool synthetic = false;
+  ClusteredProportion internal, external;
+};
+std::vector<DetectionRow> ComputeDetection(const RunData& run);
+
+// The paper's name of a VLM configuration's column ("o4-mini", "5.4-mini (medium)",
+// "5.4-mini (none)") or "" when it maps to none. Matches on the name without "synthetic:".
+std::string PaperColumn(const std::string& vlm_config);
+
+}  // namespace replanbench::report

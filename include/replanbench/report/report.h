@@ -1,0 +1,83 @@
+// The paper's tables, the comparison with its published values, and the report files.
+//
+// `replanbench report --db PATH --out DIR` calls WriteReport: for each table below it writes
+// DIR/<id>.md, .csv, .tex (booktabs) and .json, plus DIR/report.md (every table), and
+// DIR/report.html (one self-contained file: tables, PLplot bar charts with interval whiskers,
+// and a per-episode timeline with before/after images inlined as data URLs).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "replanbench/report/metrics.h"
+#include "replanbench/report/table.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::report {
+
+// One number the paper prints.
+struct PaperValue {
+  std::string table;        // "Table 1", "Table 3", "adversarial"
+  std::string vlm_column;   // PaperColumn() name; "" for Table 1 / adversarial
+  store::CorrectionMode corrections = store::CorrectionMode::kFull;
+  std::string metric;       // "task", "selection", "latency", a Table 1 category,
+                            // "internal", "external"
+  double value = 0;         // a fraction in [0, 1], or seconds for "latency"
+  int successes = -1;       // k of k/n where the paper gives counts, else -1
+  int n = -1;
+};
+// The paper's simulation results: Table 1 (20/20, 10/10, 9/10), Table 3 (three VLM
+// configurations x four correction configurations, Task / Selection Success, selection
+// latency), and the adversarial tests (10/10 internal, 10/10 external).
+const std::vector<PaperValue>& PaperValues();
+
+// Table 3's row label for a correction configuration ("w/o Both (Baseline)", ...).
+const char* Table3RowLabel(store::CorrectionMode mode);
+
+struct ReportTables {
+  Table table1;           // success by task and instruction category
+  Table table3;           // correction modules x VLM configurations
+  Table adversarial;      // detection rates of the isolated checker tests
+  Table comparison;       // the paper's values beside ours, with the difference
+  Table metrics;          // every cell: success, outcomes, attempts per step
+  Table confusion;        // checker confusion matrices against ground truth
+  Table confusion_turns;  // FN / FP per turn 1..5
+  Table latency;          // per role, measured vs modelled
+  Table tokens;           // tokens and cost
+  Table paired;           // McNemar tests between correction configurations
+  std::vector<const Table*> All() const;
+};
+
+ReportTables BuildTables(const RunData& run);
+
+struct ReportOptions {
+  int max_timeline_episodes = 40;  // the timeline shows failures first, then successes
+  int thumbnail_width = 320;       // pixels; images are downscaled before inlining
+};
+
+// Writes every table in every format plus report.md and report.html into `out_dir`; returns
+// the files written.
+std::vector<std::filesystem::path> WriteReport(store::Store& store,
+                                               const std::filesystem::path& out_dir,
+                                               const ReportOptions& options = {});
+
+// The HTML report as a string (WriteReport writes it to report.html).
+std::string RenderHtml(const RunData& run, const ReportTables& tables,
+                       const ReportOptions& options);
+
+// A grouped bar chart with interval whiskers, drawn by PLplot's svg device. Values and
+// whiskers are percentages in [0, 100].
+struct BarSeries {
+  std::string name;
+  std::vector<double> value, lo, hi;  // one per group; NaN value = no bar
+};
+struct BarChart {
+  std::string title, y_label;
+  std::vector<std::string> groups;
+  std::vector<BarSeries> series;
+};
+// SVG text of the chart.
+std::string RenderBarChartSvg(const BarChart& chart, int width_px = 760, int height_px = 360);
+
+}  // namespace replanbench::report

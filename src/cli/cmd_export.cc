@@ -1,0 +1,43 @@
+#include <cstdio>
+
+#include "commands.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::cli {
+
+namespace {
+
+struct ExportOptions {
+  std::string db;
+  std::string out;
+  std::string format = "csv";
+};
+
+int RunExport(const ExportOptions& o) {
+  store::Store s = store::Store::OpenReadOnly(o.db);
+  const auto format = o.format == "csv" ? store::ExportFormat::kCsv : store::ExportFormat::kJsonl;
+  auto files = store::ExportTables(s.db(), o.out, format);
+  if (!files) {
+    std::fprintf(stderr, "export: %s\n", files.error().ToString().c_str());
+    return 1;
+  }
+  for (const auto& f : *files) std::printf("%s\n", f.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void AddExportCommand(CLI::App& app) {
+  auto opts = std::make_shared<ExportOptions>();
+  auto* sub = app.add_subcommand(
+      "export", "Export every table of a results database, one file per table (CSV with a "
+                "header row, or JSON lines); docs/results-schema.md describes the columns.");
+  sub->add_option("--db", opts->db, "run directory or its run.sqlite")->required();
+  sub->add_option("--out", opts->out, "output folder")->required();
+  sub->add_option("--format", opts->format, "csv or jsonl")
+      ->check(CLI::IsMember({"csv", "jsonl"}))
+      ->capture_default_str();
+  sub->callback([opts] { ExitCode() = RunExport(*opts); });
+}
+
+}  // namespace replanbench::cli

@@ -1,0 +1,18 @@
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+
+rb_module(report
+  SOURCES
+    stats.cc
+    table.cc
+    metrics.cc
+    tables.cc
+    plot.cc
+    html.cc
+    report.cc
+  PUBLIC_DEPS
+    rb::common
+    rb::store
+    nlohmann_json::nlohmann_json
+  PRIVATE_DEPS
+    PkgConfig::PLPLOT
+)

@@ -1,0 +1,84 @@
+#include "replanbench/report/report.h"
+
+#include <fstream>
+#include <system_error>
+
+namespace replanbench::report {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void WriteText(const fs::path& file, const std::string& text, std::vector<fs::path>* written) {
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+  out.flush();
+  if (!out) throw InputError(file.string() + ": cannot write the report file");
+  written->push_back(file);
+}
+
+nlohmann::json ProportionJson(const ClusteredProportion& cp) {
+  return {{"successes", cp.successes}, {"n", cp.n},           {"clusters", cp.clusters},
+          {"p", cp.p},                 {"ci_lo", cp.ci.lo},   {"ci_hi", cp.ci.hi},
+          {"icc", cp.icc},             {"design_effect", cp.design_effect}};
+}
+
+nlohmann::json SummaryJson(const RunData& run) {
+  nlohmann::json cells = nlohmann::json::array();
+  for (const CellMetrics& m : ComputeCellMetrics(run)) {
+    nlohmann::json outcomes = nlohmann::json::object();
+    for (const auto& [o, n] : m.outcomes) outcomes[store::OutcomeName(o)] = n;
+    cells.push_back({{"vlm_config", m.key.vlm_config},
+                     {"scenario_set", m.key.scenario_set},
+                     {"variant", m.key.variant},
+                     {"corrections", store::CorrectionModeName(m.key.corrections)},
+                     {"synthetic", m.synthetic},
+                     {"episodes", m.episodes},
+                     {"task_success", ProportionJson(m.task)},
+                     {"selection_success", ProportionJson(m.selection)},
+                     {"outcomes", outcomes},
+                     {"infra_steps", m.infra_steps},
+                     {"attempts_per_step", m.attempts_per_step},
+                     {"internal", {{"tp", m.internal.tp}, {"fn", m.internal.fn},
+                                   {"fp", m.internal.fp}, {"tn", m.internal.tn}}},
+                     {"external", {{"tp", m.external.tp}, {"fn", m.external.fn},
+                                   {"fp", m.external.fp}, {"tn", m.external.tn}}},
+                     {"selection_latency_mean_s", m.selection_latency_mean_s},
+                     {"selection_latency_modelled", m.selection_latency_modelled}});
+  }
+  nlohmann::json j;
+  j["run_ids"] = nlohmann::json::array();
+  for (const auto& r : run.runs) j["run_ids"].push_back(r.run_id);
+  j["episodes"] = run.episodes.size();
+  j["incomplete_episodes"] = run.incomplete_episodes;
+  j["cells"] = cells;
+  j["interval_method"] =
+      "Wilson 95% at n/deff, deff = 1 + (m-1) ICC, ICC by one-way ANOVA within trials";
+  return j;
+}
+
+}  // namespace
+
+std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
+                                  const ReportOptions& options) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw InputError(out_dir.string() + ": cannot create the report folder: " + ec.message());
+  const RunData run = LoadRun(store);
+  const ReportTables tables = BuildTables(run);
+  std::vector<fs::path> written;
+  std::string all_md = "# replanbench report\n\n";
+  for (const Table* t : tables.All()) {
+    WriteText(out_dir / (t->id + ".md"), ToMarkdown(*t), &written);
+    WriteText(out_dir / (t->id + ".csv"), ToCsv(*t), &written);
+    WriteText(out_dir / (t->id + ".tex"), ToLatex(*t), &written);
+    WriteText(out_dir / (t->id + ".json"), ToJson(*t).dump(2) + "\n", &written);
+    all_md += ToMarkdown(*t) + "\n";
+  }
+  WriteText(out_dir / "report.md", all_md, &written);
+  WriteText(out_dir / "summary.json", SummaryJson(run).dump(2) + "\n", &written);
+  WriteText(out_dir / "report.html", RenderHtml(run, tables, options), &written);
+  return written;
+}
+
+}  // namespace replanbench::report

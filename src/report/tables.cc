@@ -1,0 +1,648 @@
+// The paper's tables and the report's own tables, built from RunData.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "replanbench/report/report.h"
+
+namespace replanbench::report {
+
+namespace {
+
+using store::CorrectionMode;
+using store::Outcome;
+
+constexpr CorrectionMode kTable3Rows[] = {CorrectionMode::kNone, CorrectionMode::kExternal,
+                                          CorrectionMode::kInternal, CorrectionMode::kFull};
+
+const char* kSyntheticNote =
+    "[synthetic] marks results of synthetic model profiles (configs/synthetic_profiles.json): "
+    "simulated model behaviour calibrated to the paper, not measurements of a real model.";
+const char* kIntervalNote =
+    "Intervals: Wilson 95 % at the effective sample size n / deff, deff = 1 + (m - 1) ICC with "
+    "the intra-trial correlation of the steps of one trial (episode); see docs/ARCHITECTURE.md.";
+
+std::string Fmt(const char* fmt, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  return buf;
+}
+
+std::string Pct(double p) { return Fmt("%.0f%%", 100 * p); }
+
+std::string CiText(const Interval& ci) {
+  return "[" + Fmt("%.0f", 100 * ci.lo) + ", " + Fmt("%.0f", 100 * ci.hi) + "]";
+}
+
+std::string PropCell(const ClusteredProportion& cp) {
+  if (cp.n == 0) return "n/a";
+  return Pct(cp.p) + " " + CiText(cp.ci);
+}
+
+std::string CountCell(const ClusteredProportion& cp) {
+  if (cp.n == 0) return "n/a";
+  return std::to_string(cp.successes) + "/" + std::to_string(cp.n) + " (" +
+         Fmt("%.1f%%", 100 * cp.p) + ") " + CiText(cp.ci);
+}
+
+std::string VlmName(const std::string& vlm, bool synthetic) {
+  std::string name = vlm;
+  if (name.rfind("synthetic:", 0) == 0) name = name.substr(10);
+  return synthetic ? name + " [synthetic]" : name;
+}
+
+int PaperOrder(const std::string& vlm) {
+  const std::string col = PaperColumn(vlm);
+  if (col == "o4-mini") return 0;
+  if (col == "5.4-mini (medium)") return 1;
+  if (col == "5.4-mini (none)") return 2;
+  return 3;
+}
+
+std::vector<std::string> OrderedVlms(std::set<std::string> vlms) {
+  std::vector<std::string> out(vlms.begin(), vlms.end());
+  std::stable_sort(out.begin(), out.end(), [](const std::string& a, const std::string& b) {
+    return PaperOrder(a) < PaperOrder(b);
+  });
+  return out;
+}
+
+Table EmptyTable(const std::string& id, const std::string& title, const std::string& why) {
+  Table t;
+  t.id = id;
+  t.title = title;
+  t.header = {{{"Note"}}};
+  t.rows = {{{why}}};
+  t.align = "l";
+  return t;
+}
+
+// The variant the paper tables use: "paper" when present, else the first one.
+std::string PaperVariant(const RunData& run, const std::string& set) {
+  std::set<std::string> variants;
+  for (const auto& [key, c] : run.configs) {
+    if (c.scenario_set == set) variants.insert(c.variant);
+  }
+  if (variants.empty() || variants.count("paper")) return "paper";
+  return *variants.begin();
+}
+
+bool AnySynthetic(const RunData& run) {
+  for (const auto& [key, c] : run.configs) {
+    if (c.synthetic) return true;
+  }
+  return false;
+}
+
+// Task success of the steps of one category, clustered by episode, for episodes matching.
+template <class Pred>
+ClusteredProportion CategoryProportion(const RunData& run, const std::string& category,
+                                       Pred match) {
+  std::vector<Cluster> clusters;
+  for (const EpisodeRow& e : run.episodes) {
+    const ConfigRow& c = run.configs.at(e.config_key);
+    if (!match(c)) continue;
+    Cluster cl;
+    for (const StepRow& s : e.steps) {
+      if (e.InfraStep(s)) continue;
+      if (s.category != category) continue;
+      ++cl.size;
+      cl.successes += StepTaskSuccess(s);
+    }
+    if (cl.size) clusters.push_back(cl);
+  }
+  return ClusteredWilson(clusters);
+}
+
+struct Table1Row {
+  const char* category;
+  const char* task;
+  const char* label;
+};
+constexpr Table1Row kTable1Rows[] = {
+    {"position_adjustment", "Object Fixation", "Position adjustment (Left / Right)"},
+    {"initial_selection", "Tool Preparation", "Initial selection"},
+    {"corrective_selection", "Tool Preparation", "Corrective selection (Replanning)"},
+};
+
+const CellMetrics* FindCell(const std::vector<CellMetrics>& cells, const std::string& vlm,
+                            const std::string& set, const std::string& variant,
+                            CorrectionMode mode) {
+  for (const CellMetrics& m : cells) {
+    if (m.key.vlm_config == vlm && m.key.scenario_set == set && m.key.variant == variant &&
+        m.key.corrections == mode) {
+      return &m;
+    }
+  }
+  return nullptr;
+}
+
+// Selection latency over the table3 steps of one VLM configuration.
+const LatencyRow* SelectionLatency(const std::vector<LatencyRow>& rows, const std::string& vlm) {
+  const LatencyRow* best = nullptr;
+  for (const LatencyRow& r : rows) {
+    if (r.vlm_config == vlm && r.role == "selection" && (!best || r.calls > best->calls)) {
+      best = &r;
+    }
+  }
+  return best;
+}
+
+std::string LatencyText(const LatencyRow* r) {
+  if (!r) return "n/a";
+  return Fmt("%.3g s", r->mean_s) + (r->modelled ? " (modelled)" : " (measured)");
+}
+
+// Which Table 1 cell the paper comparison uses: full correction, o4-mini when present.
+std::optional<ConfigRow> Table1Reference(const RunData& run) {
+  std::optional<ConfigRow> best;
+  int best_score = -1;
+  for (const auto& [key, c] : run.configs) {
+    if (c.scenario_set != "table1") continue;
+    const int score = (c.corrections == CorrectionMode::kFull) * 2 +
+                      (PaperColumn(c.vlm_config) == "o4-mini");
+    if (score > best_score) {
+      best = c;
+      best_score = score;
+    }
+  }
+  return best;
+}
+
+Table BuildTable1(const RunData& run) {
+  std::set<std::tuple<std::string, CorrectionMode, std::string>> cells;
+  std::map<std::string, bool> synthetic;
+  for (const auto& [key, c] : run.configs) {
+    if (c.scenario_set != "table1") continue;
+    cells.insert({c.vlm_config, c.corrections, c.variant});
+    synthetic[c.vlm_config] = synthetic[c.vlm_config] || c.synthetic;
+  }
+  const std::string title = "Success rates in simulation experiments (Table 1 layout).";
+  if (cells.empty()) return EmptyTable("table1", title, "no table1 episodes in this run");
+  Table t;
+  t.id = "table1";
+  t.title = title;
+  std::vector<Cell> head = {{"Task"}, {"Instruction Category"}};
+  for (const auto& [vlm, mode, variant] : cells) {
+    std::string name = "Success Rate: " + VlmName(vlm, synthetic[vlm]) + ", " +
+                       store::CorrectionModeName(mode);
+    if (variant != "paper") name += ", " + variant;
+    head.push_back({name});
+  }
+  t.header = {head};
+  t.align = "ll" + std::string(cells.size(), 'c');
+  for (const Table1Row& row : kTable1Rows) {
+    std::vector<Cell> r = {{row.task}, {row.label}};
+    for (const auto& [vlm, mode, variant] : cells) {
+      const std::string v = vlm, var = variant;
+      const CorrectionMode m = mode;
+      r.push_back({CountCell(CategoryProportion(run, row.category, [&](const ConfigRow& c) {
+        return c.scenario_set == "table1" && c.vlm_config == v && c.corrections == m &&
+               c.variant == var;
+      }))});
+    }
+    t.rows.push_back(r);
+  }
+  t.notes.push_back("Cells: successful steps / steps of the category, 95 % interval in brackets.");
+  t.notes.push_back(kIntervalNote);
+  if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells) {
+  const std::string variant = PaperVariant(run, "table3");
+  std::set<std::string> vlm_set;
+  std::map<std::string, bool> synthetic;
+  for (const CellMetrics& m : cells) {
+    if (m.key.scenario_set != "table3" || m.key.variant != variant) continue;
+    vlm_set.insert(m.key.vlm_config);
+    synthetic[m.key.vlm_config] = synthetic[m.key.vlm_config] || m.synthetic;
+  }
+  const std::string title =
+      "Performance comparison across VLM configurations (Table 3 layout, variant " + variant +
+      ").";
+  if (vlm_set.empty()) return EmptyTable("table3", title, "no table3 episodes in this run");
+  const auto vlms = OrderedVlms(vlm_set);
+  Table t;
+  t.id = "table3";
+  t.title = title;
+  std::vector<Cell> top = {{"Correction Modules"}}, sub = {{""}};
+  for (const auto& vlm : vlms) {
+    top.push_back({VlmName(vlm, synthetic[vlm]), 2});
+    sub.push_back({"Task Succ."});
+    sub.push_back({"Sel. Succ."});
+  }
+  t.header = {top, sub};
+  t.align = "l" + std::string(2 * vlms.size(), 'c');
+  int steps_min = -1, steps_max = -1;
+  for (CorrectionMode mode : kTable3Rows) {
+    std::vector<Cell> r = {{Table3RowLabel(mode)}};
+    for (const auto& vlm : vlms) {
+      const CellMetrics* m = FindCell(cells, vlm, "table3", variant, mode);
+      if (!m) {
+        r.push_back({"n/a"});
+        r.push_back({"n/a"});
+        continue;
+      }
+      steps_min = steps_min < 0 ? m->task.n : std::min(steps_min, m->task.n);
+      steps_max = std::max(steps_max, m->task.n);
+      r.push_back({PropCell(m->task)});
+      // the paper prints "-" for Sel. Succ. without internal correction
+      r.push_back({mode == CorrectionMode::kExternal ? "-" : PropCell(m->selection)});
+    }
+    t.rows.push_back(r);
+  }
+  const auto latency = ComputeLatency(run, "table3");
+  std::vector<Cell> lat = {{"Avg. Inference Time (Selection)"}};
+  for (const auto& vlm : vlms) lat.push_back({LatencyText(SelectionLatency(latency, vlm)), 2});
+  t.rows.push_back(lat);
+  t.rule_before = {4};
+  const std::string steps = steps_min == steps_max ? std::to_string(steps_max)
+                                                   : std::to_string(steps_min) + "-" +
+                                                         std::to_string(steps_max);
+  t.notes.push_back("Cells: percentage of the " + steps +
+                    " action steps per cell, 95 % interval in brackets. Sel. Succ. is \"-\" "
+                    "where the paper prints \"-\" (w/o Internal); the metrics table has it.");
+  t.notes.push_back(kIntervalNote);
+  if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildAdversarial(const RunData& run) {
+  const auto rows = ComputeDetection(run);
+  const std::string title = "Detection rates of the correction models on adversarial inputs.";
+  if (rows.empty()) return EmptyTable("adversarial", title, "no adversarial episodes in this run");
+  Table t;
+  t.id = "adversarial";
+  t.title = title;
+  std::vector<Cell> head = {{"Correction Model"}};
+  for (const auto& r : rows) head.push_back({"Detected: " + VlmName(r.vlm_config, r.synthetic)});
+  t.header = {head};
+  t.align = "l" + std::string(rows.size(), 'c');
+  std::vector<Cell> internal = {{"Internal Correction Model"}},
+                    external = {{"External Correction Model"}};
+  for (const auto& r : rows) {
+    internal.push_back({CountCell(r.internal)});
+    external.push_back({CountCell(r.external)});
+  }
+  t.rows = {internal, external};
+  t.notes.push_back("A case is detected when the checker rejects (internal) or answers NO "
+                    "(external) on the first faulty attempt it judges.");
+  if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells) {
+  Table t;
+  t.id = "paper_comparison";
+  t.title = "The paper's published values beside this run.";
+  t.header = {{{"Table"}, {"Quantity"}, {"Paper"}, {"This run"}, {"95% CI"}, {"Difference"},
+               {"Paper in CI"}, {"Data"}}};
+  t.align = "llcccccl";
+  const std::string variant = PaperVariant(run, "table3");
+  const auto latency = ComputeLatency(run, "table3");
+  const auto detection = ComputeDetection(run);
+  const auto t1ref = Table1Reference(run);
+  // the run's VLM configuration for a paper column (first in name order)
+  auto vlm_for = [&](const std::string& column) -> std::optional<std::pair<std::string, bool>> {
+    for (const auto& [key, c] : run.configs) {
+      if (PaperColumn(c.vlm_config) == column) return std::make_pair(c.vlm_config, c.synthetic);
+    }
+    return std::nullopt;
+  };
+  auto data_label = [](bool synthetic) { return synthetic ? "synthetic" : "measured"; };
+  for (const PaperValue& pv : PaperValues()) {
+    std::vector<Cell> row;
+    std::string quantity, paper_text, ours = "n/a", ci = "", diff = "", inside = "", data = "";
+    const bool is_latency = pv.metric == "latency";
+    paper_text = is_latency ? Fmt("%.3g s", pv.value)
+                            : (pv.n > 0 ? std::to_string(pv.successes) + "/" +
+                                              std::to_string(pv.n) + " (" + Pct(pv.value) + ")"
+                                        : Pct(pv.value));
+    std::optional<ClusteredProportion> cp;
+    if (pv.table == "Table 3") {
+      quantity = pv.vlm_column + ", " + Table3RowLabel(pv.corrections) + ", " +
+                 (pv.metric == "task" ? "Task Succ." : pv.metric == "selection" ? "Sel. Succ."
+                                                                                 : "selection time");
+      if (auto vlm = vlm_for(pv.vlm_column)) {
+        data = data_label(vlm->second);
+        if (is_latency) {
+          if (const LatencyRow* r = SelectionLatency(latency, vlm->first)) {
+            ours = Fmt("%.3g s", r->mean_s) + (r->modelled ? " (modelled)" : " (measured)");
+            const double half = r->calls > 1 ? kZ95 * r->sd_s / std::sqrt(double(r->calls)) : 0;
+            ci = "[" + Fmt("%.3g", r->mean_s - half) + ", " + Fmt("%.3g", r->mean_s + half) + "]";
+            diff = Fmt("%+.3g s", r->mean_s - pv.value);
+            inside = (pv.value >= r->mean_s - half && pv.value <= r->mean_s + half) ? "yes" : "no";
+          }
+        } else if (const CellMetrics* m =
+                       FindCell(cells, vlm->first, "table3", variant, pv.corrections)) {
+          cp = pv.metric == "task" ? m->task : m->selection;
+        }
+      }
+    } else if (pv.table == "Table 1") {
+      quantity = pv.metric;
+      for (const Table1Row& r : kTable1Rows) {
+        if (pv.metric == r.category) quantity = std::string(r.task) + ", " + r.label;
+      }
+      if (t1ref) {
+        data = data_label(t1ref->synthetic);
+        quantity += " (" + VlmName(t1ref->vlm_config, false) + ", " +
+                    store::CorrectionModeName(t1ref->corrections) + ")";
+        const ConfigRow ref = *t1ref;
+        cp = CategoryProportion(run, pv.metric, [&](const ConfigRow& c) {
+          return c.scenario_set == "table1" && c.vlm_config == ref.vlm_config &&
+                 c.corrections == ref.corrections && c.variant == ref.variant;
+        });
+      }
+    } else {
+      quantity = pv.metric == "internal" ? "Internal Correction Model detection"
+                                         : "External Correction Model detection";
+      const DetectionRow* row = nullptr;
+      for (const auto& r : detection) {
+        if (!row || PaperColumn(r.vlm_config) == "o4-mini") row = &r;
+      }
+      if (row) {
+        data = data_label(row->synthetic);
+        quantity += " (" + VlmName(row->vlm_config, false) + ")";
+        cp = pv.metric == "internal" ? row->internal : row->external;
+      }
+    }
+    if (cp && cp->n > 0) {
+      ours = std::to_string(cp->successes) + "/" + std::to_string(cp->n) + " (" + Pct(cp->p) + ")";
+      ci = CiText(cp->ci);
+      diff = Fmt("%+.0f pp", 100 * (cp->p - pv.value));
+      inside = (pv.value >= cp->ci.lo - 1e-12 && pv.value <= cp->ci.hi + 1e-12) ? "yes" : "no";
+    }
+    t.rows.push_back({{pv.table}, {quantity}, {paper_text}, {ours}, {ci}, {diff}, {inside},
+                      {data}});
+  }
+  t.notes.push_back("Difference = this run minus the paper (percentage points, or seconds). "
+                    "\"Paper in CI\": the paper's value lies inside this run's 95 % interval "
+                    "(for latency, a normal interval of the mean over calls).");
+  if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildMetrics(const std::vector<CellMetrics>& cells, bool any_synthetic) {
+  Table t;
+  t.id = "metrics";
+  t.title = "Every cell: success, outcome kinds and attempts per step.";
+  t.header = {{{"VLM"}, {"Set"}, {"Variant"}, {"Corrections"}, {"Episodes"}, {"Steps"},
+               {"Task Succ. [95% CI]"}, {"deff"}, {"Sel. Succ. [95% CI]"}, {"Success"},
+               {"SelectionFailure"}, {"ExecutionFailure"}, {"Unexecutable"}, {"NotReached"},
+               {"InfraError (excluded)"}, {"Attempts/step"}}};
+  t.align = "llll" + std::string(12, 'c');
+  for (const CellMetrics& m : cells) {
+    auto count = [&](Outcome o) {
+      auto it = m.outcomes.find(o);
+      return std::to_string(it == m.outcomes.end() ? 0 : it->second);
+    };
+    t.rows.push_back({{VlmName(m.key.vlm_config, m.synthetic)},
+                      {m.key.scenario_set},
+                      {m.key.variant},
+                      {store::CorrectionModeName(m.key.corrections)},
+                      {std::to_string(m.episodes)},
+                      {std::to_string(m.task.n)},
+                      {PropCell(m.task)},
+                      {Fmt("%.2f", m.task.design_effect)},
+                      {PropCell(m.selection)},
+                      {count(Outcome::kSuccess)},
+                      {count(Outcome::kSelectionFailure)},
+                      {count(Outcome::kExecutionFailure)},
+                      {count(Outcome::kUnexecutable)},
+                      {count(Outcome::kNotReached)},
+                      {std::to_string(m.infra_steps)},
+                      {Fmt("%.2f", m.attempts_per_step)}});
+  }
+  t.notes.push_back("Task Succ.: the step ended in Success and the judge agrees; unreached "
+                    "steps count as failures. Sel. Succ.: every candidate of the final executed "
+                    "selection is valid, over reached steps. Infrastructure errors are left out "
+                    "of both denominators.");
+  t.notes.push_back(kIntervalNote);
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  if (cells.empty()) t.rows.push_back({{"no complete episodes", 16}});
+  return t;
+}
+
+std::string Rate(int num, int den) { return den ? Fmt("%.1f%%", 100.0 * num / den) : "n/a"; }
+
+Table BuildConfusion(const std::vector<CellMetrics>& cells, bool any_synthetic) {
+  Table t;
+  t.id = "confusion";
+  t.title = "Checkers against ground truth (positive = the action really is fine).";
+  t.header = {{{"VLM"}, {"Set"}, {"Corrections"}, {"Checker"}, {"TP"}, {"FN (correct rejected)"},
+               {"FP (fault accepted)"}, {"TN (fault detected)"}, {"FN rate"}, {"FP rate"}}};
+  t.align = "llll" + std::string(6, 'c');
+  for (const CellMetrics& m : cells) {
+    for (int k = 0; k < 2; ++k) {
+      const Confusion& c = k == 0 ? m.internal : m.external;
+      if (c.Total() == 0) continue;
+      t.rows.push_back({{VlmName(m.key.vlm_config, m.synthetic)},
+                        {m.key.scenario_set},
+                        {store::CorrectionModeName(m.key.corrections)},
+                        {k == 0 ? "internal" : "external"},
+                        {std::to_string(c.tp)},
+                        {std::to_string(c.fn)},
+                        {std::to_string(c.fp)},
+                        {std::to_string(c.tn)},
+                        {Rate(c.fn, c.tp + c.fn)},
+                        {Rate(c.fp, c.fp + c.tn)}});
+    }
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no checker verdicts with ground truth", 10}});
+  t.notes.push_back("Counted over attempts where the checker ran and the ground truth is known.");
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildConfusionTurns(const std::vector<CellMetrics>& cells, bool any_synthetic) {
+  int turns = 5;
+  for (const CellMetrics& m : cells) {
+    for (const auto& [turn, c] : m.internal_by_turn) turns = std::max(turns, turn);
+    for (const auto& [turn, c] : m.external_by_turn) turns = std::max(turns, turn);
+  }
+  Table t;
+  t.id = "confusion_by_turn";
+  t.title = "Checker false negatives / false positives per turn.";
+  std::vector<Cell> head = {{"VLM"}, {"Set"}, {"Corrections"}, {"Checker"}};
+  for (int k = 1; k <= turns; ++k) head.push_back({"Turn " + std::to_string(k)});
+  t.header = {head};
+  t.align = "llll" + std::string(turns, 'c');
+  for (const CellMetrics& m : cells) {
+    for (int k = 0; k < 2; ++k) {
+      const auto& by_turn = k == 0 ? m.internal_by_turn : m.external_by_turn;
+      if (by_turn.empty()) continue;
+      std::vector<Cell> row = {{VlmName(m.key.vlm_config, m.synthetic)},
+                               {m.key.scenario_set},
+                               {store::CorrectionModeName(m.key.corrections)},
+                               {k == 0 ? "internal" : "external"}};
+      for (int turn = 1; turn <= turns; ++turn) {
+        auto it = by_turn.find(turn);
+        if (it == by_turn.end()) {
+          row.push_back({"-"});
+          continue;
+        }
+        row.push_back({"FN " + std::to_string(it->second.fn) + " / FP " +
+                       std::to_string(it->second.fp) + " (n=" +
+                       std::to_string(it->second.Total()) + ")"});
+      }
+      t.rows.push_back(row);
+    }
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no checker verdicts with ground truth", 4 + turns}});
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildLatency(const RunData& run, bool any_synthetic) {
+  Table t;
+  t.id = "latency";
+  t.title = "Model latency per role (successful calls).";
+  t.header = {{{"VLM"}, {"Role"}, {"Kind"}, {"Calls"}, {"Mean (s)"}, {"Median (s)"}, {"P90 (s)"}}};
+  t.align = "lllcccc";
+  for (const LatencyRow& r : ComputeLatency(run)) {
+    t.rows.push_back({{VlmName(r.vlm_config, r.synthetic)},
+                      {r.role},
+                      {r.modelled ? "modelled (synthetic)" : "measured"},
+                      {std::to_string(r.calls)},
+                      {Fmt("%.3g", r.mean_s)},
+                      {Fmt("%.3g", r.median_s)},
+                      {Fmt("%.3g", r.p90_s)}});
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no model calls", 7}});
+  t.notes.push_back("Measured: wall time of the call. Modelled: the latency a synthetic model "
+                    "draws from its profile; nothing waited.");
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildTokens(const RunData& run, bool any_synthetic) {
+  Table t;
+  t.id = "tokens";
+  t.title = "Tokens and cost per role.";
+  const auto rows = ComputeTokens(run);
+  bool any_cost = false;
+  for (const auto& r : rows) any_cost = any_cost || r.cost_usd.has_value();
+  t.header = {{{"VLM"}, {"Role"}, {"Model"}, {"Calls"}, {"Prompt tokens"},
+               {"Completion tokens"}, {"Reasoning tokens"}}};
+  if (any_cost) t.header[0].push_back({"Cost (USD)"});
+  t.align = "lll" + std::string(any_cost ? 5 : 4, 'c');
+  for (const TokenRow& r : rows) {
+    std::vector<Cell> row = {{VlmName(r.vlm_config, r.synthetic)},
+                             {r.role},
+                             {r.model_id},
+                             {std::to_string(r.calls)},
+                             {std::to_string(r.prompt)},
+                             {std::to_string(r.completion)},
+                             {std::to_string(r.reasoning)}};
+    if (any_cost) row.push_back({r.cost_usd ? Fmt("%.4f", *r.cost_usd) : "-"});
+    t.rows.push_back(row);
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no model calls", any_cost ? 8 : 7}});
+  t.notes.push_back(any_cost ? "Cost = prompt x input price + completion x output price per 1M "
+                               "tokens, from the run's configuration echo (pricing)."
+                             : "Cost omitted: the run's configuration echo has no pricing.");
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+Table BuildPaired(const RunData& run, bool any_synthetic) {
+  Table t;
+  t.id = "paired_tests";
+  t.title = "McNemar tests of Task Success between correction configurations (same steps).";
+  t.header = {{{"VLM"}, {"Set"}, {"Variant"}, {"A"}, {"B"}, {"Pairs"}, {"A only"}, {"B only"},
+               {"Both"}, {"Neither"}, {"Exact p"}, {"Mid-p"}}};
+  t.align = "lllll" + std::string(7, 'c');
+  for (const PairedTest& p : ComputePairedTests(run)) {
+    t.rows.push_back({{VlmName(p.vlm_config, p.synthetic)},
+                      {p.scenario_set},
+                      {p.variant},
+                      {store::CorrectionModeName(p.a)},
+                      {store::CorrectionModeName(p.b)},
+                      {std::to_string(p.pairs)},
+                      {std::to_string(p.test.b)},
+                      {std::to_string(p.test.c)},
+                      {std::to_string(p.both)},
+                      {std::to_string(p.neither)},
+                      {Fmt("%.4g", p.test.p_exact)},
+                      {Fmt("%.4g", p.test.p_mid)}});
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no paired correction configurations", 12}});
+  t.notes.push_back("Pairs: the same scenario, trial, seed and step under A and B. Exact: "
+                    "two-sided binomial test on the discordant pairs; mid-p: Fagerland et al. "
+                    "(2013). No correction for multiple comparisons.");
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+}  // namespace
+
+const char* Table3RowLabel(CorrectionMode mode) {
+  switch (mode) {
+    case CorrectionMode::kNone: return "w/o Both (Baseline)";
+    case CorrectionMode::kExternal: return "w/o Internal";
+    case CorrectionMode::kInternal: return "w/o External";
+    case CorrectionMode::kFull: return "Full (Internal + External)";
+  }
+  return "?";
+}
+
+const std::vector<PaperValue>& PaperValues() {
+  static const std::vector<PaperValue> values = [] {
+    std::vector<PaperValue> v;
+    struct Row {
+      CorrectionMode mode;
+      double task[3];
+      double sel[3];  // < 0: the paper prints "-"
+    };
+    const char* columns[] = {"o4-mini", "5.4-mini (medium)", "5.4-mini (none)"};
+    const Row rows[] = {
+        {CorrectionMode::kNone, {0.94, 0.99, 0.87}, {0.86, 0.97, 0.85}},
+        {CorrectionMode::kExternal, {0.61, 1.00, 0.83}, {-1, -1, -1}},
+        {CorrectionMode::kInternal, {1.00, 1.00, 0.89}, {1.00, 1.00, 0.87}},
+        {CorrectionMode::kFull, {0.72, 1.00, 0.94}, {1.00, 1.00, 0.87}},
+    };
+    for (const Row& r : rows) {
+      for (int c = 0; c < 3; ++c) {
+        v.push_back({"Table 3", columns[c], r.mode, "task", r.task[c], -1, -1});
+        if (r.sel[c] >= 0) v.push_back({"Table 3", columns[c], r.mode, "selection", r.sel[c], -1, -1});
+      }
+    }
+    const double latency[] = {17.7, 19.5, 3.59};
+    for (int c = 0; c < 3; ++c) {
+      v.push_back({"Table 3", columns[c], CorrectionMode::kFull, "latency", latency[c], -1, -1});
+    }
+    v.push_back({"Table 1", "", CorrectionMode::kFull, "position_adjustment", 1.0, 20, 20});
+    v.push_back({"Table 1", "", CorrectionMode::kFull, "initial_selection", 1.0, 10, 10});
+    v.push_back({"Table 1", "", CorrectionMode::kFull, "corrective_selection", 0.9, 9, 10});
+    v.push_back({"adversarial", "", CorrectionMode::kFull, "internal", 1.0, 10, 10});
+    v.push_back({"adversarial", "", CorrectionMode::kFull, "external", 1.0, 10, 10});
+    return v;
+  }();
+  return values;
+}
+
+std::vector<const Table*> ReportTables::All() const {
+  return {&table3, &table1, &adversarial, &comparison, &metrics, &confusion, &confusion_turns,
+          &latency, &tokens, &paired};
+}
+
+ReportTables BuildTables(const RunData& run) {
+  const auto cells = ComputeCellMetrics(run);
+  const bool synthetic = AnySynthetic(run);
+  ReportTables t;
+  t.table1 = BuildTable1(run);
+  t.table3 = BuildTable3(run, cells);
+  t.adversarial = BuildAdversarial(run);
+  t.comparison = BuildComparison(run, cells);
+  t.metrics = BuildMetrics(cells, synthetic);
+  t.confusion = BuildConfusion(cells, synthetic);
+  t.confusion_turns = BuildConfusionTurns(cells, synthetic);
+  t.latency = BuildLatency(run, synthetic);
+  t.tokens = BuildTokens(run, synthetic);
+  t.paired = BuildPaired(run, synthetic);
+  return t;
+}
+
+}  // namespace replanbench::report

@@ -1,0 +1,557 @@
+// `report` on a small fixture database built here through the store API. Expected numbers are
+// computed independently with SQL on the same database.
+#include "replanbench/report/report.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "replanbench/common/image.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::report {
+namespace {
+
+namespace fs = std::filesystem;
+using store::CorrectionMode;
+using store::Outcome;
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A small scene-like image: a coloured square whose position encodes the frame.
+Image Frame(int index) {
+  Image img(96, 72, 3);
+  for (int y = 0; y < img.height; ++y) {
+    for (int x = 0; x < img.width; ++x) {
+      std::uint8_t* p = img.At(x, y);
+      p[0] = 230;
+      p[1] = 232;
+      p[2] = 235;
+      const int cx = 10 + (index * 7) % 70;
+      if (x >= cx && x < cx + 16 && y >= 28 && y < 44) {
+        p[0] = 200;
+        p[1] = static_cast<std::uint8_t>(40 + index * 13);
+        p[2] = 40;
+      }
+    }
+  }
+  return img;
+}
+
+store::ModelCallRecord Call(int index, const std::string& role, const std::string& vlm,
+                            double latency) {
+  store::ModelCallRecord c;
+  c.call_index = index;
+  c.role = role;
+  c.backend = "synthetic";
+  c.model_id = "synthetic/" + vlm.substr(vlm.find(':') + 1);
+  c.request_hash = "req";
+  c.prompt_template_hash = "tmpl";
+  c.latency_s = latency;
+  c.latency_modelled = true;
+  c.prompt_tokens = 1000;
+  c.completion_tokens = 200;
+  c.reasoning_tokens = 150;
+  c.raw_answer = "{\"ids\": [1, 2, 3]}";
+  c.parsed_json = R"({"ids":[1,2,3]})";
+  return c;
+}
+
+class Fixture {
+ public:
+  explicit Fixture(const fs::path& dir) : store_(store::Store::Create(dir, Run())) {}
+
+  static store::RunRecord Run() {
+    store::RunRecord r;
+    r.run_id = "fixture";
+    r.git_revision = "abc123";
+    r.grid_hash = "g";
+    r.provenance_json = R"({"seed":7})";
+    r.config_json =
+        R"({"pricing":{"synthetic/o4-mini":{"input_usd_per_mtok":1.1,"output_usd_per_mtok":4.4}}})";
+    return r;
+  }
+
+  store::EpisodeRecord Episode(const std::string& vlm, CorrectionMode mode,
+                               const std::string& set, const std::string& scenario, int steps,
+                               const std::string& task = "fixation") {
+    store::EpisodeRecord e;
+    e.config.vlm_config = vlm;
+    e.config.corrections = mode;
+    e.config.scenario_set = set;
+    e.config.seed = 7;
+    e.config.synthetic = true;
+    e.scenario_id = set + "/" + scenario;
+    e.scenario_file = "scenarios/" + e.scenario_id + ".json";
+    e.task = task;
+    e.arm = "left";
+    e.num_steps = steps;
+    EXPECT_TRUE(store_.BeginEpisode(e));
+    return e;
+  }
+
+  // An attempt with images and calls; `executed` adds the after image and external call.
+  store::AttemptRecord Attempt(const store::EpisodeRecord& e, int index, bool executed) {
+    store::AttemptRecord a;
+    a.attempt_index = index;
+    a.selection = {"3", "8", "12"};
+    a.selection_reason = "candidate 3 moves the gripper left by 4 cm";
+    a.format_valid = true;
+    a.before_image = *store_.PutImage(Frame(frame_), "before");
+    const bool internal = e.config.corrections == CorrectionMode::kInternal ||
+                          e.config.corrections == CorrectionMode::kFull;
+    const bool external = e.config.corrections == CorrectionMode::kExternal ||
+                          e.config.corrections == CorrectionMode::kFull;
+    const double sel_latency = e.config.vlm_config.find("o4") != std::string::npos ? 17.0 : 3.5;
+    a.calls.push_back(Call(0, "selection", e.config.vlm_config, sel_latency));
+    if (internal) {
+      a.internal_verdict = store::InternalVerdict::kAccept;
+      a.calls.push_back(Call(1, "internal", e.config.vlm_config, 12.0));
+    }
+    a.truth_selection_consistent = true;
+    if (executed) {
+      a.executed = true;
+      a.execution_ok = true;
+      a.after_image = *store_.PutImage(Frame(++frame_), "after");
+      if (external) {
+        a.external_verdict = store::ExternalVerdict::kYes;
+        a.calls.push_back(Call(2, "external", e.config.vlm_config, 8.0));
+      }
+    }
+    return a;
+  }
+
+  // kinds: 'S' success, 'W' executed but wrong (judge no), 'I' SelectionFailure (3 internal
+  // rejections), 'E' ExecutionFailure (3 external NOs of a correct execution), 'R' success after
+  // one internal rejection, 'X' infrastructure error.
+  void Step(const store::EpisodeRecord& e, int index, char kind,
+            const std::string& category = "position_adjustment") {
+    store::StepRecord s;
+    s.episode_key = e.Key();
+    s.step_index = index;
+    s.instruction = "move a little more to the left";
+    s.category = category;
+    s.started_utc = s.finished_utc = store::NowUtcIso();
+    switch (kind) {
+      case 'S':
+      case 'W': {
+        auto a = Attempt(e, 1, true);
+        a.judge_task_success = a.judge_selection_valid = kind == 'S';
+        a.truth_execution_succeeded = kind == 'S';
+        a.truth_selection_consistent = kind == 'S';
+        s.attempts.push_back(a);
+        s.outcome = Outcome::kSuccess;
+        s.judge_task_success = s.judge_selection_valid = kind == 'S';
+        break;
+      }
+      case 'R': {
+        auto bad = Attempt(e, 1, false);
+        bad.internal_verdict = store::InternalVerdict::kRejectConsistency;
+        bad.internal_reason = "candidate 3 moves right";
+        bad.truth_selection_consistent = false;
+        s.attempts.push_back(bad);
+        auto good = Attempt(e, 2, true);
+        good.judge_task_success = good.judge_selection_valid = true;
+        good.truth_execution_succeeded = true;
+        s.attempts.push_back(good);
+        s.internal_rejections = 1;
+        s.outcome = Outcome::kSuccess;
+        s.judge_task_success = s.judge_selection_valid = true;
+        break;
+      }
+      case 'I':
+        for (int i = 1; i <= 3; ++i) {
+          auto a = Attempt(e, i, false);
+          a.internal_verdict = store::InternalVerdict::kRejectConsistency;
+          a.internal_reason = "opposite direction";
+          a.truth_selection_consistent = false;
+          s.attempts.push_back(a);
+        }
+        s.internal_rejections = 3;
+        s.outcome = Outcome::kSelectionFailure;
+        break;
+      case 'E':
+        for (int i = 1; i <= 3; ++i) {
+          auto a = Attempt(e, i, true);
+          a.external_verdict = store::ExternalVerdict::kNo;
+          a.external_reason = "no visible change";
+          a.judge_task_success = a.judge_selection_valid = true;
+          a.truth_execution_succeeded = true;
+          s.attempts.push_back(a);
+        }
+        s.external_rejections = 3;
+        s.outcome = Outcome::kExecutionFailure;
+        s.judge_task_success = s.judge_selection_valid = true;
+        break;
+      case 'X':
+        s.outcome = Outcome::kInfraError;
+        s.error = "http_status: 503 after 4 attempts";
+        break;
+    }
+    auto r = store_.CommitStep(s);
+    ASSERT_TRUE(r) << r.error().ToString();
+  }
+
+  void Finish(const store::EpisodeRecord& e, Outcome o, const std::string& error = "") {
+    ASSERT_TRUE(store_.FinishEpisode(e.Key(), o, "", 1.0, error));
+  }
+
+  // Plays the pattern: one char per step; the episode ends at the first I/E/X.
+  void Play(const std::string& vlm, CorrectionMode mode, const std::string& scenario,
+            const std::string& pattern) {
+    const auto e = Episode(vlm, mode, "table3", scenario, 5);
+    Outcome end = Outcome::kSuccess;
+    for (std::size_t i = 0; i < pattern.size(); ++i) {
+      Step(e, static_cast<int>(i) + 1, pattern[i]);
+      if (pattern[i] == 'I') end = Outcome::kSelectionFailure;
+      if (pattern[i] == 'E') end = Outcome::kExecutionFailure;
+      if (pattern[i] == 'X') end = Outcome::kInfraError;
+      if (end != Outcome::kSuccess) break;
+    }
+    Finish(e, end);
+  }
+
+  store::Store& store() { return store_; }
+
+ private:
+  store::Store store_;
+  int frame_ = 0;
+};
+
+// The fixture run: Table 3 for two VLMs x four corrections x four trials, Table 1, adversarial.
+void BuildFixture(Fixture& f) {
+  const std::string vlms[] = {"synthetic:o4-mini", "synthetic:5.4-mini-none"};
+  for (const std::string& vlm : vlms) {
+    const bool o4 = vlm.find("o4") != std::string::npos;
+    f.Play(vlm, CorrectionMode::kNone, "trial_01", "SSWSS");
+    f.Play(vlm, CorrectionMode::kNone, "trial_02", o4 ? "SSSSS" : "SWSWS");
+    f.Play(vlm, CorrectionMode::kNone, "trial_03", "SSSSW");
+    f.Play(vlm, CorrectionMode::kNone, "trial_04", "SSSSS");
+    f.Play(vlm, CorrectionMode::kInternal, "trial_01", "SSRSS");
+    f.Play(vlm, CorrectionMode::kInternal, "trial_02", o4 ? "SSSSS" : "SRSI");
+    f.Play(vlm, CorrectionMode::kInternal, "trial_03", "SSSSR");
+    f.Play(vlm, CorrectionMode::kInternal, "trial_04", "SSSSS");
+    f.Play(vlm, CorrectionMode::kExternal, "trial_01", o4 ? "SSE" : "SSWSS");
+    f.Play(vlm, CorrectionMode::kExternal, "trial_02", "SSSSS");
+    f.Play(vlm, CorrectionMode::kExternal, "trial_03", "SSSSW");
+    f.Play(vlm, CorrectionMode::kExternal, "trial_04", "SSSSS");
+    f.Play(vlm, CorrectionMode::kFull, "trial_01", o4 ? "SSE" : "SSRSS");
+    f.Play(vlm, CorrectionMode::kFull, "trial_02", "SSSSS");
+    f.Play(vlm, CorrectionMode::kFull, "trial_03", "SSRSS");
+    f.Play(vlm, CorrectionMode::kFull, "trial_04", o4 ? "SSX" : "SSSSS");  // one infra error
+  }
+  // Table 1: four fixation trials, three tool trials (initial, then corrective)
+  const std::string vlm = "synthetic:o4-mini";
+  for (int t = 0; t < 4; ++t) {
+    auto e = f.Episode(vlm, CorrectionMode::kFull, "table1", "fix_" + std::to_string(t), 1);
+    f.Step(e, 1, 'S', "position_adjustment");
+    f.Finish(e, Outcome::kSuccess);
+  }
+  for (int t = 0; t < 3; ++t) {
+    auto e = f.Episode(vlm, CorrectionMode::kFull, "table1", "tool_" + std::to_string(t), 2,
+                       "tools");
+    f.Step(e, 1, 'S', "initial_selection");
+    f.Step(e, 2, t == 2 ? 'W' : 'S', "corrective_selection");
+    f.Finish(e, Outcome::kSuccess);
+  }
+  // adversarial: three internal cases (all caught), three external cases (two caught)
+  for (int t = 0; t < 3; ++t) {
+    auto e = f.Episode(vlm, CorrectionMode::kFull, "adversarial", "int_" + std::to_string(t), 1);
+    f.Step(e, 1, 'R', "adversarial_internal");
+    f.Finish(e, Outcome::kSuccess);
+  }
+  for (int t = 0; t < 3; ++t) {
+    auto e = f.Episode(vlm, CorrectionMode::kFull, "adversarial", "ext_" + std::to_string(t), 1);
+    store::StepRecord s;
+    s.episode_key = e.Key();
+    s.step_index = 1;
+    s.instruction = "move left";
+    s.category = "adversarial_external";
+    auto a = f.Attempt(e, 1, true);
+    a.truth_execution_succeeded = false;  // the instruction was not executed
+    a.judge_task_success = false;
+    a.external_verdict = t < 2 ? store::ExternalVerdict::kNo : store::ExternalVerdict::kYes;
+    a.external_reason = t < 2 ? "the gripper did not move" : "";
+    s.attempts.push_back(a);
+    s.outcome = t < 2 ? Outcome::kExecutionFailure : Outcome::kSuccess;
+    s.judge_task_success = false;
+    ASSERT_TRUE(f.store().CommitStep(s));
+    f.Finish(e, s.outcome);
+  }
+  // an incomplete episode: left out of every metric
+  f.Episode(vlm, CorrectionMode::kNone, "table3", "trial_09", 5);
+}
+
+// Independent SQL count of task successes / counted steps of a Table 3 cell.
+std::pair<int, int> SqlTaskSuccess(store::Store& s, const std::string& vlm,
+                                   const std::string& mode) {
+  const std::string cell = "c.vlm_config = '" + vlm + "' AND c.corrections = '" + mode +
+                           "' AND c.scenario_set = 'table3' AND e.status = 'complete'";
+  const auto ok = s.db().QueryInt(
+      "SELECT count(*) FROM steps st JOIN episodes e USING (episode_key) JOIN configs c USING "
+      "(config_key) WHERE " + cell + " AND st.outcome = 'Success' AND st.judge_task_success = 1");
+  // counted steps: num_steps of episodes that did not end in InfraError
+  const auto n = s.db().QueryInt(
+      "SELECT coalesce(sum(e.num_steps), 0) FROM episodes e JOIN configs c USING (config_key) "
+      "WHERE " + cell + " AND e.outcome <> 'InfraError'");
+  const auto infra_recorded = s.db().QueryInt(
+      "SELECT count(*) FROM steps st JOIN episodes e USING (episode_key) JOIN configs c USING "
+      "(config_key) WHERE " + cell + " AND e.outcome = 'InfraError' AND st.outcome <> "
+      "'InfraError'");
+  EXPECT_TRUE(ok && n && infra_recorded);
+  return {static_cast<int>(*ok), static_cast<int>(*n + *infra_recorded)};
+}
+
+class ReportTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / "rb_report_tests" / "fixture_run");
+    std::error_code ec;
+    fs::remove_all(*dir_, ec);
+    Fixture f(*dir_ / "run");
+    BuildFixture(f);
+    out_ = new fs::path(*dir_ / "report");
+    files_ = new std::vector<fs::path>(WriteReport(f.store(), *out_));
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete out_;
+    delete files_;
+  }
+  static store::Store Open() { return store::Store::OpenReadOnly(*dir_ / "run"); }
+  static fs::path* dir_;
+  static fs::path* out_;
+  static std::vector<fs::path>* files_;
+};
+fs::path* ReportTest::dir_ = nullptr;
+fs::path* ReportTest::out_ = nullptr;
+std::vector<fs::path>* ReportTest::files_ = nullptr;
+
+TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
+  for (const char* id : {"table1", "table3", "adversarial", "paper_comparison", "metrics",
+                         "confusion", "confusion_by_turn", "latency", "tokens", "paired_tests"}) {
+    for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
+      const fs::path f = *out_ / (std::string(id) + ext);
+      EXPECT_TRUE(fs::exists(f)) << f;
+      EXPECT_GT(fs::file_size(f), 20u) << f;
+    }
+  }
+  EXPECT_TRUE(fs::exists(*out_ / "report.html"));
+  EXPECT_TRUE(fs::exists(*out_ / "report.md"));
+  EXPECT_TRUE(fs::exists(*out_ / "summary.json"));
+  const std::string tex = ReadFile(*out_ / "table3.tex");
+  EXPECT_NE(tex.find("\\toprule"), std::string::npos);
+  EXPECT_NE(tex.find("\\multicolumn{2}{c}{\\textbf{o4-mini [synthetic]}}"), std::string::npos);
+}
+
+TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
+  store::Store s = Open();
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "table3.json"));
+  ASSERT_EQ(j["rows"].size(), 5u);  // four correction rows and the latency row
+  const std::map<std::string, std::string> rows = {{"none", "w/o Both (Baseline)"},
+                                                   {"external", "w/o Internal"},
+                                                   {"internal", "w/o External"},
+                                                   {"full", "Full (Internal + External)"}};
+  int checked = 0;
+  for (const auto& row : j["rows"]) {
+    for (const auto& [mode, label] : rows) {
+      if (row["Correction Modules"] != label) continue;
+      for (const std::string vlm : {"synthetic:o4-mini", "synthetic:5.4-mini-none"}) {
+        const std::string column = vlm.substr(10) + " [synthetic] / Task Succ.";
+        const auto [ok, n] = SqlTaskSuccess(s, vlm, mode);
+        ASSERT_GT(n, 0);
+        const int pct = static_cast<int>(std::lround(100.0 * ok / n));
+        const std::string cell = row[column];
+        EXPECT_EQ(cell.rfind(std::to_string(pct) + "% [", 0), 0u)
+            << vlm << " " << mode << ": " << cell << " vs " << ok << "/" << n;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 8);
+  // the paper prints "-" for Sel. Succ. without internal correction
+  EXPECT_EQ(j["rows"][1]["o4-mini [synthetic] / Sel. Succ."], "-");
+  // latency row: modelled, labelled, one value spanning both columns
+  const std::string latency = j["rows"][4]["o4-mini [synthetic] / Task Succ."];
+  EXPECT_EQ(latency, "17 s (modelled)");
+  EXPECT_EQ(j["rows"][4]["5.4-mini-none [synthetic] / Task Succ."], "3.5 s (modelled)");
+  bool synthetic_note = false;
+  for (const auto& note : j["notes"]) {
+    synthetic_note = synthetic_note || note.get<std::string>().find("synthetic") != std::string::npos;
+  }
+  EXPECT_TRUE(synthetic_note);
+}
+
+TEST_F(ReportTest, MetricsSeparateInfrastructureErrorsAndCountUnreachedSteps) {
+  store::Store s = Open();
+  const RunData run = LoadRun(s);
+  EXPECT_EQ(run.incomplete_episodes, 1);
+  const auto cells = ComputeCellMetrics(run);
+  const CellMetrics* full_o4 = nullptr;
+  const CellMetrics* ext_o4 = nullptr;
+  for (const auto& m : cells) {
+    if (m.key.vlm_config != "synthetic:o4-mini" || m.key.scenario_set != "table3") continue;
+    if (m.key.corrections == CorrectionMode::kFull) full_o4 = &m;
+    if (m.key.corrections == CorrectionMode::kExternal) ext_o4 = &m;
+  }
+  ASSERT_TRUE(full_o4 && ext_o4);
+  // full: "SSE" + 5 + "SSRSS" + "SSX": the infra episode's 3 remaining steps are left out
+  EXPECT_EQ(full_o4->infra_steps, 3);
+  EXPECT_EQ(full_o4->task.n, 17);
+  EXPECT_EQ(full_o4->task.successes, 2 + 5 + 5 + 2);
+  EXPECT_EQ(full_o4->task.clusters, 4);
+  EXPECT_EQ(full_o4->outcomes.at(Outcome::kNotReached), 2 + 2);
+  EXPECT_EQ(full_o4->outcomes.at(Outcome::kInfraError), 1);
+  // selection success counts reached steps; the ExecutionFailure step had a valid selection
+  EXPECT_EQ(full_o4->selection.n, 3 + 5 + 5 + 2);
+  EXPECT_EQ(full_o4->selection.successes, 15);
+  // the external checker's three false negatives on the ExecutionFailure step, all at turn 3
+  EXPECT_EQ(full_o4->external.fn, 3);
+  EXPECT_EQ(full_o4->external_by_turn.at(3).fn, 3);
+  EXPECT_EQ(full_o4->internal.tn, 1);  // the rejected attempt of "SSRSS"
+  EXPECT_EQ(ext_o4->internal.Total(), 0);
+  // the o4-mini selection latency is the fixture's 17 s, modelled
+  EXPECT_NEAR(full_o4->selection_latency_mean_s, 17.0, 1e-12);
+  EXPECT_TRUE(full_o4->selection_latency_modelled);
+}
+
+TEST_F(ReportTest, Table1AndAdversarialCounts) {
+  const auto t1 = nlohmann::json::parse(ReadFile(*out_ / "table1.json"));
+  ASSERT_EQ(t1["rows"].size(), 3u);
+  const std::string col = "Success Rate: o4-mini [synthetic], full";
+  EXPECT_EQ(t1["rows"][0][col].get<std::string>().rfind("4/4 (100.0%)", 0), 0u);
+  EXPECT_EQ(t1["rows"][1][col].get<std::string>().rfind("3/3 (100.0%)", 0), 0u);
+  EXPECT_EQ(t1["rows"][2][col].get<std::string>().rfind("2/3 (66.7%)", 0), 0u);
+  const auto adv = nlohmann::json::parse(ReadFile(*out_ / "adversarial.json"));
+  ASSERT_EQ(adv["rows"].size(), 2u);
+  EXPECT_EQ(adv["rows"][0]["Detected: o4-mini [synthetic]"].get<std::string>().rfind("3/3", 0),
+            0u);
+  EXPECT_EQ(adv["rows"][1]["Detected: o4-mini [synthetic]"].get<std::string>().rfind("2/3", 0),
+            0u);
+}
+
+TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "paper_comparison.json"));
+  // Table 3: 12 task + 9 selection + 3 latency; Table 1: 3; adversarial: 2
+  ASSERT_EQ(j["rows"].size(), 29u);
+  int with_ours = 0;
+  for (const auto& row : j["rows"]) {
+    if (row["This run"] != "n/a") ++with_ours;
+    if (row["Quantity"] == "o4-mini, w/o Both (Baseline), Task Succ.") {
+      EXPECT_EQ(row["Paper"], "94%");
+      EXPECT_EQ(row["Data"], "synthetic");
+      EXPECT_TRUE(row["Paper in CI"] == "yes" || row["Paper in CI"] == "no");
+      EXPECT_NE(row["Difference"].get<std::string>().find(" pp"), std::string::npos);
+    }
+    if (row["Quantity"] == "o4-mini, Full (Internal + External), selection time") {
+      EXPECT_EQ(row["Paper"], "17.7 s");
+      EXPECT_EQ(row["Difference"], "-0.7 s");
+    }
+  }
+  // the 5.4-mini (medium) column has no data in the fixture: 7 of its values stay n/a
+  EXPECT_EQ(with_ours, 29 - 8);
+}
+
+TEST_F(ReportTest, PairedTestsAndCost) {
+  const auto paired = nlohmann::json::parse(ReadFile(*out_ / "paired_tests.json"));
+  // per VLM, the 6 pairs of the four correction configurations
+  EXPECT_EQ(paired["rows"].size(), 12u);
+  for (const auto& row : paired["rows"]) {
+    if (row["VLM"] == "o4-mini [synthetic]" && row["A"] == "none" && row["B"] == "full") {
+      // none "SSWSS SSSSS SSSSW SSSSS" vs full "SSE.. SSSSS SSRSS SS(X)": the infra steps 3-5
+      // of trial 4 drop out (17 pairs); none only: trial 1 steps 4, 5 (full stopped at E);
+      // full only: trial 3 step 5. Exact p = 2 * (1 + 3) / 8, capped at 1.
+      EXPECT_EQ(row["Pairs"], "17");
+      EXPECT_EQ(row["A only"], "2");
+      EXPECT_EQ(row["B only"], "1");
+      EXPECT_EQ(row["Exact p"], "1");
+      EXPECT_EQ(row["Mid-p"], "0.625");
+    }
+  }
+  const std::string tokens = ReadFile(*out_ / "tokens.md");
+  EXPECT_NE(tokens.find("Cost (USD)"), std::string::npos);
+  const std::string latency = ReadFile(*out_ / "latency.md");
+  EXPECT_NE(latency.find("modelled (synthetic)"), std::string::npos);
+}
+
+TEST_F(ReportTest, HtmlIsSelfContained) {
+  const std::string html = ReadFile(*out_ / "report.html");
+  EXPECT_EQ(html.find("src=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("href=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+  // every <img> is a data URL (std::regex would recurse too deep on the base64 payloads)
+  int n = 0;
+  for (auto at = html.find("<img "); at != std::string::npos; at = html.find("<img ", at + 1)) {
+    const std::string tag = html.substr(at, html.find('>', at) - at);
+    EXPECT_TRUE(tag.find("src=\"data:image/png;base64,") != std::string::npos ||
+                tag.find("src=\"data:image/svg+xml;base64,") != std::string::npos)
+        << tag.substr(0, 120);
+    ++n;
+  }
+  EXPECT_GE(n, 4 + 20);  // charts plus timeline images
+  EXPECT_NE(html.find("id=\"synthetic-banner\""), std::string::npos);
+  EXPECT_NE(html.find("id=\"tbl-table3\""), std::string::npos);
+  EXPECT_NE(html.find("no visible change"), std::string::npos);  // an external reason
+}
+
+TEST_F(ReportTest, ChartIsPlplotSvg) {
+  BarChart chart;
+  chart.title = "t";
+  chart.y_label = "y";
+  chart.groups = {"a", "b"};
+  chart.series = {{"s1", {50, 80}, {40, 70}, {60, 90}}, {"s2", {20, NAN}, {10, NAN}, {30, NAN}}};
+  const std::string svg = RenderBarChartSvg(chart);
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  // PLplot's svg device: polylines for the axes and whiskers, text elements for the labels
+  EXPECT_NE(svg.find("<polyline"), std::string::npos);
+  EXPECT_NE(svg.find("<text"), std::string::npos);
+  EXPECT_NE(svg.find("&#x73;&#x32;"), std::string::npos);  // the legend "s2", as entities
+}
+
+// Opens report.html in headless Chromium and checks that the tables and images render.
+TEST_F(ReportTest, RendersInHeadlessChromium) {
+  if (std::system("command -v chromium >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium); skipping the "
+                    "browser rendering check";
+  }
+  const fs::path profile = *dir_ / "chromium-profile";
+  const fs::path dom = *dir_ / "dom.html";
+  const fs::path shot = *dir_ / "report.png";
+  const std::string flags = "--headless --no-sandbox --disable-gpu "
+                            "--disable-background-networking --disable-component-update "
+                            "--disable-sync --no-first-run --user-data-dir=" + profile.string();
+  const std::string url = "file://" + fs::absolute(*out_ / "report.html").string();
+  const std::string dump = "chromium " + flags + " --dump-dom '" + url + "' > '" + dom.string() +
+                           "' 2>/dev/null";
+  ASSERT_EQ(std::system(dump.c_str()), 0) << dump;
+  const std::string out = ReadFile(dom);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-images-total=\"(\\d+)\""))) << out.substr(0, 500);
+  const int total = std::stoi(m[1]);
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-images-rendered=\"(\\d+)\"")));
+  const int rendered = std::stoi(m[1]);
+  EXPECT_GE(total, 24);
+  EXPECT_EQ(rendered, total) << "some images did not decode";
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
+  EXPECT_EQ(std::stoi(m[1]), 10);
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
+  EXPECT_GT(std::stoi(m[1]), 40);
+  // a screenshot for people to look at (not compared)
+  const std::string screenshot = "chromium " + flags + " --window-size=1400,2400 --screenshot='" +
+                                 shot.string() + "' '" + url + "' >/dev/null 2>&1";
+  EXPECT_EQ(std::system(screenshot.c_str()), 0);
+  EXPECT_TRUE(fs::exists(shot));
+}
+
+}  // namespace
+}  // namespace replanbench::report

@@ -1,0 +1,104 @@
+#include "replanbench/report/stats.h"
+
+#include <gtest/gtest.h>
+
+namespace replanbench::report {
+namespace {
+
+// Reference values: Newcombe (1998), "Two-sided confidence intervals for the single proportion",
+// Table I (Wilson score method, 95 %), and the closed form for the others.
+TEST(WilsonTest, MatchesPublishedValues) {
+  struct Case {
+    double x, n, lo, hi;
+  };
+  const Case cases[] = {{0, 10, 0.0, 0.277533},       {5, 10, 0.236593, 0.763407},
+                        {9, 10, 0.595850, 0.982124},  {20, 20, 0.838875, 1.0},
+                        {94, 100, 0.875232, 0.972214}, {1, 1, 0.206549, 1.0}};
+  for (const Case& c : cases) {
+    const Interval ci = Wilson(c.x, c.n);
+    EXPECT_NEAR(ci.lo, c.lo, 1e-6) << c.x << "/" << c.n;
+    EXPECT_NEAR(ci.hi, c.hi, 1e-6) << c.x << "/" << c.n;
+  }
+  const Interval empty = Wilson(0, 0);
+  EXPECT_EQ(empty.lo, 0);
+  EXPECT_EQ(empty.hi, 1);
+}
+
+TEST(WilsonTest, IntervalContainsTheEstimateAndShrinksWithN) {
+  for (int n = 1; n <= 200; n += 7) {
+    for (int x = 0; x <= n; x += std::max(1, n / 5)) {
+      const Interval ci = Wilson(x, n);
+      EXPECT_LE(ci.lo, double(x) / n + 1e-12);
+      EXPECT_GE(ci.hi, double(x) / n - 1e-12);
+    }
+  }
+  EXPECT_LT(Wilson(50, 100).hi - Wilson(50, 100).lo, Wilson(5, 10).hi - Wilson(5, 10).lo);
+}
+
+TEST(ClusteredWilsonTest, SingletonClustersGivePlainWilson) {
+  std::vector<Cluster> clusters;
+  for (int i = 0; i < 10; ++i) clusters.push_back({i < 9 ? 1 : 0, 1});
+  const ClusteredProportion cp = ClusteredWilson(clusters);
+  EXPECT_EQ(cp.successes, 9);
+  EXPECT_EQ(cp.n, 10);
+  EXPECT_EQ(cp.clusters, 10);
+  EXPECT_DOUBLE_EQ(cp.design_effect, 1.0);
+  EXPECT_NEAR(cp.ci.lo, 0.595850, 1e-6);
+  EXPECT_NEAR(cp.ci.hi, 0.982124, 1e-6);
+}
+
+TEST(ClusteredWilsonTest, IccFromTheAnovaEstimator) {
+  // (4/4, 0/4, 2/4): MSB = 1, MSW = 1/9, m0 = 4 -> ICC = (1 - 1/9) / (1 + 3/9) = 2/3
+  const std::vector<Cluster> clusters = {{4, 4}, {0, 4}, {2, 4}};
+  EXPECT_NEAR(IntraClusterCorrelation(clusters), 2.0 / 3.0, 1e-12);
+  const ClusteredProportion cp = ClusteredWilson(clusters);
+  EXPECT_NEAR(cp.design_effect, 3.0, 1e-12);  // 1 + (4 - 1) * 2/3
+  EXPECT_NEAR(cp.n_effective, 4.0, 1e-12);
+  const Interval plain = Wilson(2, 4);
+  EXPECT_NEAR(cp.ci.lo, plain.lo, 1e-12);
+  EXPECT_NEAR(cp.ci.hi, plain.hi, 1e-12);
+}
+
+TEST(ClusteredWilsonTest, PerfectlyClusteredAndUnclusteredExtremes) {
+  // every trial all-or-nothing: ICC = 1, deff = cluster size
+  const ClusteredProportion all =
+      ClusteredWilson({{5, 5}, {0, 5}, {5, 5}, {0, 5}});
+  EXPECT_NEAR(all.icc, 1.0, 1e-12);
+  EXPECT_NEAR(all.design_effect, 5.0, 1e-12);
+  // identical trials: negative ANOVA estimate clipped to 0, deff 1
+  const ClusteredProportion same = ClusteredWilson({{2, 4}, {2, 4}, {2, 4}});
+  EXPECT_EQ(same.icc, 0.0);
+  EXPECT_EQ(same.design_effect, 1.0);
+  // all successes: no variance at all
+  const ClusteredProportion perfect = ClusteredWilson({{5, 5}, {5, 5}});
+  EXPECT_EQ(perfect.p, 1.0);
+  EXPECT_EQ(perfect.design_effect, 1.0);
+  EXPECT_NEAR(perfect.ci.lo, Wilson(10, 10).lo, 1e-12);
+  // clustering widens the interval
+  const ClusteredProportion wide = ClusteredWilson({{4, 4}, {0, 4}, {2, 4}});
+  EXPECT_GT(wide.ci.hi - wide.ci.lo, Wilson(6, 12).hi - Wilson(6, 12).lo);
+  EXPECT_EQ(ClusteredWilson({}).n, 0);
+}
+
+TEST(McNemarTest, ExactAndMidPAgainstKnownValues) {
+  // exact p = 2 * P(X <= min(b, c)), X ~ Binomial(b + c, 1/2); mid-p subtracts P(X = min)
+  struct Case {
+    int b, c;
+    double exact, mid;
+  };
+  const Case cases[] = {{1, 5, 0.21875, 0.125},          {0, 5, 0.0625, 0.03125},
+                        {3, 3, 1.0, 1.0},                {2, 10, 0.03857421875, 0.0224609375},
+                        {7, 1, 0.0703125, 0.0390625},    {0, 0, 1.0, 1.0}};
+  for (const Case& c : cases) {
+    const McNemarResult r = McNemar(c.b, c.c);
+    EXPECT_EQ(r.b, c.b);
+    EXPECT_EQ(r.c, c.c);
+    EXPECT_NEAR(r.p_exact, c.exact, 1e-12) << c.b << "," << c.c;
+    EXPECT_NEAR(r.p_mid, c.mid, 1e-12) << c.b << "," << c.c;
+  }
+  // symmetric in b and c
+  EXPECT_DOUBLE_EQ(McNemar(2, 9).p_exact, McNemar(9, 2).p_exact);
+}
+
+}  // namespace
+}  // namespace replanbench::report
