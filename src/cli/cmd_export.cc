@@ -30,8 +30,9 @@ int RunExport(const ExportOptions& o) {
 void AddExportCommand(CLI::App& app) {
   auto opts = std::make_shared<ExportOptions>();
   auto* sub = app.add_subcommand(
-      "export", "Export every table of a results database, one file per table (CSV with a "
-                "header row, or JSON lines); docs/results-schema.md describes the columns.");
+      "export",
+      "Export every table of a results database, one file per table (CSV with a "
+      "header row, or JSON lines); docs/results-schema.md describes the columns.");
   sub->add_option("--db", opts->db, "run directory or its run.sqlite")->required();
   sub->add_option("--out", opts->out, "output folder")->required();
   sub->add_option("--format", opts->format, "csv or jsonl")

@@ -24,8 +24,8 @@ int RunReport(const ReportCommandOptions& o) {
     std::printf("%s\n%s\n", report::ToMarkdown(tables.table3).c_str(),
                 report::ToMarkdown(tables.comparison).c_str());
   }
-  std::printf("report: wrote %zu files to %s (open %s/report.html)\n", files.size(),
-              o.out.c_str(), o.out.c_str());
+  std::printf("report: wrote %zu files to %s (open %s/report.html)\n", files.size(), o.out.c_str(),
+              o.out.c_str());
   return 0;
 }
 
@@ -41,8 +41,9 @@ void AddReportCommand(CLI::App& app) {
       "from a results database. Reads only the database; reruns nothing. Results of synthetic "
       "models are labelled [synthetic].");
   sub->add_option("--db", opts->db, "run directory or its run.sqlite")->required();
-  sub->add_option("--out", opts->out, "folder for the tables (.md .csv .tex .json) and "
-                                      "report.html")
+  sub->add_option("--out", opts->out,
+                  "folder for the tables (.md .csv .tex .json) and "
+                  "report.html")
       ->required();
   sub->add_option("--max-timeline-episodes", opts->report.max_timeline_episodes,
                   "episodes shown in the HTML timeline, failures first")

@@ -21,29 +21,41 @@ using store::Outcome;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const char* kCss = R"css(
-body { font-family: "DejaVu Sans", Arial, sans-serif; margin: 24px; color: #222; max-width: 1400px; }
-h1 { font-size: 24px; } h2 { font-size: 19px; border-bottom: 1px solid #ccc; padding-bottom: 4px; margin-top: 32px; }
+body { font-family: "DejaVu Sans", Arial, sans-serif; margin: 24px; color: #222;
+       max-width: 1400px; }
+h1 { font-size: 24px; }
+h2 { font-size: 19px; border-bottom: 1px solid #ccc; padding-bottom: 4px; margin-top: 32px; }
 .banner { background: #fff4d6; border: 1px solid #e0b84c; padding: 10px 14px; margin: 12px 0; }
-dl.prov { display: grid; grid-template-columns: max-content auto; gap: 2px 14px; font-size: 13px; }
-dl.prov dt { font-weight: bold; } dl.prov dd { margin: 0; font-family: monospace; word-break: break-all; }
+dl.prov { display: grid; grid-template-columns: max-content auto; gap: 2px 14px;
+          font-size: 13px; }
+dl.prov dt { font-weight: bold; }
+dl.prov dd { margin: 0; font-family: monospace; word-break: break-all; }
 table.rb-table { border-collapse: collapse; margin: 12px 0 4px 0; font-size: 13px; }
 table.rb-table caption { text-align: left; font-weight: bold; padding-bottom: 6px; }
-table.rb-table th, table.rb-table td { border-top: 1px solid #ddd; padding: 4px 8px; text-align: center; }
+table.rb-table th, table.rb-table td { border-top: 1px solid #ddd; padding: 4px 8px;
+                                       text-align: center; }
 table.rb-table thead tr:first-child th { border-top: 2px solid #222; }
 table.rb-table thead tr:last-child th { border-bottom: 1px solid #222; }
 table.rb-table tbody tr:last-child td { border-bottom: 2px solid #222; }
 table.rb-table tr.rule td { border-top: 1px solid #222; }
 table.rb-table td.l { text-align: left; }
 p.note { font-size: 12px; color: #555; margin: 2px 0; max-width: 1100px; }
-figure { display: inline-block; margin: 8px 16px 8px 0; } img.chart { width: 640px; border: 1px solid #eee; }
+figure { display: inline-block; margin: 8px 16px 8px 0; }
+img.chart { width: 640px; border: 1px solid #eee; }
 article.episode { border: 1px solid #ccc; border-radius: 6px; padding: 8px 12px; margin: 14px 0; }
 article.episode h3 { font-size: 15px; margin: 4px 0; font-family: monospace; }
-.ok { color: #1a7f37; font-weight: bold; } .bad { color: #c62828; font-weight: bold; } .infra { color: #8a6d00; font-weight: bold; }
+.ok { color: #1a7f37; font-weight: bold; }
+.bad { color: #c62828; font-weight: bold; }
+.infra { color: #8a6d00; font-weight: bold; }
 div.step { border-left: 3px solid #999; margin: 8px 0 8px 4px; padding-left: 10px; }
-div.attempt { display: flex; gap: 12px; align-items: flex-start; margin: 6px 0; padding: 6px; background: #fafafa; }
-div.shots { display: flex; gap: 6px; } div.shots figure { margin: 0; } div.shots figcaption { font-size: 11px; color: #666; }
+div.attempt { display: flex; gap: 12px; align-items: flex-start; margin: 6px 0; padding: 6px;
+              background: #fafafa; }
+div.shots { display: flex; gap: 6px; }
+div.shots figure { margin: 0; }
+div.shots figcaption { font-size: 11px; color: #666; }
 img.shot { width: 240px; border: 1px solid #bbb; }
-div.verdicts { font-size: 13px; } div.verdicts p { margin: 2px 0; }
+div.verdicts { font-size: 13px; }
+div.verdicts p { margin: 2px 0; }
 .reason { color: #444; font-style: italic; }
 )css";
 
@@ -55,7 +67,9 @@ window.addEventListener('load', function () {
   document.body.setAttribute('data-images-rendered', String(ok.length));
   var tables = document.querySelectorAll('table.rb-table');
   var rows = 0;
-  tables.forEach(function (t) { if (t.getBoundingClientRect().height > 0) rows += t.rows.length; });
+  tables.forEach(function (t) {
+    if (t.getBoundingClientRect().height > 0) rows += t.rows.length;
+  });
   document.body.setAttribute('data-tables', String(tables.length));
   document.body.setAttribute('data-table-rows', String(rows));
 });
@@ -71,7 +85,8 @@ std::string DataUrl(const std::string& mime, const std::string& bytes) {
 // Area-average downscale to `width` (no-op when the image is narrower).
 Image Downscale(const Image& in, int width) {
   if (in.width <= width || width <= 0) return in;
-  const int height = std::max(1, static_cast<int>(std::lround(double(in.height) * width / in.width)));
+  const int height =
+      std::max(1, static_cast<int>(std::lround(double(in.height) * width / in.width)));
   Image out(width, height, in.channels);
   const double sx = double(in.width) / width, sy = double(in.height) / height;
   for (int y = 0; y < height; ++y) {
@@ -112,11 +127,10 @@ class ImageInliner {
       }
       it = cache_.emplace(*sha, url).first;
     }
-    std::string body = it->second.empty()
-                           ? "<div class=\"missing\">image " + Esc(sha->substr(0, 12)) +
-                                 " missing</div>"
-                           : "<img class=\"shot\" alt=\"" + Esc(label) + "\" src=\"" +
-                                 it->second + "\">";
+    std::string body =
+        it->second.empty()
+            ? "<div class=\"missing\">image " + Esc(sha->substr(0, 12)) + " missing</div>"
+            : "<img class=\"shot\" alt=\"" + Esc(label) + "\" src=\"" + it->second + "\">";
     return "<figure>" + body + "<figcaption>" + Esc(label) + " " + Esc(sha->substr(0, 8)) +
            "</figcaption></figure>";
   }
@@ -209,8 +223,9 @@ std::string Charts(const RunData& run) {
       }
       chart.series.push_back(s);
     }
-    out << Chart(chart, chart.title + " per correction configuration; whiskers: clustered "
-                                      "Wilson 95% intervals.");
+    out << Chart(chart, chart.title +
+                            " per correction configuration; whiskers: clustered "
+                            "Wilson 95% intervals.");
   }
   // Table 1: one bar per cell, Task Success
   {
@@ -229,8 +244,9 @@ std::string Charts(const RunData& run) {
     }
     if (!chart.groups.empty()) {
       chart.series.push_back(s);
-      out << Chart(chart, chart.title + " (all categories); whiskers: clustered Wilson 95% "
-                                        "intervals.");
+      out << Chart(chart, chart.title +
+                              " (all categories); whiskers: clustered Wilson 95% "
+                              "intervals.");
     }
   }
   // adversarial: detection rate per checker, one series per VLM configuration
@@ -273,7 +289,8 @@ std::string Timeline(const RunData& run, const ReportOptions& options) {
   });
   const int shown = std::min<int>(static_cast<int>(order.size()), options.max_timeline_episodes);
   out << "<p>" << shown << " of " << order.size()
-      << " episodes, failures and corrections first (--max-timeline-episodes sets the limit).</p>\n";
+      << " episodes, failures and corrections first (--max-timeline-episodes sets the "
+         "limit).</p>\n";
   ImageInliner images(run.dir, options.thumbnail_width);
   for (int i = 0; i < shown; ++i) {
     const EpisodeRow& e = *order[i];
@@ -285,10 +302,10 @@ std::string Timeline(const RunData& run, const ReportOptions& options) {
     if (!e.error.empty()) out << " · error " << Esc(e.error);
     out << "</p>\n";
     for (const StepRow& s : e.steps) {
-      out << "<div class=\"step\"><p><b>Step " << s.step_index << "</b> “"
-          << Esc(s.instruction) << "” (" << Esc(s.category) << ") → " << OutcomeSpan(s.outcome)
-          << " · judge: task " << Tri(s.judge_task_success) << ", selection "
-          << Tri(s.judge_selection_valid) << "</p>\n";
+      out << "<div class=\"step\"><p><b>Step " << s.step_index << "</b> “" << Esc(s.instruction)
+          << "” (" << Esc(s.category) << ") → " << OutcomeSpan(s.outcome) << " · judge: task "
+          << Tri(s.judge_task_success) << ", selection " << Tri(s.judge_selection_valid)
+          << "</p>\n";
       if (!s.error.empty()) out << "<p class=\"infra\">" << Esc(s.error) << "</p>\n";
       for (const AttemptRow& a : s.attempts) {
         out << "<div class=\"attempt\"><div class=\"shots\">"
@@ -314,8 +331,7 @@ std::string Timeline(const RunData& run, const ReportOptions& options) {
             << Tri(a.truth_execution_succeeded) << "</p>\n";
         for (const CallRow& call : a.calls) {
           out << "<p style=\"font-size:11px;color:#666\">" << Esc(call.role) << " · "
-              << Esc(call.model_id) << " · "
-              << (call.latency_modelled ? "modelled " : "measured ")
+              << Esc(call.model_id) << " · " << (call.latency_modelled ? "modelled " : "measured ")
               << std::to_string(call.latency_s).substr(0, 5) << " s · " << Esc(call.outcome_class)
               << "</p>\n";
         }
@@ -354,8 +370,8 @@ std::string RenderHtml(const RunData& run, const ReportTables& tables,
         << Esc(r.grid_hash) << "</dd><dt>provenance</dt><dd>" << Esc(r.provenance_json)
         << "</dd>\n";
   }
-  out << "<dt>episodes</dt><dd>" << run.episodes.size() << " complete, "
-      << run.incomplete_episodes << " incomplete (left out)</dd></dl></section>\n";
+  out << "<dt>episodes</dt><dd>" << run.episodes.size() << " complete, " << run.incomplete_episodes
+      << " incomplete (left out)</dd></dl></section>\n";
   out << "<section id=\"charts\"><h2>Charts</h2>\n" << Charts(run) << "</section>\n";
   out << "<section id=\"tables\"><h2>Tables</h2>\n";
   for (const Table* t : tables.All()) out << ToHtml(*t) << "\n";

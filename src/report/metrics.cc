@@ -229,8 +229,8 @@ RunData LoadRun(store::Store& s) {
                               "ORDER BY episode_key, step_index, attempt_index, call_index"),
                    file);
     while (Need(st.Step(), file)) {
-      auto it = attempts.find({st.Text(0), static_cast<int>(st.Int(1)),
-                               static_cast<int>(st.Int(2))});
+      auto it =
+          attempts.find({st.Text(0), static_cast<int>(st.Int(1)), static_cast<int>(st.Int(2))});
       if (it == attempts.end()) continue;
       CallRow c;
       c.role = st.Text(3);

@@ -25,8 +25,8 @@ std::mutex& PlplotMutex() {
 struct Rgb {
   int r, g, b;
 };
-constexpr Rgb kPalette[] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40},
-                            {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
+constexpr Rgb kPalette[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
+                            {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127}};
 constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
 
 }  // namespace
@@ -46,7 +46,7 @@ std::string RenderBarChartSvg(const BarChart& chart, int width_px, int height_px
   plsfnam(file.c_str());
   plspage(0, 0, width_px, height_px, 0, 0);
   plscolbg(255, 255, 255);
-  plscol0a(1, 0, 0, 0, 1.0);        // axes and text
+  plscol0a(1, 0, 0, 0, 1.0);         // axes and text
   plscol0a(15, 200, 200, 200, 1.0);  // grid
   for (int i = 0; i < kPaletteSize; ++i) {
     plscol0a(2 + i, kPalette[i].r, kPalette[i].g, kPalette[i].b, 1.0);
@@ -76,7 +76,8 @@ std::string RenderBarChartSvg(const BarChart& chart, int width_px, int height_px
     for (int g = 0; g < groups && g < static_cast<int>(bs.value.size()); ++g) {
       const double v = bs.value[g];
       if (std::isnan(v)) continue;
-      const double x0 = g + 0.1 + s * slot + 0.05 * slot, x1 = g + 0.1 + (s + 1) * slot - 0.05 * slot;
+      const double x0 = g + 0.1 + s * slot + 0.05 * slot,
+                   x1 = g + 0.1 + (s + 1) * slot - 0.05 * slot;
       const PLFLT xs[4] = {x0, x1, x1, x0};
       const PLFLT ys[4] = {0, 0, v, v};
       plcol0(2 + s % kPaletteSize);

@@ -18,9 +18,14 @@ void WriteText(const fs::path& file, const std::string& text, std::vector<fs::pa
 }
 
 nlohmann::json ProportionJson(const ClusteredProportion& cp) {
-  return {{"successes", cp.successes}, {"n", cp.n},           {"clusters", cp.clusters},
-          {"p", cp.p},                 {"ci_lo", cp.ci.lo},   {"ci_hi", cp.ci.hi},
-          {"icc", cp.icc},             {"design_effect", cp.design_effect}};
+  return {{"successes", cp.successes},
+          {"n", cp.n},
+          {"clusters", cp.clusters},
+          {"p", cp.p},
+          {"ci_lo", cp.ci.lo},
+          {"ci_hi", cp.ci.hi},
+          {"icc", cp.icc},
+          {"design_effect", cp.design_effect}};
 }
 
 nlohmann::json SummaryJson(const RunData& run) {
@@ -39,10 +44,16 @@ nlohmann::json SummaryJson(const RunData& run) {
                      {"outcomes", outcomes},
                      {"infra_steps", m.infra_steps},
                      {"attempts_per_step", m.attempts_per_step},
-                     {"internal", {{"tp", m.internal.tp}, {"fn", m.internal.fn},
-                                   {"fp", m.internal.fp}, {"tn", m.internal.tn}}},
-                     {"external", {{"tp", m.external.tp}, {"fn", m.external.fn},
-                                   {"fp", m.external.fp}, {"tn", m.external.tn}}},
+                     {"internal",
+                      {{"tp", m.internal.tp},
+                       {"fn", m.internal.fn},
+                       {"fp", m.internal.fp},
+                       {"tn", m.internal.tn}}},
+                     {"external",
+                      {{"tp", m.external.tp},
+                       {"fn", m.external.fn},
+                       {"fp", m.external.fp},
+                       {"tn", m.external.tn}}},
                      {"selection_latency_mean_s", m.selection_latency_mean_s},
                      {"selection_latency_modelled", m.selection_latency_modelled}});
   }

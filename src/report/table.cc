@@ -124,17 +124,38 @@ std::string EscapeLatex(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '%': out += "\\%"; break;
-      case '&': out += "\\&"; break;
-      case '_': out += "\\_"; break;
-      case '#': out += "\\#"; break;
-      case '$': out += "\\$"; break;
-      case '{': out += "\\{"; break;
-      case '}': out += "\\}"; break;
-      case '~': out += "\\textasciitilde{}"; break;
-      case '^': out += "\\textasciicircum{}"; break;
-      case '\\': out += "\\textbackslash{}"; break;
-      default: out += c;
+      case '%':
+        out += "\\%";
+        break;
+      case '&':
+        out += "\\&";
+        break;
+      case '_':
+        out += "\\_";
+        break;
+      case '#':
+        out += "\\#";
+        break;
+      case '$':
+        out += "\\$";
+        break;
+      case '{':
+        out += "\\{";
+        break;
+      case '}':
+        out += "\\}";
+        break;
+      case '~':
+        out += "\\textasciitilde{}";
+        break;
+      case '^':
+        out += "\\textasciicircum{}";
+        break;
+      case '\\':
+        out += "\\textbackslash{}";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -180,8 +201,8 @@ std::string ToLatex(const Table& t) {
   }
   out << "    \\midrule\n";
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    if (r > 0 && std::find(t.rule_before.begin(), t.rule_before.end(), int(r)) !=
-                     t.rule_before.end()) {
+    if (r > 0 &&
+        std::find(t.rule_before.begin(), t.rule_before.end(), int(r)) != t.rule_before.end()) {
       out << "    \\midrule\n";
     }
     write_row(t.rows[r], false);
@@ -215,12 +236,23 @@ std::string EscapeHtml(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -241,15 +273,15 @@ std::string ToHtml(const Table& t) {
   }
   out << "</thead>\n<tbody>\n";
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    const bool rule = std::find(t.rule_before.begin(), t.rule_before.end(), int(r)) !=
-                      t.rule_before.end();
+    const bool rule =
+        std::find(t.rule_before.begin(), t.rule_before.end(), int(r)) != t.rule_before.end();
     out << "<tr" << (rule ? " class=\"rule\"" : "") << ">";
     int col = 0;
     for (const Cell& c : t.rows[r]) {
       const char a = AlignOf(t, col);
       out << "<td" << (c.span > 1 ? " colspan=\"" + std::to_string(c.span) + "\"" : "")
-          << (a == 'l' ? " class=\"l\"" : "") << ">" << (c.bold ? "<b>" : "")
-          << EscapeHtml(c.text) << (c.bold ? "</b>" : "") << "</td>";
+          << (a == 'l' ? " class=\"l\"" : "") << ">" << (c.bold ? "<b>" : "") << EscapeHtml(c.text)
+          << (c.bold ? "</b>" : "") << "</td>";
       col += std::max(1, c.span);
     }
     out << "</tr>\n";

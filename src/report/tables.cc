@@ -160,8 +160,8 @@ std::optional<ConfigRow> Table1Reference(const RunData& run) {
   int best_score = -1;
   for (const auto& [key, c] : run.configs) {
     if (c.scenario_set != "table1") continue;
-    const int score = (c.corrections == CorrectionMode::kFull) * 2 +
-                      (PaperColumn(c.vlm_config) == "o4-mini");
+    const int score =
+        (c.corrections == CorrectionMode::kFull) * 2 + (PaperColumn(c.vlm_config) == "o4-mini");
     if (score > best_score) {
       best = c;
       best_score = score;
@@ -185,8 +185,8 @@ Table BuildTable1(const RunData& run) {
   t.title = title;
   std::vector<Cell> head = {{"Task"}, {"Instruction Category"}};
   for (const auto& [vlm, mode, variant] : cells) {
-    std::string name = "Success Rate: " + VlmName(vlm, synthetic[vlm]) + ", " +
-                       store::CorrectionModeName(mode);
+    std::string name =
+        "Success Rate: " + VlmName(vlm, synthetic[vlm]) + ", " + store::CorrectionModeName(mode);
     if (variant != "paper") name += ", " + variant;
     head.push_back({name});
   }
@@ -220,8 +220,7 @@ Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells) {
     synthetic[m.key.vlm_config] = synthetic[m.key.vlm_config] || m.synthetic;
   }
   const std::string title =
-      "Performance comparison across VLM configurations (Table 3 layout, variant " + variant +
-      ").";
+      "Performance comparison across VLM configurations (Table 3 layout, variant " + variant + ").";
   if (vlm_set.empty()) return EmptyTable("table3", title, "no table3 episodes in this run");
   const auto vlms = OrderedVlms(vlm_set);
   Table t;
@@ -258,9 +257,9 @@ Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells) {
   for (const auto& vlm : vlms) lat.push_back({LatencyText(SelectionLatency(latency, vlm)), 2});
   t.rows.push_back(lat);
   t.rule_before = {4};
-  const std::string steps = steps_min == steps_max ? std::to_string(steps_max)
-                                                   : std::to_string(steps_min) + "-" +
-                                                         std::to_string(steps_max);
+  const std::string steps = steps_min == steps_max
+                                ? std::to_string(steps_max)
+                                : std::to_string(steps_min) + "-" + std::to_string(steps_max);
   t.notes.push_back("Cells: percentage of the " + steps +
                     " action steps per cell, 95 % interval in brackets. Sel. Succ. is \"-\" "
                     "where the paper prints \"-\" (w/o Internal); the metrics table has it.");
@@ -287,8 +286,9 @@ Table BuildAdversarial(const RunData& run) {
     external.push_back({CountCell(r.external)});
   }
   t.rows = {internal, external};
-  t.notes.push_back("A case is detected when the checker rejects (internal) or answers NO "
-                    "(external) on the first faulty attempt it judges.");
+  t.notes.push_back(
+      "A case is detected when the checker rejects (internal) or answers NO "
+      "(external) on the first faulty attempt it judges.");
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -297,8 +297,14 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
   Table t;
   t.id = "paper_comparison";
   t.title = "The paper's published values beside this run.";
-  t.header = {{{"Table"}, {"Quantity"}, {"Paper"}, {"This run"}, {"95% CI"}, {"Difference"},
-               {"Paper in CI"}, {"Data"}}};
+  t.header = {{{"Table"},
+               {"Quantity"},
+               {"Paper"},
+               {"This run"},
+               {"95% CI"},
+               {"Difference"},
+               {"Paper in CI"},
+               {"Data"}}};
   t.align = "llcccccl";
   const std::string variant = PaperVariant(run, "table3");
   const auto latency = ComputeLatency(run, "table3");
@@ -323,8 +329,9 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
     std::optional<ClusteredProportion> cp;
     if (pv.table == "Table 3") {
       quantity = pv.vlm_column + ", " + Table3RowLabel(pv.corrections) + ", " +
-                 (pv.metric == "task" ? "Task Succ." : pv.metric == "selection" ? "Sel. Succ."
-                                                                                 : "selection time");
+                 (pv.metric == "task"        ? "Task Succ."
+                  : pv.metric == "selection" ? "Sel. Succ."
+                                             : "selection time");
       if (auto vlm = vlm_for(pv.vlm_column)) {
         data = data_label(vlm->second);
         if (is_latency) {
@@ -374,12 +381,13 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
       diff = Fmt("%+.0f pp", 100 * (cp->p - pv.value));
       inside = (pv.value >= cp->ci.lo - 1e-12 && pv.value <= cp->ci.hi + 1e-12) ? "yes" : "no";
     }
-    t.rows.push_back({{pv.table}, {quantity}, {paper_text}, {ours}, {ci}, {diff}, {inside},
-                      {data}});
+    t.rows.push_back(
+        {{pv.table}, {quantity}, {paper_text}, {ours}, {ci}, {diff}, {inside}, {data}});
   }
-  t.notes.push_back("Difference = this run minus the paper (percentage points, or seconds). "
-                    "\"Paper in CI\": the paper's value lies inside this run's 95 % interval "
-                    "(for latency, a normal interval of the mean over calls).");
+  t.notes.push_back(
+      "Difference = this run minus the paper (percentage points, or seconds). "
+      "\"Paper in CI\": the paper's value lies inside this run's 95 % interval "
+      "(for latency, a normal interval of the mean over calls).");
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -388,10 +396,22 @@ Table BuildMetrics(const std::vector<CellMetrics>& cells, bool any_synthetic) {
   Table t;
   t.id = "metrics";
   t.title = "Every cell: success, outcome kinds and attempts per step.";
-  t.header = {{{"VLM"}, {"Set"}, {"Variant"}, {"Corrections"}, {"Episodes"}, {"Steps"},
-               {"Task Succ. [95% CI]"}, {"deff"}, {"Sel. Succ. [95% CI]"}, {"Success"},
-               {"SelectionFailure"}, {"ExecutionFailure"}, {"Unexecutable"}, {"NotReached"},
-               {"InfraError (excluded)"}, {"Attempts/step"}}};
+  t.header = {{{"VLM"},
+               {"Set"},
+               {"Variant"},
+               {"Corrections"},
+               {"Episodes"},
+               {"Steps"},
+               {"Task Succ. [95% CI]"},
+               {"deff"},
+               {"Sel. Succ. [95% CI]"},
+               {"Success"},
+               {"SelectionFailure"},
+               {"ExecutionFailure"},
+               {"Unexecutable"},
+               {"NotReached"},
+               {"InfraError (excluded)"},
+               {"Attempts/step"}}};
   t.align = "llll" + std::string(12, 'c');
   for (const CellMetrics& m : cells) {
     auto count = [&](Outcome o) {
@@ -415,10 +435,11 @@ Table BuildMetrics(const std::vector<CellMetrics>& cells, bool any_synthetic) {
                       {std::to_string(m.infra_steps)},
                       {Fmt("%.2f", m.attempts_per_step)}});
   }
-  t.notes.push_back("Task Succ.: the step ended in Success and the judge agrees; unreached "
-                    "steps count as failures. Sel. Succ.: every candidate of the final executed "
-                    "selection is valid, over reached steps. Infrastructure errors are left out "
-                    "of both denominators.");
+  t.notes.push_back(
+      "Task Succ.: the step ended in Success and the judge agrees; unreached "
+      "steps count as failures. Sel. Succ.: every candidate of the final executed "
+      "selection is valid, over reached steps. Infrastructure errors are left out "
+      "of both denominators.");
   t.notes.push_back(kIntervalNote);
   if (any_synthetic) t.notes.push_back(kSyntheticNote);
   if (cells.empty()) t.rows.push_back({{"no complete episodes", 16}});
@@ -431,8 +452,16 @@ Table BuildConfusion(const std::vector<CellMetrics>& cells, bool any_synthetic) 
   Table t;
   t.id = "confusion";
   t.title = "Checkers against ground truth (positive = the action really is fine).";
-  t.header = {{{"VLM"}, {"Set"}, {"Corrections"}, {"Checker"}, {"TP"}, {"FN (correct rejected)"},
-               {"FP (fault accepted)"}, {"TN (fault detected)"}, {"FN rate"}, {"FP rate"}}};
+  t.header = {{{"VLM"},
+               {"Set"},
+               {"Corrections"},
+               {"Checker"},
+               {"TP"},
+               {"FN (correct rejected)"},
+               {"FP (fault accepted)"},
+               {"TN (fault detected)"},
+               {"FN rate"},
+               {"FP rate"}}};
   t.align = "llll" + std::string(6, 'c');
   for (const CellMetrics& m : cells) {
     for (int k = 0; k < 2; ++k) {
@@ -484,8 +513,8 @@ Table BuildConfusionTurns(const std::vector<CellMetrics>& cells, bool any_synthe
           continue;
         }
         row.push_back({"FN " + std::to_string(it->second.fn) + " / FP " +
-                       std::to_string(it->second.fp) + " (n=" +
-                       std::to_string(it->second.Total()) + ")"});
+                       std::to_string(it->second.fp) + " (n=" + std::to_string(it->second.Total()) +
+                       ")"});
       }
       t.rows.push_back(row);
     }
@@ -511,8 +540,9 @@ Table BuildLatency(const RunData& run, bool any_synthetic) {
                       {Fmt("%.3g", r.p90_s)}});
   }
   if (t.rows.empty()) t.rows.push_back({{"no model calls", 7}});
-  t.notes.push_back("Measured: wall time of the call. Modelled: the latency a synthetic model "
-                    "draws from its profile; nothing waited.");
+  t.notes.push_back(
+      "Measured: wall time of the call. Modelled: the latency a synthetic model "
+      "draws from its profile; nothing waited.");
   if (any_synthetic) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -524,8 +554,13 @@ Table BuildTokens(const RunData& run, bool any_synthetic) {
   const auto rows = ComputeTokens(run);
   bool any_cost = false;
   for (const auto& r : rows) any_cost = any_cost || r.cost_usd.has_value();
-  t.header = {{{"VLM"}, {"Role"}, {"Model"}, {"Calls"}, {"Prompt tokens"},
-               {"Completion tokens"}, {"Reasoning tokens"}}};
+  t.header = {{{"VLM"},
+               {"Role"},
+               {"Model"},
+               {"Calls"},
+               {"Prompt tokens"},
+               {"Completion tokens"},
+               {"Reasoning tokens"}}};
   if (any_cost) t.header[0].push_back({"Cost (USD)"});
   t.align = "lll" + std::string(any_cost ? 5 : 4, 'c');
   for (const TokenRow& r : rows) {
@@ -551,8 +586,18 @@ Table BuildPaired(const RunData& run, bool any_synthetic) {
   Table t;
   t.id = "paired_tests";
   t.title = "McNemar tests of Task Success between correction configurations (same steps).";
-  t.header = {{{"VLM"}, {"Set"}, {"Variant"}, {"A"}, {"B"}, {"Pairs"}, {"A only"}, {"B only"},
-               {"Both"}, {"Neither"}, {"Exact p"}, {"Mid-p"}}};
+  t.header = {{{"VLM"},
+               {"Set"},
+               {"Variant"},
+               {"A"},
+               {"B"},
+               {"Pairs"},
+               {"A only"},
+               {"B only"},
+               {"Both"},
+               {"Neither"},
+               {"Exact p"},
+               {"Mid-p"}}};
   t.align = "lllll" + std::string(7, 'c');
   for (const PairedTest& p : ComputePairedTests(run)) {
     t.rows.push_back({{VlmName(p.vlm_config, p.synthetic)},
@@ -569,9 +614,10 @@ Table BuildPaired(const RunData& run, bool any_synthetic) {
                       {Fmt("%.4g", p.test.p_mid)}});
   }
   if (t.rows.empty()) t.rows.push_back({{"no paired correction configurations", 12}});
-  t.notes.push_back("Pairs: the same scenario, trial, seed and step under A and B. Exact: "
-                    "two-sided binomial test on the discordant pairs; mid-p: Fagerland et al. "
-                    "(2013). No correction for multiple comparisons.");
+  t.notes.push_back(
+      "Pairs: the same scenario, trial, seed and step under A and B. Exact: "
+      "two-sided binomial test on the discordant pairs; mid-p: Fagerland et al. "
+      "(2013). No correction for multiple comparisons.");
   if (any_synthetic) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -580,10 +626,14 @@ Table BuildPaired(const RunData& run, bool any_synthetic) {
 
 const char* Table3RowLabel(CorrectionMode mode) {
   switch (mode) {
-    case CorrectionMode::kNone: return "w/o Both (Baseline)";
-    case CorrectionMode::kExternal: return "w/o Internal";
-    case CorrectionMode::kInternal: return "w/o External";
-    case CorrectionMode::kFull: return "Full (Internal + External)";
+    case CorrectionMode::kNone:
+      return "w/o Both (Baseline)";
+    case CorrectionMode::kExternal:
+      return "w/o Internal";
+    case CorrectionMode::kInternal:
+      return "w/o External";
+    case CorrectionMode::kFull:
+      return "Full (Internal + External)";
   }
   return "?";
 }
@@ -606,7 +656,8 @@ const std::vector<PaperValue>& PaperValues() {
     for (const Row& r : rows) {
       for (int c = 0; c < 3; ++c) {
         v.push_back({"Table 3", columns[c], r.mode, "task", r.task[c], -1, -1});
-        if (r.sel[c] >= 0) v.push_back({"Table 3", columns[c], r.mode, "selection", r.sel[c], -1, -1});
+        if (r.sel[c] >= 0)
+          v.push_back({"Table 3", columns[c], r.mode, "selection", r.sel[c], -1, -1});
       }
     }
     const double latency[] = {17.7, 19.5, 3.59};
@@ -624,8 +675,8 @@ const std::vector<PaperValue>& PaperValues() {
 }
 
 std::vector<const Table*> ReportTables::All() const {
-  return {&table3, &table1, &adversarial, &comparison, &metrics, &confusion, &confusion_turns,
-          &latency, &tokens, &paired};
+  return {&table3,    &table1,          &adversarial, &comparison, &metrics,
+          &confusion, &confusion_turns, &latency,     &tokens,     &paired};
 }
 
 ReportTables BuildTables(const RunData& run) {

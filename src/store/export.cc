@@ -14,8 +14,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-#define RB_TRY_ASSIGN(var, expr)                                     \
-  auto var##_result_ = (expr);                                       \
+#define RB_TRY_ASSIGN(var, expr)                                    \
+  auto var##_result_ = (expr);                                      \
   if (!var##_result_) return tl::unexpected(var##_result_.error()); \
   auto var = std::move(*var##_result_)
 
@@ -29,14 +29,17 @@ bool IsVolatile(const std::string& table, const std::string& column) {
 
 std::string CellText(const Statement& st, int col) {
   switch (st.Type(col)) {
-    case ColumnType::kNull: return "NULL";
-    case ColumnType::kInteger: return std::to_string(st.Int(col));
+    case ColumnType::kNull:
+      return "NULL";
+    case ColumnType::kInteger:
+      return std::to_string(st.Int(col));
     case ColumnType::kReal: {
       char buf[40];
       std::snprintf(buf, sizeof(buf), "%.17g", st.Real(col));
       return buf;
     }
-    default: return st.Text(col);
+    default:
+      return st.Text(col);
   }
 }
 
@@ -101,15 +104,14 @@ Result<std::vector<fs::path>> ExportTables(Database& db, const fs::path& out_dir
                                            ExportFormat format) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
-  if (ec) return MakeError(ErrorCode::kIo, "cannot create " + out_dir.string() + ": " +
-                                                ec.message());
+  if (ec)
+    return MakeError(ErrorCode::kIo, "cannot create " + out_dir.string() + ": " + ec.message());
   RB_TRY_ASSIGN(tables, db.Tables());
   std::vector<fs::path> written;
   for (const std::string& table : tables) {
     RB_TRY_ASSIGN(order, OrderBy(db, table));
     RB_TRY_ASSIGN(st, db.Prepare("SELECT * FROM " + QuoteIdentifier(table) + order));
-    const fs::path file =
-        out_dir / (table + (format == ExportFormat::kCsv ? ".csv" : ".jsonl"));
+    const fs::path file = out_dir / (table + (format == ExportFormat::kCsv ? ".csv" : ".jsonl"));
     std::ofstream out(file, std::ios::binary);
     if (!out) return MakeError(ErrorCode::kIo, "cannot write " + file.string());
     const int n = st.ColumnCount();
@@ -131,9 +133,15 @@ Result<std::vector<fs::path>> ExportTables(Database& db, const fs::path& out_dir
       for (int c = 0; c < n; ++c) {
         const std::string name = st.ColumnName(c);
         switch (st.Type(c)) {
-          case ColumnType::kNull: j[name] = nullptr; break;
-          case ColumnType::kInteger: j[name] = st.Int(c); break;
-          case ColumnType::kReal: j[name] = st.Real(c); break;
+          case ColumnType::kNull:
+            j[name] = nullptr;
+            break;
+          case ColumnType::kInteger:
+            j[name] = st.Int(c);
+            break;
+          case ColumnType::kReal:
+            j[name] = st.Real(c);
+            break;
           default: {
             const std::string text = st.Text(c);
             // JSON columns are embedded as JSON values, not strings
@@ -164,12 +172,15 @@ Result<int> MergeRuns(const std::vector<fs::path>& inputs, const fs::path& outpu
     for (const RunRecord& r : runs) {
       const RunRecord& ref = first_runs.empty() ? r : first_runs.front();
       if (r.grid_hash != ref.grid_hash) {
-        throw InputError::At(in.string(), "runs.grid_hash", "grid " + ref.grid_hash +
-                             " (as in " + inputs.front().string() + ")", r.grid_hash);
+        throw InputError::At(in.string(), "runs.grid_hash",
+                             "grid " + ref.grid_hash + " (as in " + inputs.front().string() + ")",
+                             r.grid_hash);
       }
       if (r.git_revision != ref.git_revision) {
-        throw InputError::At(in.string(), "runs.git_revision", "revision " + ref.git_revision +
-                             " (as in " + inputs.front().string() + ")", r.git_revision);
+        throw InputError::At(
+            in.string(), "runs.git_revision",
+            "revision " + ref.git_revision + " (as in " + inputs.front().string() + ")",
+            r.git_revision);
       }
       first_runs.push_back(r);
     }
@@ -185,8 +196,8 @@ Result<int> MergeRuns(const std::vector<fs::path>& inputs, const fs::path& outpu
   if (!prov.is_object()) prov = nlohmann::json::object();
   nlohmann::json shards = nlohmann::json::array();
   for (const RunRecord& r : first_runs) {
-    shards.push_back({{"run_id", r.run_id}, {"shard_index", r.shard_index},
-                      {"shard_count", r.shard_count}});
+    shards.push_back(
+        {{"run_id", r.run_id}, {"shard_index", r.shard_index}, {"shard_count", r.shard_count}});
   }
   prov["merged_from"] = shards;
   merged.provenance_json = prov.dump();

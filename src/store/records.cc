@@ -20,10 +20,9 @@ bool ParseName(std::string_view name, const char* const (&names)[N], E* out) {
 }
 
 constexpr const char* kCorrectionNames[] = {"none", "internal", "external", "full"};
-constexpr const char* kOutcomeNames[] = {"Success", "SelectionFailure", "ExecutionFailure",
-                                         "InfraError", "NotReached", "Unexecutable"};
-constexpr const char* kInternalNames[] = {"not_run", "accept", "reject_format", "reject",
-                                          "error"};
+constexpr const char* kOutcomeNames[] = {"Success",    "SelectionFailure", "ExecutionFailure",
+                                         "InfraError", "NotReached",       "Unexecutable"};
+constexpr const char* kInternalNames[] = {"not_run", "accept", "reject_format", "reject", "error"};
 constexpr const char* kExternalNames[] = {"not_run", "yes", "no", "error"};
 
 }  // namespace
@@ -40,16 +39,12 @@ bool ParseOutcome(std::string_view name, Outcome* out) {
   return ParseName(name, kOutcomeNames, out);
 }
 
-const char* InternalVerdictName(InternalVerdict v) {
-  return kInternalNames[static_cast<int>(v)];
-}
+const char* InternalVerdictName(InternalVerdict v) { return kInternalNames[static_cast<int>(v)]; }
 bool ParseInternalVerdict(std::string_view name, InternalVerdict* out) {
   return ParseName(name, kInternalNames, out);
 }
 
-const char* ExternalVerdictName(ExternalVerdict v) {
-  return kExternalNames[static_cast<int>(v)];
-}
+const char* ExternalVerdictName(ExternalVerdict v) { return kExternalNames[static_cast<int>(v)]; }
 bool ParseExternalVerdict(std::string_view name, ExternalVerdict* out) {
   return ParseName(name, kExternalNames, out);
 }

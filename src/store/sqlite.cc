@@ -119,11 +119,16 @@ std::string Statement::ColumnName(int col) const { return sqlite3_column_name(st
 
 ColumnType Statement::Type(int col) const {
   switch (sqlite3_column_type(stmt_, col)) {
-    case SQLITE_INTEGER: return ColumnType::kInteger;
-    case SQLITE_FLOAT: return ColumnType::kReal;
-    case SQLITE_TEXT: return ColumnType::kText;
-    case SQLITE_BLOB: return ColumnType::kBlob;
-    default: return ColumnType::kNull;
+    case SQLITE_INTEGER:
+      return ColumnType::kInteger;
+    case SQLITE_FLOAT:
+      return ColumnType::kReal;
+    case SQLITE_TEXT:
+      return ColumnType::kText;
+    case SQLITE_BLOB:
+      return ColumnType::kBlob;
+    default:
+      return ColumnType::kNull;
   }
 }
 
@@ -153,16 +158,22 @@ std::optional<std::int64_t> Statement::OptInt(int col) const {
 Result<Database> Database::Open(const std::filesystem::path& file, Mode mode) {
   int flags = SQLITE_OPEN_NOMUTEX;
   switch (mode) {
-    case Mode::kReadOnly: flags |= SQLITE_OPEN_READONLY; break;
-    case Mode::kReadWrite: flags |= SQLITE_OPEN_READWRITE; break;
-    case Mode::kCreate: flags |= SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE; break;
+    case Mode::kReadOnly:
+      flags |= SQLITE_OPEN_READONLY;
+      break;
+    case Mode::kReadWrite:
+      flags |= SQLITE_OPEN_READWRITE;
+      break;
+    case Mode::kCreate:
+      flags |= SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+      break;
   }
   sqlite3* raw = nullptr;
   const int rc = sqlite3_open_v2(file.c_str(), &raw, flags, nullptr);
   Database db(raw, file);
   if (rc != SQLITE_OK) {
-    std::string msg = "cannot open " + file.string() + ": " +
-                      (raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc));
+    std::string msg =
+        "cannot open " + file.string() + ": " + (raw ? sqlite3_errmsg(raw) : sqlite3_errstr(rc));
     return MakeError(ErrorCode::kIo, msg);
   }
   sqlite3_extended_result_codes(raw, 1);
@@ -194,8 +205,8 @@ Result<void> Database::Exec(std::string_view sql) {
     std::string msg = err ? err : sqlite3_errmsg(db_);
     sqlite3_free(err);
     std::string head = text.substr(0, 60);
-    return MakeError(ErrorCode::kIo, "SQL failed (" + head + "...): " + msg + " (" +
-                                         path_.string() + ")");
+    return MakeError(ErrorCode::kIo,
+                     "SQL failed (" + head + "...): " + msg + " (" + path_.string() + ")");
   }
   return {};
 }

@@ -19,9 +19,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // Unwraps a Result<T> inside a function returning Result<U>.
-#define RB_TRY(expr)                                              \
-  do {                                                            \
-    auto rb_try_result_ = (expr);                                 \
+#define RB_TRY(expr)                                                    \
+  do {                                                                  \
+    auto rb_try_result_ = (expr);                                       \
     if (!rb_try_result_) return tl::unexpected(rb_try_result_.error()); \
   } while (0)
 
@@ -100,8 +100,8 @@ struct Store::Impl {
   bool writable = false;
   std::mutex mutex;
   // prepared once for the write path
-  Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call,
-      insert_image, finish_episode, episode_status, step_exists;
+  Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call, insert_image,
+      finish_episode, episode_status, step_exists;
 
   Result<void> PrepareWrites() {
     auto prep = [&](Statement* st, const char* sql) -> Result<void> {
@@ -213,8 +213,7 @@ Store Store::Open(const fs::path& dir) {
   impl->writable = true;
   impl->db = OrThrow(Database::Open(file, Database::Mode::kReadWrite), file.string());
   OrThrow(CheckSchemaVersion(impl->db), file.string());
-  OrThrow(impl->db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"),
-          file.string());
+  OrThrow(impl->db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"), file.string());
   OrThrow(impl->PrepareWrites(), file.string());
   return Store(std::move(impl));
 }
@@ -374,9 +373,8 @@ Result<void> Store::CommitStep(const StepRecord& s) {
     }
     m.insert_attempt.Bind(21, a.error);
     if (auto r = m.insert_attempt.Run(); !r) {
-      return MakeError(ErrorCode::kInvalid, where + " attempt " +
-                                                std::to_string(a.attempt_index) + ": " +
-                                                r.error().message);
+      return MakeError(ErrorCode::kInvalid, where + " attempt " + std::to_string(a.attempt_index) +
+                                                ": " + r.error().message);
     }
     for (const ModelCallRecord& c : a.calls) {
       m.insert_call.Bind(1, s.episode_key)
@@ -399,10 +397,9 @@ Result<void> Store::CommitStep(const StepRecord& s) {
           .Bind(18, c.error)
           .Bind(19, c.http_attempts);
       if (auto r = m.insert_call.Run(); !r) {
-        return MakeError(ErrorCode::kInvalid, where + " attempt " +
-                                                  std::to_string(a.attempt_index) + " call " +
-                                                  std::to_string(c.call_index) + ": " +
-                                                  r.error().message);
+        return MakeError(ErrorCode::kInvalid,
+                         where + " attempt " + std::to_string(a.attempt_index) + " call " +
+                             std::to_string(c.call_index) + ": " + r.error().message);
       }
     }
   }
@@ -455,13 +452,14 @@ Result<int> Store::DiscardIncompleteEpisodes() {
   // the foreign keys cascade from episodes to steps, attempts and model calls
   RB_TRY(db.Exec("DELETE FROM episodes WHERE status <> 'complete';"));
   const int discarded = static_cast<int>(db.Changes());
-  RB_TRY(db.Exec(
-      "DELETE FROM images WHERE sha256 NOT IN ("
-      "SELECT before_image FROM attempts WHERE before_image IS NOT NULL UNION "
-      "SELECT after_image FROM attempts WHERE after_image IS NOT NULL UNION "
-      "SELECT initial_image FROM attempts WHERE initial_image IS NOT NULL);"));
-  RB_TRY(db.Exec("DELETE FROM configs WHERE config_key NOT IN "
-                 "(SELECT config_key FROM episodes);"));
+  RB_TRY(
+      db.Exec("DELETE FROM images WHERE sha256 NOT IN ("
+              "SELECT before_image FROM attempts WHERE before_image IS NOT NULL UNION "
+              "SELECT after_image FROM attempts WHERE after_image IS NOT NULL UNION "
+              "SELECT initial_image FROM attempts WHERE initial_image IS NOT NULL);"));
+  RB_TRY(
+      db.Exec("DELETE FROM configs WHERE config_key NOT IN "
+              "(SELECT config_key FROM episodes);"));
   RB_TRY(tx.Commit());
   return discarded;
 }

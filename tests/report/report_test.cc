@@ -3,6 +3,7 @@
 #include "replanbench/report/report.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -81,8 +82,8 @@ class Fixture {
     return r;
   }
 
-  store::EpisodeRecord Episode(const std::string& vlm, CorrectionMode mode,
-                               const std::string& set, const std::string& scenario, int steps,
+  store::EpisodeRecord Episode(const std::string& vlm, CorrectionMode mode, const std::string& set,
+                               const std::string& scenario, int steps,
                                const std::string& task = "fixation") {
     store::EpisodeRecord e;
     e.config.vlm_config = vlm;
@@ -257,8 +258,8 @@ void BuildFixture(Fixture& f) {
     f.Finish(e, Outcome::kSuccess);
   }
   for (int t = 0; t < 3; ++t) {
-    auto e = f.Episode(vlm, CorrectionMode::kFull, "table1", "tool_" + std::to_string(t), 2,
-                       "tools");
+    auto e =
+        f.Episode(vlm, CorrectionMode::kFull, "table1", "tool_" + std::to_string(t), 2, "tools");
     f.Step(e, 1, 'S', "initial_selection");
     f.Step(e, 2, t == 2 ? 'W' : 'S', "corrective_selection");
     f.Finish(e, Outcome::kSuccess);
@@ -298,14 +299,18 @@ std::pair<int, int> SqlTaskSuccess(store::Store& s, const std::string& vlm,
                            "' AND c.scenario_set = 'table3' AND e.status = 'complete'";
   const auto ok = s.db().QueryInt(
       "SELECT count(*) FROM steps st JOIN episodes e USING (episode_key) JOIN configs c USING "
-      "(config_key) WHERE " + cell + " AND st.outcome = 'Success' AND st.judge_task_success = 1");
+      "(config_key) WHERE " +
+      cell + " AND st.outcome = 'Success' AND st.judge_task_success = 1");
   // counted steps: num_steps of episodes that did not end in InfraError
   const auto n = s.db().QueryInt(
       "SELECT coalesce(sum(e.num_steps), 0) FROM episodes e JOIN configs c USING (config_key) "
-      "WHERE " + cell + " AND e.outcome <> 'InfraError'");
+      "WHERE " +
+      cell + " AND e.outcome <> 'InfraError'");
   const auto infra_recorded = s.db().QueryInt(
       "SELECT count(*) FROM steps st JOIN episodes e USING (episode_key) JOIN configs c USING "
-      "(config_key) WHERE " + cell + " AND e.outcome = 'InfraError' AND st.outcome <> "
+      "(config_key) WHERE " +
+      cell +
+      " AND e.outcome = 'InfraError' AND st.outcome <> "
       "'InfraError'");
   EXPECT_TRUE(ok && n && infra_recorded);
   return {static_cast<int>(*ok), static_cast<int>(*n + *infra_recorded)};
@@ -314,7 +319,9 @@ std::pair<int, int> SqlTaskSuccess(store::Store& s, const std::string& vlm,
 class ReportTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / "rb_report_tests" / "fixture_run");
+    // one folder per process: ctest runs each test in its own process, possibly in parallel
+    dir_ = new fs::path(fs::temp_directory_path() / "rb_report_tests" /
+                        ("fixture_run." + std::to_string(::getpid())));
     std::error_code ec;
     fs::remove_all(*dir_, ec);
     Fixture f(*dir_ / "run");
@@ -323,6 +330,8 @@ class ReportTest : public ::testing::Test {
     files_ = new std::vector<fs::path>(WriteReport(f.store(), *out_));
   }
   static void TearDownTestSuite() {
+    std::error_code ec;
+    if (!std::getenv("RB_KEEP_TEST_OUTPUT")) fs::remove_all(*dir_, ec);
     delete dir_;
     delete out_;
     delete files_;
@@ -386,7 +395,8 @@ TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
   EXPECT_EQ(j["rows"][4]["5.4-mini-none [synthetic] / Task Succ."], "3.5 s (modelled)");
   bool synthetic_note = false;
   for (const auto& note : j["notes"]) {
-    synthetic_note = synthetic_note || note.get<std::string>().find("synthetic") != std::string::npos;
+    synthetic_note =
+        synthetic_note || note.get<std::string>().find("synthetic") != std::string::npos;
   }
   EXPECT_TRUE(synthetic_note);
 }
@@ -433,10 +443,8 @@ TEST_F(ReportTest, Table1AndAdversarialCounts) {
   EXPECT_EQ(t1["rows"][2][col].get<std::string>().rfind("2/3 (66.7%)", 0), 0u);
   const auto adv = nlohmann::json::parse(ReadFile(*out_ / "adversarial.json"));
   ASSERT_EQ(adv["rows"].size(), 2u);
-  EXPECT_EQ(adv["rows"][0]["Detected: o4-mini [synthetic]"].get<std::string>().rfind("3/3", 0),
-            0u);
-  EXPECT_EQ(adv["rows"][1]["Detected: o4-mini [synthetic]"].get<std::string>().rfind("2/3", 0),
-            0u);
+  EXPECT_EQ(adv["rows"][0]["Detected: o4-mini [synthetic]"].get<std::string>().rfind("3/3", 0), 0u);
+  EXPECT_EQ(adv["rows"][1]["Detected: o4-mini [synthetic]"].get<std::string>().rfind("2/3", 0), 0u);
 }
 
 TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
@@ -527,16 +535,19 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   const fs::path profile = *dir_ / "chromium-profile";
   const fs::path dom = *dir_ / "dom.html";
   const fs::path shot = *dir_ / "report.png";
-  const std::string flags = "--headless --no-sandbox --disable-gpu "
-                            "--disable-background-networking --disable-component-update "
-                            "--disable-sync --no-first-run --user-data-dir=" + profile.string();
+  const std::string flags =
+      "--headless --no-sandbox --disable-gpu "
+      "--disable-background-networking --disable-component-update "
+      "--disable-sync --no-first-run --user-data-dir=" +
+      profile.string();
   const std::string url = "file://" + fs::absolute(*out_ / "report.html").string();
-  const std::string dump = "chromium " + flags + " --dump-dom '" + url + "' > '" + dom.string() +
-                           "' 2>/dev/null";
+  const std::string dump =
+      "chromium " + flags + " --dump-dom '" + url + "' > '" + dom.string() + "' 2>/dev/null";
   ASSERT_EQ(std::system(dump.c_str()), 0) << dump;
   const std::string out = ReadFile(dom);
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-images-total=\"(\\d+)\""))) << out.substr(0, 500);
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-images-total=\"(\\d+)\"")))
+      << out.substr(0, 500);
   const int total = std::stoi(m[1]);
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-images-rendered=\"(\\d+)\"")));
   const int rendered = std::stoi(m[1]);
@@ -546,11 +557,13 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_EQ(std::stoi(m[1]), 10);
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
-  // a screenshot for people to look at (not compared)
-  const std::string screenshot = "chromium " + flags + " --window-size=1400,2400 --screenshot='" +
-                                 shot.string() + "' '" + url + "' >/dev/null 2>&1";
-  EXPECT_EQ(std::system(screenshot.c_str()), 0);
-  EXPECT_TRUE(fs::exists(shot));
+  // with RB_KEEP_TEST_OUTPUT set, a screenshot for people to look at (not compared)
+  if (std::getenv("RB_KEEP_TEST_OUTPUT")) {
+    const std::string screenshot = "chromium " + flags + " --window-size=1400,2400 --screenshot='" +
+                                   shot.string() + "' '" + url + "' >/dev/null 2>&1";
+    EXPECT_EQ(std::system(screenshot.c_str()), 0);
+    EXPECT_TRUE(fs::exists(shot));
+  }
 }
 
 }  // namespace

@@ -11,8 +11,8 @@ TEST(WilsonTest, MatchesPublishedValues) {
   struct Case {
     double x, n, lo, hi;
   };
-  const Case cases[] = {{0, 10, 0.0, 0.277533},       {5, 10, 0.236593, 0.763407},
-                        {9, 10, 0.595850, 0.982124},  {20, 20, 0.838875, 1.0},
+  const Case cases[] = {{0, 10, 0.0, 0.277533},        {5, 10, 0.236593, 0.763407},
+                        {9, 10, 0.595850, 0.982124},   {20, 20, 0.838875, 1.0},
                         {94, 100, 0.875232, 0.972214}, {1, 1, 0.206549, 1.0}};
   for (const Case& c : cases) {
     const Interval ci = Wilson(c.x, c.n);
@@ -61,8 +61,7 @@ TEST(ClusteredWilsonTest, IccFromTheAnovaEstimator) {
 
 TEST(ClusteredWilsonTest, PerfectlyClusteredAndUnclusteredExtremes) {
   // every trial all-or-nothing: ICC = 1, deff = cluster size
-  const ClusteredProportion all =
-      ClusteredWilson({{5, 5}, {0, 5}, {5, 5}, {0, 5}});
+  const ClusteredProportion all = ClusteredWilson({{5, 5}, {0, 5}, {5, 5}, {0, 5}});
   EXPECT_NEAR(all.icc, 1.0, 1e-12);
   EXPECT_NEAR(all.design_effect, 5.0, 1e-12);
   // identical trials: negative ANOVA estimate clipped to 0, deff 1
@@ -86,9 +85,12 @@ TEST(McNemarTest, ExactAndMidPAgainstKnownValues) {
     int b, c;
     double exact, mid;
   };
-  const Case cases[] = {{1, 5, 0.21875, 0.125},          {0, 5, 0.0625, 0.03125},
-                        {3, 3, 1.0, 1.0},                {2, 10, 0.03857421875, 0.0224609375},
-                        {7, 1, 0.0703125, 0.0390625},    {0, 0, 1.0, 1.0}};
+  const Case cases[] = {{1, 5, 0.21875, 0.125},
+                        {0, 5, 0.0625, 0.03125},
+                        {3, 3, 1.0, 1.0},
+                        {2, 10, 0.03857421875, 0.0224609375},
+                        {7, 1, 0.0703125, 0.0390625},
+                        {0, 0, 1.0, 1.0}};
   for (const Case& c : cases) {
     const McNemarResult r = McNemar(c.b, c.c);
     EXPECT_EQ(r.b, c.b);

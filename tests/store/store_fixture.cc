@@ -1,6 +1,7 @@
 #include "store_fixture.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <system_error>
 
@@ -10,7 +11,7 @@ namespace fs = std::filesystem;
 
 fs::path FreshDir(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::temp_directory_path() / "rb_store_tests" /
+  fs::path dir = fs::temp_directory_path() / ("rb_store_tests." + std::to_string(::getpid())) /
                  (std::string(info ? info->test_suite_name() : "suite") + "." +
                   (info ? info->name() : "test")) /
                  name;
@@ -27,8 +28,7 @@ RunRecord MakeRun(const std::string& run_id, const std::string& grid) {
   r.git_revision = "abc123";
   r.grid_hash = grid;
   r.provenance_json = R"({"git_revision":"abc123","seed":7})";
-  r.config_json =
-      R"({"pricing":{"o4-mini":{"input_usd_per_mtok":1.1,"output_usd_per_mtok":4.4}}})";
+  r.config_json = R"({"pricing":{"o4-mini":{"input_usd_per_mtok":1.1,"output_usd_per_mtok":4.4}}})";
   return r;
 }
 
@@ -100,8 +100,8 @@ StepRecord MakeStep(const EpisodeRecord& e, int step_index, int attempts, bool s
       call.role = c == 0 ? "selection" : c == 1 ? "internal" : "external";
       call.backend = "synthetic";
       call.model_id = e.config.vlm_config;
-      call.request_hash = "req-" + std::to_string(step_index) + "-" + std::to_string(a) + "-" +
-                          std::to_string(c);
+      call.request_hash =
+          "req-" + std::to_string(step_index) + "-" + std::to_string(a) + "-" + std::to_string(c);
       call.prompt_template_hash = "tmpl-" + call.role;
       call.latency_s = c == 0 ? 17.5 : 9.0;
       call.latency_modelled = true;

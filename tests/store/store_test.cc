@@ -51,13 +51,13 @@ TEST(RecordsTest, NamesRoundTrip) {
   EXPECT_FALSE(ParseOutcome("execution_failure", &o));
   EXPECT_STREQ(InternalVerdictName(InternalVerdict::kRejectConsistency), "reject");
   EXPECT_STREQ(ExternalVerdictName(ExternalVerdict::kNo), "no");
-  EXPECT_TRUE(std::regex_match(NowUtcIso(),
-                               std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z)")));
+  EXPECT_TRUE(
+      std::regex_match(NowUtcIso(), std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z)")));
 }
 
 TEST(RecordsTest, KeysAreTextFromNaturalFields) {
-  EpisodeRecord e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kExternal, "table3",
-                                "trial_07", 2);
+  EpisodeRecord e =
+      MakeEpisode("synthetic:o4-mini", CorrectionMode::kExternal, "table3", "trial_07", 2);
   EXPECT_EQ(e.config.Key(), "synthetic:o4-mini|external|table3|7|paper");
   EXPECT_EQ(e.Key(), "synthetic:o4-mini|external|table3|7|paper/table3/trial_07#2");
 }
@@ -113,16 +113,14 @@ TEST(StoreTest, CommitStepWritesTheWholeStep) {
   EXPECT_EQ(Count(s, "SELECT count(*) FROM model_calls"), 2 + 2 + 3);
   EXPECT_EQ(Count(s, "SELECT count(*) FROM images"), 2);
   EXPECT_EQ(Count(s, "SELECT count(*) FROM attempts WHERE internal_verdict = 'reject'"), 2);
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM attempts WHERE truth_execution_succeeded IS NULL"),
-            2);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM attempts WHERE truth_execution_succeeded IS NULL"), 2);
   EXPECT_EQ(*s.db().QueryText("SELECT final_selection_json FROM steps"), R"(["12","40","7"])");
   // the 64-bit episode seed survives the signed column
   EXPECT_EQ(static_cast<std::uint64_t>(Count(s, "SELECT seed FROM episodes")),
             0xfedcba9876543210ull);
   EXPECT_EQ(*s.db().QueryText("SELECT status FROM episodes"), "running");
   ASSERT_TRUE(s.FinishEpisode(e.Key(), Outcome::kSuccess, "", 3.5));
-  EXPECT_EQ(*s.db().QueryText("SELECT status || ' ' || outcome FROM episodes"),
-            "complete Success");
+  EXPECT_EQ(*s.db().QueryText("SELECT status || ' ' || outcome FROM episodes"), "complete Success");
   // a finished episode takes no more steps, and is not finished twice
   auto late = s.CommitStep(MakeStep(e, 2, 1, true));
   ASSERT_FALSE(late);
@@ -217,8 +215,8 @@ TEST(StoreTest, ResumeDiscardsPartialEpisodesAndEqualsAnUninterruptedRun) {
 
 TEST(StoreTest, KilledWriterLeavesOnlyWholeSteps) {
   const fs::path dir = FreshDir("killed");
-  const auto e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0,
-                             1000000);
+  const auto e =
+      MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0, 1000000);
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
@@ -248,14 +246,16 @@ TEST(StoreTest, KilledWriterLeavesOnlyWholeSteps) {
   Store s = Store::Open(dir);
   EXPECT_EQ(*s.db().QueryText("PRAGMA integrity_check"), "ok");
   // every step holds all its attempts, every attempt all its calls
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps s WHERE n_attempts <> (SELECT count(*) FROM "
-                     "attempts a WHERE a.episode_key = s.episode_key AND a.step_index = "
-                     "s.step_index)"),
+  EXPECT_EQ(Count(s,
+                  "SELECT count(*) FROM steps s WHERE n_attempts <> (SELECT count(*) FROM "
+                  "attempts a WHERE a.episode_key = s.episode_key AND a.step_index = "
+                  "s.step_index)"),
             0);
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM attempts a WHERE (SELECT count(*) FROM model_calls "
-                     "c WHERE c.episode_key = a.episode_key AND c.step_index = a.step_index AND "
-                     "c.attempt_index = a.attempt_index) <> (CASE WHEN a.executed THEN 3 ELSE 2 "
-                     "END)"),
+  EXPECT_EQ(Count(s,
+                  "SELECT count(*) FROM attempts a WHERE (SELECT count(*) FROM model_calls "
+                  "c WHERE c.episode_key = a.episode_key AND c.step_index = a.step_index AND "
+                  "c.attempt_index = a.attempt_index) <> (CASE WHEN a.executed THEN 3 ELSE 2 "
+                  "END)"),
             0);
   // steps are contiguous from 1
   EXPECT_EQ(Count(s, "SELECT max(step_index) - count(*) FROM steps"), 0);
@@ -344,8 +344,8 @@ TEST(StoreTest, MergesShardsAndRefusesMismatches) {
     Store s = Store::Create(s2, r);
     PlayEpisode(s, MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t2", 0));
     // an unfinished episode is not merged
-    ASSERT_TRUE(s.BeginEpisode(
-        MakeEpisode("synthetic:o4-mini", CorrectionMode::kNone, "table3", "t2", 0)));
+    ASSERT_TRUE(
+        s.BeginEpisode(MakeEpisode("synthetic:o4-mini", CorrectionMode::kNone, "table3", "t2", 0)));
   }
   {
     Store s = Store::Create(bad, MakeRun("other", "grid-b"));
@@ -359,8 +359,7 @@ TEST(StoreTest, MergesShardsAndRefusesMismatches) {
   EXPECT_EQ(Count(m, "SELECT count(*) FROM steps"), 10);
   EXPECT_EQ(Count(m, "SELECT count(DISTINCT run_id) FROM episodes"), 2);
   EXPECT_EQ(m.Runs().size(), 3u);  // the merged row and both shards
-  EXPECT_EQ(std::distance(fs::directory_iterator(merged / "images"), fs::directory_iterator()),
-            1);
+  EXPECT_EQ(std::distance(fs::directory_iterator(merged / "images"), fs::directory_iterator()), 1);
   try {
     MergeRuns({s1, bad}, FreshDir("merged2") / "out");
     FAIL() << "expected InputError";

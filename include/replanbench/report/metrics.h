@@ -21,12 +21,11 @@
 
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "replanbench/report/stats.h"
 #include "replanbench/store/records.h"
@@ -44,8 +43,8 @@ struct CallRow {
 
 struct AttemptRow {
   int attempt_index = 0;
-  std::string selection_json, selection_reason, internal_verdict, internal_reason,
-      external_verdict, external_reason, judge_detail_json, error;
+  std::string selection_json, selection_reason, internal_verdict, internal_reason, external_verdict,
+      external_reason, judge_detail_json, error;
   bool format_valid = false, executed = false;
   std::optional<bool> execution_ok, judge_task_success, judge_selection_valid,
       truth_selection_consistent, truth_execution_succeeded;
@@ -86,8 +85,8 @@ struct RunData {
   std::filesystem::path dir;
   std::vector<store::RunRecord> runs;
   std::map<std::string, ConfigRow> configs;
-  std::vector<EpisodeRow> episodes;  // complete episodes, ordered by key
-  int incomplete_episodes = 0;       // status 'running': left out of every metric
+  std::vector<EpisodeRow> episodes;                   // complete episodes, ordered by key
+  int incomplete_episodes = 0;                        // status 'running': left out of every metric
   nlohmann::json pricing = nlohmann::json::object();  // runs[0].config_json.pricing
 };
 
@@ -118,12 +117,12 @@ struct CellMetrics {
   CellKey key;
   bool synthetic = false;
   int episodes = 0;
-  ClusteredProportion task;       // over counted steps
-  ClusteredProportion selection;  // over reached counted steps
+  ClusteredProportion task;                // over counted steps
+  ClusteredProportion selection;           // over reached counted steps
   std::map<store::Outcome, int> outcomes;  // every step, NotReached and InfraError included
-  int infra_steps = 0;            // left out of the denominators
-  double attempts_per_step = 0;   // over recorded, counted steps
-  std::map<int, int> attempts_histogram;  // attempts -> steps
+  int infra_steps = 0;                     // left out of the denominators
+  double attempts_per_step = 0;            // over recorded, counted steps
+  std::map<int, int> attempts_histogram;   // attempts -> steps
   Confusion internal, external;
   std::map<int, Confusion> internal_by_turn, external_by_turn;  // step_index 1..
   double selection_latency_mean_s = 0;  // mean latency of the selection calls

@@ -18,13 +18,13 @@ namespace replanbench::report {
 
 // One number the paper prints.
 struct PaperValue {
-  std::string table;        // "Table 1", "Table 3", "adversarial"
-  std::string vlm_column;   // PaperColumn() name; "" for Table 1 / adversarial
+  std::string table;       // "Table 1", "Table 3", "adversarial"
+  std::string vlm_column;  // PaperColumn() name; "" for Table 1 / adversarial
   store::CorrectionMode corrections = store::CorrectionMode::kFull;
-  std::string metric;       // "task", "selection", "latency", a Table 1 category,
-                            // "internal", "external"
-  double value = 0;         // a fraction in [0, 1], or seconds for "latency"
-  int successes = -1;       // k of k/n where the paper gives counts, else -1
+  std::string metric;  // "task", "selection", "latency", a Table 1 category,
+                       // "internal", "external"
+  double value = 0;    // a fraction in [0, 1], or seconds for "latency"
+  int successes = -1;  // k of k/n where the paper gives counts, else -1
   int n = -1;
 };
 // The paper's simulation results: Table 1 (20/20, 10/10, 9/10), Table 3 (three VLM
@@ -52,8 +52,8 @@ struct ReportTables {
 ReportTables BuildTables(const RunData& run);
 
 struct ReportOptions {
-  int max_timeline_episodes = 40;  // the timeline shows failures first, then successes
-  int thumbnail_width = 320;       // pixels; images are downscaled before inlining
+  int max_timeline_episodes = 24;  // the timeline shows failures first, then successes
+  int thumbnail_width = 240;       // pixels; images are downscaled before inlining
 };
 
 // Writes every table in every format plus report.md and report.html into `out_dir`; returns

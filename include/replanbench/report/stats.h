@@ -34,10 +34,10 @@ struct Cluster {
 
 struct ClusteredProportion {
   int successes = 0;
-  int n = 0;               // observations (steps)
-  int clusters = 0;        // trials
-  double p = 0;            // successes / n (0 when n == 0)
-  double icc = 0;          // intra-cluster correlation, clipped to [0, 1]
+  int n = 0;         // observations (steps)
+  int clusters = 0;  // trials
+  double p = 0;      // successes / n (0 when n == 0)
+  double icc = 0;    // intra-cluster correlation, clipped to [0, 1]
   double design_effect = 1;
   double n_effective = 0;  // n / design_effect
   Interval ci;             // Wilson at n_effective

@@ -7,10 +7,9 @@
 // the covered columns empty; LaTeX and HTML keep the spans.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace replanbench::report {
 

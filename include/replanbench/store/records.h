@@ -52,11 +52,11 @@ bool ParseOutcome(std::string_view name, Outcome* out);
 
 // The Internal Correction Model's result on one attempt.
 enum class InternalVerdict {
-  kNotRun,              // internal correction off (or the attempt never reached it)
-  kAccept,              // format valid and the consistency model said YES
-  kRejectFormat,        // format validation failed (ids not inside O): no model call needed
-  kRejectConsistency,   // the consistency model said NO
-  kError,               // the model call failed (infrastructure)
+  kNotRun,             // internal correction off (or the attempt never reached it)
+  kAccept,             // format valid and the consistency model said YES
+  kRejectFormat,       // format validation failed (ids not inside O): no model call needed
+  kRejectConsistency,  // the consistency model said NO
+  kError,              // the model call failed (infrastructure)
 };
 // "not_run", "accept", "reject_format", "reject", "error".
 const char* InternalVerdictName(InternalVerdict v);
@@ -73,11 +73,11 @@ std::string NowUtcIso();
 
 // One run (one row of `runs`). A run is a directory holding run.sqlite and images/.
 struct RunRecord {
-  std::string run_id;           // unique text id, e.g. "20261215T013400Z-paper"
-  std::string created_utc;      // ISO 8601 UTC
-  std::string git_revision;     // Provenance::git_revision ("...-dirty" when the tree changed)
-  std::string grid_hash;        // SHA-256 of the canonical grid/configuration; shards share it
-  int shard_index = 0;          // this database's shard of the grid, 0-based
+  std::string run_id;        // unique text id, e.g. "20261215T013400Z-paper"
+  std::string created_utc;   // ISO 8601 UTC
+  std::string git_revision;  // Provenance::git_revision ("...-dirty" when the tree changed)
+  std::string grid_hash;     // SHA-256 of the canonical grid/configuration; shards share it
+  int shard_index = 0;       // this database's shard of the grid, 0-based
   int shard_count = 1;
   // JSON object (text): git revision, library versions, compiler, host, build type, thread
   // count, run seed, prompt template hashes, loop options and the choices where the paper is
@@ -91,12 +91,12 @@ struct RunRecord {
 
 // One grid cell: the configuration an episode ran under (one row of `configs`).
 struct ConfigRecord {
-  std::string vlm_config;       // VLM configuration name, e.g. "synthetic:o4-mini", "o4-mini"
+  std::string vlm_config;  // VLM configuration name, e.g. "synthetic:o4-mini", "o4-mini"
   CorrectionMode corrections = CorrectionMode::kFull;
-  std::string scenario_set;     // "table1", "table3", "adversarial" (folder name under scenarios/)
-  std::uint64_t seed = 0;       // run seed of this cell
+  std::string scenario_set;  // "table1", "table3", "adversarial" (folder name under scenarios/)
+  std::uint64_t seed = 0;    // run seed of this cell
   std::string variant = "paper";  // name of the loop-option variant (ablations beyond the paper)
-  bool synthetic = false;       // the models are synthetic profiles: results are labelled synthetic
+  bool synthetic = false;  // the models are synthetic profiles: results are labelled synthetic
   std::string options_json = "{}";  // JSON object: the loop options of this cell, echoed
 
   // "<vlm_config>|<corrections>|<scenario_set>|<seed>|<variant>".
@@ -106,14 +106,14 @@ struct ConfigRecord {
 // One episode: a scenario played once under a configuration (one row of `episodes`).
 struct EpisodeRecord {
   ConfigRecord config;
-  std::string scenario_id;      // e.g. "table3/trial_07" (unique within the scenario set)
-  std::string scenario_file;    // path of the scenario file, relative to the source root
-  int trial = 0;                // repetition index of this scenario (0 when run once)
-  std::string task;             // "fixation" | "tools"
-  std::string arm;              // acting arm "left" | "right" ("" when not applicable)
-  int num_steps = 0;            // instructions in the scenario; unrecorded ones are NotReached
-  std::uint64_t seed = 0;       // the episode's derived seed
-  std::string started_utc;      // ISO 8601 UTC
+  std::string scenario_id;    // e.g. "table3/trial_07" (unique within the scenario set)
+  std::string scenario_file;  // path of the scenario file, relative to the source root
+  int trial = 0;              // repetition index of this scenario (0 when run once)
+  std::string task;           // "fixation" | "tools"
+  std::string arm;            // acting arm "left" | "right" ("" when not applicable)
+  int num_steps = 0;          // instructions in the scenario; unrecorded ones are NotReached
+  std::uint64_t seed = 0;     // the episode's derived seed
+  std::string started_utc;    // ISO 8601 UTC
 
   // "<config key>/<scenario_id>#<trial>". The statistics cluster steps by this key (trial).
   std::string Key() const;
@@ -122,50 +122,50 @@ struct EpisodeRecord {
 // Candidate-generation funnel of a step (grasp task). std::nullopt where not applicable
 // (tool task) or not measured.
 struct FunnelCounts {
-  std::optional<int> sampled;          // grasps sampled
-  std::optional<int> collision_free;   // after the collision filter
-  std::optional<int> reachable;        // with an IK solution
-  std::optional<int> plannable;        // with a feasible plan: the candidate set O
+  std::optional<int> sampled;         // grasps sampled
+  std::optional<int> collision_free;  // after the collision filter
+  std::optional<int> reachable;       // with an IK solution
+  std::optional<int> plannable;       // with a feasible plan: the candidate set O
 };
 
 // A content-addressed PNG under <run>/images/<sha256>.png (Store::PutImage makes one).
 struct ImageRef {
-  std::string sha256;           // SHA-256 of the PNG file's bytes, lower-case hex
-  int width = 0;                // pixels
+  std::string sha256;  // SHA-256 of the PNG file's bytes, lower-case hex
+  int width = 0;       // pixels
   int height = 0;
-  std::string kind;             // "before" | "after" | "initial" | "diagnostic" (first use)
+  std::string kind;  // "before" | "after" | "initial" | "diagnostic" (first use)
 };
 
 // One model call (one row of `model_calls`).
 struct ModelCallRecord {
-  int call_index = 0;           // order within its attempt, 0-based
-  std::string role;             // "selection" | "internal" | "external"
-  std::string backend;          // "openai" | "synthetic" | "replay" | "scripted" | ...
-  std::string model_id;         // e.g. "o4-mini", "synthetic:o4-mini"
-  std::string request_hash;     // SHA-256 of the canonical request (cassette key)
+  int call_index = 0;                // order within its attempt, 0-based
+  std::string role;                  // "selection" | "internal" | "external"
+  std::string backend;               // "openai" | "synthetic" | "replay" | "scripted" | ...
+  std::string model_id;              // e.g. "o4-mini", "synthetic:o4-mini"
+  std::string request_hash;          // SHA-256 of the canonical request (cassette key)
   std::string prompt_template_hash;  // SHA-256 of the prompt template file
-  double latency_s = 0;         // seconds: measured wall time, or modelled (see below)
+  double latency_s = 0;              // seconds: measured wall time, or modelled (see below)
   bool latency_modelled = false;     // true when latency_s is a synthetic model's modelled time
   std::optional<std::int64_t> prompt_tokens;      // as the API reports them
   std::optional<std::int64_t> completion_tokens;  // includes reasoning tokens (OpenAI usage)
   std::optional<std::int64_t> reasoning_tokens;
-  std::string raw_answer;       // the model's text as received
-  std::string parsed_json;      // the parsed answer as JSON text; "" when unparsable
+  std::string raw_answer;            // the model's text as received
+  std::string parsed_json;           // the parsed answer as JSON text; "" when unparsable
   std::string outcome_class = "ok";  // "ok" or ErrorCodeName() of the failure ("parse", ...)
-  std::string error;            // error message when outcome_class != "ok"
-  int http_attempts = 0;        // HTTP requests made (retries included); 0 for offline backends
+  std::string error;                 // error message when outcome_class != "ok"
+  int http_attempts = 0;  // HTTP requests made (retries included); 0 for offline backends
 };
 
 // One pass of Algorithm 1's inner loop: select, check, execute, verify (one row of `attempts`).
 struct AttemptRecord {
-  int attempt_index = 1;        // 1-based within the step
+  int attempt_index = 1;               // 1-based within the step
   std::vector<std::string> selection;  // selected ids in the model's order (grasp ids / tool)
-  std::string selection_reason; // the selection model's stated reason
-  bool format_valid = false;    // ids parse and lie inside the candidate set O
+  std::string selection_reason;        // the selection model's stated reason
+  bool format_valid = false;           // ids parse and lie inside the candidate set O
   InternalVerdict internal_verdict = InternalVerdict::kNotRun;
-  std::string internal_reason;  // e_logic when rejected
-  bool executed = false;        // the top candidate was executed in the simulator
-  std::optional<bool> execution_ok;    // the skill reported a completed motion (when executed)
+  std::string internal_reason;       // e_logic when rejected
+  bool executed = false;             // the top candidate was executed in the simulator
+  std::optional<bool> execution_ok;  // the skill reported a completed motion (when executed)
   ExternalVerdict external_verdict = ExternalVerdict::kNotRun;
   std::string external_reason;  // e_phys when NO
   // The judge (simulator ground truth, never a model) on this attempt.
@@ -175,26 +175,26 @@ struct AttemptRecord {
   // Ground truth the checkers are scored against (confusion matrices).
   std::optional<bool> truth_selection_consistent;  // what the internal checker should say
   std::optional<bool> truth_execution_succeeded;   // what the external checker should say
-  std::optional<ImageRef> before_image;   // x_t shown to the models
-  std::optional<ImageRef> after_image;    // x_new after execution
+  std::optional<ImageRef> before_image;            // x_t shown to the models
+  std::optional<ImageRef> after_image;             // x_new after execution
   std::optional<ImageRef> initial_image;  // the step's initial image, when the option keeps it
-  std::string error;            // the failed call's or the simulator's error, else empty
+  std::string error;                      // the failed call's or the simulator's error, else empty
   std::vector<ModelCallRecord> calls;
 };
 
 // One instruction of an episode with everything that happened for it. The runner hands a whole
 // step to Store::CommitStep, which writes it in one transaction.
 struct StepRecord {
-  std::string episode_key;      // EpisodeRecord::Key()
-  int step_index = 1;           // 1-based instruction number (1..5 in Table 3)
-  std::string instruction;      // the human instruction text
+  std::string episode_key;  // EpisodeRecord::Key()
+  int step_index = 1;       // 1-based instruction number (1..5 in Table 3)
+  std::string instruction;  // the human instruction text
   // "position_adjustment" | "initial_selection" | "corrective_selection" |
   // "adversarial_internal" | "adversarial_external" (Table 1 and the adversarial table).
   std::string category;
-  std::string expectation_json = "{}";  // ground-truth expectation from the scenario, JSON
-  Outcome outcome = Outcome::kSuccess;  // Algorithm 1's result for this instruction
-  int internal_rejections = 0;  // n_int at the end of the step
-  int external_rejections = 0;  // n_ext at the end of the step
+  std::string expectation_json = "{}";       // ground-truth expectation from the scenario, JSON
+  Outcome outcome = Outcome::kSuccess;       // Algorithm 1's result for this instruction
+  int internal_rejections = 0;               // n_int at the end of the step
+  int external_rejections = 0;               // n_ext at the end of the step
   std::vector<std::string> final_selection;  // the last executed selection (empty if none)
   // The judge on the step's final state (task) and final executed selection.
   std::optional<bool> judge_task_success;
@@ -203,10 +203,10 @@ struct StepRecord {
   // The step's entries of the persistent reasoning context l_current, in order, as a JSON
   // array of {"kind": "instruction"|"target"|"logic"|"physical"|"success", "text": ...}.
   std::string context_json = "[]";
-  std::string error;            // the infrastructure error when outcome == kInfraError
+  std::string error;  // the infrastructure error when outcome == kInfraError
   std::string started_utc;
   std::string finished_utc;
-  double wall_s = 0;            // measured wall time of the step, seconds
+  double wall_s = 0;                    // measured wall time of the step, seconds
   std::vector<AttemptRecord> attempts;  // in order; attempts.size() is the attempt count
 };
 

@@ -17,11 +17,10 @@
 
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/image.h"
