@@ -11,6 +11,11 @@ namespace replanbench::cli {
 int& ExitCode();
 
 void AddVersionCommand(CLI::App& app);
+void AddInfoCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
+void AddCandidatesCommand(CLI::App& app);
+void AddExecuteCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
 
