@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <fstream>
 #include <regex>
@@ -265,6 +266,35 @@ TEST(StoreTest, KilledWriterLeavesOnlyWholeSteps) {
   EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 0);
   EXPECT_EQ(Count(s, "SELECT count(*) FROM model_calls"), 0);
   EXPECT_EQ(Count(s, "SELECT count(*) FROM images"), 0);
+}
+
+TEST(StoreTest, EpisodeThreadsShareOneStore) {
+  const fs::path dir = FreshDir("threads");
+  Store s = Store::Create(dir, MakeRun());
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < 3; ++k) {
+        const auto e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3",
+                                   "t" + std::to_string(t) + "_" + std::to_string(k), 0);
+        if (!s.BeginEpisode(e)) ++failures;
+        Image img(4, 4, 3);
+        img.pixels[0] = static_cast<std::uint8_t>(t * 3 + k);
+        if (!s.PutImage(img, "before")) ++failures;
+        for (int i = 1; i <= e.num_steps; ++i) {
+          if (!s.CommitStep(MakeStep(e, i, 2, true))) ++failures;
+        }
+        if (!s.FinishEpisode(e.Key(), Outcome::kSuccess, "", 1.0)) ++failures;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM episodes WHERE status = 'complete'"), 12);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 60);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM attempts"), 120);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "images"), fs::directory_iterator()), 12);
 }
 
 TEST(StoreTest, PutImageIsContentAddressedAndWrittenOnce) {

@@ -33,11 +33,14 @@ enum class CorrectionMode {
 const char* CorrectionModeName(CorrectionMode mode);
 bool ParseCorrectionMode(std::string_view name, CorrectionMode* out);
 
-// Outcome of a step or an episode. kInfraError (HTTP failure after retries, planner crash,
-// simulator error) is kept apart from the task failures; the report never counts it as a model
-// failure. kNotReached marks a step after the episode ended (Algorithm 1 returns on a failure);
-// kUnexecutable an unexecutable selection (invalid format, unknown id) with internal correction
-// off under the fail-the-step option. Both count as task failures.
+// Outcome of a step or an episode. kInfraError (transport failure, timeout, HTTP error after
+// retries, a planner crash, a simulator error) is kept apart from the task failures; the report
+// never counts it as a model failure and leaves it out of the denominators. An unparsable or
+// malformed model answer is the model's failure, not infrastructure: it is a format rejection
+// (internal correction on) or kUnexecutable (off). kNotReached marks a step after the episode
+// ended (Algorithm 1 returns on a failure); kUnexecutable an unexecutable selection (invalid
+// format, unknown id) with internal correction off under the fail-the-step option. Both count
+// as task failures.
 enum class Outcome {
   kSuccess,
   kSelectionFailure,
