@@ -18,5 +18,7 @@ void AddExecuteCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
 void AddAblateCommand(CLI::App& app);
 void AddVlmCommand(CLI::App& app);
+void AddReportCommand(CLI::App& app);
+void AddExportCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

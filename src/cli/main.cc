@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   cli::AddRunCommand(app);
   cli::AddAblateCommand(app);
   cli::AddVlmCommand(app);
+  cli::AddReportCommand(app);
+  cli::AddExportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
