@@ -1,3 +1,8 @@
 rb_test(loop_test
   SOURCES algorithm_test.cc context_test.cc scenario_test.cc
   DEPS rb::loop)
+rb_test(loop_runner_test
+  SOURCES runner_test.cc
+  DEPS rb::loop)
+# the SIGKILL test drives the CLI
+add_dependencies(loop_runner_test replanbench)

@@ -1,0 +1,293 @@
+// The episode runner end to end: synthetic models, the kinematic environment and a real results
+// database; cassette replay; resume after an interruption (in-process and SIGKILL).
+#include "replanbench/loop/episode_runner.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/store/store.h"
+#include "replanbench/vlm/client.h"
+#include "replanbench/vlm/config.h"
+
+namespace replanbench::loop {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path Scratch(const std::string& name) {
+  const fs::path dir = fs::path(RB_BINARY_DIR) / "tests" / "loop" / "scratch" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+fs::path Library(const std::string& rel) { return fs::path(RB_SOURCE_DIR) / "scenarios" / rel; }
+
+// a small scenario set: three Table 3 trials, one tool trial and two adversarial cases
+fs::path SmallSet(const std::string& name) {
+  const fs::path dir = Scratch(name) / "smallset";
+  fs::create_directories(dir);
+  for (const char* f : {"table3/trial_01.json", "table3/trial_02.json", "table3/trial_11.json",
+                        "table1/tools_01.json", "adversarial/internal_01.json",
+                        "adversarial/external_05.json"}) {
+    fs::copy_file(Library(f), dir / fs::path(f).filename());
+  }
+  return dir;
+}
+
+std::unique_ptr<VlmModelFactory> Models(const vlm::ClientOptions& options = {}) {
+  return std::make_unique<VlmModelFactory>(
+      "synthetic:o4-mini", vlm::MakeClient(vlm::ParseVlmSpec("synthetic:o4-mini"), options),
+      vlm::PromptSet::Load());
+}
+
+std::string Dump(const fs::path& run) {
+  store::Store s = store::Store::OpenReadOnly(run);
+  Result<std::string> d = store::CanonicalDump(s.db(), true);
+  EXPECT_TRUE(d.has_value());
+  return d ? *d : "";
+}
+
+std::int64_t Count(store::Store& s, const std::string& sql) {
+  Result<std::int64_t> n = s.db().QueryInt(sql);
+  EXPECT_TRUE(n.has_value()) << sql;
+  return n ? *n : -1;
+}
+
+RunConfig Config(const std::string& set) {
+  RunConfig c;
+  c.scenario_set = set;
+  c.seed = 11;
+  c.loop.corrections = Corrections::kFull;
+  return c;
+}
+
+TEST(EpisodeRunnerTest, SyntheticRunEndToEnd) {
+  const fs::path set = SmallSet("e2e");
+  const fs::path out = Scratch("e2e_run") / "run";
+  const std::vector<Scenario> scenarios = LoadScenarios(set);
+  KinematicEnvironmentFactory env;
+  auto models = Models();
+  std::vector<AttemptLine> lines;
+  const RunSummary summary = RunScenarios(scenarios, Config("smallset"), env, *models, out,
+                                          false, [&](const AttemptLine& l) { lines.push_back(l); });
+  ASSERT_EQ(summary.episodes.size(), 6u);
+  int steps = 0, attempts = 0, calls = 0;
+  for (const EpisodeResult& e : summary.episodes) {
+    EXPECT_NE(e.outcome, store::Outcome::kInfraError) << e.error;
+    steps += e.steps;
+    attempts += e.attempts;
+    calls += e.model_calls;
+  }
+  EXPECT_EQ(steps, 3 * 5 + 2 + 1 + 1);
+  EXPECT_EQ(attempts, static_cast<int>(lines.size()));
+
+  store::Store s = store::Store::OpenReadOnly(out);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'complete'"), 6);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM steps"), steps);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM attempts"), attempts);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM model_calls"), calls);
+  // full corrections: every attempt calls the selection model (adversarial cases excepted),
+  // and every attempt that passed the internal check was verified by the external model
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM attempts a WHERE a.episode_key NOT LIKE "
+                     "'%adversarial%' AND NOT EXISTS (SELECT 1 FROM model_calls m WHERE "
+                     "m.episode_key = a.episode_key AND m.step_index = a.step_index AND "
+                     "m.attempt_index = a.attempt_index AND m.role = 'selection')"),
+            0);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM attempts WHERE internal_verdict = 'accept' AND "
+                     "external_verdict NOT IN ('yes', 'no')"),
+            0);
+  // every image row has its file
+  Result<store::Statement> st = s.db().Prepare("SELECT sha256 FROM images");
+  ASSERT_TRUE(st.has_value());
+  int images = 0;
+  while (st->Step().value_or(false)) {
+    ++images;
+    EXPECT_TRUE(fs::exists(s.ImagePath(st->Text(0))));
+  }
+  EXPECT_GT(images, 0);
+  // the configuration is labelled synthetic, the provenance holds every loop option
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM configs WHERE synthetic = 1"), 1);
+  const std::vector<store::RunRecord> runs = s.Runs();
+  ASSERT_EQ(runs.size(), 1u);
+  const nlohmann::json prov = nlohmann::json::parse(runs[0].provenance_json);
+  EXPECT_EQ(prov.at("loop_options").at("before_image"), "replace");
+  EXPECT_EQ(prov.at("environment"), "kinematic");
+  EXPECT_TRUE(prov.at("prompt_template_hashes").contains("selection_fixation"));
+  // steps are 1-based and the reasoning context of each step is stored
+  EXPECT_EQ(Count(s, "SELECT MIN(step_index) FROM steps"), 1);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM steps WHERE outcome != 'NotReached' AND "
+                     "context_json NOT LIKE '[{\"kind\":\"instruction\"%'"),
+            0);
+}
+
+TEST(EpisodeRunnerTest, CassetteReplayReproducesTheRows) {
+  const fs::path set = SmallSet("cassette");
+  const fs::path root = Scratch("cassette_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set);
+  KinematicEnvironmentFactory env;
+  vlm::ClientOptions record;
+  record.cassette = root / "calls.cassette.jsonl";
+  record.record_mode = vlm::RecordMode::kAll;
+  {
+    auto models = Models(record);
+    RunScenarios(scenarios, Config("smallset"), env, *models, root / "recorded", false);
+  }
+  vlm::ClientOptions replay = record;
+  replay.record_mode = vlm::RecordMode::kNone;
+  {
+    auto models = Models(replay);
+    RunScenarios(scenarios, Config("smallset"), env, *models, root / "replayed", false);
+  }
+  const std::string a = Dump(root / "recorded");
+  const std::string b = Dump(root / "replayed");
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+}
+
+// a model factory whose selection model dies after `budget` calls, like a killed process
+class DyingFactory : public ModelFactory {
+ public:
+  DyingFactory(ModelFactory& inner, int budget) : inner_(inner), budget_(budget) {}
+  EpisodeModels Make(const EpisodeModelContext& c) override {
+    EpisodeModels m = inner_.Make(c);
+    m.selector = std::make_unique<Dying>(std::move(m.selector), &budget_);
+    return m;
+  }
+  std::string Name() const override { return inner_.Name(); }
+  bool Synthetic() const override { return inner_.Synthetic(); }
+  std::map<std::string, std::string> PromptHashes() const override {
+    return inner_.PromptHashes();
+  }
+  nlohmann::json Describe() const override { return inner_.Describe(); }
+
+ private:
+  struct Dying : Selector {
+    Dying(std::unique_ptr<Selector> s, int* budget) : inner(std::move(s)), left(budget) {}
+    Result<Selection> Select(const SelectionRequest& r) override {
+      if ((*left)-- <= 0) throw std::runtime_error("killed");
+      return inner->Select(r);
+    }
+    std::unique_ptr<Selector> inner;
+    int* left;
+  };
+  ModelFactory& inner_;
+  int budget_;
+};
+
+TEST(EpisodeRunnerTest, ResumeAfterAnInterruptionEqualsAnUninterruptedRun) {
+  const fs::path set = SmallSet("resume");
+  const fs::path root = Scratch("resume_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set);
+  KinematicEnvironmentFactory env;
+  {
+    auto models = Models();
+    RunScenarios(scenarios, Config("smallset"), env, *models, root / "whole", false);
+  }
+  {
+    auto models = Models();
+    DyingFactory dying(*models, 9);  // dies inside the second episode
+    EXPECT_THROW(RunScenarios(scenarios, Config("smallset"), env, dying, root / "cut", false),
+                 std::runtime_error);
+  }
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "cut");
+    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'running'"), 1);
+  }
+  auto models = Models();
+  const RunSummary resumed =
+      RunScenarios(scenarios, Config("smallset"), env, *models, root / "cut", true);
+  EXPECT_EQ(resumed.discarded, 1);
+  EXPECT_GE(resumed.skipped, 1);
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+  // resuming a complete run plays nothing and changes nothing
+  const RunSummary again =
+      RunScenarios(scenarios, Config("smallset"), env, *models, root / "cut", true);
+  EXPECT_EQ(again.skipped, 6);
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+}
+
+TEST(EpisodeRunnerTest, CreatingOverAnExistingRunIsRefused) {
+  const fs::path set = SmallSet("exists");
+  const fs::path out = Scratch("exists_run") / "run";
+  const std::vector<Scenario> scenarios = LoadScenarios(set / "tools_01.json");
+  KinematicEnvironmentFactory env;
+  auto models = Models();
+  RunScenarios(scenarios, Config("smallset"), env, *models, out, false);
+  EXPECT_THROW(RunScenarios(scenarios, Config("smallset"), env, *models, out, false), InputError);
+}
+
+// the CLI killed with SIGKILL in the middle of an episode, then resumed
+int Shell(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(EpisodeRunnerTest, SigkillMidEpisodeThenResumeEqualsAnUninterruptedRun) {
+  const fs::path set = SmallSet("sigkill");
+  const fs::path root = Scratch("sigkill_runs");
+  const std::string bin = std::string(RB_BINARY_DIR) + "/replanbench";
+  const std::string args = " run --scenario " + set.string() +
+                           " --vlm synthetic:o4-mini --corrections full --seed 5 --out ";
+  ASSERT_EQ(Shell(bin + args + (root / "whole").string() + " --quiet > /dev/null"), 0);
+
+  // start the same run and kill it in the middle of an episode
+  int pipe_fds[2];
+  ASSERT_EQ(pipe(pipe_fds), 0);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    dup2(pipe_fds[1], STDOUT_FILENO);
+    close(pipe_fds[0]);
+    close(pipe_fds[1]);
+    const std::string out = (root / "cut").string();
+    execl(bin.c_str(), bin.c_str(), "run", "--scenario", set.c_str(), "--vlm",
+          "synthetic:o4-mini", "--corrections", "full", "--seed", "5", "--out", out.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(pipe_fds[1]);
+  FILE* in = fdopen(pipe_fds[0], "r");
+  char line[4096];
+  bool killed = false;
+  while (std::fgets(line, sizeof line, in)) {
+    // the first Table 3 trial is under way once its second step starts (or the next trial
+    // begins, when the first ended early)
+    const std::string text(line);
+    if (text.find("table3_trial_01 s2") != std::string::npos ||
+        text.find("table3_trial_02 s") != std::string::npos) {
+      kill(pid, SIGKILL);
+      killed = true;
+      break;
+    }
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::fclose(in);
+  ASSERT_TRUE(killed);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "cut");
+    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'running'"), 1);
+    EXPECT_GE(Count(s, "SELECT COUNT(*) FROM steps"), 1 + 1 + 2 + 1);
+  }
+  ASSERT_EQ(Shell(bin + args + (root / "cut").string() + " --resume --quiet > /dev/null"), 0);
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "cut");
+    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'complete'"), 6);
+  }
+}
+
+}  // namespace
+}  // namespace replanbench::loop
