@@ -24,6 +24,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough();
   cli::AddVersionCommand(app);
+  cli::AddInfoCommand(app);
+  cli::AddRenderCommand(app);
+  cli::AddCandidatesCommand(app);
+  cli::AddExecuteCommand(app);
   cli::AddRunCommand(app);
   try {
     app.parse(argc, argv);
