@@ -7,8 +7,10 @@
 #include "replanbench/common/error.h"
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/loop/vlm_models.h"
+#include "replanbench/sim/world.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/prompts.h"
@@ -26,7 +28,8 @@ struct RunOptions {
   std::string out;
   std::uint64_t seed = 0;
   bool resume = false;
-  std::string env = "kinematic";
+  std::string env = "mujoco";
+  bool high_quality = false;
   std::string after_failure = "end_episode";
   std::string unexecutable = "no_op";
   std::string before_image = "replace";
@@ -48,8 +51,8 @@ std::uintmax_t TreeBytes(const std::filesystem::path& dir) {
 }
 
 template <class E>
-E ParseOption(const std::string& flag, const std::string& value, bool (*parse)(std::string_view, E*),
-              const char* allowed) {
+E ParseOption(const std::string& flag, const std::string& value,
+              bool (*parse)(std::string_view, E*), const char* allowed) {
   E e{};
   if (!parse(value, &e)) {
     throw InputError("--" + flag + ": expected one of " + allowed + ", found \"" + value + "\"");
@@ -68,9 +71,9 @@ int Run(const RunOptions& o) {
       "after-failure", o.after_failure, loop::ParseAfterFailure, "end_episode, continue");
   config.loop.unexecutable = ParseOption<loop::Unexecutable>(
       "unexecutable", o.unexecutable, loop::ParseUnexecutable, "no_op, fail_step");
-  config.loop.before_image = ParseOption<loop::BeforeImage>(
-      "before-image", o.before_image, loop::ParseBeforeImage,
-      "replace, keep_initial, initial_only");
+  config.loop.before_image =
+      ParseOption<loop::BeforeImage>("before-image", o.before_image, loop::ParseBeforeImage,
+                                     "replace, keep_initial, initial_only");
   config.loop.external_sees_history = o.external_sees_history;
   config.loop.annotate_images = o.annotate_images;
   config.loop.shuffle_candidates = o.shuffle_candidates;
@@ -97,12 +100,19 @@ int Run(const RunOptions& o) {
   loop::VlmModelFactory models(o.vlm, vlm::MakeClient(vlm_config, client_options),
                                vlm::PromptSet::Load());
 
-  // the world
-  if (o.env != "kinematic") {
-    throw InputError("--env: expected \"kinematic\" (the MuJoCo cell backend is not linked into "
-                     "this build yet), found \"" + o.env + "\"");
+  // the world: the simulated cell, or the physics-free stand-in
+  std::unique_ptr<loop::EnvironmentFactory> environments_owner;
+  if (o.env == "mujoco") {
+    loop::MujocoEnvironmentOptions mo;
+    mo.high_quality = o.high_quality;
+    environments_owner =
+        std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
+  } else if (o.env == "kinematic") {
+    environments_owner = std::make_unique<loop::KinematicEnvironmentFactory>();
+  } else {
+    throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + o.env + "\"");
   }
-  loop::KinematicEnvironmentFactory environments;
+  const loop::EnvironmentFactory& environments = *environments_owner;
 
   std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu -> %s\n",
               scenarios.size(), o.scenario.c_str(), o.vlm.c_str(),
@@ -156,6 +166,8 @@ void AddRunCommand(CLI::App& app) {
       "write every call, verdict, image and judge result to OUT/run.sqlite (one transaction per "
       "step). Synthetic models (--vlm synthetic:PROFILE) give synthetic results, labelled so. "
       "--env kinematic is a physics-free stand-in for the cell (see docs/ARCHITECTURE.md#loop).");
+  sub->add_flag("--high-quality", opts->high_quality,
+                "mujoco: render with shadows and MSAA (about 5x slower on llvmpipe)");
   sub->add_option("--scenario", opts->scenario, "scenario file or folder (every *.json below it)")
       ->required();
   sub->add_option("--vlm", opts->vlm, "VLM configuration name, or synthetic:PROFILE")->required();
@@ -171,7 +183,10 @@ void AddRunCommand(CLI::App& app) {
   sub->add_flag("--resume", opts->resume,
                 "continue an interrupted run in OUT: incomplete episodes are replayed, complete "
                 "ones skipped");
-  sub->add_option("--env", opts->env, "world backend: kinematic")->capture_default_str();
+  sub->add_option("--env", opts->env,
+                  "world backend: mujoco (the simulated cell) | kinematic (physics-free stand-in "
+                  "for quick checks; its numbers say nothing about the robot)")
+      ->capture_default_str();
   sub->add_option("--after-failure", opts->after_failure,
                   "after a SelectionFailure/ExecutionFailure: end_episode (Algorithm 1 returns) "
                   "| continue")

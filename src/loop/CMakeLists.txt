@@ -4,6 +4,7 @@ rb_module(loop
     context.cc
     episode_runner.cc
     kinematic_environment.cc
+    mujoco_environment.cc
     options.cc
     scenario.cc
     vlm_models.cc
@@ -11,4 +12,9 @@ rb_module(loop
     rb::common
     rb::store
     rb::vlm
+    rb::sim
+  PRIVATE_DEPS
+    rb::render
+    rb::grasp
+    rb::skills
 )

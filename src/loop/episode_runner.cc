@@ -190,11 +190,7 @@ class Recorder : public EpisodeListener {
       line.judge = r.judge_task_success ? (*r.judge_task_success ? "ok" : "fail") : "-";
       printer_(line);
     }
-    last_attempt_truth_.push_back(a.state_judge.has_value());
     attempts_.push_back(std::move(r));
-    executed_selection_.push_back(a.selection && a.end != AttemptEnd::kInternalRejected
-                                      ? std::optional<JudgeResult>(a.selection_judge)
-                                      : std::nullopt);
   }
 
   void OnStep(const StepRecord& s, const ReasoningContext& context) override {
@@ -274,13 +270,11 @@ class Recorder : public EpisodeListener {
   std::string mark_utc_;
   Clock::time_point mark_;
   std::vector<store::AttemptRecord> attempts_;
-  std::vector<bool> last_attempt_truth_;
-  std::vector<std::optional<JudgeResult>> executed_selection_;
   std::map<int, store::ImageRef> images_;
 };
 
-store::Outcome EpisodeOutcome(const EpisodeResult& r, const std::vector<store::Outcome>& steps) {
-  (void)r;
+// the first failed step's outcome, else Success
+store::Outcome EpisodeOutcome(const std::vector<store::Outcome>& steps) {
   for (store::Outcome o : steps) {
     if (o != store::Outcome::kSuccess && o != store::Outcome::kNotReached) return o;
   }
@@ -387,14 +381,19 @@ EpisodeResult EpisodeRunner::RunAlgorithm(const Scenario& scenario) {
   EnvironmentJudge judge(scenario, *env);
   Recorder recorder(scenario, config_.loop, *env, calls, store_, result.episode_key, printer_,
                     &result);
-  EpisodeDeps deps{models.selector.get(), models.internal.get(), env.get(), env.get(),
-                   models.external.get(), &judge, &recorder};
+  EpisodeDeps deps{models.selector.get(),
+                   models.internal.get(),
+                   env.get(),
+                   env.get(),
+                   models.external.get(),
+                   &judge,
+                   &recorder};
 
   std::vector<store::Outcome> outcomes;
   try {
     EpisodeRecord record = RunAlgorithm1(spec, config_.loop, deps);
     for (const StepRecord& s : record.steps) outcomes.push_back(OutcomeOf(s.outcome));
-    result.outcome = EpisodeOutcome(result, outcomes);
+    result.outcome = EpisodeOutcome(outcomes);
     for (const StepRecord& s : record.steps) {
       for (const AttemptRecord& a : s.attempts) {
         if (a.end == AttemptEnd::kModelError) result.error = a.error;
@@ -513,8 +512,7 @@ EpisodeResult EpisodeRunner::RunAdversarial(const Scenario& scenario) {
   LoopOptions recorded = config_.loop;
   recorded.corrections =
       adv.check == Adversarial::Check::kInternal ? Corrections::kInternal : Corrections::kExternal;
-  Recorder recorder(scenario, recorded, *env, calls, store_, result.episode_key, printer_,
-                    &result);
+  Recorder recorder(scenario, recorded, *env, calls, store_, result.episode_key, printer_, &result);
   try {
     recorder.OnAttempt(a);
     recorder.OnStep(step, context);
@@ -601,6 +599,14 @@ RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig&
                         : store::Store::Create(out, MakeRunRecord(config, models, environments));
   std::set<std::string> completed;
   if (resume && exists) {
+    // the same configuration only: a resumed run must equal an uninterrupted one
+    const store::RunRecord wanted = MakeRunRecord(config, models, environments);
+    const std::vector<store::RunRecord> runs = db.Runs();
+    if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
+      throw InputError(out.string() + ": --resume: expected the run's configuration (" +
+                       (runs.empty() ? std::string("none") : runs[0].config_json) +
+                       "), found another one (" + wanted.config_json + ")");
+    }
     Result<int> discarded = db.DiscardIncompleteEpisodes();
     if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
     summary.discarded = *discarded;

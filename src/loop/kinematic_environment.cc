@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "replanbench/common/check.h"
@@ -31,6 +30,7 @@ const std::vector<ToolInfo>& ToolCatalogue() {
 // the state the judges compare between frames
 struct State {
   std::array<double, 3> grasp{};  // p_I of the acting gripper
+  bool piece_held = true;         // fixation: the gripper holds the piece
   std::string held;               // tool in the gripper ("" none)
   bool handed_over = false;
   std::vector<std::string> dropped;
@@ -84,8 +84,8 @@ class KinematicEnvironment : public Environment {
         const double held = SizeOf(CurrentTool());
         const ToolInfo* best = nullptr;
         for (const ToolInfo& c : tools_) {
-          const bool fits = *t.relation == ToolRelation::kBigger ? c.size_mm > held
-                                                                 : c.size_mm < held;
+          const bool fits =
+              *t.relation == ToolRelation::kBigger ? c.size_mm > held : c.size_mm < held;
           if (!fits) continue;
           if (!best || std::abs(c.size_mm - held) < std::abs(best->size_mm - held)) best = &c;
         }
@@ -146,12 +146,13 @@ class KinematicEnvironment : public Environment {
       const DisplacementExpectation& e = *expectation_.displacement;
       const double d = (b.grasp[e.axis] - a.grasp[e.axis]) * e.sign;
       j.measure = d / travel_[e.axis];
-      j.ok = j.measure >= e.min_fraction;
+      j.ok = j.measure >= e.min_fraction && b.piece_held;
       detail = {{"axis", std::string(1, static_cast<char>('x' + e.axis))},
                 {"sign", e.sign},
                 {"displacement_m", d},
                 {"travel_fraction", j.measure},
-                {"min_fraction", e.min_fraction}};
+                {"min_fraction", e.min_fraction},
+                {"held", b.piece_held}};
     } else if (expectation_.tool) {
       j.ok = b.handed_over && ToolFits(b.held);
       j.measure = j.ok ? 1 : 0;
@@ -179,8 +180,8 @@ class KinematicEnvironment : public Environment {
       std::vector<CandidateFact> facts = CandidateFacts();
       if (inject == "opposite_selection") {
         std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
-          return x.displacement_m < y.displacement_m || (x.displacement_m == y.displacement_m &&
-                                                         x.id < y.id);
+          return x.displacement_m < y.displacement_m ||
+                 (x.displacement_m == y.displacement_m && x.id < y.id);
         });
       } else {
         // right way but short: smallest positive displacements first, then the rest by |d|
@@ -217,28 +218,35 @@ class KinematicEnvironment : public Environment {
       if (f.step == request.step && f.attempt == request.attempt) fault = f.kind;
     }
     ExecutionResult r{true, target, "ok"};
-    if (fault == "no_motion") return {false, "", "fault no_motion: nothing moved"};
     if (scenario_.task == TaskKind::kTools) {
       std::string tool = target;
-      if (fault == "wrong_direction") tool = NeighbourTool(target);
+      if (fault == "wrong_candidate") tool = NeighbourTool(target);
+      if (fault == "missed_pick") {
+        // the held tool went back, the gripper closed on nothing
+        state_.held.clear();
+        state_.handed_over = false;
+        return {false, "", "fault missed_pick injected: nothing picked"};
+      }
       HandOver(tool);
       r.executed_id = tool;
-      if (fault == "stall") state_.handed_over = false;
-      if (fault == "slip" || fault == "drop") {
+      if (fault == "blocked_motion") state_.handed_over = false;
+      if (fault == "grasp_slip") {
         state_.dropped.push_back(state_.held);
         state_.held.clear();
         state_.handed_over = false;
       }
     } else {
       std::string id = target;
-      if (fault == "wrong_direction") id = MostOpposite();
+      if (fault == "wrong_candidate") id = OtherCandidate(target);
       const std::array<double, 3> before = state_.grasp;
       MoveTo(id);
       r.executed_id = id;
-      if (fault == "stall") {
+      if (fault == "blocked_motion") {
         for (int i = 0; i < 3; ++i) state_.grasp[i] = 0.5 * (before[i] + state_.grasp[i]);
+        r.executed = false;
       }
-      if (fault == "slip" || fault == "drop") state_.grasp[1] -= kSlip;
+      if (fault == "grasp_slip" || fault == "missed_pick") state_.piece_held = false;
+      if (fault == "missed_pick") r.executed = false;
     }
     if (!fault.empty()) r.detail = "fault " + fault + " injected";
     return r;
@@ -332,6 +340,14 @@ class KinematicEnvironment : public Environment {
     return tool;
   }
 
+  // the next candidate of O after `id` (a deterministic wrong candidate)
+  std::string OtherCandidate(const std::string& id) const {
+    for (std::size_t i = 0; i < grasps_.size(); ++i) {
+      if (grasps_[i].id == id) return grasps_[(i + 1) % grasps_.size()].id;
+    }
+    return id;
+  }
+
   std::string MostOpposite() const {
     std::vector<CandidateFact> facts = CandidateFacts();
     RB_CHECK(!facts.empty());
@@ -346,6 +362,7 @@ class KinematicEnvironment : public Environment {
     for (const GraspInfo& g : grasps_) {
       if (g.id == id) {
         state_.grasp = g.p_I;
+        state_.piece_held = true;
         current_id_ = id;
         return;
       }
@@ -388,7 +405,7 @@ class KinematicEnvironment : public Environment {
     auto col = [](double x_I) { return static_cast<int>(std::lround(80 + x_I * kPixelsPerMetre)); };
     auto row = [](double y_I) { return static_cast<int>(std::lround(60 - y_I * kPixelsPerMetre)); };
 
-    rect(0, 0, kWidth, kHeight, {96, 96, 104}, nullptr);  // the cell
+    rect(0, 0, kWidth, kHeight, {96, 96, 104}, nullptr);      // the cell
     rect(0, 100, kWidth, kHeight, {150, 130, 100}, nullptr);  // the bench
     std::vector<std::uint8_t> target(kWidth * kHeight, 0);
     int tx0 = 0, ty0 = 0, tx1 = 0, ty1 = 0;
@@ -409,7 +426,8 @@ class KinematicEnvironment : public Environment {
           rect(x - 2, y - 2, x + 2, y + 2, {60, 60, 70}, nullptr);
         }
       }
-      rect(tx0, ty0, tx1, ty1, {30, 60, 160}, &target);  // the acting gripper
+      // the acting gripper, drawn open (light) when it lost the piece
+      rect(tx0, ty0, tx1, ty1, state_.piece_held ? Rgb{30, 60, 160} : Rgb{120, 150, 230}, &target);
       const int ox = scenario_.arm == Arm::kLeft ? 20 : 140;
       rect(ox - 5, 30, ox + 5, 40, {30, 60, 160}, nullptr);  // the other gripper, idle
     } else {
@@ -443,8 +461,9 @@ class KinematicEnvironment : public Environment {
     if (images_.annotate && tx1 > tx0) outline(tx0 - 2, ty0 - 2, tx1 + 2, ty1 + 2, {230, 40, 40});
     // visible fraction of the target: its pixels not painted over afterwards
     int total = 0, visible = 0;
-    const Rgb target_colour = shade(scenario_.task == TaskKind::kFixation ? Rgb{30, 60, 160}
-                                                                          : Rgb{230, 230, 225});
+    const Rgb target_colour = shade(scenario_.task != TaskKind::kFixation ? Rgb{230, 230, 225}
+                                    : state_.piece_held                   ? Rgb{30, 60, 160}
+                                                                          : Rgb{120, 150, 230});
     for (int y = 0; y < kHeight; ++y) {
       for (int x = 0; x < kWidth; ++x) {
         if (!target[y * kWidth + x]) continue;

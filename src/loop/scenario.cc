@@ -62,8 +62,7 @@ ToolExpectation ParseTool(JsonReader& e, const ScenarioVocabulary& vocabulary) {
   const bool has_tool = e.Has("tool");
   const bool has_relation = e.Has("relation");
   if (has_tool == has_relation) {
-    e.Fail("", "exactly one of \"tool\" and \"relation\"",
-           has_tool ? "both" : "neither");
+    e.Fail("", "exactly one of \"tool\" and \"relation\"", has_tool ? "both" : "neither");
   }
   if (has_tool) {
     t.tool = NameIn(e, "tool", vocabulary.tools, "a tool of the cell");
@@ -98,7 +97,7 @@ const ScenarioVocabulary& DefaultVocabulary() {
   static const ScenarioVocabulary v{
       {"driver_2", "driver_2_5", "driver_3", "driver_4", "driver_5", "driver_6"},
       {},
-      {"no_motion", "wrong_direction", "stall", "slip", "drop"}};
+      {"grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"}};
   return v;
 }
 
@@ -116,8 +115,8 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
   });
   if (!id_ok) r.Fail("id", "a non-empty name of [a-z0-9_-]", Quoted(s.id));
   s.description = r.String("description", "");
-  s.task = r.Enum("task", {"fixation", "tools"}) == "fixation" ? TaskKind::kFixation
-                                                               : TaskKind::kTools;
+  s.task =
+      r.Enum("task", {"fixation", "tools"}) == "fixation" ? TaskKind::kFixation : TaskKind::kTools;
   s.start_keyframe = r.String("start_keyframe");
   if (s.start_keyframe.empty()) r.Fail("start_keyframe", "a keyframe name", "\"\"");
   if (!vocabulary.keyframes.empty() && !Contains(vocabulary.keyframes, s.start_keyframe)) {
@@ -214,10 +213,10 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
                     ? std::vector<std::string>{"no_execution", "opposite_execution"}
                     : std::vector<std::string>{"no_execution", "wrong_tool"};
     }
-    adv.inject = NameIn(a, "inject", injects,
-                        (std::string("an injection for a ") + check + " " +
-                         TaskKindName(s.task) + " case")
-                            .c_str());
+    adv.inject =
+        NameIn(a, "inject", injects,
+               (std::string("an injection for a ") + check + " " + TaskKindName(s.task) + " case")
+                   .c_str());
     a.Finish();
     if (s.JudgedSteps() != 1) {
       r.Fail("steps", "exactly one judged step in an adversarial case",

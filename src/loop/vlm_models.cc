@@ -79,10 +79,9 @@ bool Infrastructure(const vlm::Response& r) {
 }
 
 tl::unexpected<Error> InfraError(const vlm::Response& r, const char* role) {
-  return MakeError(r.outcome == vlm::Outcome::kTransport ? ErrorCode::kTransport
-                                                         : ErrorCode::kHttpStatus,
-                   std::string(role) + " model call failed (" + vlm::OutcomeName(r.outcome) +
-                       "): " + r.error);
+  return MakeError(
+      r.outcome == vlm::Outcome::kTransport ? ErrorCode::kTransport : ErrorCode::kHttpStatus,
+      std::string(role) + " model call failed (" + vlm::OutcomeName(r.outcome) + "): " + r.error);
 }
 
 Result<Verdict> ToVerdict(const vlm::Response& r, const char* role) {
@@ -101,8 +100,8 @@ class VlmSelector : public Selector {
       : client_(client), prompts_(prompts), c_(std::move(c)) {}
 
   Result<Selection> Select(const SelectionRequest& q) override {
-    const vlm::Role role = q.task == TaskKind::kFixation ? vlm::Role::kSelectFixation
-                                                         : vlm::Role::kSelectTools;
+    const vlm::Role role =
+        q.task == TaskKind::kFixation ? vlm::Role::kSelectFixation : vlm::Role::kSelectTools;
     vlm::PromptInputs in;
     const PromptView view = q.context->View();
     in.instruction = view.instruction;
@@ -169,9 +168,9 @@ class VlmInternal : public InternalChecker {
       in.proposal.tool = q.selection->ids.front();
     }
     in.current_image = q.image->image;
-    vlm::Request request = prompts_.Render(
-        vlm::PromptSet::NameFor(vlm::Role::kInternal, TaskKindName(q.task)), vlm::Role::kInternal,
-        in);
+    vlm::Request request =
+        prompts_.Render(vlm::PromptSet::NameFor(vlm::Role::kInternal, TaskKindName(q.task)),
+                        vlm::Role::kInternal, in);
     vlm::Oracle oracle;
     oracle.proposal_consistent = c_.environment->JudgeSelection(*q.selection).ok;
     request.oracle = oracle;
@@ -196,9 +195,9 @@ class VlmExternal : public ExternalChecker {
     // the template's before image is the last of the frames given (x_t, or the initial one)
     in.before_image = q.before.back()->image;
     in.after_image = q.after->image;
-    vlm::Request request = prompts_.Render(
-        vlm::PromptSet::NameFor(vlm::Role::kExternal, TaskKindName(q.task)), vlm::Role::kExternal,
-        in);
+    vlm::Request request =
+        prompts_.Render(vlm::PromptSet::NameFor(vlm::Role::kExternal, TaskKindName(q.task)),
+                        vlm::Role::kExternal, in);
     std::vector<vlm::ContentPart> extra;
     if (q.before.size() > 1) {
       extra.push_back(vlm::ContentPart::Text(

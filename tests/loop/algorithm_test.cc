@@ -2,9 +2,9 @@
 // against the expected sequence of entries after each.
 #include "replanbench/loop/algorithm.h"
 
-#include <deque>
-
 #include <gtest/gtest.h>
+
+#include <deque>
 
 namespace replanbench::loop {
 namespace {
@@ -139,9 +139,7 @@ class CountingListener : public EpisodeListener {
   int attempts = 0;
   std::vector<StepOutcome> steps;
   void OnAttempt(const AttemptRecord&) override { ++attempts; }
-  void OnStep(const StepRecord& s, const ReasoningContext&) override {
-    steps.push_back(s.outcome);
-  }
+  void OnStep(const StepRecord& s, const ReasoningContext&) override { steps.push_back(s.outcome); }
 };
 
 std::vector<Candidate> Grasps(int n) {
@@ -204,8 +202,7 @@ TEST_F(Algorithm1Test, InternalRejectionOnce) {
   internal.answers = {No("Grasp 7 is to the right."), Yes()};
   external.answers = {Yes()};
   EpisodeRecord r = Run({"Move left"}, Corrections::kFull);
-  EXPECT_EQ(Compact(r.context),
-            (V{"I:Move left", "L:Grasp 7 is to the right.", "T:1, 2, 3", "S"}));
+  EXPECT_EQ(Compact(r.context), (V{"I:Move left", "L:Grasp 7 is to the right.", "T:1, 2, 3", "S"}));
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kSuccess);
   EXPECT_EQ(r.steps[0].attempts[0].end, AttemptEnd::kInternalRejected);
   EXPECT_EQ(r.steps[0].attempts[1].n_int, 1);
@@ -238,8 +235,8 @@ TEST_F(Algorithm1Test, InternalRejectionThreeTimesIsSelectionFailure) {
   EXPECT_EQ(r.end, EpisodeEnd::kSelectionFailure);
   EXPECT_TRUE(executor.executed.empty());
   EXPECT_TRUE(external.calls.empty());
-  EXPECT_EQ(listener.steps, (std::vector<StepOutcome>{StepOutcome::kSelectionFailure,
-                                                      StepOutcome::kNotRun}));
+  EXPECT_EQ(listener.steps,
+            (std::vector<StepOutcome>{StepOutcome::kSelectionFailure, StepOutcome::kNotRun}));
   EXPECT_FALSE(r.steps[1].task_success());
 }
 
@@ -248,8 +245,8 @@ TEST_F(Algorithm1Test, ExternalNoOnce) {
   internal.answers = {Yes(), Yes()};
   external.answers = {No("The gripper did not move."), Yes()};
   EpisodeRecord r = Run({"Move left"}, Corrections::kFull);
-  EXPECT_EQ(Compact(r.context), (V{"I:Move left", "T:1, 2, 3", "P:The gripper did not move.",
-                                   "T:4, 5, 6", "S"}));
+  EXPECT_EQ(Compact(r.context),
+            (V{"I:Move left", "T:1, 2, 3", "P:The gripper did not move.", "T:4, 5, 6", "S"}));
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kSuccess);
   EXPECT_EQ(executor.executed, (V{"1", "4"}));
   // x_{t+1} <- x_new: the retry selects on and is verified against the failed attempt's image
@@ -277,8 +274,8 @@ TEST_F(Algorithm1Test, ExternalNoThreeTimesIsExecutionFailure) {
   internal.answers = {Yes(), Yes(), Yes()};
   external.answers = {No("p1"), No("p2"), No("p3")};
   EpisodeRecord r = Run({"Move left", "A touch lower"}, Corrections::kFull);
-  EXPECT_EQ(Compact(r.context), (V{"I:Move left", "T:1, 2, 3", "P:p1", "T:4, 5, 6", "P:p2",
-                                   "T:7, 8, 9", "P:p3"}));
+  EXPECT_EQ(Compact(r.context),
+            (V{"I:Move left", "T:1, 2, 3", "P:p1", "T:4, 5, 6", "P:p2", "T:7, 8, 9", "P:p3"}));
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kExecutionFailure);
   EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotRun);
   EXPECT_EQ(r.end, EpisodeEnd::kExecutionFailure);
@@ -292,8 +289,7 @@ TEST_F(Algorithm1Test, InternalRejectionsAccumulateAcrossExternalRetries) {
   internal.answers = {No("r1"), Yes(), No("r2"), No("r3")};
   external.answers = {No("p1")};
   EpisodeRecord r = Run({"Move left"}, Corrections::kFull);
-  EXPECT_EQ(Compact(r.context),
-            (V{"I:Move left", "L:r1", "T:1, 2, 3", "P:p1", "L:r2", "L:r3"}));
+  EXPECT_EQ(Compact(r.context), (V{"I:Move left", "L:r1", "T:1, 2, 3", "P:p1", "L:r2", "L:r3"}));
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kSelectionFailure);
 }
 

@@ -1,7 +1,6 @@
 // The episode runner end to end: synthetic models, the kinematic environment and a real results
 // database; cassette replay; resume after an interruption (in-process and SIGKILL).
-#include "replanbench/loop/episode_runner.h"
-
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,8 +10,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include <gtest/gtest.h>
-
+#include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
@@ -37,9 +35,9 @@ fs::path Library(const std::string& rel) { return fs::path(RB_SOURCE_DIR) / "sce
 fs::path SmallSet(const std::string& name) {
   const fs::path dir = Scratch(name) / "smallset";
   fs::create_directories(dir);
-  for (const char* f : {"table3/trial_01.json", "table3/trial_02.json", "table3/trial_11.json",
-                        "table1/tools_01.json", "adversarial/internal_01.json",
-                        "adversarial/external_05.json"}) {
+  for (const char* f :
+       {"table3/trial_01.json", "table3/trial_02.json", "table3/trial_11.json",
+        "table1/tools_01.json", "adversarial/internal_01.json", "adversarial/external_05.json"}) {
     fs::copy_file(Library(f), dir / fs::path(f).filename());
   }
   return dir;
@@ -79,8 +77,8 @@ TEST(EpisodeRunnerTest, SyntheticRunEndToEnd) {
   KinematicEnvironmentFactory env;
   auto models = Models();
   std::vector<AttemptLine> lines;
-  const RunSummary summary = RunScenarios(scenarios, Config("smallset"), env, *models, out,
-                                          false, [&](const AttemptLine& l) { lines.push_back(l); });
+  const RunSummary summary = RunScenarios(scenarios, Config("smallset"), env, *models, out, false,
+                                          [&](const AttemptLine& l) { lines.push_back(l); });
   ASSERT_EQ(summary.episodes.size(), 6u);
   int steps = 0, attempts = 0, calls = 0;
   for (const EpisodeResult& e : summary.episodes) {
@@ -99,13 +97,15 @@ TEST(EpisodeRunnerTest, SyntheticRunEndToEnd) {
   EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM model_calls"), calls);
   // full corrections: every attempt calls the selection model (adversarial cases excepted),
   // and every attempt that passed the internal check was verified by the external model
-  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM attempts a WHERE a.episode_key NOT LIKE "
-                     "'%adversarial%' AND NOT EXISTS (SELECT 1 FROM model_calls m WHERE "
-                     "m.episode_key = a.episode_key AND m.step_index = a.step_index AND "
-                     "m.attempt_index = a.attempt_index AND m.role = 'selection')"),
+  EXPECT_EQ(Count(s,
+                  "SELECT COUNT(*) FROM attempts a WHERE a.episode_key NOT LIKE "
+                  "'%adversarial%' AND NOT EXISTS (SELECT 1 FROM model_calls m WHERE "
+                  "m.episode_key = a.episode_key AND m.step_index = a.step_index AND "
+                  "m.attempt_index = a.attempt_index AND m.role = 'selection')"),
             0);
-  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM attempts WHERE internal_verdict = 'accept' AND "
-                     "external_verdict NOT IN ('yes', 'no')"),
+  EXPECT_EQ(Count(s,
+                  "SELECT COUNT(*) FROM attempts WHERE internal_verdict = 'accept' AND "
+                  "external_verdict NOT IN ('yes', 'no')"),
             0);
   // every image row has its file
   Result<store::Statement> st = s.db().Prepare("SELECT sha256 FROM images");
@@ -126,8 +126,9 @@ TEST(EpisodeRunnerTest, SyntheticRunEndToEnd) {
   EXPECT_TRUE(prov.at("prompt_template_hashes").contains("selection_fixation"));
   // steps are 1-based and the reasoning context of each step is stored
   EXPECT_EQ(Count(s, "SELECT MIN(step_index) FROM steps"), 1);
-  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM steps WHERE outcome != 'NotReached' AND "
-                     "context_json NOT LIKE '[{\"kind\":\"instruction\"%'"),
+  EXPECT_EQ(Count(s,
+                  "SELECT COUNT(*) FROM steps WHERE outcome != 'NotReached' AND "
+                  "context_json NOT LIKE '[{\"kind\":\"instruction\"%'"),
             0);
 }
 
@@ -166,9 +167,7 @@ class DyingFactory : public ModelFactory {
   }
   std::string Name() const override { return inner_.Name(); }
   bool Synthetic() const override { return inner_.Synthetic(); }
-  std::map<std::string, std::string> PromptHashes() const override {
-    return inner_.PromptHashes();
-  }
+  std::map<std::string, std::string> PromptHashes() const override { return inner_.PromptHashes(); }
   nlohmann::json Describe() const override { return inner_.Describe(); }
 
  private:
@@ -225,6 +224,10 @@ TEST(EpisodeRunnerTest, CreatingOverAnExistingRunIsRefused) {
   auto models = Models();
   RunScenarios(scenarios, Config("smallset"), env, *models, out, false);
   EXPECT_THROW(RunScenarios(scenarios, Config("smallset"), env, *models, out, false), InputError);
+  // resuming under another configuration is refused too
+  RunConfig other = Config("smallset");
+  other.loop.corrections = Corrections::kNone;
+  EXPECT_THROW(RunScenarios(scenarios, other, env, *models, out, true), InputError);
 }
 
 // the CLI killed with SIGKILL in the middle of an episode, then resumed
@@ -237,8 +240,9 @@ TEST(EpisodeRunnerTest, SigkillMidEpisodeThenResumeEqualsAnUninterruptedRun) {
   const fs::path set = SmallSet("sigkill");
   const fs::path root = Scratch("sigkill_runs");
   const std::string bin = std::string(RB_BINARY_DIR) + "/replanbench";
-  const std::string args = " run --scenario " + set.string() +
-                           " --vlm synthetic:o4-mini --corrections full --seed 5 --out ";
+  const std::string args =
+      " run --scenario " + set.string() +
+      " --vlm synthetic:o4-mini --env kinematic --corrections full --seed 5 --out ";
   ASSERT_EQ(Shell(bin + args + (root / "whole").string() + " --quiet > /dev/null"), 0);
 
   // start the same run and kill it in the middle of an episode
@@ -251,8 +255,8 @@ TEST(EpisodeRunnerTest, SigkillMidEpisodeThenResumeEqualsAnUninterruptedRun) {
     close(pipe_fds[0]);
     close(pipe_fds[1]);
     const std::string out = (root / "cut").string();
-    execl(bin.c_str(), bin.c_str(), "run", "--scenario", set.c_str(), "--vlm",
-          "synthetic:o4-mini", "--corrections", "full", "--seed", "5", "--out", out.c_str(),
+    execl(bin.c_str(), bin.c_str(), "run", "--scenario", set.c_str(), "--vlm", "synthetic:o4-mini",
+          "--env", "kinematic", "--corrections", "full", "--seed", "5", "--out", out.c_str(),
           static_cast<char*>(nullptr));
     _exit(127);
   }

@@ -1,11 +1,11 @@
 #include "replanbench/loop/scenario.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/common/json_strict.h"
 
@@ -27,7 +27,7 @@ const char* kValid = R"({
   "perturbations": {"lighting": 0.6,
                     "occluders": [{"name": "box", "pos": [0.3, 0, 0.1],
                                    "half_size": [0.05, 0.05, 0.05]}],
-                    "faults": [{"step": 0, "kind": "no_motion"}]}
+                    "faults": [{"step": 0, "kind": "missed_pick"}]}
 })";
 
 nlohmann::json Valid() { return ParseJson(kValid, "mem"); }
@@ -58,7 +58,7 @@ TEST(ScenarioTest, ParsesAValidScenario) {
   ASSERT_EQ(s.perturbations.occluders.size(), 1u);
   EXPECT_DOUBLE_EQ(s.perturbations.occluders[0].half_size[2], 0.05);
   ASSERT_EQ(s.perturbations.faults.size(), 1u);
-  EXPECT_EQ(s.perturbations.faults[0].kind, "no_motion");
+  EXPECT_EQ(s.perturbations.faults[0].kind, "missed_pick");
   EXPECT_EQ(s.perturbations.faults[0].attempt, 0);
 }
 
@@ -69,15 +69,17 @@ TEST(ScenarioTest, MissingKey) {
             "case.json: at $.arm: expected a required key, found nothing (the key is missing)");
   j = Valid();
   j["steps"][0].erase("expect");
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[0].expect: expected a required key, found "
-                        "nothing (the key is missing)");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[0].expect: expected a required key, found "
+            "nothing (the key is missing)");
 }
 
 TEST(ScenarioTest, UnknownKey) {
   auto j = Valid();
   j["steps"][0]["expect"]["direction"] = "left";
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[0].expect.direction: unknown key \"direction\" "
-                        "(check its spelling against the documented schema)");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[0].expect.direction: unknown key \"direction\" "
+            "(check its spelling against the documented schema)");
   j = Valid();
   j["perturbation"] = nlohmann::json::object();
   EXPECT_NE(ErrorOf(j).find("at $.perturbation: unknown key"), std::string::npos);
@@ -93,8 +95,9 @@ TEST(ScenarioTest, WrongTypes) {
             "case.json: at $.steps: expected an array of objects, found a string \"left\"");
   j = Valid();
   j["perturbations"]["occluders"][0]["pos"] = {0.1, 0.2};
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.perturbations.occluders[0].pos: expected an array of 3 "
-                        "numbers, found an array of 2");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.perturbations.occluders[0].pos: expected an array of 3 "
+            "numbers, found an array of 2");
   j = Valid();
   j["steps"][0]["expect"]["sign"] = 0;
   EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[0].expect.sign: expected 1 or -1, found 0");
@@ -114,13 +117,15 @@ TEST(ScenarioTest, UnknownArmTaskAxisFault) {
   EXPECT_NE(ErrorOf(j).find("$.steps[0].expect.axis"), std::string::npos);
   j = Valid();
   j["perturbations"]["faults"][0]["kind"] = "explode";
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.perturbations.faults[0].kind: expected a fault kind, "
-                        "one of \"no_motion\", \"wrong_direction\", \"stall\", \"slip\", "
-                        "\"drop\", found \"explode\"");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.perturbations.faults[0].kind: expected a fault kind, "
+            "one of \"grasp_slip\", \"missed_pick\", \"blocked_motion\", "
+            "\"wrong_candidate\", found \"explode\"");
   j = Valid();
   j["perturbations"]["faults"][0]["step"] = 1;
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.perturbations.faults[0].step: expected a step index in "
-                        "[0, 1), found 1");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.perturbations.faults[0].step: expected a step index in "
+            "[0, 1), found 1");
 }
 
 nlohmann::json ValidTools() {
@@ -140,29 +145,31 @@ TEST(ScenarioTest, ToolsAndUnknownTool) {
   EXPECT_EQ(s.steps[1].tool->relation, ToolRelation::kBigger);
   auto j = ValidTools();
   j["steps"][0]["expect"]["tool"] = "driver_7";
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[0].expect.tool: expected a tool of the cell, one "
-                        "of \"driver_2\", \"driver_2_5\", \"driver_3\", \"driver_4\", \"driver_5\", "
-                        "\"driver_6\", found \"driver_7\"");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[0].expect.tool: expected a tool of the cell, one "
+            "of \"driver_2\", \"driver_2_5\", \"driver_3\", \"driver_4\", \"driver_5\", "
+            "\"driver_6\", found \"driver_7\"");
   j = ValidTools();
   j["steps"][0]["expect"] = {{"relation", "bigger"}};
   EXPECT_NE(ErrorOf(j).find("$.steps[0].expect.relation: expected a named \"tool\" on the first"),
             std::string::npos);
   j = ValidTools();
   j["steps"][1]["expect"]["tool"] = "driver_5";
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[1].expect: expected exactly one of \"tool\" and "
-                        "\"relation\", found both");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[1].expect: expected exactly one of \"tool\" and "
+            "\"relation\", found both");
 }
 
 TEST(ScenarioTest, StructuralRules) {
   auto j = Valid();
   j["steps"].push_back({{"instruction", "Move right"},
                         {"expect", {{"axis", "x"}, {"sign", -1}, {"min_fraction", 0.1}}}});
-  EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[2]: expected no step after \"Task Done\" (it "
-                        "would never run), found a step");
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[2]: expected no step after \"Task Done\" (it "
+            "would never run), found a step");
   j = Valid();
   j["schema"] = "replanbench.scenario/0";
-  EXPECT_NE(ErrorOf(j).find("at $.schema: expected \"replanbench.scenario/1\""),
-            std::string::npos);
+  EXPECT_NE(ErrorOf(j).find("at $.schema: expected \"replanbench.scenario/1\""), std::string::npos);
   j = Valid();
   j["id"] = "Has Space";
   EXPECT_NE(ErrorOf(j).find("at $.id"), std::string::npos);
@@ -183,8 +190,9 @@ TEST(ScenarioTest, KeyframesCheckedWhenTheVocabularyNamesThem) {
     ParseScenario(Valid(), "case.json", v);
     FAIL() << "accepted an unknown keyframe";
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(), "case.json: at $.start_keyframe: expected a keyframe of the cell, one "
-                           "of \"home\", found \"fixation\"");
+    EXPECT_STREQ(e.what(),
+                 "case.json: at $.start_keyframe: expected a keyframe of the cell, one "
+                 "of \"home\", found \"fixation\"");
   }
 }
 

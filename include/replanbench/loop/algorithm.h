@@ -61,9 +61,9 @@ struct Frame {
 struct Selection {
   std::vector<std::string> ids;  // ranked, the first is executed first
   std::string reason;
-  std::string raw;           // the model's raw answer text
-  bool parsed = true;        // false: the answer could not be parsed into ids
-  std::string parse_error;   // why, when !parsed
+  std::string raw;          // the model's raw answer text
+  bool parsed = true;       // false: the answer could not be parsed into ids
+  std::string parse_error;  // why, when !parsed
 };
 
 // A verification model's answer. An unparsable verdict counts as a failed check (not YES).
@@ -128,9 +128,9 @@ struct ExternalRequest {
   TaskKind task = TaskKind::kFixation;
   int step = 0;
   int attempt = 0;
-  const std::string* instruction = nullptr;  // l
-  std::vector<const Frame*> before;          // x_t (and/or the step's initial image)
-  const Frame* after = nullptr;              // x_new
+  const std::string* instruction = nullptr;   // l
+  std::vector<const Frame*> before;           // x_t (and/or the step's initial image)
+  const Frame* after = nullptr;               // x_new
   const ReasoningContext* history = nullptr;  // set only with external_sees_history
 };
 
@@ -193,10 +193,10 @@ const char* AttemptEndName(AttemptEnd e);
 struct AttemptRecord {
   int step = 0;
   int attempt = 0;
-  Frame before;  // x_t
-  std::optional<Selection> selection;  // absent when the selection call failed
-  std::optional<FormatCheck> format;   // the format check's result (always computed)
-  std::optional<Verdict> internal;     // the consistency model's verdict, when called
+  Frame before;                              // x_t
+  std::optional<Selection> selection;        // absent when the selection call failed
+  std::optional<FormatCheck> format;         // the format check's result (always computed)
+  std::optional<Verdict> internal;           // the consistency model's verdict, when called
   std::optional<ExecutionResult> execution;  // absent when nothing was executed
   std::optional<Frame> after;                // x_new
   std::vector<Frame> external_before;        // what the external check got as "before"

@@ -24,10 +24,9 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "replanbench/loop/algorithm.h"
 #include "replanbench/loop/environment.h"
@@ -90,8 +89,8 @@ struct RunConfig {
 // One printed line per attempt (the CLI's progress output).
 struct AttemptLine {
   std::string scenario_id;
-  int step = 0;      // 1-based
-  int attempt = 0;   // 1-based
+  int step = 0;     // 1-based
+  int attempt = 0;  // 1-based
   std::string instruction;
   std::string choice;    // "4, 7, 9" / "driver_4" / "(unparsable)"
   std::string internal;  // store::InternalVerdictName
@@ -103,9 +102,9 @@ struct EpisodeResult {
   std::string episode_key;
   std::string scenario_id;
   store::Outcome outcome = store::Outcome::kSuccess;
-  bool skipped = false;  // completed in an earlier, resumed run
-  int steps = 0;         // judged steps
-  int steps_success = 0; // Algorithm 1 Success and the judge agrees
+  bool skipped = false;                      // completed in an earlier, resumed run
+  int steps = 0;                             // judged steps
+  int steps_success = 0;                     // Algorithm 1 Success and the judge agrees
   std::map<std::string, int> step_outcomes;  // OutcomeName -> count
   int attempts = 0;
   int model_calls = 0;

@@ -7,11 +7,12 @@
 //
 // Fixation: 10-20 grasp candidates (the paper's funnel range) drawn per episode seed on the
 // frame's face in the instruction frame, x in [-0.12, 0.12] m, y in [-0.08, 0.08] m; executing a
-// selection moves the grasp to its first id. Tools: the six drivers driver_2 ... driver_6; executing
-// returns the held tool and hands the selected one over. Faults: no_motion (nothing moves),
-// wrong_direction (the most opposite candidate / the neighbouring tool), stall (half-way; the
-// tool is picked but not handed over), slip (the grasp slides 3 cm down; the tool is dropped),
-// drop (the tool is dropped; the grasp slides down). Images are 160x120 RGB drawings of the
+// selection moves the grasp to its first id. Tools: the six drivers driver_2 ... driver_6;
+// executing returns the held tool and hands the selected one over. Faults (the skills' names):
+// grasp_slip (the piece is no longer held / the tool is dropped), missed_pick (the gripper closes
+// on nothing), blocked_motion (the grasp stops half-way / the tool is not handed over),
+// wrong_candidate (the next candidate of O / the neighbouring tool). Images are 160x120 RGB
+// drawings of the
 // frame, the grippers, the arm, the tool stand and the occluders, scaled by the lighting.
 #pragma once
 

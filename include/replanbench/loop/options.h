@@ -3,10 +3,9 @@
 // them all in its provenance (ToJson).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 namespace replanbench::loop {
 

@@ -11,11 +11,10 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "replanbench/loop/algorithm.h"
 
@@ -39,8 +38,8 @@ const char* ToolRelationName(ToolRelation r);  // "bigger", "smaller"
 
 // Tool ground truth: a named tool, or a relation to the tool held when the step starts.
 struct ToolExpectation {
-  std::string tool;                     // set for a named tool
-  std::optional<ToolRelation> relation; // set for a relation
+  std::string tool;                      // set for a named tool
+  std::optional<ToolRelation> relation;  // set for a relation
 };
 
 struct ScenarioStep {
@@ -99,7 +98,7 @@ struct Scenario {
 // The names a scenario may use. Empty keyframes: any non-empty name passes here and the runner
 // checks it against the model.
 struct ScenarioVocabulary {
-  std::vector<std::string> tools;       // in increasing size, for bigger/smaller
+  std::vector<std::string> tools;  // in increasing size, for bigger/smaller
   std::vector<std::string> keyframes;
   std::vector<std::string> fault_kinds;
 };

@@ -1,0 +1,42 @@
+// The simulated cell as an Environment: MuJoCo (sim), the grasp funnel (grasp), the skills with
+// fault injection and the ground-truth judges (skills), and the webcam renders (render).
+//
+// Per episode: one sim::Sim reset to the scenario's keyframe, one skills::Executor, the
+// candidate set O generated once (grasp::GenerateCandidates from the start state, as Algorithm 1
+// initialises O; the tool task's O is the six drivers), and one saved sim::State per captured
+// frame, so any two frames can be judged. The World and, per thread, the Renderer are shared
+// (the GL context is made once per thread).
+//
+// Not supported here (an InputError naming the scenario file): occluders (the cell has no
+// occluder bodies) and the occlusion-free render (the renderer has no geom-group switch).
+#pragma once
+
+#include <memory>
+
+#include "replanbench/loop/environment.h"
+#include "replanbench/sim/world.h"
+
+namespace replanbench::loop {
+
+struct MujocoEnvironmentOptions {
+  std::string camera = "webcam";
+  int width = 640;  // px, the webcam's 16:9
+  int height = 360;
+  bool high_quality = false;  // shadows and MSAA (about 5x slower on llvmpipe)
+  int num_samples = 100;      // grasps sampled per candidate generation (the paper's 100)
+};
+
+class MujocoEnvironmentFactory : public EnvironmentFactory {
+ public:
+  explicit MujocoEnvironmentFactory(std::shared_ptr<const sim::World> world,
+                                    MujocoEnvironmentOptions options = {});
+  std::unique_ptr<Environment> Make(const Scenario& scenario, std::uint64_t seed,
+                                    const ImageOptions& images) const override;
+  std::string Backend() const override { return "mujoco"; }
+
+ private:
+  std::shared_ptr<const sim::World> world_;
+  MujocoEnvironmentOptions options_;
+};
+
+}  // namespace replanbench::loop

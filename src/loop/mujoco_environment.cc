@@ -1,0 +1,473 @@
+#include "replanbench/loop/mujoco_environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "replanbench/common/check.h"
+#include "replanbench/common/rng.h"
+#include "replanbench/grasp/candidates.h"
+#include "replanbench/grasp/tools.h"
+#include "replanbench/render/renderer.h"
+#include "replanbench/skills/executor.h"
+#include "replanbench/skills/judge.h"
+
+namespace replanbench::loop {
+namespace {
+
+// one renderer per thread and world: a GL context costs far more than a frame
+render::Renderer& ThreadRenderer(const sim::World& world, bool high_quality) {
+  thread_local std::map<std::pair<const sim::World*, bool>, std::unique_ptr<render::Renderer>>
+      renderers;
+  auto& r = renderers[{&world, high_quality}];
+  if (!r) {
+    render::RenderOptions o;
+    o.quality = high_quality ? render::Quality::kHigh : render::Quality::kFast;
+    r = std::make_unique<render::Renderer>(world, o);
+  }
+  return *r;
+}
+
+Direction DirectionOf(int axis, int sign) {
+  if (axis == 0) return sign > 0 ? Direction::kLeft : Direction::kRight;
+  if (axis == 1) return sign > 0 ? Direction::kUp : Direction::kDown;
+  return sign > 0 ? Direction::kBack : Direction::kFront;
+}
+
+std::array<double, 3> Arr(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+std::array<double, 4> Arr(const Quat& q) { return {q.x(), q.y(), q.z(), q.w()}; }
+
+class MujocoEnvironment : public Environment {
+ public:
+  MujocoEnvironment(std::shared_ptr<const sim::World> world, const MujocoEnvironmentOptions& o,
+                    const Scenario& scenario, std::uint64_t seed, const ImageOptions& images)
+      : world_(std::move(world)),
+        options_(o),
+        scenario_(scenario),
+        images_(images),
+        sim_(world_),
+        executor_(world_->model(), ExecutorOptionsFor(seed)),
+        arm_(scenario.arm == Arm::kLeft ? robot::Arm::kLeft : robot::Arm::kRight),
+        rng_(DeriveSeed(seed, 0, "mujoco.faults")) {
+    if (!scenario.perturbations.occluders.empty()) {
+      throw InputError(scenario.file +
+                       ": at $.perturbations.occluders: expected none with the "
+                       "mujoco backend (the cell has no occluder bodies), found " +
+                       std::to_string(scenario.perturbations.occluders.size()));
+    }
+    if (images.occlusion_free) {
+      throw InputError(scenario.file +
+                       ": the occlusion-free render is not available with the "
+                       "mujoco backend (use --env kinematic, or drop --occlusion-free)");
+    }
+    try {
+      sim_.ResetToKeyframe(scenario.start_keyframe);
+    } catch (const InputError& e) {
+      throw InputError(scenario.file + ": at $.start_keyframe: " + e.what());
+    }
+    if (scenario.task == TaskKind::kFixation) {
+      grasp::FunnelOptions fo;
+      fo.num_samples = o.num_samples;
+      set_ = grasp::GenerateCandidates(world_->model(), sim_.data(), arm_, seed, fo);
+      for (const grasp::GraspCandidate* c : set_.Feasible()) {
+        const std::string id = std::to_string(c->id);
+        candidates_.push_back({id, ""});
+        grasps_.push_back({id, Arr(c->p_I), Arr(c->q_I)});
+      }
+      first_.id = "first";
+      first_.p_I = Arr(set_.p_I_current);
+      first_.q_I = Arr(frame_.ToInstruction(Quat(set_.X_WT_current.linear())));
+      const grasp::FunnelCounts& f = set_.funnel;
+      funnel_ = Funnel{f.sampled, f.collision_free, f.reachable, f.plannable};
+    } else {
+      for (const grasp::ToolInfo& t : executor_.tools()) {
+        char size[16];
+        std::snprintf(size, sizeof size, "%g", t.hex_mm);
+        tools_.push_back({t.name,
+                          std::string("electric screwdriver with a ") + size + " mm hex bit, " +
+                              t.colour + " handle",
+                          t.hex_mm});
+        candidates_.push_back({t.name, tools_.back().characteristics});
+        slots_[t.name] = t.slot;
+      }
+    }
+  }
+
+  const std::vector<Candidate>& Candidates() const override { return candidates_; }
+  const std::vector<GraspInfo>& Grasps() const override { return grasps_; }
+  const std::vector<ToolInfo>& Tools() const override { return tools_; }
+  Funnel CandidateFunnel() const override { return funnel_; }
+
+  std::optional<GraspInfo> FirstGrasp() const override {
+    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
+    return first_;
+  }
+  std::optional<GraspInfo> CurrentGrasp() const override {
+    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
+    GraspInfo g;
+    g.id = "current";
+    g.p_I = Arr(judge::GraspPointI(sim_, arm_, frame_));
+    const int site = executor_.arm(arm_).tcp_site();
+    Eigen::Matrix3d R;
+    for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = sim_.data()->site_xmat[9 * site + i];
+    g.q_I = Arr(frame_.ToInstruction(Quat(R)));
+    return g;
+  }
+  std::string CurrentTool() const override { return handed_over_; }
+
+  void BeginStep(int step, const ScenarioStep& expectation) override {
+    step_ = step;
+    expectation_ = expectation;
+    step_start_frame_ = last_frame_;
+    start_tool_ = handed_over_;
+    expected_tool_.clear();
+    if (expectation.displacement) {
+      const DisplacementExpectation& d = *expectation.displacement;
+      fixation_ = judge::MakeFixationExpectation(set_, DirectionOf(d.axis, d.sign));
+      fixation_.min_fraction = d.min_fraction;
+      step_start_point_ = judge::GraspPointI(sim_, arm_, frame_);
+    }
+    if (expectation.tool) {
+      if (!expectation.tool->tool.empty()) {
+        expected_tool_ = expectation.tool->tool;
+      } else {
+        const double held = SizeOf(start_tool_);
+        const ToolInfo* best = nullptr;
+        for (const ToolInfo& t : tools_) {
+          const bool fits = *expectation.tool->relation == ToolRelation::kBigger ? t.size_mm > held
+                                                                                 : t.size_mm < held;
+          if (fits && (!best || std::abs(t.size_mm - held) < std::abs(best->size_mm - held))) {
+            best = &t;
+          }
+        }
+        if (best) expected_tool_ = best->name;
+      }
+    }
+  }
+
+  std::vector<CandidateFact> CandidateFacts() const override {
+    std::vector<CandidateFact> out;
+    if (!expectation_.displacement) return out;
+    for (const grasp::GraspCandidate* c : set_.Feasible()) {
+      CandidateFact f;
+      f.id = std::to_string(c->id);
+      f.displacement_m =
+          (c->p_I[fixation_.axis] - step_start_point_[fixation_.axis]) * fixation_.sign;
+      f.travel_fraction = std::abs(f.displacement_m) / fixation_.travel_range;
+      f.valid = f.displacement_m > 0 && f.travel_fraction >= fixation_.min_fraction;
+      out.push_back(f);
+    }
+    return out;
+  }
+
+  std::string ExpectedTool() const override { return expected_tool_; }
+
+  JudgeResult JudgeSelection(const Selection& selection) const override {
+    JudgeResult r;
+    if (!selection.parsed || selection.ids.empty()) {
+      r.detail = "unparsable selection";
+      return r;
+    }
+    if (scenario_.task == TaskKind::kTools) {
+      r.ok = selection.ids.size() == 1 && ToolFits(selection.ids[0]);
+      r.measure = r.ok ? 1 : 0;
+      r.detail = "expected " + (expected_tool_.empty() ? "(none)" : expected_tool_);
+      return r;
+    }
+    const std::vector<CandidateFact> facts = CandidateFacts();
+    int valid = 0;
+    for (const std::string& id : selection.ids) {
+      for (const CandidateFact& f : facts) valid += (f.id == id && f.valid) ? 1 : 0;
+    }
+    r.ok = selection.ids.size() == 3 && valid == 3;
+    r.measure = valid;
+    r.detail = std::to_string(valid) + " of " + std::to_string(selection.ids.size()) + " valid";
+    return r;
+  }
+
+  TransitionJudgement JudgeTransition(int from, int to) const override {
+    TransitionJudgement j;
+    sim::Sim before(world_), after(world_);
+    before.Restore(frames_.at(from));
+    after.Restore(frames_.at(to));
+    const skills::ExecutionReport* report =
+        to == last_frame_ && last_report_ ? &*last_report_ : nullptr;
+    if (expectation_.displacement) {
+      const judge::JudgeResult r =
+          judge::JudgeFixationStep(before, after, fixation_, report, frame_);
+      j.ok = r.success;
+      j.measure = r.displacement * fixation_.sign / fixation_.travel_range;
+      j.detail_json = nlohmann::json{
+          {"displacement_m", r.displacement},
+          {"travel_range_m", fixation_.travel_range},
+          {"travel_fraction", j.measure},
+          {"held", r.held},
+          {"no_unexpected_contact", r.no_unexpected_contact},
+          {"reason",
+           r.reason}}.dump();
+    } else if (expectation_.tool) {
+      std::string held;
+      for (const ToolInfo& t : tools_) {
+        if (judge::JudgeToolStep(after, slots_.at(t.name)).success) held = t.name;
+      }
+      j.ok = !held.empty() && ToolFits(held);
+      j.measure = j.ok ? 1 : 0;
+      j.detail_json = nlohmann::json{{"handed_over", held}, {"expected", expected_tool_}}.dump();
+    }
+    return j;
+  }
+
+  int StepStartFrame() const override { return step_start_frame_; }
+  int LastFrame() const override { return last_frame_; }
+  double VisibleFraction(int frame) const override { return visible_.at(frame); }
+  double LightingScale() const override { return scenario_.perturbations.lighting; }
+
+  Selection ForgeSelection(const std::string& inject) override {
+    Selection s;
+    s.reason = "forged (" + inject + ")";
+    s.raw = "forged";
+    if (inject == "wrong_tool") {
+      s.ids = {WrongTool()};
+      return s;
+    }
+    std::vector<CandidateFact> facts = CandidateFacts();
+    if (inject == "opposite_selection") {
+      std::sort(facts.begin(), facts.end(), [](const CandidateFact& a, const CandidateFact& b) {
+        return a.displacement_m < b.displacement_m;
+      });
+    } else {
+      std::sort(facts.begin(), facts.end(), [](const CandidateFact& a, const CandidateFact& b) {
+        const bool pa = a.displacement_m > 0, pb = b.displacement_m > 0;
+        if (pa != pb) return pa;
+        return std::abs(a.displacement_m) < std::abs(b.displacement_m);
+      });
+    }
+    for (std::size_t i = 0; i < facts.size() && i < 3; ++i) s.ids.push_back(facts[i].id);
+    return s;
+  }
+
+  ExecutionResult ForgeExecution(const std::string& inject) override {
+    if (inject == "no_execution") return {false, "", "forged: nothing executed"};
+    Selection s;
+    if (inject == "wrong_tool") {
+      s.ids = {WrongTool()};
+    } else {
+      s = ForgeSelection("opposite_selection");
+      s.ids.resize(std::min<std::size_t>(s.ids.size(), 1));
+    }
+    if (s.ids.empty() || s.ids[0].empty()) return {false, "", "forged: no candidate to execute"};
+    ExecuteRequest request{scenario_.task, step_, -1, &s, &candidates_};
+    ExecutionResult r = Execute(request);
+    r.detail = "forged " + inject + ": " + r.detail;
+    return r;
+  }
+
+  std::string Backend() const override { return "mujoco"; }
+
+  ExecutionResult Execute(const ExecuteRequest& request) override {
+    std::string fault_name;
+    for (const Fault& f : scenario_.perturbations.faults) {
+      if (f.step == request.step && f.attempt == request.attempt) fault_name = f.kind;
+    }
+    skills::FaultSpec fault;
+    if (!fault_name.empty()) RB_CHECK(skills::ParseFaultKind(fault_name, &fault.kind));
+    const std::string& target = request.selection->ids.front();
+    ExecutionResult r;
+    if (scenario_.task == TaskKind::kFixation) {
+      const grasp::GraspCandidate* c = set_.Find(std::stoi(target));
+      RB_CHECK(c != nullptr);
+      if (fault.kind == skills::FaultKind::kWrongCandidate) {
+        fault.substitute = skills::PickWrongCandidate(set_, c->id, rng_);
+      }
+      skills::ExecutionReport rep = executor_.ExecuteRegrasp(sim_, arm_, *c, fault);
+      r.executed = rep.completed;
+      r.executed_id = std::to_string(rep.executed_candidate);
+      r.detail = Describe(rep);
+      last_report_ = rep;
+    } else {
+      // return the driver held now, pick the selected one, hand it over
+      std::string detail;
+      if (!handed_over_.empty()) {
+        const skills::ExecutionReport back = executor_.ReturnTool(sim_, slots_.at(handed_over_));
+        detail += Describe(back) + "; ";
+        handed_over_.clear();
+      }
+      const int slot = slots_.at(target);
+      if (fault.kind == skills::FaultKind::kWrongCandidate) fault.substitute_slot = (slot + 1) % 6;
+      skills::ExecutionReport pick = executor_.PickTool(sim_, slot, fault);
+      detail += Describe(pick);
+      r.executed = pick.completed;
+      if (pick.completed) {
+        skills::ExecutionReport hand = executor_.HandOver(sim_);
+        detail += "; " + Describe(hand);
+        r.executed = hand.completed;
+        for (const ToolInfo& t : tools_) {
+          if (slots_.at(t.name) == pick.executed_slot) r.executed_id = t.name;
+        }
+        if (hand.completed) handed_over_ = r.executed_id;
+        last_report_ = hand;
+      } else {
+        last_report_ = pick;
+      }
+      r.detail = detail;
+    }
+    return r;
+  }
+
+  Frame Capture(int index, const std::string& label) override {
+    sim_.Forward();
+    render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
+    renderer.SetLightScale(scenario_.perturbations.lighting);
+    auto image = std::make_shared<Image>(
+        renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
+    const std::string target = TargetBody();
+    const double visible = target.empty()
+                               ? 1.0
+                               : renderer.VisibleFraction(sim_.data(), options_.camera, target,
+                                                          options_.width, options_.height);
+    if (images_.annotate) Annotate(image.get(), target);
+    if (static_cast<int>(frames_.size()) <= index) {
+      frames_.resize(index + 1);
+      visible_.resize(index + 1, 1.0);
+    }
+    frames_[index] = sim_.Save();
+    visible_[index] = visible;
+    last_frame_ = index;
+    return Frame{index, label, image};
+  }
+
+ private:
+  static skills::ExecutorOptions ExecutorOptionsFor(std::uint64_t seed) {
+    skills::ExecutorOptions o;
+    o.seed = seed;
+    return o;
+  }
+
+  static std::string Describe(const skills::ExecutionReport& r) {
+    std::string s = r.skill + (r.completed ? " completed" : " stopped: " + r.failure);
+    if (!r.fault_injected.empty() && r.fault_injected != "none") {
+      s += " (fault " + r.fault_injected + ")";
+    }
+    if (r.Faulted()) s += " (unexpected contact)";
+    return s;
+  }
+
+  std::string TargetBody() const {
+    if (scenario_.task == TaskKind::kFixation) return set_.piece;
+    if (!handed_over_.empty()) return handed_over_;
+    return expected_tool_;
+  }
+
+  double SizeOf(const std::string& tool) const {
+    for (const ToolInfo& t : tools_) {
+      if (t.name == tool) return t.size_mm;
+    }
+    return 0.0;
+  }
+
+  bool ToolFits(const std::string& tool) const {
+    if (!expectation_.tool || SizeOf(tool) == 0) return false;
+    const ToolExpectation& t = *expectation_.tool;
+    if (!t.tool.empty()) return tool == t.tool;
+    const double start = SizeOf(start_tool_);
+    return *t.relation == ToolRelation::kBigger ? SizeOf(tool) > start : SizeOf(tool) < start;
+  }
+
+  std::string WrongTool() const {
+    const double want = SizeOf(expected_tool_);
+    std::string best;
+    double gap = -1;
+    for (const ToolInfo& t : tools_) {
+      if (ToolFits(t.name) || t.name == handed_over_) continue;
+      if (std::abs(t.size_mm - want) > gap) {
+        gap = std::abs(t.size_mm - want);
+        best = t.name;
+      }
+    }
+    return best;
+  }
+
+  // labels: a red box around each TCP, a green box around the target body's origin
+  void Annotate(Image* img, const std::string& target) const {
+    const mjModel* m = world_->model();
+    const mjData* d = sim_.data();
+    const int cam = world_->CameraId(options_.camera);
+    const double fovy = m->cam_fovy[cam] * M_PI / 180.0;
+    const double f = 0.5 * img->height / std::tan(0.5 * fovy);
+    auto project = [&](const double* p, int* u, int* v) {
+      const double* c = d->cam_xpos + 3 * cam;
+      const double* R = d->cam_xmat + 9 * cam;  // columns: camera x, y, z in W
+      const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+      const double xc = R[0] * dx + R[3] * dy + R[6] * dz;
+      const double yc = R[1] * dx + R[4] * dy + R[7] * dz;
+      const double zc = R[2] * dx + R[5] * dy + R[8] * dz;
+      if (zc >= -1e-6) return false;  // behind the camera (it looks along -z)
+      *u = static_cast<int>(std::lround(0.5 * img->width + f * xc / -zc));
+      *v = static_cast<int>(std::lround(0.5 * img->height - f * yc / -zc));
+      return true;
+    };
+    auto box = [&](int u, int v, int half, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+      for (int k = -half; k <= half; ++k) {
+        for (auto [x, y] : {std::pair{u + k, v - half}, std::pair{u + k, v + half},
+                            std::pair{u - half, v + k}, std::pair{u + half, v + k}}) {
+          if (x < 0 || y < 0 || x >= img->width || y >= img->height) continue;
+          std::uint8_t* p = img->At(x, y);
+          p[0] = r;
+          p[1] = g;
+          p[2] = b;
+        }
+      }
+    };
+    int u = 0, v = 0;
+    for (robot::Arm a : {robot::Arm::kLeft, robot::Arm::kRight}) {
+      const int site = executor_.arm(a).tcp_site();
+      if (project(d->site_xpos + 3 * site, &u, &v)) box(u, v, 12, 230, 30, 30);
+    }
+    const int body = target.empty() ? -1 : mj_name2id(m, mjOBJ_BODY, target.c_str());
+    if (body >= 0 && project(d->xpos + 3 * body, &u, &v)) box(u, v, 18, 30, 200, 60);
+  }
+
+  std::shared_ptr<const sim::World> world_;
+  MujocoEnvironmentOptions options_;
+  Scenario scenario_;
+  ImageOptions images_;
+  sim::Sim sim_;
+  skills::Executor executor_;
+  robot::Arm arm_;
+  Rng rng_;
+  InstructionFrame frame_;
+  grasp::CandidateSet set_;
+  std::vector<Candidate> candidates_;
+  std::vector<GraspInfo> grasps_;
+  std::vector<ToolInfo> tools_;
+  std::map<std::string, int> slots_;
+  Funnel funnel_;
+  GraspInfo first_;
+  ScenarioStep expectation_;
+  judge::FixationExpectation fixation_;
+  Vec3 step_start_point_ = Vec3::Zero();
+  std::string expected_tool_;
+  std::string start_tool_;
+  std::string handed_over_;
+  std::optional<skills::ExecutionReport> last_report_;
+  int step_ = -1;
+  int step_start_frame_ = 0;
+  int last_frame_ = 0;
+  std::vector<sim::State> frames_;
+  std::vector<double> visible_;
+};
+
+}  // namespace
+
+MujocoEnvironmentFactory::MujocoEnvironmentFactory(std::shared_ptr<const sim::World> world,
+                                                   MujocoEnvironmentOptions options)
+    : world_(std::move(world)), options_(std::move(options)) {}
+
+std::unique_ptr<Environment> MujocoEnvironmentFactory::Make(const Scenario& scenario,
+                                                            std::uint64_t seed,
+                                                            const ImageOptions& images) const {
+  return std::make_unique<MujocoEnvironment>(world_, options_, scenario, seed, images);
+}
+
+}  // namespace replanbench::loop
