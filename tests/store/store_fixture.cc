@@ -3,15 +3,32 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <system_error>
 
 namespace replanbench::store::testing {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+fs::path TestRoot() {
+  return fs::temp_directory_path() / ("rb_store_tests." + std::to_string(::getpid()));
+}
+
+// removes this process's test folders at exit (RB_KEEP_TEST_OUTPUT keeps them)
+struct CleanupAtExit {
+  ~CleanupAtExit() {
+    std::error_code ec;
+    if (!std::getenv("RB_KEEP_TEST_OUTPUT")) fs::remove_all(TestRoot(), ec);
+  }
+} cleanup_at_exit;
+
+}  // namespace
+
 fs::path FreshDir(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::temp_directory_path() / ("rb_store_tests." + std::to_string(::getpid())) /
+  fs::path dir = TestRoot() /
                  (std::string(info ? info->test_suite_name() : "suite") + "." +
                   (info ? info->name() : "test")) /
                  name;
