@@ -11,6 +11,7 @@
 #include "replanbench/common/provenance.h"
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
 #include "replanbench/vlm/config.h"
@@ -84,7 +85,10 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
 
 std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend) {
   if (backend == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
-  throw InputError("env: expected \"kinematic\", found \"" + backend + "\"");
+  if (backend == "mujoco") {
+    return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell());
+  }
+  throw InputError("env: expected \"mujoco\" or \"kinematic\", found \"" + backend + "\"");
 }
 
 std::string FormatDuration(double seconds) {
