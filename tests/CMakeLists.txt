@@ -4,3 +4,10 @@ foreach(module IN LISTS RB_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# CI regression on recorded responses (scripts/record_regression re-records it)
+if(TARGET replanbench AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/regression/cassette.jsonl)
+  add_test(NAME regression_replay
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_replay.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+endif()
