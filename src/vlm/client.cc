@@ -75,18 +75,13 @@ class BackendClient : public Client {
         record_(record) {}
 
   Response Call(const Request& request) override {
-    // a synthetic model without cassette or dumps never needs the body (PNG encoding is most
-    // of a synthetic call's cost)
-    const bool need_wire =
-        !backend_->modelled() || cassette_ || !options_.dump_requests_dir.empty();
+    // a synthetic model without dumps never needs the body (PNG encoding is most of a
+    // synthetic call's cost); the key comes from pixel hashes, never from decoding PNGs
+    const bool need_wire = !backend_->modelled() || !options_.dump_requests_dir.empty();
     const WireRequest wire = need_wire ? BuildWireRequest(config_, request) : WireRequest{};
     const Api api = config_.provider == Provider::kSynthetic ? Api::kChat : config_.api;
-    std::string key;
-    nlohmann::json canonical;
-    if (cassette_) {
-      canonical = CanonicalRequest(wire);
-      key = Sha256Hex(canonical.dump());
-    }
+    nlohmann::json canonical = CanonicalRequestFor(config_, request);
+    const std::string key = Sha256Hex(canonical.dump());
     if (!options_.dump_requests_dir.empty()) Dump(request, wire, key);
 
     // replay

@@ -84,7 +84,15 @@ std::string PngDataUrl(const Image& image) {
   return std::string(kPngPrefix) + Base64Encode(EncodePng(image));
 }
 
-WireRequest BuildWireRequest(const VlmConfig& config, const Request& request) {
+namespace {
+
+// the image as sent, or as the canonical form writes it (no PNG encoding needed)
+json ImageValue(const Image& image, bool canonical) {
+  if (canonical) return json{{"pixel_hash", PixelHash(image)}};
+  return PngDataUrl(image);
+}
+
+WireRequest Build(const VlmConfig& config, const Request& request, bool canonical) {
   const ProviderProfile& prof = ProfileOf(config.provider);
   const Settings s = Merge(config, request);
   const std::optional<double> temperature = TemperatureToSend(config, s);
@@ -105,7 +113,8 @@ WireRequest BuildWireRequest(const VlmConfig& config, const Request& request) {
       if (part.is_image()) {
         content.push_back({{"type", "image_url"},
                            {"image_url",
-                            {{"url", PngDataUrl(*part.image)}, {"detail", config.image_detail}}}});
+                            {{"url", ImageValue(*part.image, canonical)},
+                             {"detail", config.image_detail}}}});
       } else {
         content.push_back({{"type", "text"}, {"text", part.text}});
       }
@@ -130,7 +139,7 @@ WireRequest BuildWireRequest(const VlmConfig& config, const Request& request) {
     for (const ContentPart& part : request.user_content) {
       if (part.is_image()) {
         content.push_back({{"type", "input_image"},
-                           {"image_url", PngDataUrl(*part.image)},
+                           {"image_url", ImageValue(*part.image, canonical)},
                            {"detail", config.image_detail}});
       } else {
         content.push_back({{"type", "input_text"}, {"text", part.text}});
@@ -146,6 +155,21 @@ WireRequest BuildWireRequest(const VlmConfig& config, const Request& request) {
     b["store"] = false;
   }
   return w;
+}
+
+}  // namespace
+
+WireRequest BuildWireRequest(const VlmConfig& config, const Request& request) {
+  return Build(config, request, /*canonical=*/false);
+}
+
+json CanonicalRequestFor(const VlmConfig& config, const Request& request) {
+  const WireRequest w = Build(config, request, /*canonical=*/true);
+  return json{{"path", w.path}, {"body", w.body}};
+}
+
+std::string RequestKey(const VlmConfig& config, const Request& request) {
+  return Sha256Hex(CanonicalRequestFor(config, request).dump());
 }
 
 namespace {

@@ -114,6 +114,12 @@ TEST(WireTest, CassetteKeyIgnoresEncodingAndUrlButNotModel) {
   Request d = FixationRequest();
   d.user_content[1] = ContentPart::Picture(testing::TestImage(7));
   EXPECT_NE(CassetteKey(BuildWireRequest(c1, a)), CassetteKey(BuildWireRequest(c1, d)));
+  // the key straight from the request equals the key of the encoded body, on both APIs
+  for (const char* name : {"o4-mini", "o4-mini-responses", "vllm-qwen2.5-vl-7b"}) {
+    const VlmConfig& c = Configs().at(name);
+    EXPECT_EQ(RequestKey(c, a), CassetteKey(BuildWireRequest(c, a))) << name;
+    EXPECT_EQ(CanonicalRequestFor(c, a), CanonicalRequest(BuildWireRequest(c, a))) << name;
+  }
   // the oracle is never part of the key
   Request e = FixationRequest();
   e.oracle = testing::FixationOracle();

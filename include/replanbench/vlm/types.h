@@ -140,7 +140,8 @@ struct Response {
   std::string system_fingerprint;
   int http_status = 0;           // last HTTP status (0 when none)
   int http_attempts = 0;         // HTTP attempts made (1 + retries); 0 for no HTTP
-  std::string cassette_key;      // SHA-256 of the canonical request (cassette.h)
+  std::string cassette_key;      // SHA-256 of the canonical request (RequestKey, wire.h), set
+                                 // on every call, with or without a cassette
   bool ok() const { return outcome == Outcome::kOk; }
 };
 

@@ -52,6 +52,11 @@ nlohmann::json CanonicalRequest(const WireRequest& wire);
 // SHA-256 of CanonicalRequest(wire).dump().
 std::string CassetteKey(const WireRequest& wire);
 
+// The same canonical form and key computed from the request directly, without encoding or
+// decoding PNGs: CanonicalRequestFor(c, r) == CanonicalRequest(BuildWireRequest(c, r)).
+nlohmann::json CanonicalRequestFor(const VlmConfig& config, const Request& request);
+std::string RequestKey(const VlmConfig& config, const Request& request);
+
 // "data:image/png;base64,..." for an image.
 std::string PngDataUrl(const Image& image);
 
