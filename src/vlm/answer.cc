@@ -220,7 +220,7 @@ bool ReadId(const json& v, const char* key, ParseResult* r, std::string* id) {
 
 bool ReadVerdictWord(std::string_view word, Verdict* v, bool* normalised) {
   std::string w(Trim(word));
-  const std::string original = w;
+  const std::string_view original = word;
   // drop markdown emphasis and trailing punctuation
   while (!w.empty() && (w.back() == '.' || w.back() == '!' || w.back() == '*' ||
                         w.back() == ',' || w.back() == ':')) {
@@ -316,7 +316,9 @@ std::string ReasonAfter(std::string_view text) {
   if (at == std::string_view::npos) return "";
   std::size_t colon = text.find(':', at);
   if (colon == std::string_view::npos || colon > at + 8) return "";
-  std::string reason(Trim(text.substr(colon + 1)));
+  std::string_view rest = text.substr(colon + 1);
+  while (!rest.empty() && (rest.front() == '*' || IsSpace(rest.front()))) rest.remove_prefix(1);
+  std::string reason(Trim(rest));
   auto strip = [&](std::string_view open, std::string_view close) {
     if (reason.size() >= open.size() + close.size() && reason.starts_with(open) &&
         reason.ends_with(close)) {
@@ -352,9 +354,15 @@ bool PlainText(Role role, std::string_view text, ParseResult* r) {
     std::size_t at = FindNoCase(text, "new tool");
     if (at == std::string_view::npos) return false;
     std::size_t i = at + 8;
-    while (i < text.size() && (text[i] == ':' || text[i] == ' ' || text[i] == '\t')) ++i;
+    while (i < text.size() && (text[i] == ':' || text[i] == ' ' || text[i] == '\t' ||
+                               text[i] == '*' || text[i] == '`')) {
+      ++i;
+    }
     std::size_t j = i;
-    while (j < text.size() && !IsSpace(text[j]) && text[j] != ',') ++j;
+    while (j < text.size() && !IsSpace(text[j]) && text[j] != ',' && text[j] != '*' &&
+           text[j] != '`') {
+      ++j;
+    }
     if (j == i) return false;
     r->answer.tool = std::string(text.substr(i, j - i));
     r->answer.reason = ReasonAfter(text);

@@ -4,6 +4,7 @@
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/hash.h"
+#include "replanbench/common/rng.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/prompts.h"
 #include "test_util.h"
@@ -229,6 +230,46 @@ TEST(WireTest, ErrorBodiesOfEveryProvider) {
     EXPECT_EQ(r.outcome, Outcome::kHttpError) << c.provider;
     EXPECT_NE(r.error.find(c.expect), std::string::npos) << c.provider << ": " << r.error;
     EXPECT_NE(r.error.find("HTTP 400"), std::string::npos) << c.provider;
+  }
+}
+
+}  // namespace
+}  // namespace replanbench::vlm
+
+namespace replanbench::vlm {
+namespace {
+
+// mutated response bodies of both APIs never crash the decoder
+TEST(WireTest, FuzzDecoderNeverCrashes) {
+  const std::string chat = ChatBody(R"({"verdict": "YES", "reason": "ok"})");
+  const std::string responses =
+      R"({"status": "completed", "output": [{"type": "message", "content": [{"type":)"
+      R"( "output_text", "text": "{\"verdict\": \"NO\", \"reason\": \"x\"}"}]}],)"
+      R"( "usage": {"input_tokens": 1, "output_tokens": 2}})";
+  Request req;
+  req.role = Role::kExternal;
+  Rng rng(77);
+  for (int i = 0; i < 5000; ++i) {
+    std::string body = (i % 2 ? chat : responses);
+    const int edits = 1 + static_cast<int>(rng.UniformInt(5));
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t at = rng.UniformInt(body.size());
+      switch (rng.UniformInt(3)) {
+        case 0: body[at] = static_cast<char>(rng.UniformInt(256)); break;
+        case 1: body.erase(at, 1 + rng.UniformInt(6)); break;
+        default:
+          body = body.substr(0, at) + "{}[]\":,n0"[rng.UniformInt(9)] + body.substr(at);
+          break;
+      }
+      if (body.empty()) body.push_back('{');
+    }
+    WireResponse w = Ok(body);
+    const Response r = DecodeWireResponse(i % 2 ? Api::kChat : Api::kResponses, w, req);
+    if (r.ok()) {
+      ASSERT_NE(r.answer.verdict, Verdict::kNone);
+    } else {
+      ASSERT_EQ(r.answer.verdict, Verdict::kNone);
+    }
   }
 }
 
