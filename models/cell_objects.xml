@@ -5,12 +5,12 @@
      hex drivers, the worker-side webcam and the lights. -->
 <mujocoinclude>
   <worldbody>
-    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
+    <light name="key" pos="1.3 -0.4 2.1" dir="-0.4 0.15 -0.9" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
     <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
     <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
     <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
     <camera name="webcam" pos="1.75 -0.05 0.9" xyaxes="0 1 -0 -0.386112011 0 0.922451904" fovy="43.3"/>
-    <site name="handover" pos="0.62 -0.05 0" size="0.01" group="4" rgba="0 0.6 1 1"/>
+    <site name="handover" pos="0.55 -0.05 0.15" size="0.01" group="4" rgba="0 0.6 1 1"/>
     <geom name="bench_top" class="bench_top" type="box" pos="0.555 0 -0.2" size="0.335 0.56 0.01"/>
     <geom class="frame" type="box" pos="0.2 -0.58 -0.6" size="0.02 0.02 0.37"/>
     <geom class="frame" type="box" pos="0.2 0.58 -0.6" size="0.02 0.02 0.37"/>
@@ -41,15 +41,16 @@
       <geom class="shelf" type="box" pos="0.47 0.46 0.116" size="0.08 0.112 0.006"/>
     </body>
     <body name="tool_stand">
-      <geom class="stand" type="box" pos="0.457 -0.315 -0.095" size="0.017 0.225 0.005"/>
-      <geom class="stand" type="box" pos="0.503 -0.315 -0.095" size="0.017 0.225 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.112 -0.095" size="0.006 0.022 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.175 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.245 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.315 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.385 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.455 -0.095" size="0.006 0.029 0.005"/>
-      <geom class="stand" type="box" pos="0.48 -0.518 -0.095" size="0.006 0.022 0.005"/>
+      <geom name="tool_stand_plate" class="stand_collision" type="box" pos="0.48 -0.315 -0.095" size="0.04 0.225 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.457 -0.315 -0.095" size="0.017 0.225 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.503 -0.315 -0.095" size="0.017 0.225 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.112 -0.095" size="0.006 0.022 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.175 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.245 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.315 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.385 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.455 -0.095" size="0.006 0.029 0.005"/>
+      <geom class="stand_visual" type="box" pos="0.48 -0.518 -0.095" size="0.006 0.022 0.005"/>
       <geom class="stand" type="box" pos="0.48 -0.1 -0.145" size="0.01 0.01 0.045"/>
       <geom class="stand" type="box" pos="0.48 -0.1 -0.187" size="0.04 0.02 0.003"/>
       <geom class="stand" type="box" pos="0.48 -0.53 -0.145" size="0.01 0.01 0.045"/>
@@ -105,7 +106,6 @@
       <freejoint name="driver_2"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_2_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_2_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.95 0.95 0.93 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.2 0.2 0.2 1"/>
@@ -117,7 +117,6 @@
       <freejoint name="driver_2_5"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_2_5_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_2_5_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.95 0.8 0.1 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.2 0.2 0.2 1"/>
@@ -129,7 +128,6 @@
       <freejoint name="driver_3"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_3_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_3_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.15 0.65 0.25 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>
@@ -141,7 +139,6 @@
       <freejoint name="driver_4"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_4_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_4_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.12 0.3 0.85 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>
@@ -153,7 +150,6 @@
       <freejoint name="driver_5"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_5_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_5_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.85 0.12 0.1 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>
@@ -165,7 +161,6 @@
       <freejoint name="driver_6"/>
       <inertial pos="0 0 0.09" mass="0.5" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="driver_6_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="driver_6_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="0.5 0.2 0.7 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="0.95 0.95 0.93 1"/>

@@ -29,7 +29,10 @@ int main(int argc, char** argv) {
   cli::AddCandidatesCommand(app);
   cli::AddExecuteCommand(app);
   cli::AddRunCommand(app);
+  cli::AddAblateCommand(app);
   cli::AddVlmCommand(app);
+  cli::AddReportCommand(app);
+  cli::AddExportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

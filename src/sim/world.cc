@@ -29,8 +29,9 @@ World::~World() {
 std::shared_ptr<const World> World::Load(const std::string& path) {
   InstallMujocoHooks();
   if (!std::filesystem::exists(path)) {
-    throw InputError(path + ": model file not found (expected an MJCF file such as "
-                            "models/cell.xml)");
+    throw InputError(path +
+                     ": model file not found (expected an MJCF file such as "
+                     "models/cell.xml)");
   }
   std::shared_ptr<World> world(new World());
   world->path_ = path;
@@ -38,8 +39,8 @@ std::shared_ptr<const World> World::Load(const std::string& path) {
   mjModel* m = nullptr;
   TakeThreadWarnings();
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string guard_error = GuardedCall(
-      [&] { m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error)); });
+  const std::string guard_error =
+      GuardedCall([&] { m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error)); });
   world->load_seconds_ =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!guard_error.empty()) {
@@ -114,9 +115,7 @@ int World::ActuatorId(std::string_view name) const {
 }
 int World::CameraId(std::string_view name) const { return Lookup(mjOBJ_CAMERA, "camera", name); }
 int World::GeomId(std::string_view name) const { return Lookup(mjOBJ_GEOM, "geom", name); }
-int World::KeyframeId(std::string_view name) const {
-  return Lookup(mjOBJ_KEY, "keyframe", name);
-}
+int World::KeyframeId(std::string_view name) const { return Lookup(mjOBJ_KEY, "keyframe", name); }
 int World::TendonId(std::string_view name) const { return Lookup(mjOBJ_TENDON, "tendon", name); }
 
 int World::JointQposAddress(std::string_view joint) const {
@@ -229,7 +228,9 @@ void Sim::Restore(const State& s) {
     seen_warning_counts_[i] = s.warning_counts[i];
   }
   GuardedCallOrThrow("Sim::Restore", [&] { mj_forward(m, d); });
-  // mj_forward's solver may leave its own warm start behind: put the saved one back
+  // mj_forward renormalises free-joint quaternions in qpos (not idempotent in the last bit) and
+  // leaves its own warm start behind: put the saved ones back so stepping replays bit for bit
+  std::copy(s.qpos.begin(), s.qpos.end(), d->qpos);
   std::copy(s.qacc_warmstart.begin(), s.qacc_warmstart.end(), d->qacc_warmstart);
   CollectWarnings();
 }
