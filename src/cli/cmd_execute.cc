@@ -43,6 +43,7 @@ nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
           {"executed_slot", r.executed_slot},
           {"unexpected_contacts", r.unexpected_contacts},
           {"knocked", r.knocked},
+          {"notes", r.notes},
           {"held", r.held},
           {"position_error_m", r.position_error},
           {"rotation_error_rad", r.rotation_error},

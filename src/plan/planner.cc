@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <mutex>
 
@@ -118,6 +119,40 @@ bool JointPlanner::IsValid(const VecX& q) {
   return !world_->InCollision(pairs_);
 }
 
+int JointPlanner::AllowCollisionsAt(const VecX& q, const BodyPairFilter& which) {
+  world_->SetJoints(arm_.qpos_adr(), q);
+  const mjModel* m = world_->model();
+  PairList kept;
+  int removed = 0;
+  for (const auto& pr : pairs_.pairs) {
+    PairList one{{pr}};
+    if (which(m->geom_bodyid[pr.first], m->geom_bodyid[pr.second]) && world_->InCollision(one)) {
+      ++removed;
+      continue;
+    }
+    kept.pairs.push_back(pr);
+  }
+  pairs_ = std::move(kept);
+  return removed;
+}
+
+std::string JointPlanner::DescribeCollisions(const VecX& q) {
+  world_->SetJoints(arm_.qpos_adr(), q);
+  std::vector<GeomContact> hits;
+  world_->InCollision(pairs_, &hits);
+  const mjModel* m = world_->model();
+  auto label = [m](int g) {
+    const char* n = mj_id2name(m, mjOBJ_GEOM, g);
+    const char* b = mj_id2name(m, mjOBJ_BODY, m->geom_bodyid[g]);
+    return std::string(n ? n : (b ? b : "?"));
+  };
+  std::string out;
+  for (std::size_t i = 0; i < hits.size() && i < 4; ++i) {
+    out += (i ? ", " : "") + label(hits[i].geom1) + " vs " + label(hits[i].geom2);
+  }
+  return out;
+}
+
 double JointPlanner::SegmentStep(const PlannerOptions& options) const {
   return options.resolution * (arm_.upper() - arm_.lower()).norm();
 }
@@ -145,8 +180,16 @@ Result<JointPath> JointPlanner::Plan(const VecX& start, const VecX& goal,
   const int n = arm_.dof();
   RB_CHECK(start.size() == n && goal.size() == n);
   // early exits: invalid ends cost one check each, a free straight segment skips the search
-  if (!IsValid(start)) return fail(PlanStatus::kInvalidStart, ErrorCode::kNoSolution, "start");
-  if (!IsValid(goal)) return fail(PlanStatus::kInvalidGoal, ErrorCode::kNoSolution, "goal");
+  if (!IsValid(start)) {
+    return fail(PlanStatus::kInvalidStart, ErrorCode::kNoSolution,
+                arm_.WithinLimits(start) ? "start collides: " + DescribeCollisions(start)
+                                         : "start outside the joint limits");
+  }
+  if (!IsValid(goal)) {
+    return fail(PlanStatus::kInvalidGoal, ErrorCode::kNoSolution,
+                arm_.WithinLimits(goal) ? "goal collides: " + DescribeCollisions(goal)
+                                        : "goal outside the joint limits");
+  }
   const double step = SegmentStep(options);
   if (SegmentValid(start, goal, step)) {
     if (status_out) *status_out = PlanStatus::kExact;
@@ -225,25 +268,18 @@ Result<JointPath> JointPlanner::Plan(const VecX& start, const VecX& goal,
   return out;
 }
 
-// trapezoidal profile of one segment: duration for distance D (the largest joint delta)
 namespace {
 
-double SegmentDuration(double D, double v, double a) {
-  if (D <= 0.0) return 0.0;
-  if (D >= v * v / a) return D / v + v / a;
-  return 2.0 * std::sqrt(D / a);
+// trapezoid in s from 0 to 1: duration for peak rate v and acceleration a
+double ProfileDuration(double v, double a) {
+  if (v * v / a <= 1.0) return 1.0 / v + v / a;
+  return 2.0 * std::sqrt(1.0 / a);
 }
 
-// normalised progress s in [0, 1] and ds/dt at time t in a segment of duration T, distance D
-void Profile(double t, double T, double D, double v, double a, double* s, double* sd) {
-  if (D <= 0.0 || T <= 0.0) {
-    *s = 1.0;
-    *sd = 0.0;
-    return;
-  }
-  double vp = v;  // peak velocity
-  double ta = v / a;
-  if (D < v * v / a) {
+// s and ds/dt at time t of a trapezoid of duration T
+void Profile(double t, double T, double v, double a, double* s, double* sd) {
+  double vp = v, ta = v / a;
+  if (v * v / a > 1.0) {
     ta = T / 2.0;
     vp = a * ta;
   }
@@ -256,29 +292,12 @@ void Profile(double t, double T, double D, double v, double a, double* s, double
     xd = vp;
   } else {
     const double r = T - t;
-    x = D - 0.5 * a * r * r;
+    x = 1.0 - 0.5 * a * r * r;
     xd = a * r;
   }
-  *s = std::clamp(x / D, 0.0, 1.0);
-  *sd = xd / D;
+  *s = std::clamp(x, 0.0, 1.0);
+  *sd = xd;
 }
-
-}  // namespace
-
-TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, double v, double a) {
-  TimedTrajectory traj;
-  traj.max_velocity = v;
-  traj.max_acceleration = a;
-  traj.waypoints = waypoints;
-  traj.times.push_back(0.0);
-  for (std::size_t k = 1; k < waypoints.size(); ++k) {
-    const double D = (waypoints[k] - waypoints[k - 1]).cwiseAbs().maxCoeff();
-    traj.times.push_back(traj.times.back() + SegmentDuration(D, v, a));
-  }
-  return traj;
-}
-
-namespace {
 
 std::size_t SegmentAt(const TimedTrajectory& tr, double t) {
   std::size_t k = 1;
@@ -288,17 +307,48 @@ std::size_t SegmentAt(const TimedTrajectory& tr, double t) {
 
 }  // namespace
 
+TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, double v, double a) {
+  RB_CHECK(!waypoints.empty());
+  const int n = static_cast<int>(waypoints.front().size());
+  return TimeParameterize(waypoints, VecX::Constant(n, v), VecX::Constant(n, a));
+}
+
+TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, const VecX& vmax,
+                                 const VecX& amax) {
+  TimedTrajectory traj;
+  traj.waypoints = waypoints;
+  traj.times.push_back(0.0);
+  for (std::size_t k = 1; k < waypoints.size(); ++k) {
+    const VecX d = (waypoints[k] - waypoints[k - 1]).cwiseAbs();
+    double v = std::numeric_limits<double>::infinity(), a = v;
+    for (int j = 0; j < d.size(); ++j) {
+      if (d[j] <= 1e-12) continue;
+      v = std::min(v, vmax[j] / d[j]);
+      a = std::min(a, amax[j] / d[j]);
+    }
+    double T = 0.0;
+    if (std::isinf(v)) {
+      v = a = 1.0;
+    } else {
+      T = ProfileDuration(v, a);
+    }
+    traj.sd_max.push_back(v);
+    traj.sdd_max.push_back(a);
+    traj.times.push_back(traj.times.back() + T);
+  }
+  return traj;
+}
+
 VecX TimedTrajectory::Position(double t) const {
   RB_CHECK(!waypoints.empty());
   if (waypoints.size() == 1 || t <= 0.0) return waypoints.front();
   if (t >= Duration()) return waypoints.back();
   const std::size_t k = SegmentAt(*this, t);
-  const VecX& q0 = waypoints[k - 1];
-  const VecX& q1 = waypoints[k];
-  const double D = (q1 - q0).cwiseAbs().maxCoeff();
+  const double T = times[k] - times[k - 1];
+  if (T <= 0.0) return waypoints[k];
   double s, sd;
-  Profile(t - times[k - 1], times[k] - times[k - 1], D, max_velocity, max_acceleration, &s, &sd);
-  return q0 + s * (q1 - q0);
+  Profile(t - times[k - 1], T, sd_max[k - 1], sdd_max[k - 1], &s, &sd);
+  return waypoints[k - 1] + s * (waypoints[k] - waypoints[k - 1]);
 }
 
 VecX TimedTrajectory::Velocity(double t) const {
@@ -307,12 +357,11 @@ VecX TimedTrajectory::Velocity(double t) const {
     return VecX::Zero(waypoints.front().size());
   }
   const std::size_t k = SegmentAt(*this, t);
-  const VecX& q0 = waypoints[k - 1];
-  const VecX& q1 = waypoints[k];
-  const double D = (q1 - q0).cwiseAbs().maxCoeff();
+  const double T = times[k] - times[k - 1];
+  if (T <= 0.0) return VecX::Zero(waypoints.front().size());
   double s, sd;
-  Profile(t - times[k - 1], times[k] - times[k - 1], D, max_velocity, max_acceleration, &s, &sd);
-  return sd * (q1 - q0);
+  Profile(t - times[k - 1], T, sd_max[k - 1], sdd_max[k - 1], &s, &sd);
+  return sd * (waypoints[k] - waypoints[k - 1]);
 }
 
 }  // namespace replanbench::plan

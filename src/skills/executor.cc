@@ -131,7 +131,23 @@ struct Executor::Run {
     for (int b = 0; b < m->nbody; ++b) start_pos.emplace_back(d->xpos + 3 * b);
     commanded.resize(arm.dof());
     for (int i = 0; i < arm.dof(); ++i) commanded[i] = d->ctrl[act[i]];
+    // per-joint limits: the planner's limits, capped where the actuator's force limit cannot
+    // overcome the joint damping (v <= force_margin x forcerange / damping)
+    vmax = VecX::Constant(arm.dof(), opt.max_velocity);
+    amax = VecX::Constant(arm.dof(), opt.max_acceleration);
+    feedforward = VecX::Zero(arm.dof());
+    for (int i = 0; i < arm.dof(); ++i) {
+      const double damping = m->dof_damping[arm.dof_adr()[i]];
+      const double kp = m->actuator_gainprm[act[i] * mjNGAIN];
+      if (damping > 0 && m->actuator_forcelimited[act[i]]) {
+        const double f = std::min(std::abs(m->actuator_forcerange[2 * act[i]]),
+                                  std::abs(m->actuator_forcerange[2 * act[i] + 1]));
+        vmax[i] = std::min(vmax[i], opt.force_margin * f / damping);
+      }
+      if (kp > 0) feedforward[i] = damping / kp;
+    }
   }
+  VecX vmax, amax, feedforward;  // rad/s, rad/s^2, s (velocity feed-forward gain)
 
   VecX Q() const { return arm.Get(sim.data()->qpos); }
   Pose Tcp() const {
@@ -183,15 +199,20 @@ struct Executor::Run {
     const int n = static_cast<int>(std::ceil(T / m->opt.timestep));
     mjData* d = sim.data();
     for (int i = 1; i <= n; ++i) {
-      commanded = tr.Position(std::min(T, i * m->opt.timestep));
-      for (int k = 0; k < arm.dof(); ++k) d->ctrl[act[k]] = commanded[k];
+      const double t = std::min(T, i * m->opt.timestep);
+      commanded = tr.Position(t);
+      // the servo's velocity feed-forward cancels the joint damping at the desired velocity
+      const VecX qd = tr.Velocity(t);
+      for (int k = 0; k < arm.dof(); ++k) {
+        d->ctrl[act[k]] = commanded[k] + feedforward[k] * qd[k];
+      }
       StepOnce();
     }
     Hold(opt.settle_time);
   }
 
   void MoveStraight(const VecX& goal) {
-    Track(plan::TimeParameterize({commanded, goal}, opt.max_velocity, opt.max_acceleration));
+    Track(plan::TimeParameterize({commanded, goal}, vmax, amax));
   }
 
   void Gripper(double ctrl, double seconds) {
@@ -205,10 +226,18 @@ struct Executor::Run {
     return robot::SolveIk(kin, X, seed, rng, opt.ik);
   }
 
-  // Plans from the current setpoint to `goal` against the current simulator state.
   Result<plan::JointPath> PlanTo(const VecX& goal, std::uint64_t call_seed) {
+    return PlanToFirstValid(std::vector<VecX>{goal}, call_seed);
+  }
+
+  // Plans from the current setpoint to the first collision-free configuration of `goals`
+  // against the current simulator state.
+  Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals,
+                                           std::uint64_t call_seed) {
+    RB_CHECK(!goals.empty());
     const auto t0 = std::chrono::steady_clock::now();
-    plan::CollisionWorld world(m, plan::kPlanningPadding);
+    // a carried tool swings with the tracking lag (about 0.05 rad at 1 rad/s): more clearance
+    plan::CollisionWorld world(m, attached >= 0 ? opt.carry_padding : plan::kPlanningPadding);
     std::vector<double> q(sim.data()->qpos, sim.data()->qpos + m->nq);
     arm.Set(commanded, q.data());
     world.SetQpos(q.data());
@@ -225,6 +254,32 @@ struct Executor::Run {
     };
     plan::JointPlanner planner(&world, arm,
                                plan::ArmPlanningPairs(&world, arm, extra, allowed, HomeQpos(m)));
+    // a start state that already violates robot-robot clearance (MuJoCo does not collide the
+    // robot with itself, so a keyframe can) may keep those contacts for this motion
+    int top = arm.root_body();
+    while (m->body_parentid[top] != 0) top = m->body_parentid[top];
+    const mjModel* model = m;
+    auto robot_pair = [model, top](int b1, int b2) {
+      auto in_robot = [&](int b) {
+        for (int p = b; p > 0; p = model->body_parentid[p]) {
+          if (p == top) return true;
+        }
+        return false;
+      };
+      return in_robot(b1) && in_robot(b2);
+    };
+    if (!planner.IsValid(commanded)) {
+      const int n = planner.AllowCollisionsAt(commanded, robot_pair);
+      if (n > 0) rep.notes.push_back("start-state robot self-contacts allowed: " +
+                                     std::to_string(n) + " pairs");
+    }
+    VecX goal = goals.front();
+    for (const VecX& g : goals) {
+      if (planner.IsValid(g)) {
+        goal = g;
+        break;
+      }
+    }
     auto path = planner.Plan(commanded, goal, opt.planner, call_seed);
     rep.plan_time +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -310,7 +365,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     return done();
   }
   const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
   if (fault.kind == FaultKind::kBlockedMotion) {
     run.Track(tr, fault.blocked_fraction * tr.Duration());
     rep.failure = "motion blocked";
@@ -385,16 +440,22 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
   }
   run.touch_body = tool->body;
   const Vec3 p_driver(sim.data()->xpos + 3 * tool->body);
-  // the finger orientation with the closer IK solution
+  // top-down, then tilted about the closing axis (the hand leans towards the robot for the far
+  // slots); per tilt both finger orientations; the first tilt with an IK solution wins, the
+  // orientation closer to the current configuration within it
   Result<robot::IkSolution> grasp_q = MakeError(ErrorCode::kNoSolution, "none");
   Pose X_grasp;
-  for (bool flip : {false, true}) {
-    const Pose X = ToolGraspPose(p_driver + Vec3(0, 0, kTcpAboveDriver), flip);
-    auto s = run.Ik(X, run.Q(), rng);
-    if (s && (!grasp_q || (s->q - run.Q()).norm() < (grasp_q->q - run.Q()).norm())) {
-      grasp_q = s;
-      X_grasp = X;
+  for (double tilt_deg : {0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0}) {
+    for (bool flip : {false, true}) {
+      const Pose X = ToolGraspPose(p_driver + Vec3(0, 0, kTcpAboveDriver), flip) *
+                     Pose(Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, Vec3::UnitX()));
+      auto s = run.Ik(X, run.Q(), rng);
+      if (s && (!grasp_q || (s->q - run.Q()).norm() < (grasp_q->q - run.Q()).norm())) {
+        grasp_q = s;
+        X_grasp = X;
+      }
     }
+    if (grasp_q) break;
   }
   if (!grasp_q) {
     rep.failure = "no IK solution for the pick";
@@ -412,7 +473,7 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     return done();
   }
   const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
   if (fault.kind == FaultKind::kBlockedMotion) {
     run.Track(tr, fault.blocked_fraction * tr.Duration());
     rep.failure = "motion blocked";
@@ -429,7 +490,12 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
   if (fault.kind == FaultKind::kGraspSlip) run.Gripper(opt_.open_ctrl, opt_.open_time);
   // lift out of the stand
-  auto lift = run.Ik(X_grasp * Translate(Vec3(0, 0, -opt_.lift_distance)), grasp_q->q, rng);
+  // straight up in W, so the bit leaves its hole vertically
+  // (as high as reach allows, down to 3/4 of the nominal lift)
+  Result<robot::IkSolution> lift = MakeError(ErrorCode::kNoSolution, "none");
+  for (double f = 1.0; f >= 0.74 && !lift; f -= 0.05) {
+    lift = run.Ik(Translate(Vec3(0, 0, f * opt_.lift_distance)) * X_grasp, grasp_q->q, rng);
+  }
   if (!lift) {
     rep.failure = "no IK solution for the lift";
     return done();
@@ -468,24 +534,31 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     rep.failure = "the model has no handover site";
     return done();
   }
-  // keep the current hand orientation; the driver's origin goes to the handover site
+  // the TCP goes to the handover site; the hand keeps its orientation, tipped towards the worker
+  // (about W's y axis) as far as reach needs
   const Pose X_now = run.Tcp();
-  const Vec3 p_driver(sim.data()->xpos + 3 * run.touch_body);
-  Pose X_goal = X_now;
-  X_goal.translation() =
-      Vec3(sim.data()->site_xpos + 3 * site) + (X_now.translation() - p_driver);
-  auto goal = run.Ik(X_goal, run.Q(), rng);
-  if (!goal) {
+  std::vector<VecX> goals;
+  for (double pitch_deg = 0.0; pitch_deg <= 90.0; pitch_deg += 15.0) {
+    Pose X_goal = Pose::Identity();
+    X_goal.linear() =
+        Eigen::AngleAxisd(-pitch_deg * M_PI / 180.0, Vec3::UnitY()).toRotationMatrix() *
+        X_now.linear();
+    X_goal.translation() = Vec3(sim.data()->site_xpos + 3 * site);
+    auto g = run.Ik(X_goal, run.Q(), rng);
+    if (g) goals.push_back(g->q);
+  }
+  if (goals.empty()) {
     rep.failure = "no IK solution at the handover pose";
     return done();
   }
-  auto path = run.PlanTo(goal->q, 1);
+  auto path = run.PlanToFirstValid(goals, 1);
   if (!path) {
     rep.failure = "planning failed: " + path.error().message;
     return done();
   }
+  const VecX goal_q = path->waypoints.back();
   const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
   if (fault.kind == FaultKind::kBlockedMotion) {
     run.Track(tr, fault.blocked_fraction * tr.Duration());
     rep.failure = "motion blocked";
@@ -493,6 +566,13 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
   }
   run.Track(tr);
   if (fault.kind == FaultKind::kGraspSlip) run.Gripper(opt_.open_ctrl, opt_.open_time + 0.3);
+  {
+    robot::Kinematics kin(m_, a);
+    kin.SetBaseQpos(sim.data()->qpos);
+    const Pose X_goal = kin.Fk(goal_q);
+    rep.position_error = robot::PositionError(run.Tcp(), X_goal);
+    rep.rotation_error = robot::RotationError(run.Tcp(), X_goal);
+  }
   rep.completed = true;
   return done();
 }
@@ -541,7 +621,7 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     return done();
   }
   const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, opt_.max_velocity, opt_.max_acceleration);
+      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
   if (fault.kind == FaultKind::kBlockedMotion) {
     run.Track(tr, fault.blocked_fraction * tr.Duration());
     rep.failure = "motion blocked";

@@ -107,8 +107,9 @@ ToolJudgeResult JudgeToolStep(const sim::Sim& after, int expected_slot) {
     const Vec3 p(d->xpos + 3 * t.body);
     if (t.slot == expected_slot) {
       r.in_gripper = skills::PadsHold(m, d, arm, t.body);
+      const Vec3 p_tcp(d->site_xpos + 3 * arm.tcp_site());
       r.at_handover = handover >= 0 &&
-                      (p - Vec3(d->site_xpos + 3 * handover)).norm() <= kHandoverTolerance;
+                      (p_tcp - Vec3(d->site_xpos + 3 * handover)).norm() <= kHandoverTolerance;
     } else {
       const int site = mj_name2id(m, mjOBJ_SITE, t.slot_site.c_str());
       if ((p - Vec3(d->site_xpos + 3 * site)).norm() > kInStandTolerance) {

@@ -70,6 +70,11 @@ class JointPlanner {
 
   // Validity of one arm configuration: within limits and collision-free.
   bool IsValid(const VecX& q);
+  // Removes the pairs that collide at q and satisfy `which` (body ids), e.g. robot-robot pairs
+  // a keyframe already violates; returns how many were removed.
+  int AllowCollisionsAt(const VecX& q, const BodyPairFilter& which);
+  // The colliding geom pairs at q, as "geomA vs geomB" labels (diagnostics).
+  std::string DescribeCollisions(const VecX& q);
   // Every state along the straight segment at `step` rad (max joint delta) is valid.
   bool SegmentValid(const VecX& a, const VecX& b, double step);
   // Resolution used for segments, rad: options.resolution x the space's extent.
@@ -100,20 +105,24 @@ class JointPlanner {
 void InitOmpl();
 
 // A time-parameterised joint trajectory. Each path segment gets a synchronised trapezoidal
-// velocity profile that starts and ends at rest, within the velocity and acceleration limits
-// for every joint (a simple, conservative parameterisation: the arm stops at each waypoint).
+// profile in its path parameter that starts and ends at rest, within every joint's velocity and
+// acceleration limit (a simple, conservative parameterisation: the arm stops at each waypoint).
 struct TimedTrajectory {
   std::vector<VecX> waypoints;
-  std::vector<double> times;  // arrival time of each waypoint, s; times[0] = 0
-  double max_velocity = 1.0;      // rad/s
-  double max_acceleration = 1.5;  // rad/s^2
+  std::vector<double> times;     // arrival time of each waypoint, s; times[0] = 0
+  std::vector<double> sd_max;    // per segment: peak ds/dt of the path parameter s in [0, 1]
+  std::vector<double> sdd_max;   // per segment: ds/dt^2 limit
   double Duration() const { return times.empty() ? 0.0 : times.back(); }
   // Position and velocity at time t (clamped into [0, Duration()]).
   VecX Position(double t) const;
   VecX Velocity(double t) const;
 };
 
+// Scalar limits for every joint (rad/s, rad/s^2).
 TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, double max_velocity = 1.0,
                                  double max_acceleration = 1.5);
+// Per-joint limits.
+TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, const VecX& max_velocity,
+                                 const VecX& max_acceleration);
 
 }  // namespace replanbench::plan

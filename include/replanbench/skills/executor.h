@@ -52,17 +52,19 @@ std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSe
                                                         int selected_id, Rng& rng);
 
 struct ExecutorOptions {
-  double max_velocity = 1.0;       // rad/s
+  double max_velocity = 1.0;       // rad/s (capped per joint by force_margin, see Run)
+  double force_margin = 0.8;       // share of an actuator's force limit a cruise may use
   double max_acceleration = 1.5;   // rad/s^2
   double retreat_distance = 0.10;  // m, back along the approach axis after opening
-  double lift_distance = 0.16;     // m, tool lift out of / descent into the stand
+  double lift_distance = 0.24;     // m, tool lift: the bit clears the neighbouring handles
   double open_time = 0.3;          // s of simulation per gripper opening
   double close_time = 0.5;         // s per gripper closing
   double settle_time = 0.1;        // s after each tracked motion
   double closed_ctrl = 0.14;       // gripper command closed (m of closure)
   double open_ctrl = 0.0;
-  double contact_tolerance = 0.001;  // m of penetration below which a contact is a touch
+  double contact_tolerance = 0.0001;  // m of penetration below which a contact is a touch
   double knock_distance = 0.01;      // m a bystander may move before it counts as knocked
+  double carry_padding = 0.01;       // m of planning padding while a tool is carried
   plan::PlannerOptions planner = DefaultPlanner();
   robot::IkOptions ik;
   std::uint64_t seed = 1;
@@ -83,6 +85,7 @@ struct ExecutionReport {
   int executed_slot = -1;       // pick tool: the slot actually picked
   std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...
   std::vector<std::string> knocked;              // bystander bodies moved > knock_distance
+  std::vector<std::string> notes;                // relaxations applied, for the record
   bool held = false;            // both pads on the part at the end
   double position_error = -1;   // m, final TCP vs target (regrasp)
   double rotation_error = -1;   // rad

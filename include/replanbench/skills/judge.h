@@ -77,7 +77,7 @@ SelectionResult SelectionValidity(const grasp::CandidateSet& set,
 struct ToolJudgeResult {
   bool success = false;
   bool in_gripper = false;      // the expected driver is held by both pads
-  bool at_handover = false;     // the driver's origin within 3 cm of the handover site
+  bool at_handover = false;     // the tool arm's TCP within 3 cm of the handover site
   bool others_in_stand = false; // every other driver within 1 cm of its slot
   std::string reason;
 };
