@@ -628,7 +628,17 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     return done();
   }
   run.Track(tr);
-  run.MoveStraight(in->q);
+  // descend along a vertical line (IK every 2 cm), so the bit stays above its hole
+  std::vector<VecX> down{run.commanded};
+  const int n_down = static_cast<int>(std::ceil(opt_.lift_distance / 0.02));
+  for (int i = 1; i <= n_down; ++i) {
+    Pose X = X_in;
+    X.translation() += Vec3(0, 0, opt_.lift_distance * (1.0 - double(i) / n_down));
+    auto q = run.Ik(X, down.back(), rng);
+    if (!q) break;
+    down.push_back(q->q);
+  }
+  run.Track(plan::TimeParameterize(down, run.vmax, run.amax));
   run.Gripper(opt_.open_ctrl, opt_.open_time);
   auto up = run.Ik(X_in * Translate(Vec3(0, 0, -0.10)), in->q, rng);
   run.attached = -1;

@@ -1,0 +1,3 @@
+rb_test(grasp_test
+  SOURCES candidates_test.cc
+  DEPS rb::grasp rb::sim)

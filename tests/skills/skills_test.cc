@@ -1,0 +1,210 @@
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "replanbench/grasp/candidates.h"
+#include "replanbench/skills/executor.h"
+#include "replanbench/skills/judge.h"
+#include "replanbench/sim/world.h"
+
+namespace replanbench::skills {
+namespace {
+
+using grasp::CandidateSet;
+using grasp::GraspCandidate;
+
+std::shared_ptr<const sim::World> Cell() {
+  static auto world = sim::World::LoadCell();
+  return world;
+}
+
+struct Fixation {
+  sim::Sim sim{Cell()};
+  sim::Sim before{Cell()};
+  CandidateSet set;
+  Fixation() {
+    sim.ResetToKeyframe("fixation");
+    before.ResetToKeyframe("fixation");
+    set = grasp::GenerateCandidates(Cell()->model(), sim.data(), Arm::kLeft, 3);
+  }
+  // The feasible candidate farthest from the current grasp along x_I (left/right).
+  const GraspCandidate& Far() const {
+    const GraspCandidate* best = set.Feasible().front();
+    for (const auto* c : set.Feasible()) {
+      if (std::abs(c->p_I.x() - set.p_I_current.x()) >
+          std::abs(best->p_I.x() - set.p_I_current.x())) {
+        best = c;
+      }
+    }
+    return *best;
+  }
+  Direction TowardsFar() const {
+    return Far().p_I.x() > set.p_I_current.x() ? Direction::kLeft : Direction::kRight;
+  }
+};
+
+TEST(RegraspTest, EndsAtTheCandidateHoldingThePieceAndTheJudgeAgrees) {
+  Fixation f;
+  ASSERT_FALSE(f.set.Feasible().empty());
+  const GraspCandidate& c = f.Far();
+  Executor exec(Cell()->model());
+  const ExecutionReport rep = exec.ExecuteRegrasp(f.sim, Arm::kLeft, c);
+  ASSERT_TRUE(rep.completed) << rep.failure;
+  EXPECT_LE(rep.position_error, 5e-3);
+  EXPECT_LE(rep.rotation_error, 5.0 * M_PI / 180.0);
+  EXPECT_TRUE(rep.held);
+  EXPECT_TRUE(rep.unexpected_contacts.empty()) << rep.unexpected_contacts.front();
+  EXPECT_TRUE(rep.knocked.empty());
+  // the other arm kept its piece
+  const mjModel* m = Cell()->model();
+  EXPECT_TRUE(PadsHold(m, f.sim.data(), exec.arm(Arm::kRight),
+                       mj_name2id(m, mjOBJ_BODY, "extrusion_200")));
+  const auto good = judge::MakeFixationExpectation(f.set, f.TowardsFar());
+  const auto j = judge::JudgeFixationStep(f.before, f.sim, good, &rep);
+  EXPECT_TRUE(j.success) << j.reason;
+  const Direction opposite =
+      f.TowardsFar() == Direction::kLeft ? Direction::kRight : Direction::kLeft;
+  const auto bad = judge::MakeFixationExpectation(f.set, opposite);
+  const auto jb = judge::JudgeFixationStep(f.before, f.sim, bad, &rep);
+  EXPECT_FALSE(jb.success);
+  EXPECT_FALSE(jb.direction_ok);
+}
+
+TEST(RegraspTest, SameSeedGivesIdenticalFinalState) {
+  Fixation a, b;
+  Executor exec(Cell()->model());
+  const GraspCandidate& c = a.Far();
+  exec.ExecuteRegrasp(a.sim, Arm::kLeft, c);
+  exec.ExecuteRegrasp(b.sim, Arm::kLeft, *b.set.Find(c.id));
+  const mjModel* m = Cell()->model();
+  for (int i = 0; i < m->nq; ++i) EXPECT_EQ(a.sim.data()->qpos[i], b.sim.data()->qpos[i]) << i;
+}
+
+class FaultTest : public ::testing::TestWithParam<FaultKind> {};
+
+TEST_P(FaultTest, EachInjectedFaultProducesItsFailureAndTheJudgeSeesIt) {
+  Fixation f;
+  const GraspCandidate& c = f.Far();
+  FaultSpec fault;
+  fault.kind = GetParam();
+  if (fault.kind == FaultKind::kWrongCandidate) {
+    // a substitute on the other side of the current grasp
+    for (const auto* o : f.set.Feasible()) {
+      if ((o->p_I.x() - f.set.p_I_current.x()) * (c.p_I.x() - f.set.p_I_current.x()) < 0 &&
+          std::abs(o->p_I.x() - f.set.p_I_current.x()) > 0.02) {
+        fault.substitute = *o;
+        break;
+      }
+    }
+    if (!fault.substitute) GTEST_SKIP() << "no feasible candidate on the other side";
+  }
+  Executor exec(Cell()->model());
+  const ExecutionReport rep = exec.ExecuteRegrasp(f.sim, Arm::kLeft, c, fault);
+  EXPECT_EQ(rep.fault_injected, FaultKindName(fault.kind));
+  const auto e = judge::MakeFixationExpectation(f.set, f.TowardsFar());
+  const auto j = judge::JudgeFixationStep(f.before, f.sim, e, &rep);
+  EXPECT_FALSE(j.success) << "the judge missed " << FaultKindName(fault.kind);
+  switch (fault.kind) {
+    case FaultKind::kGraspSlip:
+    case FaultKind::kMissedPick:
+      EXPECT_FALSE(rep.held);
+      EXPECT_FALSE(j.held);
+      break;
+    case FaultKind::kBlockedMotion:
+      EXPECT_FALSE(rep.completed);
+      EXPECT_FALSE(j.held);
+      break;
+    case FaultKind::kWrongCandidate:
+      EXPECT_EQ(rep.executed_candidate, fault.substitute->id);
+      EXPECT_TRUE(rep.held);
+      EXPECT_FALSE(j.direction_ok);
+      break;
+    case FaultKind::kNone:
+      break;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Faults, FaultTest,
+                         ::testing::Values(FaultKind::kGraspSlip, FaultKind::kMissedPick,
+                                           FaultKind::kBlockedMotion,
+                                           FaultKind::kWrongCandidate),
+                         [](const auto& info) { return std::string(FaultKindName(info.param)); });
+
+class ToolTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(ToolTest, PickAndHandOverKeepsTheDriverInTheGripper) {
+  const int slot = GetParam();
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("tools");
+  Executor exec(Cell()->model());
+  const ExecutionReport pick = exec.PickTool(s, slot);
+  ASSERT_TRUE(pick.completed) << pick.failure;
+  EXPECT_TRUE(pick.held);
+  const ExecutionReport hand = exec.HandOver(s);
+  ASSERT_TRUE(hand.completed) << hand.failure;
+  EXPECT_TRUE(hand.held);
+  EXPECT_FALSE(hand.Faulted());
+  const auto j = judge::JudgeToolStep(s, slot);
+  EXPECT_TRUE(j.success) << j.reason;
+  // any other slot is judged wrong
+  EXPECT_FALSE(judge::JudgeToolStep(s, (slot + 1) % 6).success);
+}
+
+INSTANTIATE_TEST_SUITE_P(Slots, ToolTest, ::testing::Range(0, 6));
+
+TEST(ToolFaultTest, MissedPickLeavesTheGripperEmptyAndReturnToolRestoresTheStand) {
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("tools");
+  Executor exec(Cell()->model());
+  FaultSpec missed;
+  missed.kind = FaultKind::kMissedPick;
+  const ExecutionReport pick = exec.PickTool(s, 2, missed);
+  EXPECT_FALSE(pick.held);
+  EXPECT_FALSE(judge::JudgeToolStep(s, 2).in_gripper);
+
+  sim::Sim t(Cell());
+  t.ResetToKeyframe("tools");
+  ASSERT_TRUE(exec.PickTool(t, 2).held);
+  const ExecutionReport back = exec.ReturnTool(t, 2);
+  ASSERT_TRUE(back.completed) << back.failure;
+  const mjModel* m = Cell()->model();
+  const int body = mj_name2id(m, mjOBJ_BODY, "driver_3");
+  const int site = mj_name2id(m, mjOBJ_SITE, "slot_2");
+  t.Forward();
+  EXPECT_LT((Vec3(t.data()->xpos + 3 * body) - Vec3(t.data()->site_xpos + 3 * site)).norm(), 0.01);
+}
+
+TEST(SelectionValidityTest, DirectionAndDistanceRule) {
+  CandidateSet set;
+  set.arm = "left";
+  set.piece = "p";
+  set.p_I_current = Vec3(0, 0, 0);
+  auto add = [&](int id, double x_I) {
+    GraspCandidate c;
+    c.id = id;
+    c.stage = grasp::Stage::kPlannable;
+    c.X_WT = Pose::Identity();
+    c.X_WT.translation() = Vec3(0, x_I, 0);  // y_W = x_I (robot's left)
+    set.all.push_back(c);
+  };
+  add(0, 0.10);
+  add(1, 0.005);
+  add(2, -0.10);
+  add(3, 0.08);
+  const auto e = judge::MakeFixationExpectation(set, Direction::kLeft);
+  EXPECT_NEAR(e.travel_range, 0.20, 1e-12);
+  auto r = judge::SelectionValidity(set, {0, 3, 1}, e);
+  EXPECT_TRUE(r.verdicts[0].valid);
+  EXPECT_TRUE(r.verdicts[1].valid);
+  EXPECT_FALSE(r.verdicts[2].valid);  // 5 mm < 10 % of 200 mm
+  EXPECT_FALSE(r.all_valid);
+  r = judge::SelectionValidity(set, {0, 3, 99}, e);
+  EXPECT_FALSE(r.verdicts[2].exists);
+  EXPECT_FALSE(r.all_valid);
+  const auto right = judge::MakeFixationExpectation(set, Direction::kRight);
+  EXPECT_TRUE(judge::SelectionValidity(set, {2}, right).all_valid);
+  EXPECT_FALSE(judge::SelectionValidity(set, {0}, right).all_valid);
+}
+
+}  // namespace
+}  // namespace replanbench::skills
