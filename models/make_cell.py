@@ -46,7 +46,8 @@ SHELF_X, SHELF_Y = 0.47, 0.46               # shelf centre on the bench, robot's
 SHELF_BOARDS = [BENCH_TOP + 0.012, BENCH_TOP + 0.16]   # board tops
 BRACKETS = [(0, -0.05), (0, 0.03), (1, -0.05), (1, 0.03)]  # (board, y offset)
 
-HANDOVER = (0.62, -0.05, 0.0)
+# reachable by the right arm with approach +x (models/tools/solve_keyframes.cc), above the stand
+HANDOVER = (0.55, -0.05, 0.15)
 
 # ------------------------------------------------------------------------------ keyframe data
 DEG = math.pi / 180
@@ -62,7 +63,7 @@ FIXATION_R = [-0.314082951673, -0.514847907796, -0.639491976566, -1.199761197746
 # RARM_tcp at (0.36, -0.315, 0.02), gripper x = +y_W, approach z = +x_W (facing the stand)
 TOOLS_R = [-0.463093176606, 0.215559598781, -1.740016263226, -1.663306234295,
            -1.105557798202, 0.365236891370]
-HEAD_DOWN = (0, 0, 0.6)     # neck pitch looking down at the bench
+HEAD_DOWN = (0, 0, 1.0)     # neck pitch 57 deg down: the head cameras see the work area
 GRIP_OPEN = 0.0
 GRIP_CLOSED = 0.14
 
@@ -82,20 +83,23 @@ def bench():
     x0, x1 = BENCH_X
     xc, hx = (x0 + x1) / 2, (x1 - x0) / 2
     top_t = 0.02
-    g.append(box((xc, 0, BENCH_TOP - top_t / 2), (hx, BENCH_Y, top_t / 2), "bench_top",
-                 "bench_top"))
     h = PROFILE / 2
-    rail_z = BENCH_TOP - top_t - h
+    # the board sits inside the top rails, flush with them
+    g.append(box((xc, 0, BENCH_TOP - top_t / 2), (hx - 2 * h, BENCH_Y - 2 * h, top_t / 2),
+                 "bench_top", "bench_top"))
+    rail_z = BENCH_TOP - h
     low_z = FLOOR + 0.12
-    leg_h = (rail_z + h - FLOOR) / 2
+    leg_h = (rail_z - h - FLOOR) / 2
     for lx in (x0 + h, x1 - h):
         for ly in (-BENCH_Y + h, BENCH_Y - h):
             g.append(box((lx, ly, FLOOR + leg_h), (h, h, leg_h), "frame"))
     for z in (rail_z, low_z):
         for ly in (-BENCH_Y + h, BENCH_Y - h):
             g.append(box((xc, ly, z), (hx - 2 * h, h, h), "frame"))
+            g.append(box((xc, ly, z + h + 0.0002), (hx - 2 * h, 0.005, 0.0003), "slot"))
         for lx in (x0 + h, x1 - h):
-            g.append(box((lx, 0, z), (h, BENCH_Y - 2 * h, h), "frame"))
+            g.append(box((lx, 0, z), (h, BENCH_Y, h), "frame"))
+            g.append(box((lx, 0, z + h + 0.0002), (0.005, BENCH_Y, 0.0003), "slot"))
     return "\n    ".join(g)
 
 
@@ -145,22 +149,25 @@ def shelf():
 
 
 def tool_stand():
-    """Holder plate with six 12 mm square holes (bits hang through), on two posts."""
+    """Holder plate with six 12 mm square holes (bits hang through), on two posts. For contact
+    economy the plate collides as one solid box (invisible) and the holes are drawn only; the
+    drivers' bits are visual, so a driver rests on the plate by its handle."""
     g, sites = [], []
     hole, d = 0.006, 0.04          # half hole, half plate depth (x)
     t = 0.005                      # half plate thickness
     z = STAND_TOP - t
     ys = [SLOT_Y0 + i * SLOT_PITCH for i in range(6)]
     y_hi, y_lo = ys[0] + 0.05, ys[-1] - 0.05
-    # front and back strips
+    g.append(box((STAND_X, (y_hi + y_lo) / 2, z), (d, (y_hi - y_lo) / 2, t), "stand_collision",
+                 "tool_stand_plate"))
+    # drawn plate: front and back strips, separators between the holes and at the two ends
     g.append(box((STAND_X - (d + hole) / 2, (y_hi + y_lo) / 2, z),
-                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand"))
+                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand_visual"))
     g.append(box((STAND_X + (d + hole) / 2, (y_hi + y_lo) / 2, z),
-                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand"))
-    # separators between the holes and at the two ends
+                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand_visual"))
     edges = [y_hi] + [y for yy in ys for y in (yy + hole, yy - hole)] + [y_lo]
     for a, b in zip(edges[0::2], edges[1::2]):
-        g.append(box((STAND_X, (a + b) / 2, z), (hole, (a - b) / 2, t), "stand"))
+        g.append(box((STAND_X, (a + b) / 2, z), (hole, (a - b) / 2, t), "stand_visual"))
     # posts and feet
     for y in (y_hi - 0.01, y_lo + 0.01):
         g.append(box((STAND_X, y, (BENCH_TOP + z - t) / 2), (0.01, 0.01, (z - t - BENCH_TOP) / 2),
@@ -177,13 +184,12 @@ def tool_stand():
 
 def driver(name, bit_mm, rgba, band, pos):
     """Electric screwdriver: handle (visual cylinder 40 x 200 mm on a 40 mm square collision box),
-    a coloured cap and band, and a 1/4" hex bit 50 mm long pointing down. 0.5 kg."""
+    a coloured cap and band, and a 1/4" hex bit 50 mm long pointing down (drawn only). 0.5 kg."""
     tip = bit_mm / 2000
     return f"""<body name="{name}" pos="{fmt(pos)}">
       <freejoint name="{name}"/>
       <inertial pos="0 0 0.09" mass="{DRIVER_MASS}" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="{name}_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="{name}_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="{rgba}"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="{band}"/>
@@ -225,8 +231,8 @@ def object_poses():
 
 
 def webcam():
-    pos = (1.55, -0.05, 0.42)
-    target = (0.33, -0.06, -0.10)
+    pos = (1.75, -0.05, 0.9)
+    target = (0.35, -0.05, 0.314)
     f = [t - p for t, p in zip(target, pos)]
     n = math.sqrt(sum(x * x for x in f))
     f = [x / n for x in f]
@@ -253,9 +259,10 @@ def objects_xml():
      hex drivers, the worker-side webcam and the lights. -->
 <mujocoinclude>
   <worldbody>
-    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.55 0.55 0.55" specular="0.1 0.1 0.1" castshadow="true"/>
-    <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.3 0.3 0.3" specular="0 0 0" castshadow="false"/>
-    <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
+    <light name="key" pos="1.3 -0.4 2.1" dir="-0.4 0.15 -0.9" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
+    <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
+    <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
+    <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
     {webcam()}
     <site name="handover" pos="{fmt(HANDOVER)}" size="0.01" group="4" rgba="0 0.6 1 1"/>
     {bench()}
