@@ -159,6 +159,17 @@ class Recorder : public EpisodeListener {
       r.judge_task_success = a.state_judge->ok;
       r.judge_detail_json = a.state_judge->detail;
     }
+    if (a.execution) {
+      // the skill's own account of the execution, beside the judge's numbers
+      nlohmann::json detail = nlohmann::json::object();
+      if (!r.judge_detail_json.empty()) {
+        detail = nlohmann::json::parse(r.judge_detail_json, nullptr, false);
+        if (!detail.is_object()) detail = {{"judge", r.judge_detail_json}};
+      }
+      detail["execution"] = a.execution->detail;
+      detail["executed_id"] = a.execution->executed_id;
+      r.judge_detail_json = detail.dump();
+    }
     if (a.selection_judge) {
       r.judge_selection_valid = a.selection_judge->ok;
       r.truth_selection_consistent = a.selection_judge->ok;

@@ -6,3 +6,8 @@ rb_test(loop_runner_test
   DEPS rb::loop)
 # the SIGKILL test drives the CLI
 add_dependencies(loop_runner_test replanbench)
+# the simulated cell end to end (slow: grasp funnel and a regrasp in MuJoCo)
+rb_test(loop_mujoco_test
+  SOURCES mujoco_environment_test.cc
+  DEPS rb::loop
+  LABELS slow)

@@ -1,0 +1,57 @@
+// The runner on the simulated cell: one fixation step with synthetic models (slow: the grasp
+// funnel plans ~100 candidates and the regrasp runs in MuJoCo).
+#include "replanbench/loop/mujoco_environment.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "replanbench/loop/episode_runner.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/store/store.h"
+#include "replanbench/vlm/client.h"
+#include "replanbench/vlm/config.h"
+
+namespace replanbench::loop {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
+  const Scenario s = LoadScenario(fs::path(RB_SOURCE_DIR) / "scenarios/table1/fixation_01.json");
+  MujocoEnvironmentFactory factory(sim::World::LoadCell());
+  auto env = factory.Make(s, 1, {});
+  ASSERT_FALSE(env->Candidates().empty());
+  EXPECT_EQ(env->Grasps().size(), env->Candidates().size());
+  ASSERT_TRUE(env->CandidateFunnel().plannable.has_value());
+  EXPECT_EQ(*env->CandidateFunnel().plannable, static_cast<int>(env->Candidates().size()));
+  const Frame f0 = env->Capture(0, "initial");
+  EXPECT_GT(GreyStdDev(*f0.image), 5.0);
+  EXPECT_GT(env->VisibleFraction(0), 0.0);
+  env->BeginStep(0, s.steps[0]);
+  // nothing executed: the transition fails; a forged wrong-way selection is invalid
+  env->Capture(1, "unchanged");
+  EXPECT_FALSE(env->JudgeTransition(0, 1).ok);
+  EXPECT_FALSE(env->JudgeSelection(env->ForgeSelection("opposite_selection")).ok);
+
+  // the whole runner on it
+  const fs::path out = fs::path(RB_BINARY_DIR) / "tests/loop/scratch/mujoco_run";
+  fs::remove_all(out);
+  VlmModelFactory models("synthetic:o4-mini",
+                         vlm::MakeClient(vlm::ParseVlmSpec("synthetic:o4-mini")),
+                         vlm::PromptSet::Load());
+  RunConfig config;
+  config.scenario_set = "table1";
+  config.loop.annotate_images = true;
+  const RunSummary summary = RunScenarios({s}, config, factory, models, out, false);
+  ASSERT_EQ(summary.episodes.size(), 1u);
+  EXPECT_NE(summary.episodes[0].outcome, store::Outcome::kInfraError) << summary.episodes[0].error;
+  store::Store db = store::Store::OpenReadOnly(out);
+  EXPECT_EQ(*db.db().QueryInt("SELECT COUNT(*) FROM steps"), 1);
+  EXPECT_GE(*db.db().QueryInt("SELECT COUNT(*) FROM attempts WHERE judge_detail_json LIKE "
+                              "'%travel_range_m%' OR executed = 0"),
+            1);
+}
+
+}  // namespace
+}  // namespace replanbench::loop
