@@ -11,3 +11,9 @@ rb_test(loop_mujoco_test
   SOURCES mujoco_environment_test.cc
   DEPS rb::loop
   LABELS slow)
+# the committed scenario library is what scripts/gen_scenarios.py writes
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME loop_scenarios_up_to_date
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gen_scenarios.py --check)
+endif()
