@@ -46,7 +46,8 @@ SHELF_X, SHELF_Y = 0.47, 0.46               # shelf centre on the bench, robot's
 SHELF_BOARDS = [BENCH_TOP + 0.012, BENCH_TOP + 0.16]   # board tops
 BRACKETS = [(0, -0.05), (0, 0.03), (1, -0.05), (1, 0.03)]  # (board, y offset)
 
-HANDOVER = (0.62, -0.05, 0.0)
+# reachable by the right arm with approach +x (models/tools/solve_keyframes.cc), above the stand
+HANDOVER = (0.55, -0.05, 0.15)
 
 # ------------------------------------------------------------------------------ keyframe data
 DEG = math.pi / 180
@@ -148,22 +149,25 @@ def shelf():
 
 
 def tool_stand():
-    """Holder plate with six 12 mm square holes (bits hang through), on two posts."""
+    """Holder plate with six 12 mm square holes (bits hang through), on two posts. For contact
+    economy the plate collides as one solid box (invisible) and the holes are drawn only; the
+    drivers' bits are visual, so a driver rests on the plate by its handle."""
     g, sites = [], []
     hole, d = 0.006, 0.04          # half hole, half plate depth (x)
     t = 0.005                      # half plate thickness
     z = STAND_TOP - t
     ys = [SLOT_Y0 + i * SLOT_PITCH for i in range(6)]
     y_hi, y_lo = ys[0] + 0.05, ys[-1] - 0.05
-    # front and back strips
+    g.append(box((STAND_X, (y_hi + y_lo) / 2, z), (d, (y_hi - y_lo) / 2, t), "stand_collision",
+                 "tool_stand_plate"))
+    # drawn plate: front and back strips, separators between the holes and at the two ends
     g.append(box((STAND_X - (d + hole) / 2, (y_hi + y_lo) / 2, z),
-                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand"))
+                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand_visual"))
     g.append(box((STAND_X + (d + hole) / 2, (y_hi + y_lo) / 2, z),
-                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand"))
-    # separators between the holes and at the two ends
+                 ((d - hole) / 2, (y_hi - y_lo) / 2, t), "stand_visual"))
     edges = [y_hi] + [y for yy in ys for y in (yy + hole, yy - hole)] + [y_lo]
     for a, b in zip(edges[0::2], edges[1::2]):
-        g.append(box((STAND_X, (a + b) / 2, z), (hole, (a - b) / 2, t), "stand"))
+        g.append(box((STAND_X, (a + b) / 2, z), (hole, (a - b) / 2, t), "stand_visual"))
     # posts and feet
     for y in (y_hi - 0.01, y_lo + 0.01):
         g.append(box((STAND_X, y, (BENCH_TOP + z - t) / 2), (0.01, 0.01, (z - t - BENCH_TOP) / 2),
@@ -180,13 +184,12 @@ def tool_stand():
 
 def driver(name, bit_mm, rgba, band, pos):
     """Electric screwdriver: handle (visual cylinder 40 x 200 mm on a 40 mm square collision box),
-    a coloured cap and band, and a 1/4" hex bit 50 mm long pointing down. 0.5 kg."""
+    a coloured cap and band, and a 1/4" hex bit 50 mm long pointing down (drawn only). 0.5 kg."""
     tip = bit_mm / 2000
     return f"""<body name="{name}" pos="{fmt(pos)}">
       <freejoint name="{name}"/>
       <inertial pos="0 0 0.09" mass="{DRIVER_MASS}" diaginertia="0.0017 0.0017 0.0001"/>
       <geom name="{name}_handle" class="driver_collision" type="box" pos="0 0 0.1" size="0.02 0.02 0.1"/>
-      <geom name="{name}_bit" class="driver_collision" type="box" pos="0 0 -0.025" size="0.003 0.003 0.025"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.105" size="0.02 0.095" rgba="{rgba}"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.005" size="0.014 0.005" rgba="0.3 0.3 0.32 1"/>
       <geom class="driver_visual" type="cylinder" pos="0 0 0.16" size="0.0205 0.012" rgba="{band}"/>
@@ -256,7 +259,7 @@ def objects_xml():
      hex drivers, the worker-side webcam and the lights. -->
 <mujocoinclude>
   <worldbody>
-    <light name="key" pos="0.9 -0.6 1.6" dir="-0.45 0.35 -0.82" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
+    <light name="key" pos="1.3 -0.4 2.1" dir="-0.4 0.15 -0.9" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1" castshadow="true"/>
     <light name="fill" pos="0.6 0.8 1.4" dir="-0.2 -0.5 -0.84" diffuse="0.25 0.25 0.25" specular="0 0 0" castshadow="false"/>
     <light name="worker" pos="2.0 0 0.6" dir="-1 0 -0.2" directional="true" diffuse="0.15 0.15 0.15" specular="0 0 0" castshadow="false"/>
     <geom name="wall" type="plane" pos="-1.4 0 0.5" quat="0.707107 0 0.707107 0" size="3 4 0.1" material="wall" contype="0" conaffinity="0" group="1"/>
