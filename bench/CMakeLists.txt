@@ -5,3 +5,9 @@ target_link_libraries(bench_render PRIVATE rb::sim rb::render PkgConfig::OSMESA
                       benchmark::benchmark)
 target_compile_definitions(bench_render PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+add_executable(bench_motion bench_motion.cc)
+target_compile_options(bench_motion PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_motion PRIVATE rb::skills rb::grasp rb::plan rb::sim
+                      benchmark::benchmark)
+set_target_properties(bench_motion PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
