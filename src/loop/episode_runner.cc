@@ -384,6 +384,9 @@ EpisodeResult EpisodeRunner::RunAlgorithm(const Scenario& scenario) {
     if (!begun) throw InputError("results database: " + begun.error().ToString());
   }
 
+  // an empty O (every candidate filtered out) is the cell's failure, not the models'
+  if (candidates.empty()) return EmptyCandidateSet(scenario, *env, start, std::move(result));
+
   EpisodeSpec spec;
   spec.task = scenario.task;
   spec.selection_size = scenario.task == TaskKind::kFixation ? 3 : 1;
@@ -426,6 +429,43 @@ EpisodeResult EpisodeRunner::RunAlgorithm(const Scenario& scenario) {
   return result;
 }
 
+EpisodeResult EpisodeRunner::EmptyCandidateSet(const Scenario& scenario, Environment& env,
+                                               std::chrono::steady_clock::time_point start,
+                                               EpisodeResult result) {
+  const Funnel f = env.CandidateFunnel();
+  auto count = [](const std::optional<int>& n) { return n ? std::to_string(*n) : "?"; };
+  result.outcome = store::Outcome::kInfraError;
+  result.error = "the candidate set O is empty (funnel: sampled " + count(f.sampled) +
+                 ", collision-free " + count(f.collision_free) + ", reachable " +
+                 count(f.reachable) + ", plannable " + count(f.plannable) + ")";
+  const std::string now = store::NowUtcIso();
+  for (int i = 0; i < scenario.JudgedSteps(); ++i) {
+    store::StepRecord r;
+    r.episode_key = result.episode_key;
+    r.step_index = i + 1;
+    r.instruction = scenario.steps[i].instruction;
+    r.category = Category(scenario, i);
+    r.expectation_json = ExpectationJson(scenario.steps[i]).dump();
+    r.outcome = store::Outcome::kInfraError;
+    r.funnel = store::FunnelCounts{f.sampled, f.collision_free, f.reachable, f.plannable};
+    r.error = result.error;
+    r.started_utc = r.finished_utc = now;
+    ++result.steps;
+    ++result.step_outcomes[store::OutcomeName(r.outcome)];
+    if (store_) {
+      Result<void> ok = store_->CommitStep(r);
+      if (!ok) throw InputError("results database: " + ok.error().ToString());
+    }
+  }
+  result.wall_s = Seconds(start, Clock::now());
+  if (store_) {
+    Result<void> done = store_->FinishEpisode(result.episode_key, result.outcome,
+                                              store::NowUtcIso(), result.wall_s, result.error);
+    if (!done) throw InputError("results database: " + done.error().ToString());
+  }
+  return result;
+}
+
 EpisodeResult EpisodeRunner::RunAdversarial(const Scenario& scenario) {
   const auto start = Clock::now();
   const std::uint64_t seed = EpisodeSeed(scenario);
@@ -455,6 +495,8 @@ EpisodeResult EpisodeRunner::RunAdversarial(const Scenario& scenario) {
     Result<void> begun = store_->BeginEpisode(row);
     if (!begun) throw InputError("results database: " + begun.error().ToString());
   }
+
+  if (candidates.empty()) return EmptyCandidateSet(scenario, *env, start, std::move(result));
 
   // one isolated check on a forged input: the checker should answer NO
   ReasoningContext context;

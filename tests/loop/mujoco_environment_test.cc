@@ -2,9 +2,9 @@
 // funnel plans ~100 candidates and the regrasp runs in MuJoCo).
 #include "replanbench/loop/mujoco_environment.h"
 
-#include <filesystem>
-
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/vlm_models.h"

@@ -18,6 +18,7 @@
 // itself).
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -136,6 +137,10 @@ class EpisodeRunner {
  private:
   EpisodeResult RunAlgorithm(const Scenario& scenario);
   EpisodeResult RunAdversarial(const Scenario& scenario);
+  // Records every step as InfraError when the environment offers no candidate at all.
+  EpisodeResult EmptyCandidateSet(const Scenario& scenario, Environment& environment,
+                                  std::chrono::steady_clock::time_point start,
+                                  EpisodeResult result);
 
   RunConfig config_;
   const EnvironmentFactory& environments_;
