@@ -132,12 +132,28 @@ def main():
         for name, (path, row, lo, hi, increasing) in CHECKER_FITS.items():
             target = PAPER[name][row][0] / 100
             block, key = path
+            original = profiles[name][block][key]
+
+            def at(value):
+                profiles[name][block][key] = round(value, 4)
+                ts = simulate(args.binary, profiles, name, row, args.seeds, work)
+                print(f"  {name} {block}.{key} = {value:.4f}: Task Succ. ({row}) {100 * ts:.1f} % "
+                      f"(target {100 * target:.0f} %)", flush=True)
+                return ts
+
+            # the target must lie between the ends, in the expected direction; otherwise the
+            # parameter cannot explain the row in this harness, and it is left as it was
+            ts_lo, ts_hi = at(lo), at(hi)
+            if not ((ts_lo <= target <= ts_hi) if increasing else (ts_hi <= target <= ts_lo)):
+                profiles[name][block][key] = original
+                log.append(f"{name}: {block}.{key} NOT fitted: over [{lo}, {hi}] Task Succ. "
+                           f"({row}) runs from {100 * ts_lo:.1f} % to {100 * ts_hi:.1f} %, which "
+                           f"does not bracket the paper's {100 * target:.0f} %; left at {original}")
+                print(log[-1], flush=True)
+                continue
             for _ in range(args.iterations):
                 mid = (lo + hi) / 2
-                profiles[name][block][key] = round(mid, 4)
-                ts = simulate(args.binary, profiles, name, row, args.seeds, work)
-                print(f"  {name} {block}.{key} = {mid:.4f}: Task Succ. ({row}) {100 * ts:.1f} % "
-                      f"(target {100 * target:.0f} %)", flush=True)
+                ts = at(mid)
                 # TS rises with detection, falls with the false-negative logit
                 if (ts < target) == increasing:
                     lo = mid
