@@ -6,7 +6,7 @@ foreach(module IN LISTS RB_MODULES)
 endforeach()
 
 # CI regression on recorded responses (scripts/record_regression re-records it)
-if(TARGET replanbench AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/regression/cassette.jsonl)
+if(TARGET replanbench)
   add_test(NAME regression_replay
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_replay.sh $<TARGET_FILE:replanbench>
                    ${PROJECT_SOURCE_DIR})
