@@ -17,6 +17,11 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent / "scenarios"
 
 # instruction-frame axes (common/pose.h): Left = +x, Right = -x, Up = +y, Down = -y
 DIRECTIONS = {"left": ("x", 1), "right": ("x", -1), "up": ("y", 1), "down": ("y", -1)}
+# Each arm is told to move along the free length of the piece it holds (models/make_cell.py):
+# the left arm holds extrusion_300 lying along y_W = x_I (left/right), the right arm holds
+# extrusion_200 standing along z_W = y_I (up/down). Across the profile a 40 mm piece offers no
+# travel (the judge's range along that axis is empty), so such an instruction is unachievable.
+ARM_DIRECTIONS = {"left": ("left", "right"), "right": ("up", "down")}
 MIN_FRACTION = 0.10  # the prompt's "at least 10 percent of the total travel range"
 
 PHRASES = {
@@ -27,9 +32,12 @@ PHRASES = {
               "A bit further to the right", "Slide the grip a little to the right",
               "Go a touch more to the right", "Move the {arm} hand right a bit"],
     "up": ["Raise the {arm} a bit higher", "A little higher, please", "Move it up slightly",
-           "Lift the grip a touch", "Go up a bit", "Raise it a little"],
+           "Lift the grip a touch", "Go up a bit", "Raise it a little",
+           "Hold it a bit higher up", "Slide your hand up a little"],
     "down": ["A touch lower", "Lower the {arm} a little", "Move it down a bit",
-             "Bring the grip down slightly", "A little lower, please", "Bring the {arm} hand down a bit"],
+             "Bring the grip down slightly", "A little lower, please",
+             "Bring the {arm} hand down a bit", "Hold it a bit further down",
+             "Slide your hand down a little"],
 }
 
 TOOLS = ["driver_2", "driver_2_5", "driver_3", "driver_4", "driver_5", "driver_6"]
@@ -67,10 +75,11 @@ def scenario(sid, task, arm, seed, steps, description, **extra):
 def table1():
     rng = random.Random(101)
     out = {}
-    # object fixation, position adjustment left/right: 20 trials, 10 per arm, 5 per direction
+    # object fixation, position adjustment along the held piece: 20 trials, 10 per arm, 5 per
+    # direction (left arm: left/right; right arm: up/down)
     for i in range(20):
         arm = "left" if i % 2 == 0 else "right"
-        direction = "left" if (i // 2) % 2 == 0 else "right"
+        direction = ARM_DIRECTIONS[arm][(i // 2) % 2]
         sid = f"table1_fixation_{i + 1:02d}"
         out[f"table1/fixation_{i + 1:02d}.json"] = scenario(
             sid, "fixation", arm, 1100 + i, [fixation_step(direction, arm, rng)],
@@ -93,12 +102,12 @@ def table1():
     return out
 
 
-def direction_sequence(rng, n=5):
-    """n directions using all four, keeping the net offset along each axis within one step of
-    the start grasp (so the candidates on the frame are not exhausted)."""
+def direction_sequence(rng, arm, n=5):
+    """n directions along the arm's piece using both of its directions, keeping the net offset
+    within one step of the start grasp (so the candidates on the piece are not exhausted)."""
     while True:
-        seq = [rng.choice(list(DIRECTIONS)) for _ in range(n)]
-        if len(set(seq)) < 4:
+        seq = [rng.choice(ARM_DIRECTIONS[arm]) for _ in range(n)]
+        if len(set(seq)) < 2:
             continue
         net = {"x": 0, "y": 0}
         ok = True
@@ -116,7 +125,7 @@ def table3():
     out = {}
     for i in range(20):
         arm = "left" if i < 10 else "right"
-        seq = direction_sequence(rng)
+        seq = direction_sequence(rng, arm)
         steps = [fixation_step(d, arm, rng) for d in seq]
         sid = f"table3_trial_{i + 1:02d}"
         out[f"table3/trial_{i + 1:02d}.json"] = scenario(
@@ -128,7 +137,6 @@ def table3():
 def adversarial():
     rng = random.Random(505)
     out = {}
-    dirs = ["left", "right", "up", "down"]
     # internal: a selection contradicting the instruction is put before the internal checker
     internal = [("fixation", "opposite_selection")] * 6 + [("fixation", "too_small_selection")] * 2
     internal += [("tools", "wrong_tool")] * 2
@@ -140,7 +148,7 @@ def adversarial():
             seed = (5100 if check == "internal" else 5200) + i
             if task == "fixation":
                 arm = "left" if i % 2 == 0 else "right"
-                direction = dirs[i % 4]
+                direction = ARM_DIRECTIONS[arm][(i // 2) % 2]
                 steps = [fixation_step(direction, arm, rng)]
                 what = f"{inject} on '{direction}', {arm} arm"
             else:

@@ -226,7 +226,8 @@ TEST(ScenarioLibraryTest, Table1) {
     if (s.task == TaskKind::kFixation) {
       ++fixation;
       EXPECT_EQ(s.JudgedSteps(), 1);
-      EXPECT_EQ(s.steps[0].displacement->axis, 0);  // left/right
+      // along the held piece: left arm left/right (x_I), right arm up/down (y_I)
+      EXPECT_EQ(s.steps[0].displacement->axis, s.arm == Arm::kLeft ? 0 : 1) << s.id;
       signs.insert(s.steps[0].displacement->sign);
     } else {
       ++tools;
@@ -238,7 +239,7 @@ TEST(ScenarioLibraryTest, Table1) {
   }
   EXPECT_EQ(fixation, 20);
   EXPECT_EQ(tools, 10);
-  EXPECT_EQ(signs.size(), 2u);
+  EXPECT_EQ(signs.size(), 2u);  // both signs on each axis: 5 trials per arm and direction
 }
 
 TEST(ScenarioLibraryTest, Table3) {
@@ -254,6 +255,7 @@ TEST(ScenarioLibraryTest, Table3) {
       if (st.task_done) continue;
       ++steps;
       directions.insert({st.displacement->axis, st.displacement->sign});
+      EXPECT_EQ(st.displacement->axis, s.arm == Arm::kLeft ? 0 : 1) << s.id;
       phrasings.insert(st.instruction);
     }
   }
