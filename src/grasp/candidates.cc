@@ -63,6 +63,22 @@ const double* HomeQpos(const mjModel* m) {
   return k >= 0 ? m->key_qpos + k * m->nq : m->qpos0;
 }
 
+// Body pairs that both belong to the robot (the subtree of the arm's top-level ancestor).
+plan::BodyPairFilter RobotPairs(const mjModel* m, const robot::ArmModel& arm) {
+  int top = arm.root_body();
+  while (m->body_parentid[top] != 0) top = m->body_parentid[top];
+  std::vector<char> robot(m->nbody, 0);
+  for (int b = 1; b < m->nbody; ++b) {
+    for (int p = b; p > 0; p = m->body_parentid[p]) {
+      if (p == top) {
+        robot[b] = 1;
+        break;
+      }
+    }
+  }
+  return [robot](int b1, int b2) { return robot[b1] && robot[b2]; };
+}
+
 }  // namespace
 
 const char* StageName(Stage s) {
@@ -121,6 +137,23 @@ int HeldBody(const mjModel* m, const mjData* d, const robot::ArmModel& arm) {
   return -1;
 }
 
+std::vector<Pose> RetreatPoses(const Pose& X_WT, double distance) {
+  const Vec3 back = -X_WT.linear().col(2);
+  const Vec3 up = Vec3::UnitZ();
+  std::vector<Pose> out;
+  for (double deg : {0.0, 30.0, 45.0, 60.0, 90.0}) {
+    const double a = deg * M_PI / 180.0;
+    Vec3 d = std::cos(a) * back + std::sin(a) * up;
+    if (d.norm() < 1e-6) continue;
+    d.normalize();
+    if (deg > 0.0 && back.dot(up) > 0.99) break;  // already straight up
+    Pose X = X_WT;
+    X.translation() += distance * d;
+    out.push_back(X);
+  }
+  return out;
+}
+
 std::vector<const GraspCandidate*> CandidateSet::Feasible() const {
   std::vector<const GraspCandidate*> out;
   for (const auto& c : all) {
@@ -164,6 +197,7 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
   double t0 = Now();
   Rng rng(DeriveSeed(seed, 0, "grasp.sample"));
   const double reach = piece.half_length - opt.pad_half_width - opt.end_margin;
+  const bool standing = std::abs((piece.X_WO.linear() * piece.axis_O).z()) > std::cos(M_PI / 4);
   for (int i = 0; i < opt.num_samples; ++i) {
     GraspCandidate c;
     c.id = i;
@@ -184,6 +218,12 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     R_OT.col(0) = x;
     R_OT.col(1) = z.cross(x);
     R_OT.col(2) = z;
+    if (standing) {
+      // lean the side approach down: rotating about x_T by +a moves z_T towards -y_T
+      const double lean = rng.Uniform(opt.standing_lean_min, opt.standing_lean_max);
+      const Vec3 y_W = piece.X_WO.linear() * R_OT.col(1);
+      c.tilt += y_W.z() > 0 ? lean : -lean;
+    }
     R_OT = R_OT * Eigen::AngleAxisd(c.tilt, Vec3::UnitX()).toRotationMatrix();
     Pose X_OT = Pose::Identity();
     X_OT.linear() = R_OT;
@@ -239,12 +279,12 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     if (c.stage != Stage::kCollisionFree) continue;
     auto g = robot::SolveIk(kin, c.X_WT, set.q_start, ik_rng, opt.ik);
     if (!g) {
-      c.rejection = "no IK solution at the grasp";
+      c.rejection = "no IK solution at the grasp (" + g.error().message + ")";
       continue;
     }
     auto p = robot::SolveIk(kin, c.X_WT_pre, g->q, ik_rng, opt.ik);
     if (!p) {
-      c.rejection = "no IK solution at the pre-grasp";
+      c.rejection = "no IK solution at the pre-grasp (" + p.error().message + ")";
       continue;
     }
     if ((p->q - g->q).cwiseAbs().maxCoeff() > 1.0) {
@@ -275,16 +315,43 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     const bool g2 = std::find(gripper.begin(), gripper.end(), b2) != gripper.end();
     return (g1 && b2 == held_body) || (g2 && b1 == held_body);
   };
-  const plan::PairList release_pairs =
-      plan::ArmPlanningPairs(&world, arm, {}, gripper_or_held, HomeQpos(m));
-  auto retreat = robot::SolveIk(
-      kin, set.X_WT_current * Translate(Vec3(0, 0, -opt.retreat_distance)), set.q_start,
-      ik_rng, opt.ik);
+  // robot-robot pairs that already overlap at the start state stay allowed (MuJoCo does not
+  // collide the robot with itself, so a keyframe can overlap in FCL: the right arm of `fixation`
+  // reaches past the waist pedestal box); the executor's planning makes the same allowance
+  const plan::BodyPairFilter robot_pair = RobotPairs(m, arm);
+  planner.AllowCollisionsAt(set.q_start, robot_pair);
+  near.AllowCollisionsAt(set.q_start, robot_pair);
+  const plan::PairList near_pairs = near.pairs();
+  near.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, gripper_or_held, HomeQpos(m)));
+  near.AllowCollisionsAt(set.q_start, robot_pair);
+  const plan::PairList release_pairs = near.pairs();
+  near.set_pairs(near_pairs);
+  Result<robot::IkSolution> retreat = MakeError(ErrorCode::kNoSolution, "no retreat pose");
+  for (const Pose& X : RetreatPoses(set.X_WT_current, opt.retreat_distance)) {
+    retreat = robot::SolveIk(kin, X, set.q_start, ik_rng, opt.ik);
+    if (retreat) break;
+  }
   bool retreat_ok = false;
+  std::string retreat_why = "no IK solution for the retreat";
   if (retreat) {
     near.set_pairs(release_pairs);
-    retreat_ok = near.SegmentValid(set.q_start, retreat->q, step) && planner.IsValid(retreat->q);
-    near.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
+    retreat_ok = near.SegmentValid(set.q_start, retreat->q, step);
+    if (!retreat_ok) {
+      retreat_why = "the retreat segment collides";
+      for (int i = 0; i <= 10; ++i) {
+        const VecX q = set.q_start + (retreat->q - set.q_start) * (i / 10.0);
+        if (!near.IsValid(q)) {
+          retreat_why += " (at " + std::to_string(i * 10) + "%: " + near.DescribeCollisions(q) +
+                         ")";
+          break;
+        }
+      }
+    } else if (!planner.IsValid(retreat->q)) {
+      retreat_ok = false;
+      retreat_why = "the retreat collides with the planning padding (" +
+                    planner.DescribeCollisions(retreat->q) + ")";
+    }
+    near.set_pairs(near_pairs);
   }
   if (retreat_ok) set.q_retreat = retreat->q;
   std::vector<GraspCandidate*> order;
@@ -299,15 +366,28 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
   for (GraspCandidate* c : order) {
     const double tc = Now();
     if (!retreat_ok) {
-      c->rejection = "the current grasp cannot retreat";
+      c->rejection = "the current grasp cannot retreat: " + retreat_why;
       continue;
     }
     if (opt.max_plannable > 0 && set.funnel.plannable >= opt.max_plannable) {
       c->rejection = "not checked (enough plannable candidates)";
       continue;
     }
-    if (!near.IsValid(c->q_grasp) || !near.SegmentValid(c->q_pregrasp, c->q_grasp, step)) {
+    if (!near.IsValid(c->q_grasp)) {
+      c->rejection = "the grasp state collides (" + near.DescribeCollisions(c->q_grasp) + ")";
+      c->plan_time = Now() - tc;
+      continue;
+    }
+    if (!near.SegmentValid(c->q_pregrasp, c->q_grasp, step)) {
       c->rejection = "approach segment collides";
+      for (int i = 0; i <= 20; ++i) {
+        const VecX q = c->q_pregrasp + (c->q_grasp - c->q_pregrasp) * (i / 20.0);
+        if (!near.IsValid(q)) {
+          c->rejection += " (at " + std::to_string(i * 5) + "%: " + near.DescribeCollisions(q) +
+                          ")";
+          break;
+        }
+      }
       c->plan_time = Now() - tc;
       continue;
     }

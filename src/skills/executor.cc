@@ -351,7 +351,11 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
 
   // open and retreat
   run.Gripper(opt_.open_ctrl, opt_.open_time);
-  auto retreat = run.Ik(run.Tcp() * Translate(Vec3(0, 0, -opt_.retreat_distance)), run.Q(), rng);
+  Result<robot::IkSolution> retreat = MakeError(ErrorCode::kNoSolution, "none");
+  for (const Pose& X : grasp::RetreatPoses(run.Tcp(), opt_.retreat_distance)) {
+    retreat = run.Ik(X, run.Q(), rng);
+    if (retreat) break;
+  }
   if (!retreat) {
     rep.failure = "no IK solution for the retreat";
     return done();

@@ -61,6 +61,12 @@ Piece ReadPiece(const mjModel* m, const mjData* d, const std::string& body_name)
 // or -1.
 int HeldBody(const mjModel* m, const mjData* d, const robot::ArmModel& arm);
 
+// Retreat poses of a grasp X_WT, in order of preference: `distance` straight back along -z_T,
+// then back and up (30, 45, 60 deg towards +z_W), then straight up. The funnel and the executor
+// take the first with an IK solution (a side grasp near the edge of the workspace often cannot
+// back off horizontally).
+std::vector<Pose> RetreatPoses(const Pose& X_WT, double distance);
+
 struct GraspCandidate {
   int id = -1;
   Stage stage = Stage::kSampled;   // the last funnel stage passed
@@ -88,6 +94,13 @@ struct FunnelOptions {
   double end_margin = 0.005;        // m beyond the pad half-width at each end of the piece
   double pad_half_width = 0.035;    // m, half the pad length along the piece
   double max_tilt = 10.0 * M_PI / 180.0;
+  // a standing piece (axis within 45 deg of vertical) is approached from above at an angle: the
+  // side approaches lean down by a further uniform [min, max] about the closing axis. The right
+  // arm of `fixation` reaches the standing piece horizontally only at the edge of its workspace
+  // (IK fails a few cm lower or farther back), and a shallow approach puts the pre-grasp pads
+  // into the tool stand plate; 30-70 deg gives 11-17 plannable of 100 (seeds 1-4).
+  double standing_lean_min = 30.0 * M_PI / 180.0;
+  double standing_lean_max = 70.0 * M_PI / 180.0;
   double grasp_depth = 0.005;       // m the TCP sits off the centre line towards the approach
   double contact_padding = 0.001;   // m, padding of the near-contact checks (gripper, approach)
   double pregrasp_distance = 0.10;  // m back along the approach axis
