@@ -2,6 +2,8 @@ rb_module(ablate
   SOURCES
     driver.cc
     grid.cc
+    parallel_run.cc
+    plan.cc
   PUBLIC_DEPS
     rb::loop
     rb::store

@@ -6,7 +6,9 @@
 #include "commands.h"
 #include "replanbench/ablate/driver.h"
 #include "replanbench/ablate/grid.h"
+#include "replanbench/ablate/plan.h"
 #include "replanbench/common/error.h"
+#include "replanbench/vlm/throttle.h"
 
 namespace replanbench::cli {
 namespace {
@@ -22,6 +24,8 @@ struct AblateCliOptions {
   std::string record_mode = "none";
   std::string dump_requests;
   bool quiet = false;
+  bool plan = false;
+  int max_in_flight = 0;
 };
 
 std::atomic<bool> g_stop{false};
@@ -36,6 +40,17 @@ extern "C" void OnInterrupt(int) {
 int RunAblate(const AblateCliOptions& c) {
   const ablate::Grid grid = ablate::LoadGrid(c.grid);
   const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
+  if (c.max_in_flight < 0) {
+    throw InputError("--max-in-flight: expected an integer >= 0, found " +
+                     std::to_string(c.max_in_flight));
+  }
+  if (c.plan) {
+    const ablate::Plan plan = ablate::MakePlan(grid, library, c.jobs, c.max_in_flight);
+    std::printf("%s", ablate::FormatPlan(plan).c_str());
+    return 0;
+  }
+  if (c.out.empty()) throw InputError("--out: required unless --plan");
+  vlm::SetMaxInFlight(c.max_in_flight);
   ablate::AblateOptions o;
   o.out = c.out;
   o.resume = c.resume;
@@ -104,7 +119,14 @@ void AddAblateCommand(CLI::App& app) {
       "progress and an ETA. Interrupt with Ctrl-C: finished steps are kept; --resume continues. "
       "grids/paper.json is the paper's evaluation (Tables 1 and 3, the adversarial checks).");
   sub->add_option("--grid", o->grid, "grid file (JSON), e.g. grids/paper.json")->required();
-  sub->add_option("--out", o->out, "run directory (run.sqlite + images/)")->required();
+  sub->add_option("--out", o->out, "run directory (run.sqlite + images/); not needed with --plan");
+  sub->add_flag("--plan", o->plan,
+                "run nothing: print per VLM configuration the model calls, expected tokens, cost "
+                "(the grid's pricing) and wall time at --jobs / --max-in-flight (estimates)");
+  sub->add_option("--max-in-flight", o->max_in_flight,
+                  "process-wide limit on concurrent model requests (0 = no limit); per-"
+                  "configuration limits are the VLM configuration's max_concurrent, rpm, tpm")
+      ->capture_default_str();
   sub->add_flag("--resume", o->resume,
                 "continue an interrupted run in OUT: incomplete episodes are replayed, complete "
                 "ones skipped; the grid must be the same");

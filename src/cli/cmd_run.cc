@@ -4,6 +4,7 @@
 #include <map>
 
 #include "commands.h"
+#include "replanbench/ablate/parallel_run.h"
 #include "replanbench/common/error.h"
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
@@ -14,6 +15,7 @@
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/prompts.h"
+#include "replanbench/vlm/throttle.h"
 
 namespace replanbench::cli {
 namespace {
@@ -39,6 +41,8 @@ struct RunOptions {
   bool occlusion_free = false;
   std::string variant = "paper";
   bool quiet = false;
+  int jobs = 1;
+  int max_in_flight = 0;
 };
 
 std::uintmax_t TreeBytes(const std::filesystem::path& dir) {
@@ -97,8 +101,23 @@ int Run(const RunOptions& o) {
     }
   }
   const vlm::VlmConfig vlm_config = vlm::ParseVlmSpec(o.vlm, o.vlm_config);
-  loop::VlmModelFactory models(o.vlm, vlm::MakeClient(vlm_config, client_options),
-                               vlm::PromptSet::Load());
+  if (o.jobs > 1 && !o.cassette.empty() && client_options.record_mode != vlm::RecordMode::kNone) {
+    throw InputError("--jobs " + std::to_string(o.jobs) +
+                     ": a cassette that is being recorded needs --jobs 1 (one writer); replay "
+                     "(--record-mode none) may use any number of jobs");
+  }
+  if (o.max_in_flight < 0) {
+    throw InputError("--max-in-flight: expected an integer >= 0, found " +
+                     std::to_string(o.max_in_flight));
+  }
+  vlm::SetMaxInFlight(o.max_in_flight);
+  const vlm::PromptSet prompts = vlm::PromptSet::Load();
+  // one model factory (and so one client) per worker thread
+  auto make_models = [&]() -> std::unique_ptr<loop::ModelFactory> {
+    return std::make_unique<loop::VlmModelFactory>(
+        o.vlm, vlm::MakeClient(vlm_config, client_options), prompts);
+  };
+  const bool synthetic = vlm_config.provider == vlm::Provider::kSynthetic;
 
   // the world: the simulated cell, or the physics-free stand-in
   std::unique_ptr<loop::EnvironmentFactory> environments_owner;
@@ -114,11 +133,12 @@ int Run(const RunOptions& o) {
   }
   const loop::EnvironmentFactory& environments = *environments_owner;
 
-  std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu -> %s\n",
+  std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu, "
+              "%d job(s) -> %s\n",
               scenarios.size(), o.scenario.c_str(), o.vlm.c_str(),
-              models.Synthetic() ? " (synthetic: results are synthetic)" : "",
-              o.corrections.c_str(), environments.Backend().c_str(),
-              static_cast<unsigned long long>(o.seed), o.out.c_str());
+              synthetic ? " (synthetic: results are synthetic)" : "", o.corrections.c_str(),
+              environments.Backend().c_str(), static_cast<unsigned long long>(o.seed), o.jobs,
+              o.out.c_str());
   auto printer = [&](const loop::AttemptLine& l) {
     if (o.quiet) return;
     std::printf("%s s%d a%d | %s | choice %s | internal %s | external %s | judge %s\n",
@@ -127,7 +147,8 @@ int Run(const RunOptions& o) {
     std::fflush(stdout);
   };
   const loop::RunSummary summary =
-      loop::RunScenarios(scenarios, config, environments, models, o.out, o.resume, printer);
+      ablate::RunScenariosParallel(scenarios, config, environments, make_models, o.out, o.resume,
+                                   o.jobs, printer);
 
   // the summary
   std::map<std::string, int> outcomes;
@@ -209,6 +230,13 @@ void AddRunCommand(CLI::App& app) {
   sub->add_option("--variant", opts->variant, "name of this loop-option variant")
       ->capture_default_str();
   sub->add_flag("--quiet", opts->quiet, "no per-attempt lines");
+  sub->add_option("--jobs,-j", opts->jobs,
+                  "episodes played in parallel threads (results are the same for any number)")
+      ->capture_default_str();
+  sub->add_option("--max-in-flight", opts->max_in_flight,
+                  "process-wide limit on concurrent model requests (0 = no limit); per-"
+                  "configuration limits are the VLM configuration's max_concurrent, rpm, tpm")
+      ->capture_default_str();
   sub->callback([opts] { ExitCode() = Run(*opts); });
 }
 

@@ -20,5 +20,6 @@ void AddAblateCommand(CLI::App& app);
 void AddVlmCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
+void AddMergeCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   cli::AddVlmCommand(app);
   cli::AddReportCommand(app);
   cli::AddExportCommand(app);
+  cli::AddMergeCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

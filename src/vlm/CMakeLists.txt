@@ -13,6 +13,7 @@ rb_module(vlm
     loopback_server.cc
     prompts.cc
     synthetic.cc
+    throttle.cc
     types.cc
     wire.cc
   PUBLIC_DEPS

@@ -12,6 +12,7 @@
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/cassette.h"
 #include "replanbench/vlm/synthetic.h"
+#include "replanbench/vlm/throttle.h"
 
 namespace replanbench::vlm {
 namespace internal {
@@ -184,6 +185,7 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
     cassette = std::make_unique<Cassette>(exists ? Cassette::Load(options.cassette)
                                                  : Cassette(options.cassette));
   }
+  const Cassette* cassette_ptr = cassette.get();
   std::unique_ptr<internal::Backend> backend;
   if (config.provider == Provider::kSynthetic) {
     backend = internal::MakeSyntheticBackend(config, options);
@@ -192,8 +194,12 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
   } else {
     backend = internal::MakeHttpBackend(config, options);
   }
-  return std::make_unique<BackendClient>(config, options, std::move(backend), std::move(cassette),
-                                         record);
+  auto client = std::make_unique<BackendClient>(config, options, std::move(backend),
+                                                std::move(cassette), record);
+  // a client that reaches a server obeys the throughput limits (throttle.h)
+  const bool live = config.provider != Provider::kSynthetic && (!cassette_ptr || record);
+  if (live) return WithThrottle(std::move(client));
+  return client;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -64,6 +64,14 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
     r.Fail("max_retries", "an integer in [0, 10]", std::to_string(c.max_retries));
   }
   c.image_detail = r.Enum("image_detail", {"auto", "low", "high"}, "auto");
+  c.max_concurrent = static_cast<int>(r.Int("max_concurrent", 0));
+  if (c.max_concurrent < 0) {
+    r.Fail("max_concurrent", "an integer >= 0 (0 = no limit)", std::to_string(c.max_concurrent));
+  }
+  c.rpm = r.OptionalNumber("rpm");
+  if (c.rpm && *c.rpm <= 0.0) r.Fail("rpm", "a positive number of requests per minute", "<= 0");
+  c.tpm = r.OptionalNumber("tpm");
+  if (c.tpm && *c.tpm <= 0.0) r.Fail("tpm", "a positive number of tokens per minute", "<= 0");
   if (!synthetic && r.Has("profile")) {
     r.Fail("profile", "no \"profile\" key (it is for provider \"synthetic\")", "one");
   }

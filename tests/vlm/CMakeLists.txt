@@ -24,3 +24,6 @@ if(TARGET replanbench)
   set_tests_properties(vlm_cli_ask PROPERTIES LABELS vlm
     PASS_REGULAR_EXPRESSION "outcome +ok.*latency .*modelled, not slept")
 endif()
+
+# the throughput decorator (throttle.h)
+rb_test(vlm_throttle_test SOURCES throttle_test.cc DEPS rb::vlm LABELS vlm)

@@ -8,7 +8,7 @@
 // Keys: provider (openai | vllm | ollama | llamacpp | lmstudio | synthetic), base_url, api
 // (chat | responses), model, reasoning_effort, temperature, max_output_tokens, api_key_env,
 // timeout_s, connect_timeout_s, max_retries, image_detail, and for synthetic models profile and
-// profiles_file.
+// profiles_file. Throughput limits (throttle.h), optional: max_concurrent, rpm, tpm.
 #pragma once
 
 #include <cstdint>
@@ -42,6 +42,10 @@ struct VlmConfig {
   std::string profile;                    // synthetic: profile name (synthetic.h)
   std::string profiles_file;              // synthetic: profile file; "" = the shipped one
   std::string source;                     // file the configuration came from (for errors)
+  // throughput limits shared by every client of this configuration in the process (throttle.h)
+  int max_concurrent = 0;                 // requests in flight at once; 0 = no limit
+  std::optional<double> rpm;              // requests per minute
+  std::optional<double> tpm;              // tokens per minute (prompt + completion)
 
   // Whether the configuration runs a reasoning model (effort set and not "none").
   bool reasoning() const { return reasoning_effort && *reasoning_effort != "none"; }

@@ -1,0 +1,29 @@
+// loop::RunScenarios in parallel threads, for `replanbench run --jobs N`: the same run
+// directory, rows and resume rules, with one model factory per thread (make_models is called
+// once per worker) and one Environment per episode. Episode seeds derive from the run seed and
+// the scenario, never from the thread, so the database is the same for any `jobs`
+// (CanonicalDump without the runs row, whose provenance records the thread count).
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "replanbench/loop/episode_runner.h"
+
+namespace replanbench::ablate {
+
+using ModelFactoryMaker = std::function<std::unique_ptr<loop::ModelFactory>()>;
+
+// Episodes come back in scenario order whatever the number of jobs. `printer` is called under a
+// lock (attempt lines of parallel episodes interleave). An exception in one worker stops the
+// others after their current episode and is rethrown.
+loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenarios,
+                                      const loop::RunConfig& config,
+                                      const loop::EnvironmentFactory& environments,
+                                      const ModelFactoryMaker& make_models,
+                                      const std::filesystem::path& out, bool resume, int jobs,
+                                      std::function<void(const loop::AttemptLine&)> printer = {});
+
+}  // namespace replanbench::ablate

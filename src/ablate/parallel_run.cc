@@ -1,0 +1,98 @@
+#include "replanbench/ablate/parallel_run.h"
+
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "replanbench/common/error.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::ablate {
+
+loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenarios,
+                                      const loop::RunConfig& config,
+                                      const loop::EnvironmentFactory& environments,
+                                      const ModelFactoryMaker& make_models,
+                                      const std::filesystem::path& out, bool resume, int jobs,
+                                      std::function<void(const loop::AttemptLine&)> printer) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  if (jobs < 1) {
+    throw InputError("--jobs: expected an integer >= 1, found " + std::to_string(jobs));
+  }
+  std::unique_ptr<loop::ModelFactory> first = make_models();
+  store::RunRecord wanted = loop::MakeRunRecord(config, *first, environments);
+  {
+    nlohmann::json prov = nlohmann::json::parse(wanted.provenance_json);
+    prov["threads"] = jobs;
+    wanted.provenance_json = prov.dump();
+  }
+  loop::RunSummary summary;
+  const bool exists = std::filesystem::exists(out / store::kDatabaseFile);
+  store::Store db = (resume && exists) ? store::Store::Open(out) : store::Store::Create(out, wanted);
+  std::set<std::string> completed;
+  if (resume && exists) {
+    const std::vector<store::RunRecord> runs = db.Runs();
+    if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
+      throw InputError(out.string() + ": --resume: expected the run's configuration (" +
+                       (runs.empty() ? std::string("none") : runs[0].config_json) +
+                       "), found another one (" + wanted.config_json + ")");
+    }
+    Result<int> discarded = db.DiscardIncompleteEpisodes();
+    if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
+    summary.discarded = *discarded;
+    Result<std::set<std::string>> keys = db.CompletedEpisodeKeys();
+    if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
+    completed = *keys;
+  }
+
+  summary.episodes.resize(scenarios.size());
+  std::mutex mu;
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr failure;
+  auto locked_printer = [&](const loop::AttemptLine& l) {
+    if (!printer) return;
+    std::lock_guard<std::mutex> lock(mu);
+    printer(l);
+  };
+  auto work = [&](std::unique_ptr<loop::ModelFactory> models) {
+    try {
+      if (!models) models = make_models();
+      for (;;) {
+        if (failed.load()) return;
+        const std::size_t i = next.fetch_add(1);
+        if (i >= scenarios.size()) return;
+        loop::EpisodeRunner runner(config, environments, *models, &db);
+        runner.set_printer(locked_printer);
+        const std::string key = runner.EpisodeRow(scenarios[i]).Key();
+        if (completed.count(key)) {
+          loop::EpisodeResult skipped;
+          skipped.episode_key = key;
+          skipped.scenario_id = scenarios[i].id;
+          skipped.skipped = true;
+          summary.episodes[i] = skipped;
+          continue;
+        }
+        summary.episodes[i] = runner.Run(scenarios[i]);
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!failure) failure = std::current_exception();
+      failed = true;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < jobs; ++t) threads.emplace_back(work, nullptr);
+  work(std::move(first));
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  for (const loop::EpisodeResult& e : summary.episodes) summary.skipped += e.skipped ? 1 : 0;
+  summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace replanbench::ablate

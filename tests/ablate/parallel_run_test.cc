@@ -1,0 +1,118 @@
+// replanbench run --jobs N (RunScenariosParallel): the same database for any N; a model that
+// answers 429 after every retry ends the step as an infrastructure error, recorded, not lost.
+#include "replanbench/ablate/parallel_run.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/store/store.h"
+#include "replanbench/vlm/loopback_server.h"
+#include "replanbench/vlm/prompts.h"
+
+namespace replanbench::ablate {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  fs::path p = fs::temp_directory_path() / ("rb_prun_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+std::string Dump(const fs::path& dir) {
+  store::Store s = store::Store::OpenReadOnly(dir);
+  auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
+  EXPECT_TRUE(dump.has_value());
+  std::string text = dump.value_or("");
+  const auto configs = text.find("## configs");
+  return configs == std::string::npos ? text : text.substr(configs);
+}
+
+loop::RunConfig Config() {
+  loop::RunConfig c;
+  c.seed = 7;
+  c.scenario_set = "table3";
+  c.loop.corrections = loop::Corrections::kFull;
+  return c;
+}
+
+ModelFactoryMaker Maker(const vlm::VlmConfig& config, const vlm::ClientOptions& options = {}) {
+  return [config, options]() -> std::unique_ptr<loop::ModelFactory> {
+    return std::make_unique<loop::VlmModelFactory>(config.name, vlm::MakeClient(config, options),
+                                                   vlm::PromptSet::Load());
+  };
+}
+
+TEST(ParallelRunTest, ResultsAreIdenticalForAnyNumberOfJobs) {
+  std::vector<loop::Scenario> scenarios;
+  for (const char* f : {"trial_01.json", "trial_02.json", "trial_03.json", "trial_04.json"}) {
+    auto s = loop::LoadScenarios(std::string(RB_SOURCE_DIR) + "/scenarios/table3/" + f);
+    scenarios.insert(scenarios.end(), s.begin(), s.end());
+  }
+  loop::KinematicEnvironmentFactory env;
+  const auto maker = Maker(vlm::ParseVlmSpec("synthetic:o4-mini"));
+  const fs::path one = TempDir("j1"), four = TempDir("j4");
+  const loop::RunSummary s1 = RunScenariosParallel(scenarios, Config(), env, maker, one, false, 1);
+  const loop::RunSummary s4 = RunScenariosParallel(scenarios, Config(), env, maker, four, false, 4);
+  ASSERT_EQ(s1.episodes.size(), scenarios.size());
+  ASSERT_EQ(s4.episodes.size(), scenarios.size());
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    EXPECT_EQ(s1.episodes[i].scenario_id, scenarios[i].id);  // scenario order kept
+    EXPECT_EQ(s4.episodes[i].scenario_id, scenarios[i].id);
+    EXPECT_EQ(s1.episodes[i].steps_success, s4.episodes[i].steps_success);
+  }
+  EXPECT_EQ(Dump(one), Dump(four));
+  // resume with more jobs skips everything
+  const loop::RunSummary again = RunScenariosParallel(scenarios, Config(), env, maker, four, true, 3);
+  EXPECT_EQ(again.skipped, static_cast<int>(scenarios.size()));
+  EXPECT_THROW(RunScenariosParallel(scenarios, Config(), env, maker, four, false, 2), InputError);
+  fs::remove_all(one);
+  fs::remove_all(four);
+}
+
+TEST(ParallelRunTest, RateLimitAfterEveryRetryIsTheStepsInfrastructureError) {
+  vlm::LoopbackServer server([](const vlm::LoopbackServer::HttpRequest&) {
+    vlm::LoopbackServer::HttpReply r;
+    r.status = 429;
+    r.body = R"({"error": {"message": "Rate limit reached", "type": "requests",
+                 "param": null, "code": "rate_limit_exceeded"}})";
+    r.headers["retry-after-ms"] = "1";
+    return r;
+  });
+  vlm::VlmConfig config;
+  config.name = "limited";
+  config.provider = vlm::Provider::kVllm;
+  config.base_url = server.base_url();
+  config.model = "m";
+  config.max_retries = 2;
+  vlm::ClientOptions options;
+  options.sleep = [](double) {};
+  const auto scenarios =
+      loop::LoadScenarios(std::string(RB_SOURCE_DIR) + "/scenarios/table3/trial_01.json");
+  loop::KinematicEnvironmentFactory env;
+  const fs::path out = TempDir("429");
+  const loop::RunSummary s =
+      RunScenariosParallel(scenarios, Config(), env, Maker(config, options), out, false, 2);
+  ASSERT_EQ(s.episodes.size(), 1u);
+  const loop::EpisodeResult& e = s.episodes[0];
+  EXPECT_EQ(e.outcome, store::Outcome::kInfraError);
+  EXPECT_NE(e.error.find("http_error"), std::string::npos) << e.error;
+  EXPECT_EQ(e.model_calls, 1);  // the first call failed; nothing was invented
+  EXPECT_EQ(server.received().size(), 3u);  // 1 + max_retries attempts
+  // the step and its call are in the database
+  store::Store db = store::Store::OpenReadOnly(out);
+  const std::string dump = store::CanonicalDump(db.db(), false).value_or("");
+  EXPECT_NE(dump.find("outcome=InfraError"), std::string::npos);
+  EXPECT_NE(dump.find("http_error"), std::string::npos);
+  EXPECT_NE(dump.find("429"), std::string::npos);
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace replanbench::ablate

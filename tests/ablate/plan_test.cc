@@ -1,0 +1,56 @@
+// ablate --plan: the estimates are consistent (calls do not depend on jobs, wall time shrinks
+// with concurrency, expected calls >= the minimum, cost from the pricing table).
+#include "replanbench/ablate/plan.h"
+
+#include <gtest/gtest.h>
+
+namespace replanbench::ablate {
+namespace {
+
+TEST(PlanTest, CallsAreJobsIndependentAndWallTimeShrinksWithConcurrency) {
+  Grid grid = LoadGrid(std::string(RB_TEST_DATA_DIR) + "/ablate/small_grid.json");
+  grid.pricing["synthetic/o4-mini"] = Price{1.10, 4.40};
+  const ScenarioLibrary lib = LoadScenarioLibrary(grid);
+  const Plan p1 = MakePlan(grid, lib, 1, 0);
+  const Plan p4 = MakePlan(grid, lib, 4, 0);
+  const Plan p4_limited = MakePlan(grid, lib, 4, 2);
+  ASSERT_EQ(p1.vlms.size(), 2u);
+  int episodes = 0;
+  for (std::size_t i = 0; i < p1.vlms.size(); ++i) {
+    const VlmPlan& a = p1.vlms[i];
+    const VlmPlan& b = p4.vlms[i];
+    episodes += a.episodes;
+    EXPECT_EQ(a.calls_min, b.calls_min);
+    EXPECT_EQ(a.calls_expected, b.calls_expected);
+    EXPECT_GE(a.calls_expected, a.calls_min);
+    EXPECT_GT(a.calls_min, 0);
+    EXPECT_GT(a.prompt_tokens, 0);
+    EXPECT_GE(a.completion_tokens, a.reasoning_tokens);
+    EXPECT_DOUBLE_EQ(b.wall_s * 4, a.wall_s);
+    EXPECT_DOUBLE_EQ(p4_limited.vlms[i].wall_s * 2, a.wall_s);
+  }
+  EXPECT_EQ(episodes, static_cast<int>(ExpandGrid(grid, lib).size()));
+  EXPECT_TRUE(p1.vlms[0].priced);  // by model id
+  EXPECT_NEAR(p1.vlms[0].cost_usd,
+              (p1.vlms[0].prompt_tokens * 1.10 + p1.vlms[0].completion_tokens * 4.40) / 1e6,
+              1e-9);
+  EXPECT_FALSE(p1.vlms[1].priced);
+  EXPECT_LT(p4.wall_s, p1.wall_s);
+  EXPECT_NE(FormatPlan(p1).find("ESTIMATES"), std::string::npos);
+}
+
+TEST(PlanTest, MinimumCallsCountOneAttemptPerStepAndCheck) {
+  Grid grid = LoadGrid(std::string(RB_TEST_DATA_DIR) + "/ablate/small_grid.json");
+  grid.vlms = {"synthetic:o4-mini"};
+  grid.seeds = {0};
+  grid.experiments.resize(1);  // trial_01 under none, internal, external, full
+  const ScenarioLibrary lib = LoadScenarioLibrary(grid);
+  const Plan p = MakePlan(grid, lib, 1, 0);
+  const int steps = lib[0][0].JudgedSteps();
+  // none: 1 call per step; internal, external: 2; full: 3
+  EXPECT_EQ(p.vlms[0].calls_min, steps * (1 + 2 + 2 + 3));
+  EXPECT_EQ(p.vlms[0].steps, 4 * steps);
+}
+
+}  // namespace
+}  // namespace replanbench::ablate
