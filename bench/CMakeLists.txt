@@ -5,3 +5,13 @@ target_link_libraries(bench_render PRIVATE rb::sim rb::render PkgConfig::OSMESA
                       benchmark::benchmark)
 target_compile_definitions(bench_render PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+# latency-bound throughput against a loopback server that answers after 1 s (--jobs 1, 4, 16)
+pkg_check_modules(RB_BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_executable(bench_throughput bench_throughput.cc)
+target_compile_options(bench_throughput PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_throughput PRIVATE rb::ablate rb::loop rb::vlm PkgConfig::RB_BENCH_HTTPLIB
+                      benchmark::benchmark)
+target_compile_definitions(bench_throughput PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(bench_throughput PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                      ${PROJECT_BINARY_DIR}/bench)

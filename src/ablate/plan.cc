@@ -138,10 +138,13 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
       if (ex) add(external, steps * attempts);
     }
     // price by VLM name, else by model id
+    // (a synthetic configuration is also priced as the model its profile imitates)
     auto price = grid.pricing.find(name);
     if (price == grid.pricing.end()) price = grid.pricing.find(v.model);
+    if (price == grid.pricing.end() && v.synthetic) price = grid.pricing.find(config.profile);
     if (price != grid.pricing.end()) {
       v.priced = true;
+      v.price_key = price->first;
       v.cost_usd = (v.prompt_tokens * price->second.input_usd_per_mtok +
                     v.completion_tokens * price->second.output_usd_per_mtok) / 1e6;
       plan.cost_usd += v.cost_usd;
@@ -173,7 +176,8 @@ std::string FormatPlan(const Plan& p) {
     line("  tokens expected: prompt %.3g, completion %.3g (of which reasoning %.3g)\n",
          v.prompt_tokens, v.completion_tokens, v.reasoning_tokens);
     if (v.priced) {
-      line("  cost expected: $%.2f (grid pricing)\n", v.cost_usd);
+      line("  cost expected: $%.2f (grid pricing \"%s\"%s)\n", v.cost_usd, v.price_key.c_str(),
+           v.synthetic ? "; what the real model would cost, the synthetic run is free" : "");
     } else {
       line("  cost: no price for \"%s\" or \"%s\" in the grid's pricing\n", v.vlm.c_str(),
            v.model.c_str());

@@ -35,6 +35,8 @@ TEST(PlanTest, CallsAreJobsIndependentAndWallTimeShrinksWithConcurrency) {
               (p1.vlms[0].prompt_tokens * 1.10 + p1.vlms[0].completion_tokens * 4.40) / 1e6,
               1e-9);
   EXPECT_FALSE(p1.vlms[1].priced);
+  grid.pricing["5.4-mini-none"] = Price{0.25, 2.0};  // a synthetic profile priced as its model
+  EXPECT_EQ(MakePlan(grid, lib, 1, 0).vlms[1].price_key, "5.4-mini-none");
   EXPECT_LT(p4.wall_s, p1.wall_s);
   EXPECT_NE(FormatPlan(p1).find("ESTIMATES"), std::string::npos);
 }

@@ -28,6 +28,7 @@ struct VlmPlan {
   double completion_tokens = 0;      // visible answer + reasoning (OpenAI's convention)
   double reasoning_tokens = 0;
   bool priced = false;
+  std::string price_key;             // the pricing entry used (VLM name, model id or profile)
   double cost_usd = 0;
   double model_time_s = 0;           // sum of the expected latencies of every call
   double wall_s = 0;                 // model_time_s / effective concurrency
