@@ -179,8 +179,8 @@ std::string FormatPlan(const Plan& p) {
       line("  cost expected: $%.2f (grid pricing \"%s\"%s)\n", v.cost_usd, v.price_key.c_str(),
            v.synthetic ? "; what the real model would cost, the synthetic run is free" : "");
     } else {
-      line("  cost: no price for \"%s\" or \"%s\" in the grid's pricing\n", v.vlm.c_str(),
-           v.model.c_str());
+      line("  cost: not priced (the grid's pricing has no \"%s\", \"%s\"%s)\n", v.vlm.c_str(),
+           v.model.c_str(), v.synthetic ? " or the profile name" : "");
     }
     line("  API time %.1f h; wall at %d concurrent: %.2f h (latency: %s)\n",
          v.model_time_s / 3600, p.concurrency, v.wall_s / 3600, v.latency_basis.c_str());
