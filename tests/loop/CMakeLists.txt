@@ -6,3 +6,14 @@ rb_test(loop_runner_test
   DEPS rb::loop)
 # the SIGKILL test drives the CLI
 add_dependencies(loop_runner_test replanbench)
+# the simulated cell end to end (slow: grasp funnel and a regrasp in MuJoCo)
+rb_test(loop_mujoco_test
+  SOURCES mujoco_environment_test.cc
+  DEPS rb::loop
+  LABELS slow)
+# the committed scenario library is what scripts/gen_scenarios.py writes
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME loop_scenarios_up_to_date
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gen_scenarios.py --check)
+endif()
