@@ -115,7 +115,8 @@ def simulate(binary, profiles, name, corrections, seeds, work):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--binary", default=os.path.join(ROOT, "build", "replanbench"))
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0],
+                    help="run seeds of the fit (grids/paper.json uses [0])")
     ap.add_argument("--iterations", type=int, default=8)
     ap.add_argument("--dry-run", action="store_true", help="print, do not write the profiles")
     args = ap.parse_args()
