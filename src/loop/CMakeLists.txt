@@ -2,6 +2,7 @@ rb_module(loop
   SOURCES
     algorithm.cc
     context.cc
+    environment.cc
     episode_runner.cc
     kinematic_environment.cc
     mujoco_environment.cc

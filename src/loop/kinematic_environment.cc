@@ -100,12 +100,8 @@ class KinematicEnvironment : public Environment {
     if (!expectation_.displacement) return out;
     const DisplacementExpectation& e = *expectation_.displacement;
     for (const GraspInfo& g : grasps_) {
-      CandidateFact f;
-      f.id = g.id;
-      f.displacement_m = (g.p_I[e.axis] - start_state_.grasp[e.axis]) * e.sign;
-      f.travel_fraction = std::abs(f.displacement_m) / travel_[e.axis];
-      f.valid = f.displacement_m > 0 && f.travel_fraction >= e.min_fraction;
-      out.push_back(f);
+      out.push_back(MakeCandidateFact(g.id, g.p_I[e.axis], start_state_.grasp[e.axis], e.sign,
+                                      travel_[e.axis], e.min_fraction));
     }
     return out;
   }
@@ -124,17 +120,7 @@ class KinematicEnvironment : public Environment {
       r.detail = "expected " + (expected_tool_.empty() ? "(none)" : expected_tool_);
       return r;
     }
-    const std::vector<CandidateFact> facts = CandidateFacts();
-    int valid = 0;
-    for (const std::string& id : selection.ids) {
-      auto it = std::find_if(facts.begin(), facts.end(),
-                             [&](const CandidateFact& f) { return f.id == id; });
-      if (it != facts.end() && it->valid) ++valid;
-    }
-    r.ok = valid == static_cast<int>(selection.ids.size()) && selection.ids.size() == 3;
-    r.measure = valid;
-    r.detail = std::to_string(valid) + " of " + std::to_string(selection.ids.size()) + " valid";
-    return r;
+    return JudgeFixationSelection(selection, CandidateFacts());
   }
 
   TransitionJudgement JudgeTransition(int from, int to) const override {

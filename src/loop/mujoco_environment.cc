@@ -150,13 +150,9 @@ class MujocoEnvironment : public Environment {
     std::vector<CandidateFact> out;
     if (!expectation_.displacement) return out;
     for (const grasp::GraspCandidate* c : set_.Feasible()) {
-      CandidateFact f;
-      f.id = std::to_string(c->id);
-      f.displacement_m =
-          (c->p_I[fixation_.axis] - step_start_point_[fixation_.axis]) * fixation_.sign;
-      f.travel_fraction = std::abs(f.displacement_m) / fixation_.travel_range;
-      f.valid = f.displacement_m > 0 && f.travel_fraction >= fixation_.min_fraction;
-      out.push_back(f);
+      out.push_back(MakeCandidateFact(std::to_string(c->id), c->p_I[fixation_.axis],
+                                      step_start_point_[fixation_.axis], fixation_.sign,
+                                      fixation_.travel_range, fixation_.min_fraction));
     }
     return out;
   }
@@ -175,15 +171,7 @@ class MujocoEnvironment : public Environment {
       r.detail = "expected " + (expected_tool_.empty() ? "(none)" : expected_tool_);
       return r;
     }
-    const std::vector<CandidateFact> facts = CandidateFacts();
-    int valid = 0;
-    for (const std::string& id : selection.ids) {
-      for (const CandidateFact& f : facts) valid += (f.id == id && f.valid) ? 1 : 0;
-    }
-    r.ok = selection.ids.size() == 3 && valid == 3;
-    r.measure = valid;
-    r.detail = std::to_string(valid) + " of " + std::to_string(selection.ids.size()) + " valid";
-    return r;
+    return JudgeFixationSelection(selection, CandidateFacts());
   }
 
   TransitionJudgement JudgeTransition(int from, int to) const override {

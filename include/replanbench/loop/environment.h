@@ -53,6 +53,17 @@ struct CandidateFact {
   bool valid = false;          // right sign and travel_fraction >= min_fraction
 };
 
+// The fact of one candidate whose point lies at `p_axis` (m, instruction frame) along the
+// expectation's axis, for a step that started at `start_axis`: displacement times the sign,
+// its fraction of `travel_range`, and validity (right sign, fraction >= min_fraction).
+CandidateFact MakeCandidateFact(std::string id, double p_axis, double start_axis, int sign,
+                                double travel_range, double min_fraction);
+
+// The fixation selection judge shared by the environments: valid when exactly three ids are
+// given and each is a valid candidate in `facts`; `measure` is the number of valid ids.
+JudgeResult JudgeFixationSelection(const Selection& selection,
+                                   const std::vector<CandidateFact>& facts);
+
 struct TransitionJudgement {
   bool ok = false;
   double measure = 0;  // fixation: signed travel fraction; tools: 1 when the right tool is held
