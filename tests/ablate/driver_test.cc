@@ -5,27 +5,17 @@
 #include <gtest/gtest.h>
 
 #include "replanbench/store/store.h"
+#include "test_util.h"
 
 namespace replanbench::ablate {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("rb_ablate_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
-}
+fs::path TempDir(const std::string& name) { return testing::TempDir("ablate", name); }
 
 // The canonical dump without the runs row (its provenance names the thread count).
-std::string Dump(const fs::path& dir) {
-  store::Store s = store::Store::OpenReadOnly(dir);
-  auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
-  EXPECT_TRUE(dump.has_value());
-  std::string text = dump.value_or("");
-  const auto configs = text.find("## configs");
-  return configs == std::string::npos ? text : text.substr(configs);
-}
+std::string Dump(const fs::path& dir) { return testing::DumpWithoutRuns(dir); }
 
 // The first differing line of two dumps ("" when equal), so a failure stays readable.
 std::string FirstDifference(const std::string& a, const std::string& b) {

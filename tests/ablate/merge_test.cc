@@ -11,26 +11,18 @@
 #include "replanbench/ablate/driver.h"
 #include "replanbench/common/error.h"
 #include "replanbench/store/store.h"
+#include "test_util.h"
 
 namespace replanbench::ablate {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("rb_merge_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
-}
+fs::path TempDir(const std::string& name) { return testing::TempDir("merge", name); }
 
 // The canonical dump without the runs table (one row per shard after a merge).
 std::string Dump(const fs::path& dir) {
-  store::Store s = store::Store::OpenReadOnly(dir);
-  auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
-  EXPECT_TRUE(dump.has_value());
-  std::string text = dump.value_or("");
-  const auto configs = text.find("## configs");
-  text = configs == std::string::npos ? text : text.substr(configs);
+  const std::string text = testing::DumpWithoutRuns(dir);
   // the episodes name their shard's run
   return std::regex_replace(text, std::regex("run_id=[^|\n]*"), "run_id=*");
 }

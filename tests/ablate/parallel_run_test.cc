@@ -11,6 +11,7 @@
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
+#include "test_util.h"
 #include "replanbench/vlm/loopback_server.h"
 #include "replanbench/vlm/prompts.h"
 
@@ -19,20 +20,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("rb_prun_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
-}
+fs::path TempDir(const std::string& name) { return testing::TempDir("prun", name); }
 
-std::string Dump(const fs::path& dir) {
-  store::Store s = store::Store::OpenReadOnly(dir);
-  auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
-  EXPECT_TRUE(dump.has_value());
-  std::string text = dump.value_or("");
-  const auto configs = text.find("## configs");
-  return configs == std::string::npos ? text : text.substr(configs);
-}
+std::string Dump(const fs::path& dir) { return testing::DumpWithoutRuns(dir); }
 
 loop::RunConfig Config() {
   loop::RunConfig c;
