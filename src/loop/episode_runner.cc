@@ -346,6 +346,39 @@ EpisodeResult EpisodeRunner::Run(const Scenario& scenario) {
   return scenario.adversarial ? RunAdversarial(scenario) : RunAlgorithm(scenario);
 }
 
+struct EpisodeRunner::Episode {
+  std::unique_ptr<Environment> env;
+  std::vector<Candidate> candidates;  // O in prompt order
+  CallLog calls;
+  EpisodeModelContext model_context;
+  EpisodeModels models;
+};
+
+std::unique_ptr<EpisodeRunner::Episode> EpisodeRunner::Prepare(
+    const Scenario& scenario, std::uint64_t seed, const store::EpisodeRecord& row) {
+  auto e = std::make_unique<Episode>();
+  const ImageOptions image_options{config_.loop.annotate_images,
+                                   config_.loop.occlusion_free_render};
+  e->env = environments_.Make(scenario, seed, image_options);
+  // O in prompt order (shuffled per episode seed with the option)
+  e->candidates = e->env->Candidates();
+  if (config_.loop.shuffle_candidates) {
+    Rng rng(DeriveSeed(seed, 0, "candidate_order"));
+    rng.Shuffle(e->candidates);
+  }
+  e->model_context = EpisodeModelContext{&scenario, e->env.get(), &e->calls, &config_.loop, seed, {}};
+  for (const Candidate& c : e->candidates) e->model_context.prompt_order.push_back(c.id);
+  {
+    std::lock_guard<std::mutex> lock(models_mutex_);
+    e->models = models_.Make(e->model_context);
+  }
+  if (store_) {
+    Result<void> begun = store_->BeginEpisode(row);
+    if (!begun) throw InputError("results database: " + begun.error().ToString());
+  }
+  return e;
+}
+
 EpisodeResult EpisodeRunner::RunAlgorithm(const Scenario& scenario) {
   const auto start = Clock::now();
   const std::uint64_t seed = EpisodeSeed(scenario);
@@ -355,34 +388,11 @@ EpisodeResult EpisodeRunner::RunAlgorithm(const Scenario& scenario) {
   result.scenario_id = scenario.id;
 
   // the world first: a scenario it cannot play is an InputError before anything is written
-  const ImageOptions image_options{config_.loop.annotate_images,
-                                   config_.loop.occlusion_free_render};
-  std::unique_ptr<Environment> env = environments_.Make(scenario, seed, image_options);
-
-  // O in prompt order (shuffled per episode seed with the option)
-  std::vector<Candidate> candidates = env->Candidates();
-  if (config_.loop.shuffle_candidates) {
-    Rng rng(DeriveSeed(seed, 0, "candidate_order"));
-    rng.Shuffle(candidates);
-  }
-  CallLog calls;
-  EpisodeModelContext model_context;
-  model_context.scenario = &scenario;
-  model_context.environment = env.get();
-  model_context.calls = &calls;
-  model_context.options = &config_.loop;
-  model_context.episode_seed = seed;
-  for (const Candidate& c : candidates) model_context.prompt_order.push_back(c.id);
-  EpisodeModels models;
-  {
-    std::lock_guard<std::mutex> lock(models_mutex_);
-    models = models_.Make(model_context);
-  }
-
-  if (store_) {
-    Result<void> begun = store_->BeginEpisode(row);
-    if (!begun) throw InputError("results database: " + begun.error().ToString());
-  }
+  const std::unique_ptr<Episode> episode = Prepare(scenario, seed, row);
+  const std::unique_ptr<Environment>& env = episode->env;
+  const std::vector<Candidate>& candidates = episode->candidates;
+  CallLog& calls = episode->calls;
+  EpisodeModels& models = episode->models;
 
   // an empty O (every candidate filtered out) is the cell's failure, not the models'
   if (candidates.empty()) return EmptyCandidateSet(scenario, *env, start, std::move(result));
@@ -475,26 +485,11 @@ EpisodeResult EpisodeRunner::RunAdversarial(const Scenario& scenario) {
   result.scenario_id = scenario.id;
   const Adversarial& adv = *scenario.adversarial;
 
-  const ImageOptions image_options{config_.loop.annotate_images,
-                                   config_.loop.occlusion_free_render};
-  std::unique_ptr<Environment> env = environments_.Make(scenario, seed, image_options);
-  std::vector<Candidate> candidates = env->Candidates();
-  if (config_.loop.shuffle_candidates) {
-    Rng rng(DeriveSeed(seed, 0, "candidate_order"));
-    rng.Shuffle(candidates);
-  }
-  CallLog calls;
-  EpisodeModelContext model_context{&scenario, env.get(), &calls, &config_.loop, seed, {}};
-  for (const Candidate& c : candidates) model_context.prompt_order.push_back(c.id);
-  EpisodeModels models;
-  {
-    std::lock_guard<std::mutex> lock(models_mutex_);
-    models = models_.Make(model_context);
-  }
-  if (store_) {
-    Result<void> begun = store_->BeginEpisode(row);
-    if (!begun) throw InputError("results database: " + begun.error().ToString());
-  }
+  const std::unique_ptr<Episode> episode = Prepare(scenario, seed, row);
+  const std::unique_ptr<Environment>& env = episode->env;
+  const std::vector<Candidate>& candidates = episode->candidates;
+  CallLog& calls = episode->calls;
+  EpisodeModels& models = episode->models;
 
   if (candidates.empty()) return EmptyCandidateSet(scenario, *env, start, std::move(result));
 

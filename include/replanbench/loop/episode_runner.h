@@ -135,6 +135,11 @@ class EpisodeRunner {
   const RunConfig& config() const { return config_; }
 
  private:
+  // What both episode kinds set up the same way: the environment, O in prompt order, the call
+  // log, the models and the episode row in the store. Heap-held: the models point into it.
+  struct Episode;
+  std::unique_ptr<Episode> Prepare(const Scenario& scenario, std::uint64_t seed,
+                                   const store::EpisodeRecord& row);
   EpisodeResult RunAlgorithm(const Scenario& scenario);
   EpisodeResult RunAdversarial(const Scenario& scenario);
   // Records every step as InfraError when the environment offers no candidate at all.
