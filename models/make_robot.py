@@ -123,8 +123,10 @@ def gripper_sections(n):
 def main():
     arm_joints = [f"{s}_JOINT{i}" for s in ("LARM", "RARM") for i in range(6)]
     body_joints = ["CHEST_JOINT0", "HEAD_JOINT0", "HEAD_JOINT1"]
-    # force limits (N m): shoulder and elbow larger than the wrist
-    limits = {0: 40, 1: 40, 2: 30, 3: 15, 4: 15, 5: 10}
+    # force limits (N m): 40 on every joint, so that each servo can hold MoveIt's 1.0 rad/s
+    # against the joint damping of 30 N m s/rad (0.8 x 40 / 30 > 1; lower wrist limits made the
+    # wrist the slowest joint, about 0.27 rad/s, and tripled the time of a straight approach)
+    limits = {0: 40, 1: 40, 2: 40, 3: 40, 4: 40, 5: 40}
     act = []
     for j in body_joints:
         act.append(f'    <position name="{j}" joint="{j}" class="arm" ctrlrange="{jrange(j)}" forcerange="-40 40"/>')

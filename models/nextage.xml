@@ -164,16 +164,16 @@
     <position name="HEAD_JOINT1" joint="HEAD_JOINT1" class="arm" ctrlrange="-0.349066 1.22173" forcerange="-40 40"/>
     <position name="LARM_JOINT0" joint="LARM_JOINT0" class="arm" ctrlrange="-1.53589 1.53589" forcerange="-40 40"/>
     <position name="LARM_JOINT1" joint="LARM_JOINT1" class="arm" ctrlrange="-2.44346 1.0472" forcerange="-40 40"/>
-    <position name="LARM_JOINT2" joint="LARM_JOINT2" class="arm" ctrlrange="-2.75762 0" forcerange="-30 30"/>
-    <position name="LARM_JOINT3" joint="LARM_JOINT3" class="arm" ctrlrange="-1.8326 2.87979" forcerange="-15 15"/>
-    <position name="LARM_JOINT4" joint="LARM_JOINT4" class="arm" ctrlrange="-1.74533 1.74533" forcerange="-15 15"/>
-    <position name="LARM_JOINT5" joint="LARM_JOINT5" class="arm" ctrlrange="-2.84489 2.84489" forcerange="-10 10"/>
+    <position name="LARM_JOINT2" joint="LARM_JOINT2" class="arm" ctrlrange="-2.75762 0" forcerange="-40 40"/>
+    <position name="LARM_JOINT3" joint="LARM_JOINT3" class="arm" ctrlrange="-1.8326 2.87979" forcerange="-40 40"/>
+    <position name="LARM_JOINT4" joint="LARM_JOINT4" class="arm" ctrlrange="-1.74533 1.74533" forcerange="-40 40"/>
+    <position name="LARM_JOINT5" joint="LARM_JOINT5" class="arm" ctrlrange="-2.84489 2.84489" forcerange="-40 40"/>
     <position name="RARM_JOINT0" joint="RARM_JOINT0" class="arm" ctrlrange="-1.53589 1.53589" forcerange="-40 40"/>
     <position name="RARM_JOINT1" joint="RARM_JOINT1" class="arm" ctrlrange="-2.44346 1.0472" forcerange="-40 40"/>
-    <position name="RARM_JOINT2" joint="RARM_JOINT2" class="arm" ctrlrange="-2.75762 0" forcerange="-30 30"/>
-    <position name="RARM_JOINT3" joint="RARM_JOINT3" class="arm" ctrlrange="-2.87979 1.8326" forcerange="-15 15"/>
-    <position name="RARM_JOINT4" joint="RARM_JOINT4" class="arm" ctrlrange="-1.74533 1.74533" forcerange="-15 15"/>
-    <position name="RARM_JOINT5" joint="RARM_JOINT5" class="arm" ctrlrange="-2.84489 2.84489" forcerange="-10 10"/>
+    <position name="RARM_JOINT2" joint="RARM_JOINT2" class="arm" ctrlrange="-2.75762 0" forcerange="-40 40"/>
+    <position name="RARM_JOINT3" joint="RARM_JOINT3" class="arm" ctrlrange="-2.87979 1.8326" forcerange="-40 40"/>
+    <position name="RARM_JOINT4" joint="RARM_JOINT4" class="arm" ctrlrange="-1.74533 1.74533" forcerange="-40 40"/>
+    <position name="RARM_JOINT5" joint="RARM_JOINT5" class="arm" ctrlrange="-2.84489 2.84489" forcerange="-40 40"/>
     <position name="LARM_gripper" class="gripper" tendon="LARM_gripper_closure"/>
     <position name="RARM_gripper" class="gripper" tendon="RARM_gripper_closure"/>
   </actuator>
