@@ -127,6 +127,9 @@ struct Executor::Run {
     }
     grip_act = mj_name2id(m, mjOBJ_ACTUATOR, arm.spec().gripper_actuator.c_str());
     RB_CHECK_MSG(grip_act >= 0, "the gripper actuator is missing");
+    for (int b : FingerBodies(m, arm)) {
+      for (int k = 0; k < m->body_dofnum[b]; ++k) finger_dofs.push_back(m->body_dofadr[b] + k);
+    }
     const mjData* d = sim.data();
     for (int b = 0; b < m->nbody; ++b) start_pos.emplace_back(d->xpos + 3 * b);
     commanded.resize(arm.dof());
@@ -193,6 +196,21 @@ struct Executor::Run {
     for (int i = 0; i < n; ++i) StepOnce();
   }
 
+  // Steps for at most `seconds`, ending once every dof in `dofs` has been slower than `speed`
+  // for opt.still_time.
+  void HoldUntilStill(double seconds, const std::vector<int>& dofs, double speed) {
+    const int n = static_cast<int>(std::ceil(seconds / m->opt.timestep));
+    const int needed = std::max(1, static_cast<int>(std::ceil(opt.still_time / m->opt.timestep)));
+    const mjData* d = sim.data();
+    int still = 0;
+    for (int i = 0; i < n && still < needed; ++i) {
+      StepOnce();
+      bool moving = false;
+      for (int k : dofs) moving = moving || std::abs(d->qvel[k]) >= speed;
+      still = moving ? 0 : still + 1;
+    }
+  }
+
   // Tracks the trajectory; stop_time < 0 runs it to the end. Then settles.
   void Track(const plan::TimedTrajectory& tr, double stop_time = -1) {
     const double T = stop_time >= 0 ? std::min(stop_time, tr.Duration()) : tr.Duration();
@@ -208,17 +226,25 @@ struct Executor::Run {
       }
       StepOnce();
     }
-    Hold(opt.settle_time);
+    HoldUntilStill(opt.settle_time, arm.dof_adr(), opt.arm_still_speed);
   }
 
   void MoveStraight(const VecX& goal) {
     Track(plan::TimeParameterize({commanded, goal}, vmax, amax));
   }
 
-  void Gripper(double ctrl, double seconds) {
+  // Commands the gripper for at most `seconds`; until_still ends the phase once the fingers
+  // stop (open against the stop, or closed on the part). A fault that must let a part fall
+  // holds the whole time.
+  void Gripper(double ctrl, double seconds, bool until_still = true) {
     sim.data()->ctrl[grip_act] = ctrl;
-    Hold(seconds);
+    if (until_still) {
+      HoldUntilStill(seconds, finger_dofs, opt.finger_still_speed);
+    } else {
+      Hold(seconds);
+    }
   }
+  std::vector<int> finger_dofs;
 
   Result<robot::IkSolution> Ik(const Pose& X, const VecX& seed, Rng& rng) {
     robot::Kinematics kin(m, arm);
@@ -386,7 +412,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
   }
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
   if (fault.kind == FaultKind::kGraspSlip) {
-    run.Gripper(opt_.open_ctrl, opt_.open_time);
+    run.Gripper(opt_.open_ctrl, opt_.open_time, /*until_still=*/false);
   }
   const Pose X = run.Tcp();
   rep.position_error = robot::PositionError(X, cand.X_WT);
@@ -492,7 +518,9 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     run.MoveStraight(grasp_q->q);
   }
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
-  if (fault.kind == FaultKind::kGraspSlip) run.Gripper(opt_.open_ctrl, opt_.open_time);
+  if (fault.kind == FaultKind::kGraspSlip) {
+    run.Gripper(opt_.open_ctrl, opt_.open_time, /*until_still=*/false);
+  }
   // lift out of the stand
   // straight up in W, so the bit leaves its hole vertically
   // (as high as reach allows, down to 3/4 of the nominal lift)
@@ -569,7 +597,9 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     return done();
   }
   run.Track(tr);
-  if (fault.kind == FaultKind::kGraspSlip) run.Gripper(opt_.open_ctrl, opt_.open_time + 0.3);
+  if (fault.kind == FaultKind::kGraspSlip) {
+    run.Gripper(opt_.open_ctrl, opt_.open_time + 0.3, /*until_still=*/false);
+  }
   {
     robot::Kinematics kin(m_, a);
     kin.SetBaseQpos(sim.data()->qpos);

@@ -57,9 +57,14 @@ struct ExecutorOptions {
   double max_acceleration = 1.5;   // rad/s^2
   double retreat_distance = 0.10;  // m, back along the approach axis after opening
   double lift_distance = 0.24;     // m, tool lift: the bit clears the neighbouring handles
-  double open_time = 0.3;          // s of simulation per gripper opening
-  double close_time = 0.5;         // s per gripper closing
-  double settle_time = 0.1;        // s after each tracked motion
+  double open_time = 0.3;          // s of simulation per gripper opening, at most
+  double close_time = 0.5;         // s per gripper closing, at most
+  double settle_time = 0.1;        // s after each tracked motion, at most
+  // a gripper phase or a settle ends early once the fingers (the arm joints) have moved slower
+  // than these speeds for still_time: a controller waiting for "motion done", not a timer
+  double finger_still_speed = 0.002;  // m/s per finger joint
+  double arm_still_speed = 0.01;      // rad/s per arm joint
+  double still_time = 0.03;           // s
   double closed_ctrl = 0.14;       // gripper command closed (m of closure)
   double open_ctrl = 0.0;
   double contact_tolerance = 0.0001;  // m of penetration below which a contact is a touch
