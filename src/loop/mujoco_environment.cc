@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/rng.h"
@@ -14,6 +16,31 @@
 #include "replanbench/skills/judge.h"
 
 namespace replanbench::loop {
+
+// Candidate sets by start keyframe, arm, seed and sample count (see the header).
+class FunnelCache {
+ public:
+  static constexpr std::size_t kMaxEntries = 512;
+
+  template <typename Generate>
+  grasp::CandidateSet Get(const std::string& key, Generate&& generate) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = sets_.find(key);
+      if (it != sets_.end()) return it->second;
+    }
+    grasp::CandidateSet set = generate();  // outside the lock: two threads may both generate
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (sets_.size() >= kMaxEntries) sets_.clear();
+    sets_.emplace(key, set);
+    return set;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, grasp::CandidateSet> sets_;
+};
+
 namespace {
 
 // one renderer per thread and world: a GL context costs far more than a frame
@@ -41,7 +68,8 @@ std::array<double, 4> Arr(const Quat& q) { return {q.x(), q.y(), q.z(), q.w()}; 
 class MujocoEnvironment : public Environment {
  public:
   MujocoEnvironment(std::shared_ptr<const sim::World> world, const MujocoEnvironmentOptions& o,
-                    const Scenario& scenario, std::uint64_t seed, const ImageOptions& images)
+                    const Scenario& scenario, std::uint64_t seed, const ImageOptions& images,
+                    FunnelCache* funnels)
       : world_(std::move(world)),
         options_(o),
         scenario_(scenario),
@@ -69,7 +97,12 @@ class MujocoEnvironment : public Environment {
     if (scenario.task == TaskKind::kFixation) {
       grasp::FunnelOptions fo;
       fo.num_samples = o.num_samples;
-      set_ = grasp::GenerateCandidates(world_->model(), sim_.data(), arm_, seed, fo);
+      auto generate = [&] {
+        return grasp::GenerateCandidates(world_->model(), sim_.data(), arm_, seed, fo);
+      };
+      const std::string key = scenario.start_keyframe + "|" + ArmName(scenario.arm) + "|" +
+                              std::to_string(seed) + "|" + std::to_string(fo.num_samples);
+      set_ = funnels ? funnels->Get(key, generate) : generate();
       for (const grasp::GraspCandidate* c : set_.Feasible()) {
         const std::string id = std::to_string(c->id);
         candidates_.push_back({id, ""});
@@ -176,7 +209,13 @@ class MujocoEnvironment : public Environment {
 
   TransitionJudgement JudgeTransition(int from, int to) const override {
     TransitionJudgement j;
-    sim::Sim before(world_), after(world_);
+    // two scratch simulators per episode (an mjData costs more to make than to restore)
+    if (!judge_before_) {
+      judge_before_.emplace(world_);
+      judge_after_.emplace(world_);
+    }
+    sim::Sim& before = *judge_before_;
+    sim::Sim& after = *judge_after_;
     before.Restore(frames_.at(from));
     after.Restore(frames_.at(to));
     const skills::ExecutionReport* report =
@@ -310,10 +349,7 @@ class MujocoEnvironment : public Environment {
     auto image = std::make_shared<Image>(
         renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
     const std::string target = TargetBody();
-    const double visible = target.empty()
-                               ? 1.0
-                               : renderer.VisibleFraction(sim_.data(), options_.camera, target,
-                                                          options_.width, options_.height);
+    const double visible = target.empty() ? 1.0 : MeasureVisibleFraction(renderer, target);
     if (images_.annotate) Annotate(image.get(), target);
     if (static_cast<int>(frames_.size()) <= index) {
       frames_.resize(index + 1);
@@ -339,6 +375,33 @@ class MujocoEnvironment : public Environment {
     }
     if (r.Faulted()) s += " (unexpected contact)";
     return s;
+  }
+
+  // Renderer::VisibleFraction, with the body-alone count kept while the body and the camera
+  // stay within 0.1 mm and 0.1 mrad of where it was counted (well under a pixel at the webcam's
+  // range): the held piece of the fixation task does not move, so each capture needs one
+  // segmentation pass instead of two. Per episode, so results do not depend on --jobs.
+  double MeasureVisibleFraction(render::Renderer& renderer, const std::string& body) {
+    const mjData* d = sim_.data();
+    const int b = world_->BodyId(body);
+    const int cam = world_->CameraId(options_.camera);
+    std::vector<double> pose(d->xpos + 3 * b, d->xpos + 3 * b + 3);
+    pose.insert(pose.end(), d->xmat + 9 * b, d->xmat + 9 * b + 9);
+    pose.insert(pose.end(), d->cam_xpos + 3 * cam, d->cam_xpos + 3 * cam + 3);
+    pose.insert(pose.end(), d->cam_xmat + 9 * cam, d->cam_xmat + 9 * cam + 9);
+    bool same = covered_body_ == body && covered_pose_.size() == pose.size();
+    for (std::size_t i = 0; same && i < pose.size(); ++i) {
+      same = std::abs(pose[i] - covered_pose_[i]) <= 1e-4;
+    }
+    if (!same) {
+      covered_ = renderer.CoveredPixels(d, options_.camera, body, options_.width, options_.height);
+      covered_body_ = body;
+      covered_pose_ = pose;
+    }
+    if (covered_ == 0) return 0.0;
+    const long visible =
+        renderer.VisiblePixels(d, options_.camera, body, options_.width, options_.height);
+    return std::min(1.0, static_cast<double>(visible) / static_cast<double>(covered_));
   }
 
   std::string TargetBody() const {
@@ -444,18 +507,25 @@ class MujocoEnvironment : public Environment {
   int last_frame_ = 0;
   std::vector<sim::State> frames_;
   std::vector<double> visible_;
+  mutable std::optional<sim::Sim> judge_before_, judge_after_;
+  std::string covered_body_;  // VisibleFraction's kept body-alone count
+  std::vector<double> covered_pose_;
+  long covered_ = 0;
 };
 
 }  // namespace
 
 MujocoEnvironmentFactory::MujocoEnvironmentFactory(std::shared_ptr<const sim::World> world,
                                                    MujocoEnvironmentOptions options)
-    : world_(std::move(world)), options_(std::move(options)) {}
+    : world_(std::move(world)),
+      options_(std::move(options)),
+      funnels_(std::make_shared<FunnelCache>()) {}
 
 std::unique_ptr<Environment> MujocoEnvironmentFactory::Make(const Scenario& scenario,
                                                             std::uint64_t seed,
                                                             const ImageOptions& images) const {
-  return std::make_unique<MujocoEnvironment>(world_, options_, scenario, seed, images);
+  return std::make_unique<MujocoEnvironment>(world_, options_, scenario, seed, images,
+                                             funnels_.get());
 }
 
 }  // namespace replanbench::loop

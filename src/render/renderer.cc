@@ -272,16 +272,27 @@ Segmentation Renderer::Segment(const mjData* data, std::string_view camera, int 
   return seg;
 }
 
-double Renderer::VisibleFraction(const mjData* data, std::string_view camera, std::string_view body,
-                                 int width, int height) {
+long Renderer::VisiblePixels(const mjData* data, std::string_view camera, std::string_view body,
+                             int width, int height) {
   const int id = world_.BodyId(body);
   Prepare(data, camera, width, height, Pass::kSegment, -1);
   const std::vector<int> full = ReadSegment(PlainContext(), width, height);
+  return std::count(full.begin(), full.end(), id);
+}
+
+long Renderer::CoveredPixels(const mjData* data, std::string_view camera, std::string_view body,
+                             int width, int height) {
+  const int id = world_.BodyId(body);
   Prepare(data, camera, width, height, Pass::kSegment, id);
   const std::vector<int> alone = ReadSegment(PlainContext(), width, height);
-  const long visible = std::count(full.begin(), full.end(), id);
-  const long covered = std::count(alone.begin(), alone.end(), id);
+  return std::count(alone.begin(), alone.end(), id);
+}
+
+double Renderer::VisibleFraction(const mjData* data, std::string_view camera, std::string_view body,
+                                 int width, int height) {
+  const long covered = CoveredPixels(data, camera, body, width, height);
   if (covered == 0) return 0.0;
+  const long visible = VisiblePixels(data, camera, body, width, height);
   return std::min(1.0, static_cast<double>(visible) / static_cast<double>(covered));
 }
 

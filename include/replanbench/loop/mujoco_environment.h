@@ -7,6 +7,12 @@
 // frame, so any two frames can be judged. The World and, per thread, the Renderer are shared
 // (the GL context is made once per thread).
 //
+// The funnel depends only on the start keyframe, the arm, the episode seed and the sample count,
+// and the episode seed does not depend on the VLM configuration or the corrections: the factory
+// keeps each candidate set it generated and hands a copy to every later episode with the same
+// four (an ablation grid plays each trial under every configuration; the set is the same one a
+// fresh generation would give, only its stage times are those of the first generation).
+//
 // Not supported here (an InputError naming the scenario file): occluders (the cell has no
 // occluder bodies) and the occlusion-free render (the renderer has no geom-group switch).
 #pragma once
@@ -26,6 +32,8 @@ struct MujocoEnvironmentOptions {
   int num_samples = 100;      // grasps sampled per candidate generation (the paper's 100)
 };
 
+class FunnelCache;
+
 class MujocoEnvironmentFactory : public EnvironmentFactory {
  public:
   explicit MujocoEnvironmentFactory(std::shared_ptr<const sim::World> world,
@@ -37,6 +45,7 @@ class MujocoEnvironmentFactory : public EnvironmentFactory {
  private:
   std::shared_ptr<const sim::World> world_;
   MujocoEnvironmentOptions options_;
+  std::shared_ptr<FunnelCache> funnels_;
 };
 
 }  // namespace replanbench::loop

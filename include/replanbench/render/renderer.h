@@ -69,6 +69,13 @@ class Renderer {
   // in [0, 1]; 0 when the body is outside the view. Models occlusion by other bodies.
   double VisibleFraction(const mjData* data, std::string_view camera, std::string_view body,
                          int width, int height);
+  // The two pixel counts behind VisibleFraction: `body`'s pixels in the full scene, and the
+  // pixels it covers rendered alone (one segmentation pass each). A caller whose body and camera
+  // have not moved may keep the second.
+  long VisiblePixels(const mjData* data, std::string_view camera, std::string_view body,
+                     int width, int height);
+  long CoveredPixels(const mjData* data, std::string_view camera, std::string_view body,
+                     int width, int height);
 
   // Scales the diffuse, ambient and specular light of every light (and the headlight), for
   // lighting perturbations; 1 = the model's lighting.
