@@ -12,7 +12,10 @@
 <mujoco model="nextage_cell">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" cone="elliptic" impratio="10"/>
-  <size nconmax="200" njmax="600"/>
+  <!-- nstack: MuJoCo's default for these maxima is 2.4 M numbers (19 MB, zeroed by every
+       mj_makeData); a regrasp, a tool pick and 6000 steps of random arm commands peak at 44 k
+       with 180 constraint rows, so 600 k leaves 4x the linear extrapolation to njmax -->
+  <size nconmax="200" njmax="600" nstack="600000"/>
 
   <visual>
     <global offwidth="1920" offheight="1080"/>
