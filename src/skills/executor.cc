@@ -247,10 +247,11 @@ struct Executor::Run {
   std::vector<int> finger_dofs;
 
   Result<robot::IkSolution> Ik(const Pose& X, const VecX& seed, Rng& rng) {
-    robot::Kinematics kin(m, arm);
-    kin.SetBaseQpos(sim.data()->qpos);
-    return robot::SolveIk(kin, X, seed, rng, opt.ik);
+    if (!kin) kin.emplace(m, arm);  // one scratch mjData per skill, not per IK call
+    kin->SetBaseQpos(sim.data()->qpos);
+    return robot::SolveIk(*kin, X, seed, rng, opt.ik);
   }
+  std::optional<robot::Kinematics> kin;
 
   Result<plan::JointPath> PlanTo(const VecX& goal, std::uint64_t call_seed) {
     return PlanToFirstValid(std::vector<VecX>{goal}, call_seed);
