@@ -191,15 +191,16 @@ void Renderer::Prepare(const mjData* data, std::string_view camera, int width, i
   }
 }
 
-void Renderer::Draw(MjContext& context, int width, int height) {
+void Renderer::Draw(MjContext& context, int width, int height, bool read_depth) {
   const mjrRect viewport = {0, 0, width, height};
   mjvScene* scn = scene_.get();
   mjrContext* con = &context.context;
   const std::size_t n = std::size_t(width) * height;
   rgb_buffer_.resize(3 * n);
-  depth_buffer_.resize(n);
+  if (read_depth) depth_buffer_.resize(n);
   unsigned char* rgb = rgb_buffer_.data();
-  float* depth = depth_buffer_.data();
+  // depth only where it is used: with multisampling, reading it costs a second resolve blit
+  float* depth = read_depth ? depth_buffer_.data() : nullptr;
   sim::GuardedCallOrThrow("render: mjr_render", [&] {
     mjr_setBuffer(mjFB_OFFSCREEN, con);
     mjr_render(viewport, scn, con);
@@ -222,7 +223,7 @@ Image Renderer::Rgb(const mjData* data, std::string_view camera, int width, int 
 std::vector<float> Renderer::Depth(const mjData* data, std::string_view camera, int width,
                                    int height) {
   Prepare(data, camera, width, height, Pass::kColor, -1);
-  Draw(PlainContext(), width, height);
+  Draw(PlainContext(), width, height, /*read_depth=*/true);
   const mjModel* m = world_.model();
   const double extent = m->stat.extent;
   const double znear = m->vis.map.znear * extent, zfar = m->vis.map.zfar * extent;

@@ -92,7 +92,7 @@ class Renderer {
 
   void Prepare(const mjData* data, std::string_view camera, int width, int height, Pass pass,
                int only_body);
-  void Draw(MjContext& context, int width, int height);
+  void Draw(MjContext& context, int width, int height, bool read_depth = false);
   std::vector<int> ReadSegment(MjContext& context, int width, int height);
   MjContext& PlainContext();
 
