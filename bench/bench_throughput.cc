@@ -53,6 +53,8 @@ class SlowServer {
  public:
   SlowServer() {
     server_.new_task_queue = [] { return new httplib::ThreadPool(64); };
+    // like a real API server: no Nagle + delayed-ACK stall (about 25 ms) on every response
+    server_.set_tcp_nodelay(true);
     server_.Post(R"(/v1/chat/completions)", [this](const httplib::Request& req,
                                                    httplib::Response& res) {
       if (++count_ > kMaxRequests) {
