@@ -213,6 +213,11 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
       case 2: z = -n1; x = n2; break;
       default: z = n1; x = n2; break;
     }
+    if (opt.nearest_flip) {
+      // (the draw above still advances the stream, so the other samples stay where they were)
+      const Vec3 x_W = piece.X_WO.linear() * x;
+      c.flip = x_W.dot(set.X_WT_current.linear().col(0)) < 0 ? 1 : 0;
+    }
     if (c.flip) x = -x;
     Eigen::Matrix3d R_OT;
     R_OT.col(0) = x;

@@ -94,6 +94,11 @@ struct FunnelOptions {
   double end_margin = 0.005;        // m beyond the pad half-width at each end of the piece
   double pad_half_width = 0.035;    // m, half the pad length along the piece
   double max_tilt = 10.0 * M_PI / 180.0;
+  // The 2F-140 is symmetric about its approach axis, so both finger orientations of a grasp hold
+  // the piece the same way. true: take the one whose closing axis is nearer the current grasp's
+  // (less wrist roll to get there; the other needs about pi of JOINT5 and up to 3.5 s more
+  // transfer); false: draw it at random.
+  bool nearest_flip = true;
   // a standing piece (axis within 45 deg of vertical) is approached from above at an angle: the
   // side approaches lean down by a further uniform [min, max] about the closing axis. The right
   // arm of `fixation` reaches the standing piece horizontally only at the edge of its workspace
