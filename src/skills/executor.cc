@@ -212,7 +212,7 @@ struct Executor::Run {
   }
 
   // Tracks the trajectory; stop_time < 0 runs it to the end. Then settles.
-  void Track(const plan::TimedTrajectory& tr, double stop_time = -1) {
+  void Track(const plan::Trajectory& tr, double stop_time = -1) {
     const double T = stop_time >= 0 ? std::min(stop_time, tr.Duration()) : tr.Duration();
     const int n = static_cast<int>(std::ceil(T / m->opt.timestep));
     mjData* d = sim.data();
@@ -257,16 +257,74 @@ struct Executor::Run {
     return PlanToFirstValid(std::vector<VecX>{goal}, call_seed);
   }
 
-  // Plans from the current setpoint to the first collision-free configuration of `goals`
-  // against the current simulator state.
+  // A planned motion: the path, and the trajectory to track for it (and for the straight
+  // segments joined to it): blended through the waypoints (plan::BlendThrough) when every 10 ms
+  // sample of each corner blend passes the same collision checks as the plan, else stopping at
+  // each waypoint.
+  struct Motion {
+    plan::JointPath path;
+    std::unique_ptr<plan::Trajectory> trajectory;
+    bool blended = false;
+  };
+
+  // Plans from the last of `before` (else the current setpoint) to the first valid goal, then
+  // makes the trajectory through `before` + the path + `after` (`after` starts where the path
+  // ends): a retreat before a transfer, an approach after it.
+  Result<Motion> PlanMotion(const std::vector<VecX>& goals, std::uint64_t call_seed,
+                            const std::vector<VecX>& before = {},
+                            const std::vector<VecX>& after = {}) {
+    const VecX start = before.empty() ? commanded : before.back();
+    auto path = PlanToFirstValid(goals, call_seed, start);
+    if (!path) return tl::unexpected(path.error());
+    Motion motion;
+    motion.path = *path;
+    std::vector<VecX> chain(before.begin(), before.end());
+    if (!chain.empty()) chain.pop_back();  // == the path's first waypoint
+    for (const VecX& q : path->waypoints) chain.push_back(q);
+    for (const VecX& q : after) chain.push_back(q);
+    if (opt.blend_waypoints && chain.size() > 2) {
+      auto blended = std::make_unique<plan::BlendedTrajectory>(
+          plan::BlendThrough(chain, vmax, amax, opt.max_blend_fraction));
+      // only the corner blends leave the polyline (elsewhere the curve is the straight segments
+      // the arm would follow when stopping at each waypoint): check those at 10 ms
+      bool valid = true;
+      for (std::size_t k = 1; valid && k + 1 < blended->blend.size(); ++k) {
+        const double half = 0.5 * blended->blend[k];
+        for (double t = blended->tau[k] - half; valid && t <= blended->tau[k] + half; t += 0.01) {
+          valid = planner_->IsValid(blended->Position(t));
+        }
+      }
+      if (valid) {
+        motion.trajectory = std::move(blended);
+        motion.blended = true;
+      } else {
+        rep.notes.push_back("the blended motion would collide: it stops at each waypoint");
+      }
+    }
+    if (!motion.trajectory) {
+      motion.trajectory =
+          std::make_unique<plan::TimedTrajectory>(plan::TimeParameterize(chain, vmax, amax));
+    }
+    return motion;
+  }
+
+  // Plans from `start` to the first collision-free configuration of `goals` against the current
+  // simulator state. The planner and its world stay (planner_) until the next plan.
   Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals,
                                            std::uint64_t call_seed) {
+    return PlanToFirstValid(goals, call_seed, commanded);
+  }
+  Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals,
+                                           std::uint64_t call_seed, const VecX& start) {
     RB_CHECK(!goals.empty());
     const auto t0 = std::chrono::steady_clock::now();
     // a carried tool swings with the tracking lag (about 0.05 rad at 1 rad/s): more clearance
-    plan::CollisionWorld world(m, attached >= 0 ? opt.carry_padding : plan::kPlanningPadding);
+    planner_.reset();
+    world_ = std::make_unique<plan::CollisionWorld>(
+        m, attached >= 0 ? opt.carry_padding : plan::kPlanningPadding);
+    plan::CollisionWorld& world = *world_;
     std::vector<double> q(sim.data()->qpos, sim.data()->qpos + m->nq);
-    arm.Set(commanded, q.data());
+    arm.Set(start, q.data());
     world.SetQpos(q.data());
     std::vector<int> extra;
     if (attached >= 0) {
@@ -279,8 +337,9 @@ struct Executor::Run {
       // the carried part may touch its own gripper
       return (b1 == tb && Contains(grip, b2)) || (b2 == tb && Contains(grip, b1));
     };
-    plan::JointPlanner planner(&world, arm,
-                               plan::ArmPlanningPairs(&world, arm, extra, allowed, HomeQpos(m)));
+    planner_ = std::make_unique<plan::JointPlanner>(
+        &world, arm, plan::ArmPlanningPairs(&world, arm, extra, allowed, HomeQpos(m)));
+    plan::JointPlanner& planner = *planner_;
     // a start state that already violates robot-robot clearance (MuJoCo does not collide the
     // robot with itself, so a keyframe can) may keep those contacts for this motion
     int top = arm.root_body();
@@ -295,8 +354,8 @@ struct Executor::Run {
       };
       return in_robot(b1) && in_robot(b2);
     };
-    if (!planner.IsValid(commanded)) {
-      const int n = planner.AllowCollisionsAt(commanded, robot_pair);
+    if (!planner.IsValid(start)) {
+      const int n = planner.AllowCollisionsAt(start, robot_pair);
       if (n > 0) rep.notes.push_back("start-state robot self-contacts allowed: " +
                                      std::to_string(n) + " pairs");
     }
@@ -307,11 +366,14 @@ struct Executor::Run {
         break;
       }
     }
-    auto path = planner.Plan(commanded, goal, opt.planner, call_seed);
+    auto path = planner.Plan(start, goal, opt.planner, call_seed);
     rep.plan_time +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return path;
   }
+  // the planner points into the world: planner_ is destroyed first
+  std::unique_ptr<plan::CollisionWorld> world_;
+  std::unique_ptr<plan::JointPlanner> planner_;
 
   void Finish() {
     rep.unexpected_contacts.assign(contacts.begin(), contacts.end());
@@ -387,29 +449,37 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     rep.failure = "no IK solution for the retreat";
     return done();
   }
-  run.MoveStraight(retreat->q);
-
-  // transfer to the pre-grasp
-  auto path = run.PlanTo(q_pre, static_cast<std::uint64_t>(cand.id));
-  if (!path) {
-    rep.failure = "planning failed: " + path.error().message;
-    return done();
-  }
-  const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
-  if (fault.kind == FaultKind::kBlockedMotion) {
-    run.Track(tr, fault.blocked_fraction * tr.Duration());
-    rep.failure = "motion blocked";
-    return done();
-  }
-  run.Track(tr);
-
-  // approach (stopping short for a missed pick), close, verify
-  if (fault.kind == FaultKind::kMissedPick) {
-    auto shortq = run.Ik(cand.X_WT * Translate(Vec3(0, 0, -fault.missed_offset)), q_grasp, rng);
-    run.MoveStraight(shortq ? shortq->q : q_pre);
+  if (fault.kind != FaultKind::kBlockedMotion && fault.kind != FaultKind::kMissedPick) {
+    // retreat, transfer to the pre-grasp and approach as one motion, through its corners
+    // where that is collision-free (the first and last half of the retreat and the approach
+    // stay straight)
+    auto motion = run.PlanMotion({q_pre}, static_cast<std::uint64_t>(cand.id),
+                                 {run.commanded, retreat->q}, {q_grasp});
+    if (!motion) {
+      rep.failure = "planning failed: " + motion.error().message;
+      return done();
+    }
+    run.Track(*motion->trajectory);
   } else {
-    run.MoveStraight(q_grasp);
+    run.MoveStraight(retreat->q);
+    // transfer to the pre-grasp
+    auto path = run.PlanTo(q_pre, static_cast<std::uint64_t>(cand.id));
+    if (!path) {
+      rep.failure = "planning failed: " + path.error().message;
+      return done();
+    }
+    const plan::TimedTrajectory tr =
+        plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
+    if (fault.kind == FaultKind::kBlockedMotion) {
+      run.Track(tr, fault.blocked_fraction * tr.Duration());
+      rep.failure = "motion blocked";
+      return done();
+    }
+    run.Track(tr);
+    // the approach stops short
+    auto shortq =
+        run.Ik(cand.X_WT * Translate(Vec3(0, 0, -fault.missed_offset)), q_grasp, rng);
+    run.MoveStraight(shortq ? shortq->q : q_pre);
   }
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
   if (fault.kind == FaultKind::kGraspSlip) {
@@ -498,25 +568,32 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     return done();
   }
   run.Gripper(opt_.open_ctrl, 0.1);
-  auto path = run.PlanTo(pre->q, static_cast<std::uint64_t>(use_slot));
-  if (!path) {
-    rep.failure = "planning failed: " + path.error().message;
-    return done();
-  }
-  const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
-  if (fault.kind == FaultKind::kBlockedMotion) {
-    run.Track(tr, fault.blocked_fraction * tr.Duration());
-    rep.failure = "motion blocked";
-    return done();
-  }
-  run.Track(tr);
-  if (fault.kind == FaultKind::kMissedPick) {
+  if (fault.kind != FaultKind::kBlockedMotion && fault.kind != FaultKind::kMissedPick) {
+    // transfer and approach as one motion (blended where collision-free)
+    auto motion =
+        run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {grasp_q->q});
+    if (!motion) {
+      rep.failure = "planning failed: " + motion.error().message;
+      return done();
+    }
+    run.Track(*motion->trajectory);
+  } else {
+    auto path = run.PlanTo(pre->q, static_cast<std::uint64_t>(use_slot));
+    if (!path) {
+      rep.failure = "planning failed: " + path.error().message;
+      return done();
+    }
+    const plan::TimedTrajectory tr =
+        plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
+    if (fault.kind == FaultKind::kBlockedMotion) {
+      run.Track(tr, fault.blocked_fraction * tr.Duration());
+      rep.failure = "motion blocked";
+      return done();
+    }
+    run.Track(tr);
     auto s = run.Ik(X_grasp * Translate(Vec3(0, 0, -fault.missed_offset - 0.03)), grasp_q->q,
                     rng);
     run.MoveStraight(s ? s->q : pre->q);
-  } else {
-    run.MoveStraight(grasp_q->q);
   }
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
   if (fault.kind == FaultKind::kGraspSlip) {
@@ -584,14 +661,13 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     rep.failure = "no IK solution at the handover pose";
     return done();
   }
-  auto path = run.PlanToFirstValid(goals, 1);
-  if (!path) {
-    rep.failure = "planning failed: " + path.error().message;
+  auto motion = run.PlanMotion(goals, 1);
+  if (!motion) {
+    rep.failure = "planning failed: " + motion.error().message;
     return done();
   }
-  const VecX goal_q = path->waypoints.back();
-  const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
+  const VecX goal_q = motion->path.waypoints.back();
+  const plan::Trajectory& tr = *motion->trajectory;
   if (fault.kind == FaultKind::kBlockedMotion) {
     run.Track(tr, fault.blocked_fraction * tr.Duration());
     rep.failure = "motion blocked";
@@ -650,13 +726,12 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     rep.failure = "no IK solution above the slot";
     return done();
   }
-  auto path = run.PlanTo(above->q, 100 + static_cast<std::uint64_t>(slot));
-  if (!path) {
-    rep.failure = "planning failed: " + path.error().message;
+  auto motion = run.PlanMotion({above->q}, 100 + static_cast<std::uint64_t>(slot));
+  if (!motion) {
+    rep.failure = "planning failed: " + motion.error().message;
     return done();
   }
-  const plan::TimedTrajectory tr =
-      plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
+  const plan::Trajectory& tr = *motion->trajectory;
   if (fault.kind == FaultKind::kBlockedMotion) {
     run.Track(tr, fault.blocked_fraction * tr.Duration());
     rep.failure = "motion blocked";
@@ -673,7 +748,20 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     if (!q) break;
     down.push_back(q->q);
   }
-  run.Track(plan::TimeParameterize(down, run.vmax, run.amax));
+  // through the IK points without stopping when the blends stay within 1 mrad of them (the
+  // points lie on a straight line, so consecutive directions barely differ)
+  const plan::BlendedTrajectory down_blended =
+      plan::BlendThrough(down, run.vmax, run.amax, opt_.max_blend_fraction);
+  double cut = 0.0;
+  for (std::size_t k = 1; k + 1 < down_blended.blend.size(); ++k) {
+    const VecX dv = down_blended.velocity[k + 1] - down_blended.velocity[k];
+    cut = std::max(cut, dv.cwiseAbs().maxCoeff() * down_blended.blend[k] / 8.0);
+  }
+  if (opt_.blend_waypoints && cut <= 1e-3) {
+    run.Track(down_blended);
+  } else {
+    run.Track(plan::TimeParameterize(down, run.vmax, run.amax));
+  }
   run.Gripper(opt_.open_ctrl, opt_.open_time);
   auto up = run.Ik(X_in * Translate(Vec3(0, 0, -0.10)), in->q, rng);
   run.attached = -1;

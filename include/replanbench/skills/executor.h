@@ -70,6 +70,10 @@ struct ExecutorOptions {
   double contact_tolerance = 0.0001;  // m of penetration below which a contact is a touch
   double knock_distance = 0.01;      // m a bystander may move before it counts as knocked
   double carry_padding = 0.01;       // m of planning padding while a tool is carried
+  // planned motions pass through their waypoints without stopping (plan::BlendThrough) where
+  // the blended curve is collision-free; a blend spans at most this share of a segment
+  bool blend_waypoints = true;
+  double max_blend_fraction = 0.5;
   plan::PlannerOptions planner = DefaultPlanner();
   robot::IkOptions ik;
   std::uint64_t seed = 1;
