@@ -21,3 +21,12 @@ target_link_libraries(bench_throughput PRIVATE rb::ablate rb::loop rb::vlm PkgCo
 target_compile_definitions(bench_throughput PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_throughput PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                       ${PROJECT_BINARY_DIR}/bench)
+
+# one complete synthetic action step in the MuJoCo cell (target <= 0.3 s median on 2 cores)
+find_package(SQLite3 REQUIRED)
+add_executable(bench_step bench_step.cc)
+target_compile_options(bench_step PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_step PRIVATE rb::ablate rb::loop rb::vlm SQLite::SQLite3
+                      benchmark::benchmark)
+target_compile_definitions(bench_step PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(bench_step PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

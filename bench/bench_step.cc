@@ -1,0 +1,124 @@
+// One complete synthetic action step in the MuJoCo cell: selection by a synthetic model, the
+// internal check, the regrasp (retreat, RRT-Connect transfer, approach, grasp; physics all the
+// way), two webcam renders at 640x480 (before and after, each with its visibility pass), the
+// external check, the judges and the step's database transaction. Table 3 trials are played
+// through Algorithm 1 on one thread (what `replanbench run --jobs 1` does); the step times are
+// the store's own per-step wall times (steps.wall_s), NotReached steps left out. Reports the
+// median (target <= 0.3 s on the 2-core machine), p90 and mean, and the per-episode set-up
+// (the candidate funnel) beside them. Benchmarks are not tests (house style, practice 13).
+//
+// Run: build/bench/bench_step [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "replanbench/ablate/parallel_run.h"
+#include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/loop/scenario.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/vlm/client.h"
+#include "replanbench/vlm/config.h"
+#include "replanbench/vlm/prompts.h"
+
+namespace {
+
+using namespace replanbench;
+namespace fs = std::filesystem;
+
+constexpr int kTrials = 8;  // Table 3 trials 1..8, 5 steps each
+
+struct StepTimes {
+  std::vector<double> steps;  // executed steps' wall times, s
+  double episodes_s = 0;      // sum of episode wall times
+};
+
+StepTimes ReadStepTimes(const fs::path& db) {
+  StepTimes t;
+  sqlite3* h = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return t;
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h, "SELECT wall_s FROM steps WHERE outcome != 'NotReached'", -1, &st,
+                     nullptr);
+  while (sqlite3_step(st) == SQLITE_ROW) t.steps.push_back(sqlite3_column_double(st, 0));
+  sqlite3_finalize(st);
+  sqlite3_prepare_v2(h, "SELECT COALESCE(SUM(wall_s), 0) FROM episodes", -1, &st, nullptr);
+  if (sqlite3_step(st) == SQLITE_ROW) t.episodes_s = sqlite3_column_double(st, 0);
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return t;
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+// range(0): corrections (0 none, 1 full)
+void BM_SyntheticActionStep(benchmark::State& state) {
+  const bool full = state.range(0) != 0;
+  std::vector<loop::Scenario> scenarios;
+  for (int i = 1; i <= kTrials; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/scenarios/table3/trial_%02d.json", i);
+    auto s = loop::LoadScenarios(std::string(RB_SOURCE_DIR) + name);
+    scenarios.insert(scenarios.end(), s.begin(), s.end());
+  }
+  loop::RunConfig rc;
+  rc.scenario_set = "table3";
+  rc.loop.corrections = full ? loop::Corrections::kFull : loop::Corrections::kNone;
+  loop::MujocoEnvironmentOptions mo;
+  mo.width = 640;
+  mo.height = 480;
+  const loop::MujocoEnvironmentFactory env(sim::World::LoadCell(), mo);
+  const vlm::VlmConfig config = vlm::ParseVlmSpec("synthetic:o4-mini", "");
+  const vlm::PromptSet prompts = vlm::PromptSet::Load();
+  auto maker = [&]() -> std::unique_ptr<loop::ModelFactory> {
+    return std::make_unique<loop::VlmModelFactory>("synthetic:o4-mini", vlm::MakeClient(config),
+                                                   prompts);
+  };
+  StepTimes times;
+  double run_s = 0;
+  for (auto _ : state) {
+    const fs::path out = fs::temp_directory_path() /
+                         ("rb_bench_step_" + std::to_string(::getpid()) + (full ? "_f" : "_n"));
+    fs::remove_all(out);
+    const auto start = std::chrono::steady_clock::now();
+    ablate::RunScenariosParallel(scenarios, rc, env, maker, out, false, 1);
+    run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state.SetIterationTime(run_s);
+    times = ReadStepTimes(out / "run.sqlite");
+    fs::remove_all(out);
+  }
+  double sum = 0;
+  for (double s : times.steps) sum += s;
+  const double n = static_cast<double>(times.steps.size());
+  state.counters["steps"] = n;
+  state.counters["median_s"] = Quantile(times.steps, 0.5);
+  state.counters["p90_s"] = Quantile(times.steps, 0.9);
+  state.counters["mean_s"] = n > 0 ? sum / n : 0;
+  state.counters["target_s"] = 0.3;
+  // episode wall outside its steps: the funnel, the environment, the initial capture's context
+  state.counters["setup_per_episode_s"] = (times.episodes_s - sum) / kTrials;
+  state.SetLabel(full ? "corrections full" : "corrections none");
+}
+BENCHMARK(BM_SyntheticActionStep)
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kSecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
