@@ -70,6 +70,34 @@ TEST(RegraspTest, EndsAtTheCandidateHoldingThePieceAndTheJudgeAgrees) {
   EXPECT_FALSE(jb.direction_ok);
 }
 
+// Retreat, transfer and approach as one blended motion end at the same grasp as stopping at each
+// waypoint, in less simulated time (fewer physics steps), and the blend is not refused.
+TEST(RegraspTest, BlendedMotionEndsAtTheSameGraspSooner) {
+  Fixation blended_run, stopping_run;
+  const GraspCandidate& c = blended_run.Far();
+  Executor blended(Cell()->model());
+  ExecutorOptions stop_options;
+  stop_options.blend_waypoints = false;
+  Executor stopping(Cell()->model(), stop_options);
+  const ExecutionReport a = blended.ExecuteRegrasp(blended_run.sim, Arm::kLeft, c);
+  const ExecutionReport b =
+      stopping.ExecuteRegrasp(stopping_run.sim, Arm::kLeft, *stopping_run.set.Find(c.id));
+  ASSERT_TRUE(a.completed) << a.failure;
+  ASSERT_TRUE(b.completed) << b.failure;
+  for (const std::string& note : a.notes) {
+    EXPECT_EQ(note.find("would collide"), std::string::npos) << note;
+  }
+  EXPECT_TRUE(a.held);
+  EXPECT_TRUE(b.held);
+  EXPECT_TRUE(a.unexpected_contacts.empty()) << a.unexpected_contacts.front();
+  EXPECT_LE(a.position_error, 5e-3);
+  EXPECT_LT(a.physics_steps, b.physics_steps * 0.9);
+  const int tcp = blended.arm(Arm::kLeft).tcp_site();
+  const Vec3 pa(blended_run.sim.data()->site_xpos + 3 * tcp);
+  const Vec3 pb(stopping_run.sim.data()->site_xpos + 3 * tcp);
+  EXPECT_LE((pa - pb).norm(), 2e-3);
+}
+
 TEST(RegraspTest, SameSeedGivesIdenticalFinalState) {
   Fixation a, b;
   Executor exec(Cell()->model());
