@@ -4,8 +4,9 @@
 // external check, the judges and the step's database transaction. Table 3 trials are played
 // through Algorithm 1 on one thread (what `replanbench run --jobs 1` does); the step times are
 // the store's own per-step wall times (steps.wall_s), NotReached steps left out. Reports the
-// median (target <= 0.3 s on the 2-core machine), p90 and mean, and the per-episode set-up
-// (the candidate funnel) beside them. Benchmarks are not tests (house style, practice 13).
+// median (target <= 0.3 s on the 2-core machine), p90 and mean, the median of the steps that
+// took one attempt (with corrections a step may execute up to three times), and the per-episode
+// set-up (the candidate funnel) beside them. Benchmarks are not tests (house style, practice 13).
 //
 // Run: build/bench/bench_step [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
@@ -35,8 +36,9 @@ namespace fs = std::filesystem;
 constexpr int kTrials = 8;  // Table 3 trials 1..8, 5 steps each
 
 struct StepTimes {
-  std::vector<double> steps;  // executed steps' wall times, s
-  double episodes_s = 0;      // sum of episode wall times
+  std::vector<double> steps;   // executed steps' wall times, s
+  std::vector<double> single;  // those of steps with one attempt (one selection, one execution)
+  double episodes_s = 0;       // sum of episode wall times
 };
 
 StepTimes ReadStepTimes(const fs::path& db) {
@@ -44,9 +46,12 @@ StepTimes ReadStepTimes(const fs::path& db) {
   sqlite3* h = nullptr;
   if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) return t;
   sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h, "SELECT wall_s FROM steps WHERE outcome != 'NotReached'", -1, &st,
-                     nullptr);
-  while (sqlite3_step(st) == SQLITE_ROW) t.steps.push_back(sqlite3_column_double(st, 0));
+  sqlite3_prepare_v2(h, "SELECT wall_s, n_attempts FROM steps WHERE outcome != 'NotReached'", -1,
+                     &st, nullptr);
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    t.steps.push_back(sqlite3_column_double(st, 0));
+    if (sqlite3_column_int(st, 1) == 1) t.single.push_back(sqlite3_column_double(st, 0));
+  }
   sqlite3_finalize(st);
   sqlite3_prepare_v2(h, "SELECT COALESCE(SUM(wall_s), 0) FROM episodes", -1, &st, nullptr);
   if (sqlite3_step(st) == SQLITE_ROW) t.episodes_s = sqlite3_column_double(st, 0);
@@ -107,6 +112,7 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   state.counters["median_s"] = Quantile(times.steps, 0.5);
   state.counters["p90_s"] = Quantile(times.steps, 0.9);
   state.counters["mean_s"] = n > 0 ? sum / n : 0;
+  state.counters["median_one_attempt_s"] = Quantile(times.single, 0.5);
   state.counters["target_s"] = 0.3;
   // episode wall outside its steps: the funnel, the environment, the initial capture's context
   state.counters["setup_per_episode_s"] = (times.episodes_s - sum) / kTrials;
