@@ -1,13 +1,18 @@
 // Every configuration's request bodies, on both APIs, validate against OpenAI's OpenAPI spec
-// (tests/vlm/validate_requests.py); skipped with a message when the spec or python modules are
-// absent. The spec is looked for at $RB_OPENAPI_SPEC, then ../shared/reference/ and
-// shared/reference/ relative to the source root.
+// (tests/vlm/validate_requests.py, with python3-jsonschema from scripts/setup; skipped with a
+// message only when no validator module is installed). The spec is $RB_OPENAPI_SPEC, else the
+// committed subset tests/data/openapi/openai-subset.json (the request/response schemas and all
+// they reference, cut from the official spec by scripts/extract_openapi_subset.py; a test checks
+// its source hash against ../shared/reference/openai-openapi.json where that file exists).
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
+#include <optional>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "replanbench/common/hash.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/prompts.h"
 #include "replanbench/vlm/synthetic.h"
@@ -20,14 +25,42 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// The committed subset of OpenAI's official spec (scripts/extract_openapi_subset.py), or the
+// file RB_OPENAPI_SPEC names (the full spec works too).
 fs::path FindSpec() {
   if (const char* env = std::getenv("RB_OPENAPI_SPEC")) return env;
+  return fs::path(RB_SOURCE_DIR) / "tests" / "data" / "openapi" / "openai-subset.json";
+}
+
+// The full spec, where this checkout has the reference folder beside it.
+std::optional<fs::path> FullSpec() {
   const fs::path root = RB_SOURCE_DIR;
   for (const fs::path& p : {root / ".." / "shared" / "reference" / "openai-openapi.json",
                             root / "shared" / "reference" / "openai-openapi.json"}) {
     if (fs::exists(p)) return p;
   }
-  return root / ".." / "shared" / "reference" / "openai-openapi.json";
+  return std::nullopt;
+}
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(SpecTest, CommittedSubsetComesFromTheOfficialSpec) {
+  const json subset = json::parse(ReadFile(FindSpec()));
+  ASSERT_TRUE(subset.contains("x-replanbench-subset")) << FindSpec();
+  const std::string recorded = subset["x-replanbench-subset"]["source_sha256"];
+  EXPECT_EQ(recorded.size(), 64u);
+  for (const char* root : {"CreateChatCompletionRequest", "CreateChatCompletionResponse",
+                           "CreateResponse", "Response"}) {
+    EXPECT_TRUE(subset["components"]["schemas"].contains(root)) << root;
+  }
+  const auto full = FullSpec();
+  if (!full) GTEST_SKIP() << "the full spec is not beside this checkout; the subset's hash says "
+                             "which one it came from";
+  EXPECT_EQ(Sha256Hex(ReadFile(*full)), recorded)
+      << *full << " changed: rerun scripts/extract_openapi_subset.py";
 }
 
 std::vector<Request> AllRoles() {

@@ -4,7 +4,12 @@
 Usage: validate_requests.py SPEC_JSON BODY_DIR
 Each BODY_DIR/*.json is {"schema": "<components.schemas name>", "body": {...}}.
 Exit 0: all valid; 1: some invalid (each printed with its errors); 77: skipped (the spec or the
-python modules jsonschema / openapi-schema-validator / referencing are absent), with a message.
+python module jsonschema is absent), with a message.
+
+Validators: openapi-schema-validator's OAS31Validator with `referencing` where installed (pip),
+else jsonschema's Draft 2020-12 validator with its RefResolver (Debian 12's python3-jsonschema
+4.10, which scripts/setup installs). Both check the same structure; OAS31 adds OpenAPI's format
+vocabulary.
 
 The spec mixes OpenAPI 3.0's "nullable" into a 3.1 document: a schema with "nullable": true is
 read as anyOf [schema, null]. Responses' InputItem is a oneOf with overlapping branches that
@@ -31,10 +36,14 @@ def main():
         import referencing
         import referencing.jsonschema
         from openapi_schema_validator import OAS31Validator
-    except ImportError as e:
-        print(f"SKIP: python module missing ({e}); pip install jsonschema "
-              f"openapi-schema-validator")
-        return SKIP
+        backend = "openapi-schema-validator"
+    except ImportError:
+        try:
+            import jsonschema
+        except ImportError as e:
+            print(f"SKIP: python module missing ({e}); apt-get install python3-jsonschema")
+            return SKIP
+        backend = "jsonschema Draft202012Validator"
 
     with open(spec_path) as f:
         spec = json.load(f)
@@ -63,11 +72,17 @@ def main():
     loose = one_of_as_any_of(strict)
 
     def validator_for(doc, name):
-        resource = referencing.Resource.from_contents(
-            doc, default_specification=referencing.jsonschema.DRAFT202012)
-        registry = referencing.Registry().with_resource("urn:openai-spec", resource)
         schema = {"$ref": f"urn:openai-spec#/components/schemas/{name}"}
-        return OAS31Validator(schema, registry=registry)
+        if backend == "openapi-schema-validator":
+            resource = referencing.Resource.from_contents(
+                doc, default_specification=referencing.jsonschema.DRAFT202012)
+            registry = referencing.Registry().with_resource("urn:openai-spec", resource)
+            return OAS31Validator(schema, registry=registry)
+        resolver = jsonschema.RefResolver(base_uri="urn:openai-spec", referrer=doc,
+                                          store={"urn:openai-spec": doc})
+        return jsonschema.Draft202012Validator(schema, resolver=resolver)
+
+    print(f"validator: {backend}")
 
     validators = {}
     counts = {}
