@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
 #include "test_util.h"
@@ -64,6 +65,32 @@ TEST(ParallelRunTest, ResultsAreIdenticalForAnyNumberOfJobs) {
   EXPECT_THROW(RunScenariosParallel(scenarios, Config(), env, maker, four, false, 2), InputError);
   fs::remove_all(one);
   fs::remove_all(four);
+}
+
+// The same in the simulated cell, where the factory also hands out kept candidate sets: a
+// second run on the same factory (every set from the cache) with 2 jobs, and a run on a fresh
+// factory with 2 jobs, give the database of a fresh run with 1 job.
+TEST(ParallelRunTest, MujocoCellResultsAreIdenticalForAnyJobsAndWithKeptCandidateSets) {
+  std::vector<loop::Scenario> scenarios;
+  for (const char* f : {"trial_01.json", "trial_02.json"}) {
+    auto s = loop::LoadScenarios(std::string(RB_SOURCE_DIR) + "/scenarios/table3/" + f);
+    for (loop::Scenario& sc : s) sc.steps.resize(2);  // two adjustments each: enough, and fast
+    scenarios.insert(scenarios.end(), s.begin(), s.end());
+  }
+  const auto world = sim::World::LoadCell();
+  const loop::MujocoEnvironmentFactory first(world), fresh(world);
+  const auto maker = Maker(vlm::ParseVlmSpec("synthetic:o4-mini"));
+  const fs::path a = TempDir("mj1"), b = TempDir("mj2_kept"), c = TempDir("mj2_fresh");
+  RunScenariosParallel(scenarios, Config(), first, maker, a, false, 1);
+  RunScenariosParallel(scenarios, Config(), first, maker, b, false, 2);
+  RunScenariosParallel(scenarios, Config(), fresh, maker, c, false, 2);
+  const std::string dump = Dump(a);
+  EXPECT_NE(dump.find("funnel"), std::string::npos);
+  EXPECT_EQ(dump, Dump(b));
+  EXPECT_EQ(dump, Dump(c));
+  fs::remove_all(a);
+  fs::remove_all(b);
+  fs::remove_all(c);
 }
 
 TEST(ParallelRunTest, RateLimitAfterEveryRetryIsTheStepsInfrastructureError) {
