@@ -22,7 +22,11 @@ std::vector<std::uint8_t> EncodePng(const Image& image) {
     bgr = mat;
   }
   std::vector<std::uint8_t> out;
-  RB_CHECK(cv::imencode(".png", bgr, out, {cv::IMWRITE_PNG_COMPRESSION, 3}));
+  // run-length strategy: on the webcam renders about 35 % faster than zlib level 3 and within
+  // 5 % of its size (bench figures in bench/RESULTS.md)
+  RB_CHECK(cv::imencode(".png", bgr, out,
+                        {cv::IMWRITE_PNG_COMPRESSION, 3, cv::IMWRITE_PNG_STRATEGY,
+                         cv::IMWRITE_PNG_STRATEGY_RLE}));
   return out;
 }
 
