@@ -229,6 +229,18 @@ struct Executor::Run {
     HoldUntilStill(opt.settle_time, arm.dof_adr(), opt.arm_still_speed);
   }
 
+  // Tracks `tr`; a blocked-motion fault stops it at its share of the duration and fails the
+  // execution (false).
+  bool TrackUnlessBlocked(const plan::Trajectory& tr, const FaultSpec& fault) {
+    if (fault.kind == FaultKind::kBlockedMotion) {
+      Track(tr, fault.blocked_fraction * tr.Duration());
+      rep.failure = "motion blocked";
+      return false;
+    }
+    Track(tr);
+    return true;
+  }
+
   void MoveStraight(const VecX& goal) {
     Track(plan::TimeParameterize({commanded, goal}, vmax, amax));
   }
@@ -253,10 +265,6 @@ struct Executor::Run {
   }
   std::optional<robot::Kinematics> kin;
 
-  Result<plan::JointPath> PlanTo(const VecX& goal, std::uint64_t call_seed) {
-    return PlanToFirstValid(std::vector<VecX>{goal}, call_seed);
-  }
-
   // A planned motion: the path, and the trajectory to track for it (and for the straight
   // segments joined to it): blended through the waypoints (plan::BlendThrough) when every 10 ms
   // sample of each corner blend passes the same collision checks as the plan, else stopping at
@@ -272,7 +280,7 @@ struct Executor::Run {
   // ends): a retreat before a transfer, an approach after it.
   Result<Motion> PlanMotion(const std::vector<VecX>& goals, std::uint64_t call_seed,
                             const std::vector<VecX>& before = {},
-                            const std::vector<VecX>& after = {}) {
+                            const std::vector<VecX>& after = {}, bool blend = true) {
     const VecX start = before.empty() ? commanded : before.back();
     auto path = PlanToFirstValid(goals, call_seed, start);
     if (!path) return tl::unexpected(path.error());
@@ -282,7 +290,7 @@ struct Executor::Run {
     if (!chain.empty()) chain.pop_back();  // == the path's first waypoint
     for (const VecX& q : path->waypoints) chain.push_back(q);
     for (const VecX& q : after) chain.push_back(q);
-    if (opt.blend_waypoints && chain.size() > 2) {
+    if (blend && opt.blend_waypoints && chain.size() > 2) {
       auto blended = std::make_unique<plan::BlendedTrajectory>(
           plan::BlendThrough(chain, vmax, amax, opt.max_blend_fraction));
       // only the corner blends leave the polyline (elsewhere the curve is the straight segments
@@ -310,10 +318,6 @@ struct Executor::Run {
 
   // Plans from `start` to the first collision-free configuration of `goals` against the current
   // simulator state. The planner and its world stay (planner_) until the next plan.
-  Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals,
-                                           std::uint64_t call_seed) {
-    return PlanToFirstValid(goals, call_seed, commanded);
-  }
   Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals,
                                            std::uint64_t call_seed, const VecX& start) {
     RB_CHECK(!goals.empty());
@@ -462,20 +466,14 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     run.Track(*motion->trajectory);
   } else {
     run.MoveStraight(retreat->q);
-    // transfer to the pre-grasp
-    auto path = run.PlanTo(q_pre, static_cast<std::uint64_t>(cand.id));
-    if (!path) {
-      rep.failure = "planning failed: " + path.error().message;
+    // transfer to the pre-grasp, stopping at each waypoint
+    auto motion =
+        run.PlanMotion({q_pre}, static_cast<std::uint64_t>(cand.id), {}, {}, /*blend=*/false);
+    if (!motion) {
+      rep.failure = "planning failed: " + motion.error().message;
       return done();
     }
-    const plan::TimedTrajectory tr =
-        plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
-    if (fault.kind == FaultKind::kBlockedMotion) {
-      run.Track(tr, fault.blocked_fraction * tr.Duration());
-      rep.failure = "motion blocked";
-      return done();
-    }
-    run.Track(tr);
+    if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
     // the approach stops short
     auto shortq =
         run.Ik(cand.X_WT * Translate(Vec3(0, 0, -fault.missed_offset)), q_grasp, rng);
@@ -578,19 +576,13 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     }
     run.Track(*motion->trajectory);
   } else {
-    auto path = run.PlanTo(pre->q, static_cast<std::uint64_t>(use_slot));
-    if (!path) {
-      rep.failure = "planning failed: " + path.error().message;
+    auto motion =
+        run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {}, /*blend=*/false);
+    if (!motion) {
+      rep.failure = "planning failed: " + motion.error().message;
       return done();
     }
-    const plan::TimedTrajectory tr =
-        plan::TimeParameterize(path->waypoints, run.vmax, run.amax);
-    if (fault.kind == FaultKind::kBlockedMotion) {
-      run.Track(tr, fault.blocked_fraction * tr.Duration());
-      rep.failure = "motion blocked";
-      return done();
-    }
-    run.Track(tr);
+    if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
     auto s = run.Ik(X_grasp * Translate(Vec3(0, 0, -fault.missed_offset - 0.03)), grasp_q->q,
                     rng);
     run.MoveStraight(s ? s->q : pre->q);
@@ -667,13 +659,7 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     return done();
   }
   const VecX goal_q = motion->path.waypoints.back();
-  const plan::Trajectory& tr = *motion->trajectory;
-  if (fault.kind == FaultKind::kBlockedMotion) {
-    run.Track(tr, fault.blocked_fraction * tr.Duration());
-    rep.failure = "motion blocked";
-    return done();
-  }
-  run.Track(tr);
+  if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
   if (fault.kind == FaultKind::kGraspSlip) {
     run.Gripper(opt_.open_ctrl, opt_.open_time + 0.3, /*until_still=*/false);
   }
@@ -731,13 +717,7 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     rep.failure = "planning failed: " + motion.error().message;
     return done();
   }
-  const plan::Trajectory& tr = *motion->trajectory;
-  if (fault.kind == FaultKind::kBlockedMotion) {
-    run.Track(tr, fault.blocked_fraction * tr.Duration());
-    rep.failure = "motion blocked";
-    return done();
-  }
-  run.Track(tr);
+  if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
   // descend along a vertical line (IK every 2 cm), so the bit stays above its hole
   std::vector<VecX> down{run.commanded};
   const int n_down = static_cast<int>(std::ceil(opt_.lift_distance / 0.02));
