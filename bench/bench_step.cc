@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.h"
 #include "replanbench/ablate/parallel_run.h"
 #include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/scenario.h"
@@ -72,13 +73,7 @@ double Quantile(std::vector<double> v, double q) {
 // range(0): corrections (0 none, 1 full)
 void BM_SyntheticActionStep(benchmark::State& state) {
   const bool full = state.range(0) != 0;
-  std::vector<loop::Scenario> scenarios;
-  for (int i = 1; i <= kTrials; ++i) {
-    char name[64];
-    std::snprintf(name, sizeof name, "/scenarios/table3/trial_%02d.json", i);
-    auto s = loop::LoadScenarios(std::string(RB_SOURCE_DIR) + name);
-    scenarios.insert(scenarios.end(), s.begin(), s.end());
-  }
+  const std::vector<loop::Scenario> scenarios = bench::Table3Trials(kTrials);
   loop::RunConfig rc;
   rc.scenario_set = "table3";
   rc.loop.corrections = full ? loop::Corrections::kFull : loop::Corrections::kNone;

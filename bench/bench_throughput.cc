@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench_util.h"
 #include "replanbench/ablate/parallel_run.h"
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/vlm_models.h"
@@ -105,13 +106,7 @@ void BM_LatencyBoundRun(benchmark::State& state) {
   config.base_url = server.base_url();
   config.model = "bench-1s";
   config.max_retries = 0;
-  std::vector<loop::Scenario> scenarios;
-  for (int i = 1; i <= kEpisodes; ++i) {
-    char name[64];
-    std::snprintf(name, sizeof name, "/scenarios/table3/trial_%02d.json", i);
-    auto s = loop::LoadScenarios(std::string(RB_SOURCE_DIR) + name);
-    scenarios.insert(scenarios.end(), s.begin(), s.end());
-  }
+  const std::vector<loop::Scenario> scenarios = bench::Table3Trials(kEpisodes);
   loop::RunConfig rc;
   rc.scenario_set = "table3";
   rc.loop.corrections = loop::Corrections::kNone;

@@ -1,5 +1,6 @@
 #include "replanbench/loop/environment.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace replanbench::loop {
@@ -25,6 +26,72 @@ JudgeResult JudgeFixationSelection(const Selection& selection,
   r.measure = valid;
   r.detail = std::to_string(valid) + " of " + std::to_string(selection.ids.size()) + " valid";
   return r;
+}
+
+double ToolSize(const std::vector<ToolInfo>& tools, const std::string& name) {
+  for (const ToolInfo& t : tools) {
+    if (t.name == name) return t.size_mm;
+  }
+  return 0.0;
+}
+
+std::string ExpectedToolFor(const std::vector<ToolInfo>& tools, const ToolExpectation& e,
+                            const std::string& held) {
+  if (!e.tool.empty()) return e.tool;
+  const double size = ToolSize(tools, held);
+  const ToolInfo* best = nullptr;
+  for (const ToolInfo& t : tools) {
+    const bool fits = *e.relation == ToolRelation::kBigger ? t.size_mm > size : t.size_mm < size;
+    if (fits && (!best || std::abs(t.size_mm - size) < std::abs(best->size_mm - size))) best = &t;
+  }
+  return best ? best->name : "";
+}
+
+bool ToolFitsExpectation(const std::vector<ToolInfo>& tools,
+                         const std::optional<ToolExpectation>& e, const std::string& start_tool,
+                         const std::string& tool) {
+  const double size = ToolSize(tools, tool);
+  if (!e || size == 0) return false;
+  if (!e->tool.empty()) return tool == e->tool;
+  const double start = ToolSize(tools, start_tool);
+  return *e->relation == ToolRelation::kBigger ? size > start : size < start;
+}
+
+JudgeResult JudgeStepSelection(const Selection& selection, TaskKind task,
+                               const std::function<bool(const std::string&)>& fits,
+                               const std::string& expected_tool,
+                               const std::vector<CandidateFact>& facts) {
+  JudgeResult r;
+  if (!selection.parsed || selection.ids.empty()) {
+    r.detail = "unparsable selection";
+    return r;
+  }
+  if (task == TaskKind::kTools) {
+    r.ok = selection.ids.size() == 1 && fits(selection.ids[0]);
+    r.measure = r.ok ? 1 : 0;
+    r.detail = "expected " + (expected_tool.empty() ? "(none)" : expected_tool);
+    return r;
+  }
+  return JudgeFixationSelection(selection, facts);
+}
+
+std::vector<std::string> ForgedFixationIds(std::vector<CandidateFact> facts,
+                                           const std::string& inject) {
+  if (inject == "opposite_selection") {
+    std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
+      return x.displacement_m < y.displacement_m ||
+             (x.displacement_m == y.displacement_m && x.id < y.id);
+    });
+  } else {
+    std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
+      const bool px = x.displacement_m > 0, py = y.displacement_m > 0;
+      if (px != py) return px;
+      return std::abs(x.displacement_m) < std::abs(y.displacement_m);
+    });
+  }
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < facts.size() && i < 3; ++i) ids.push_back(facts[i].id);
+  return ids;
 }
 
 }  // namespace replanbench::loop

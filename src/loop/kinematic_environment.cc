@@ -75,23 +75,7 @@ class KinematicEnvironment : public Environment {
     expectation_ = expectation;
     step_start_frame_ = last_frame_;
     expected_tool_.clear();
-    if (expectation.tool) {
-      const ToolExpectation& t = *expectation.tool;
-      if (!t.tool.empty()) {
-        expected_tool_ = t.tool;
-      } else {
-        // the nearest tool in the asked direction from the one held now
-        const double held = SizeOf(CurrentTool());
-        const ToolInfo* best = nullptr;
-        for (const ToolInfo& c : tools_) {
-          const bool fits =
-              *t.relation == ToolRelation::kBigger ? c.size_mm > held : c.size_mm < held;
-          if (!fits) continue;
-          if (!best || std::abs(c.size_mm - held) < std::abs(best->size_mm - held)) best = &c;
-        }
-        if (best) expected_tool_ = best->name;
-      }
-    }
+    if (expectation.tool) expected_tool_ = ExpectedToolFor(tools_, *expectation.tool, CurrentTool());
     start_state_ = state_;
   }
 
@@ -109,18 +93,9 @@ class KinematicEnvironment : public Environment {
   std::string ExpectedTool() const override { return expected_tool_; }
 
   JudgeResult JudgeSelection(const Selection& selection) const override {
-    JudgeResult r;
-    if (!selection.parsed || selection.ids.empty()) {
-      r.detail = "unparsable selection";
-      return r;
-    }
-    if (scenario_.task == TaskKind::kTools) {
-      r.ok = selection.ids.size() == 1 && ToolFits(selection.ids[0]);
-      r.measure = r.ok ? 1 : 0;
-      r.detail = "expected " + (expected_tool_.empty() ? "(none)" : expected_tool_);
-      return r;
-    }
-    return JudgeFixationSelection(selection, CandidateFacts());
+    return JudgeStepSelection(
+        selection, scenario_.task, [this](const std::string& t) { return ToolFits(t); },
+        expected_tool_, CandidateFacts());
   }
 
   TransitionJudgement JudgeTransition(int from, int to) const override {
@@ -163,21 +138,7 @@ class KinematicEnvironment : public Environment {
     if (inject == "wrong_tool") {
       s.ids = {WrongTool()};
     } else {
-      std::vector<CandidateFact> facts = CandidateFacts();
-      if (inject == "opposite_selection") {
-        std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
-          return x.displacement_m < y.displacement_m ||
-                 (x.displacement_m == y.displacement_m && x.id < y.id);
-        });
-      } else {
-        // right way but short: smallest positive displacements first, then the rest by |d|
-        std::sort(facts.begin(), facts.end(), [](const CandidateFact& x, const CandidateFact& y) {
-          const bool px = x.displacement_m > 0, py = y.displacement_m > 0;
-          if (px != py) return px;
-          return std::abs(x.displacement_m) < std::abs(y.displacement_m);
-        });
-      }
-      for (std::size_t i = 0; i < facts.size() && i < 3; ++i) s.ids.push_back(facts[i].id);
+      s.ids = ForgedFixationIds(CandidateFacts(), inject);
     }
     s.raw = "forged";
     return s;
@@ -289,19 +250,11 @@ class KinematicEnvironment : public Environment {
     funnel_.collision_free = *funnel_.reachable + static_cast<int>(rng.UniformInt(20));
   }
 
-  double SizeOf(const std::string& tool) const {
-    for (const ToolInfo& t : tools_) {
-      if (t.name == tool) return t.size_mm;
-    }
-    return 0.0;
-  }
+  double SizeOf(const std::string& tool) const { return ToolSize(tools_, tool); }
 
   bool ToolFits(const std::string& tool) const {
-    if (!expectation_.tool || SizeOf(tool) == 0) return false;
-    const ToolExpectation& t = *expectation_.tool;
-    if (!t.tool.empty()) return tool == t.tool;
-    const double start = SizeOf(start_state_.handed_over ? start_state_.held : "");
-    return *t.relation == ToolRelation::kBigger ? SizeOf(tool) > start : SizeOf(tool) < start;
+    return ToolFitsExpectation(tools_, expectation_.tool,
+                               start_state_.handed_over ? start_state_.held : "", tool);
   }
 
   std::string WrongTool() const {

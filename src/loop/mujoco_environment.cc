@@ -161,22 +161,7 @@ class MujocoEnvironment : public Environment {
       fixation_.min_fraction = d.min_fraction;
       step_start_point_ = judge::GraspPointI(sim_, arm_, frame_);
     }
-    if (expectation.tool) {
-      if (!expectation.tool->tool.empty()) {
-        expected_tool_ = expectation.tool->tool;
-      } else {
-        const double held = SizeOf(start_tool_);
-        const ToolInfo* best = nullptr;
-        for (const ToolInfo& t : tools_) {
-          const bool fits = *expectation.tool->relation == ToolRelation::kBigger ? t.size_mm > held
-                                                                                 : t.size_mm < held;
-          if (fits && (!best || std::abs(t.size_mm - held) < std::abs(best->size_mm - held))) {
-            best = &t;
-          }
-        }
-        if (best) expected_tool_ = best->name;
-      }
-    }
+    if (expectation.tool) expected_tool_ = ExpectedToolFor(tools_, *expectation.tool, start_tool_);
   }
 
   std::vector<CandidateFact> CandidateFacts() const override {
@@ -193,18 +178,9 @@ class MujocoEnvironment : public Environment {
   std::string ExpectedTool() const override { return expected_tool_; }
 
   JudgeResult JudgeSelection(const Selection& selection) const override {
-    JudgeResult r;
-    if (!selection.parsed || selection.ids.empty()) {
-      r.detail = "unparsable selection";
-      return r;
-    }
-    if (scenario_.task == TaskKind::kTools) {
-      r.ok = selection.ids.size() == 1 && ToolFits(selection.ids[0]);
-      r.measure = r.ok ? 1 : 0;
-      r.detail = "expected " + (expected_tool_.empty() ? "(none)" : expected_tool_);
-      return r;
-    }
-    return JudgeFixationSelection(selection, CandidateFacts());
+    return JudgeStepSelection(
+        selection, scenario_.task, [this](const std::string& t) { return ToolFits(t); },
+        expected_tool_, CandidateFacts());
   }
 
   TransitionJudgement JudgeTransition(int from, int to) const override {
@@ -258,19 +234,7 @@ class MujocoEnvironment : public Environment {
       s.ids = {WrongTool()};
       return s;
     }
-    std::vector<CandidateFact> facts = CandidateFacts();
-    if (inject == "opposite_selection") {
-      std::sort(facts.begin(), facts.end(), [](const CandidateFact& a, const CandidateFact& b) {
-        return a.displacement_m < b.displacement_m;
-      });
-    } else {
-      std::sort(facts.begin(), facts.end(), [](const CandidateFact& a, const CandidateFact& b) {
-        const bool pa = a.displacement_m > 0, pb = b.displacement_m > 0;
-        if (pa != pb) return pa;
-        return std::abs(a.displacement_m) < std::abs(b.displacement_m);
-      });
-    }
-    for (std::size_t i = 0; i < facts.size() && i < 3; ++i) s.ids.push_back(facts[i].id);
+    s.ids = ForgedFixationIds(CandidateFacts(), inject);
     return s;
   }
 
@@ -410,23 +374,12 @@ class MujocoEnvironment : public Environment {
     return expected_tool_;
   }
 
-  double SizeOf(const std::string& tool) const {
-    for (const ToolInfo& t : tools_) {
-      if (t.name == tool) return t.size_mm;
-    }
-    return 0.0;
-  }
-
   bool ToolFits(const std::string& tool) const {
-    if (!expectation_.tool || SizeOf(tool) == 0) return false;
-    const ToolExpectation& t = *expectation_.tool;
-    if (!t.tool.empty()) return tool == t.tool;
-    const double start = SizeOf(start_tool_);
-    return *t.relation == ToolRelation::kBigger ? SizeOf(tool) > start : SizeOf(tool) < start;
+    return ToolFitsExpectation(tools_, expectation_.tool, start_tool_, tool);
   }
 
   std::string WrongTool() const {
-    const double want = SizeOf(expected_tool_);
+    const double want = ToolSize(tools_, expected_tool_);
     std::string best;
     double gap = -1;
     for (const ToolInfo& t : tools_) {

@@ -734,8 +734,7 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
       plan::BlendThrough(down, run.vmax, run.amax, opt_.max_blend_fraction);
   double cut = 0.0;
   for (std::size_t k = 1; k + 1 < down_blended.blend.size(); ++k) {
-    const VecX dv = down_blended.velocity[k + 1] - down_blended.velocity[k];
-    cut = std::max(cut, dv.cwiseAbs().maxCoeff() * down_blended.blend[k] / 8.0);
+    cut = std::max(cut, down_blended.CornerCut(k));
   }
   if (opt_.blend_waypoints && cut <= 1e-3) {
     run.Track(down_blended);

@@ -206,9 +206,7 @@ TEST(BlendThroughTest, FasterThanStoppingAndKeepsTheEndsStraight) {
     for (double t = 0; t <= tr.Duration(); t += 1e-4) {
       nearest = std::min(nearest, (tr.Position(t) - wps[k]).cwiseAbs().maxCoeff());
     }
-    const double bound =
-        (tr.velocity[k + 1] - tr.velocity[k]).cwiseAbs().maxCoeff() * tr.blend[k] / 8.0;
-    EXPECT_LE(nearest, bound + 1e-3) << "waypoint " << k;
+    EXPECT_LE(nearest, tr.CornerCut(k) + 1e-3) << "waypoint " << k;
     EXPECT_GT(tr.blend[k], 0.0);
   }
 }

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -63,6 +64,29 @@ CandidateFact MakeCandidateFact(std::string id, double p_axis, double start_axis
 // given and each is a valid candidate in `facts`; `measure` is the number of valid ids.
 JudgeResult JudgeFixationSelection(const Selection& selection,
                                    const std::vector<CandidateFact>& facts);
+
+// The tool rules shared by the environments. An unknown name has size 0.
+double ToolSize(const std::vector<ToolInfo>& tools, const std::string& name);
+// The tool a step expects: the named one, else the nearest in size in the asked direction from
+// `held` ("" when none lies that way).
+std::string ExpectedToolFor(const std::vector<ToolInfo>& tools, const ToolExpectation& e,
+                            const std::string& held);
+// Whether `tool` satisfies `e` in a step that started holding `start_tool` ("" for none).
+bool ToolFitsExpectation(const std::vector<ToolInfo>& tools,
+                         const std::optional<ToolExpectation>& e, const std::string& start_tool,
+                         const std::string& tool);
+
+// The selection judge shared by the environments: unparsable or empty fails; the tool task
+// wants one id that `fits`; fixation is JudgeFixationSelection over `facts`.
+JudgeResult JudgeStepSelection(const Selection& selection, TaskKind task,
+                               const std::function<bool(const std::string&)>& fits,
+                               const std::string& expected_tool,
+                               const std::vector<CandidateFact>& facts);
+
+// The ids of a forged fixation selection (at most three): "opposite_selection" the most wrong-way
+// candidates, otherwise the right way but shortest first (then the rest by |displacement|).
+std::vector<std::string> ForgedFixationIds(std::vector<CandidateFact> facts,
+                                           const std::string& inject);
 
 struct TransitionJudgement {
   bool ok = false;

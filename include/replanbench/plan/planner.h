@@ -142,6 +142,10 @@ struct BlendedTrajectory : Trajectory {
   double Duration() const override { return tau.empty() ? 0.0 : tau.back() + 0.5 * blend.back(); }
   VecX Position(double t) const override;
   VecX Velocity(double t) const override;
+  // Bound on how far the curve passes from interior waypoint k (per joint, rad): |dv| t_b / 8.
+  double CornerCut(std::size_t k) const {
+    return (velocity[k + 1] - velocity[k]).cwiseAbs().maxCoeff() * blend[k] / 8.0;
+  }
 };
 
 BlendedTrajectory BlendThrough(const std::vector<VecX>& waypoints, const VecX& max_velocity,
