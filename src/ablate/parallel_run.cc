@@ -31,23 +31,10 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
     wanted.provenance_json = prov.dump();
   }
   loop::RunSummary summary;
-  const bool exists = std::filesystem::exists(out / store::kDatabaseFile);
-  store::Store db = (resume && exists) ? store::Store::Open(out) : store::Store::Create(out, wanted);
-  std::set<std::string> completed;
-  if (resume && exists) {
-    const std::vector<store::RunRecord> runs = db.Runs();
-    if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
-      throw InputError(out.string() + ": --resume: expected the run's configuration (" +
-                       (runs.empty() ? std::string("none") : runs[0].config_json) +
-                       "), found another one (" + wanted.config_json + ")");
-    }
-    Result<int> discarded = db.DiscardIncompleteEpisodes();
-    if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
-    summary.discarded = *discarded;
-    Result<std::set<std::string>> keys = db.CompletedEpisodeKeys();
-    if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
-    completed = *keys;
-  }
+  loop::OpenedRun opened = loop::OpenRunStore(out, wanted, resume);
+  store::Store& db = opened.db;
+  summary.discarded = opened.discarded;
+  const std::set<std::string>& completed = opened.completed;
 
   summary.episodes.resize(scenarios.size());
   std::mutex mu;

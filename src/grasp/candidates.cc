@@ -58,27 +58,6 @@ void OpenGripper(const mjModel* m, const robot::ArmModel& arm, double* qpos) {
   }
 }
 
-const double* HomeQpos(const mjModel* m) {
-  const int k = mj_name2id(m, mjOBJ_KEY, "home");
-  return k >= 0 ? m->key_qpos + k * m->nq : m->qpos0;
-}
-
-// Body pairs that both belong to the robot (the subtree of the arm's top-level ancestor).
-plan::BodyPairFilter RobotPairs(const mjModel* m, const robot::ArmModel& arm) {
-  int top = arm.root_body();
-  while (m->body_parentid[top] != 0) top = m->body_parentid[top];
-  std::vector<char> robot(m->nbody, 0);
-  for (int b = 1; b < m->nbody; ++b) {
-    for (int p = b; p > 0; p = m->body_parentid[p]) {
-      if (p == top) {
-        robot[b] = 1;
-        break;
-      }
-    }
-  }
-  return [robot](int b1, int b2) { return robot[b1] && robot[b2]; };
-}
-
 }  // namespace
 
 const char* StageName(Stage s) {
@@ -310,8 +289,8 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
   plan::CollisionWorld plan_world(m, opt.padding);
   plan_world.SetQpos(q_open.data());
   plan::JointPlanner planner(
-      &plan_world, arm, plan::ArmPlanningPairs(&plan_world, arm, {}, {}, HomeQpos(m)));
-  plan::JointPlanner near(&world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, HomeQpos(m)));
+      &plan_world, arm, plan::ArmPlanningPairs(&plan_world, arm, {}, {}, plan::HomeQpos(m)));
+  plan::JointPlanner near(&world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, plan::HomeQpos(m)));
   const double step = planner.SegmentStep(opt.planner);
   const int held_body = piece.body;
   const std::vector<int> gripper = arm.gripper_bodies();
@@ -323,11 +302,11 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
   // robot-robot pairs that already overlap at the start state stay allowed (MuJoCo does not
   // collide the robot with itself, so a keyframe can overlap in FCL: the right arm of `fixation`
   // reaches past the waist pedestal box); the executor's planning makes the same allowance
-  const plan::BodyPairFilter robot_pair = RobotPairs(m, arm);
+  const plan::BodyPairFilter robot_pair = plan::RobotBodyPairs(m, arm);
   planner.AllowCollisionsAt(set.q_start, robot_pair);
   near.AllowCollisionsAt(set.q_start, robot_pair);
   const plan::PairList near_pairs = near.pairs();
-  near.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, gripper_or_held, HomeQpos(m)));
+  near.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, gripper_or_held, plan::HomeQpos(m)));
   near.AllowCollisionsAt(set.q_start, robot_pair);
   const plan::PairList release_pairs = near.pairs();
   near.set_pairs(near_pairs);

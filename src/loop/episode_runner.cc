@@ -635,33 +635,36 @@ store::RunRecord MakeRunRecord(const RunConfig& config, const ModelFactory& mode
   return r;
 }
 
+OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
+                       bool resume) {
+  const bool exists = std::filesystem::exists(out / store::kDatabaseFile);
+  if (!(resume && exists)) return OpenedRun{store::Store::Create(out, wanted), {}, 0};
+  OpenedRun r{store::Store::Open(out), {}, 0};
+  const std::vector<store::RunRecord> runs = r.db.Runs();
+  if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
+    throw InputError(out.string() + ": --resume: expected the run's configuration (" +
+                     (runs.empty() ? std::string("none") : runs[0].config_json) +
+                     "), found another one (" + wanted.config_json + ")");
+  }
+  Result<int> discarded = r.db.DiscardIncompleteEpisodes();
+  if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
+  r.discarded = *discarded;
+  Result<std::set<std::string>> keys = r.db.CompletedEpisodeKeys();
+  if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
+  r.completed = *keys;
+  return r;
+}
+
 RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
                         const EnvironmentFactory& environments, ModelFactory& models,
                         const std::filesystem::path& out, bool resume,
                         std::function<void(const AttemptLine&)> printer) {
   const auto start = Clock::now();
   RunSummary summary;
-  const bool exists = std::filesystem::exists(out / store::kDatabaseFile);
-  store::Store db = (resume && exists)
-                        ? store::Store::Open(out)
-                        : store::Store::Create(out, MakeRunRecord(config, models, environments));
-  std::set<std::string> completed;
-  if (resume && exists) {
-    // the same configuration only: a resumed run must equal an uninterrupted one
-    const store::RunRecord wanted = MakeRunRecord(config, models, environments);
-    const std::vector<store::RunRecord> runs = db.Runs();
-    if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
-      throw InputError(out.string() + ": --resume: expected the run's configuration (" +
-                       (runs.empty() ? std::string("none") : runs[0].config_json) +
-                       "), found another one (" + wanted.config_json + ")");
-    }
-    Result<int> discarded = db.DiscardIncompleteEpisodes();
-    if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
-    summary.discarded = *discarded;
-    Result<std::set<std::string>> keys = db.CompletedEpisodeKeys();
-    if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
-    completed = *keys;
-  }
+  OpenedRun opened = OpenRunStore(out, MakeRunRecord(config, models, environments), resume);
+  store::Store& db = opened.db;
+  summary.discarded = opened.discarded;
+  const std::set<std::string>& completed = opened.completed;
   EpisodeRunner runner(config, environments, models, &db);
   runner.set_printer(std::move(printer));
   for (const Scenario& s : scenarios) {

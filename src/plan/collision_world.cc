@@ -149,14 +149,7 @@ PairList BuildGroupPairs(const mjModel* m, const std::vector<int>& group_bodies,
   return out;
 }
 
-PairList ArmPlanningPairs(CollisionWorld* world, const robot::ArmModel& arm,
-                          const std::vector<int>& extra_moving, const BodyPairFilter& allowed,
-                          const double* reference_qpos) {
-  const mjModel* m = world->model();
-  std::vector<int> moving = arm.subtree_bodies();
-  moving.insert(moving.end(), extra_moving.begin(), extra_moving.end());
-  PairList all = BuildPairs(m, moving, allowed, /*respect_masks=*/false);
-  // the robot: the subtree of the arm's top-level ancestor
+BodyPairFilter RobotBodyPairs(const mjModel* m, const robot::ArmModel& arm) {
   int top = arm.root_body();
   while (m->body_parentid[top] != 0) top = m->body_parentid[top];
   std::vector<char> robot(m->nbody, 0);
@@ -168,12 +161,28 @@ PairList ArmPlanningPairs(CollisionWorld* world, const robot::ArmModel& arm,
       }
     }
   }
+  return [robot](int b1, int b2) { return robot[b1] && robot[b2]; };
+}
+
+const double* HomeQpos(const mjModel* m) {
+  const int k = mj_name2id(m, mjOBJ_KEY, "home");
+  return k >= 0 ? m->key_qpos + k * m->nq : m->qpos0;
+}
+
+PairList ArmPlanningPairs(CollisionWorld* world, const robot::ArmModel& arm,
+                          const std::vector<int>& extra_moving, const BodyPairFilter& allowed,
+                          const double* reference_qpos) {
+  const mjModel* m = world->model();
+  std::vector<int> moving = arm.subtree_bodies();
+  moving.insert(moving.end(), extra_moving.begin(), extra_moving.end());
+  PairList all = BuildPairs(m, moving, allowed, /*respect_masks=*/false);
+  const BodyPairFilter robot_pair = RobotBodyPairs(m, arm);
   std::vector<double> saved(world->qpos(), world->qpos() + m->nq);
   world->SetQpos(reference_qpos);
   PairList out;
   for (const auto& pr : all.pairs) {
     const int b1 = m->geom_bodyid[pr.first], b2 = m->geom_bodyid[pr.second];
-    if (robot[b1] && robot[b2]) {
+    if (robot_pair(b1, b2)) {
       PairList one{{pr}};
       if (world->InCollision(one)) continue;
     }

@@ -20,11 +20,6 @@ Pose Translate(const Vec3& t) {
   return X;
 }
 
-const double* HomeQpos(const mjModel* m) {
-  const int k = mj_name2id(m, mjOBJ_KEY, "home");
-  return k >= 0 ? m->key_qpos + k * m->nq : m->qpos0;
-}
-
 std::string BodyName(const mjModel* m, int b) {
   const char* n = mj_id2name(m, mjOBJ_BODY, b);
   return n ? n : "body" + std::to_string(b);
@@ -342,22 +337,11 @@ struct Executor::Run {
       return (b1 == tb && Contains(grip, b2)) || (b2 == tb && Contains(grip, b1));
     };
     planner_ = std::make_unique<plan::JointPlanner>(
-        &world, arm, plan::ArmPlanningPairs(&world, arm, extra, allowed, HomeQpos(m)));
+        &world, arm, plan::ArmPlanningPairs(&world, arm, extra, allowed, plan::HomeQpos(m)));
     plan::JointPlanner& planner = *planner_;
     // a start state that already violates robot-robot clearance (MuJoCo does not collide the
     // robot with itself, so a keyframe can) may keep those contacts for this motion
-    int top = arm.root_body();
-    while (m->body_parentid[top] != 0) top = m->body_parentid[top];
-    const mjModel* model = m;
-    auto robot_pair = [model, top](int b1, int b2) {
-      auto in_robot = [&](int b) {
-        for (int p = b; p > 0; p = model->body_parentid[p]) {
-          if (p == top) return true;
-        }
-        return false;
-      };
-      return in_robot(b1) && in_robot(b2);
-    };
+    const plan::BodyPairFilter robot_pair = plan::RobotBodyPairs(m, arm);
     if (!planner.IsValid(start)) {
       const int n = planner.AllowCollisionsAt(start, robot_pair);
       if (n > 0) rep.notes.push_back("start-state robot self-contacts allowed: " +

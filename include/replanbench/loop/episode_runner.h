@@ -26,6 +26,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -176,6 +177,18 @@ struct RunSummary {
 // Plays `scenarios` into the run directory `out` (created, or opened with `resume`). With
 // resume, episodes left incomplete by an interrupted run are discarded and replayed, completed
 // ones skipped. Without resume an existing database is an InputError.
+// The run directory's database for `wanted`: created; or, with `resume` and an existing
+// database, opened, checked to hold the same configuration (an InputError otherwise: a resumed
+// run must equal an uninterrupted one), its incomplete episodes discarded and the keys of the
+// complete ones returned.
+struct OpenedRun {
+  store::Store db;
+  std::set<std::string> completed;
+  int discarded = 0;
+};
+OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
+                       bool resume);
+
 RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
                         const EnvironmentFactory& environments, ModelFactory& models,
                         const std::filesystem::path& out, bool resume,

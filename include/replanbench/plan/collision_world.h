@@ -45,6 +45,11 @@ struct GeomContact {
 // Body-pair predicate: true when contacts between these two bodies are allowed (ignored).
 using BodyPairFilter = std::function<bool(int body1, int body2)>;
 
+// Body pairs that both belong to the robot (the subtree of the arm's top-level ancestor).
+BodyPairFilter RobotBodyPairs(const mjModel* m, const robot::ArmModel& arm);
+// The "home" keyframe's qpos (the reference for structural robot overlaps), else qpos0.
+const double* HomeQpos(const mjModel* m);
+
 // Pairs of collidable geoms with at least one geom on a `moving` body: moving x static and
 // moving x moving. MuJoCo's filters apply (contype/conaffinity, same weld body, parent-child
 // when filterparent is on, <exclude> pairs); adjacent (parent-child) bodies are always left out,
