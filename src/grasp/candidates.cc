@@ -379,6 +379,12 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     auto path = planner.Plan(set.q_retreat, c->q_pregrasp, opt.planner,
                              static_cast<std::uint64_t>(c->id), &status);
     c->plan_time = Now() - tc;
+    if (!path && path.error().code == ErrorCode::kTimeout) {
+      // the wall-clock safety net: the set would depend on the machine's load
+      throw SimError("grasp funnel: candidate " + std::to_string(c->id) +
+                     ": the feasibility planner hit its wall-clock safety net (" +
+                     std::to_string(opt.planner.time_limit) + " s) before its iteration budget");
+    }
     if (!path) {
       c->rejection = std::string("planner: ") + plan::PlanStatusName(status);
       continue;

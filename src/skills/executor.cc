@@ -357,6 +357,11 @@ struct Executor::Run {
     auto path = planner.Plan(start, goal, opt.planner, call_seed);
     rep.plan_time +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!path && path.error().code == ErrorCode::kTimeout) {
+      // the wall-clock safety net: an infrastructure error, never an execution outcome
+      throw SimError(rep.skill + ": the planner hit its wall-clock safety net (" +
+                     std::to_string(opt.planner.time_limit) + " s) before its iteration budget");
+    }
     return path;
   }
   // the planner points into the world: planner_ is destroyed first

@@ -116,7 +116,7 @@ struct FunnelOptions {
   int max_plannable = 0;            // stop after this many plannable (0: check all)
   static plan::PlannerOptions FastFeasibility() {
     plan::PlannerOptions o;
-    o.time_limit = 0.25;
+    o.time_limit = 10.0;  // safety net only (see plan::PlannerOptions)
     o.max_iterations = 1500;
     o.simplify = false;
     return o;

@@ -32,7 +32,10 @@ using robot::VecX;
 inline constexpr double kPlanningPadding = 0.004;
 
 struct PlannerOptions {
-  double time_limit = 1.0;          // s, wall clock per Plan() call
+  // The iteration budget ends the search; the wall clock is only a safety net (s per Plan()
+  // call): hitting it is kTimeout, an infrastructure error, never a planning outcome, so that
+  // results depend on seeds and not on the machine's load.
+  double time_limit = 30.0;
   int max_iterations = 4000;        // termination-condition evaluations per call
   double range_fraction = 0.2;      // RRT-Connect range = fraction x the space's extent
   double resolution = 0.001;        // state check resolution, fraction of the extent (<= 0.01)

@@ -79,7 +79,7 @@ struct ExecutorOptions {
   std::uint64_t seed = 1;
   static plan::PlannerOptions DefaultPlanner() {
     plan::PlannerOptions o;
-    o.time_limit = 2.0;
+    o.time_limit = 30.0;  // safety net only (see plan::PlannerOptions)
     o.max_iterations = 20000;
     return o;
   }
