@@ -30,3 +30,11 @@ target_link_libraries(bench_step PRIVATE rb::ablate rb::loop rb::vlm SQLite::SQL
                       benchmark::benchmark)
 target_compile_definitions(bench_step PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_step PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+# client overhead per call: the libcurl path against a loopback server, the synthetic client,
+# the parser and the cassette key
+add_executable(bench_vlm bench_vlm.cc)
+target_compile_options(bench_vlm PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_vlm PRIVATE rb::vlm PkgConfig::RB_BENCH_HTTPLIB benchmark::benchmark)
+target_compile_definitions(bench_vlm PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(bench_vlm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

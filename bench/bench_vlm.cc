@@ -65,7 +65,7 @@ void BM_LoopbackCall(benchmark::State& state) {
   c.name = "bench";
   c.provider = Provider::kVllm;
   c.base_url = server.base_url();
-  c.model = "m";
+  c.model = std::string("bench-model");
   auto client = MakeClient(c);
   const Request req = FixationRequest(static_cast<int>(state.range(0)),
                                       static_cast<int>(state.range(1)));

@@ -2,13 +2,16 @@
 // token buckets and the prompt-token estimate. No wall-clock assertions: counts only.
 #include "replanbench/vlm/throttle.h"
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <atomic>
-#include <fstream>
 #include <chrono>
+#include <condition_variable>
+#include <fstream>
+#include <mutex>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "test_util.h"
 
@@ -70,21 +73,61 @@ TEST(ThrottleTest, PerConfigurationConcurrencyIsSharedByItsClients) {
   EXPECT_EQ(PeakWith(config, 4, 3), 1);
 }
 
-TEST(ThrottleTest, WithoutLimitsCallsOverlap) {
+// A client whose calls wait inside until `target` calls are in flight at once: a throttle that
+// lets them all through returns; one that serialises them would hold the rest back (the wait
+// gives up after a deadlock guard of 60 s and the call reports how many it saw).
+class RendezvousClient : public Client {
+ public:
+  struct Shared {
+    std::mutex mutex;
+    std::condition_variable cv;
+    int inside = 0;
+    int peak = 0;
+  };
+  RendezvousClient(VlmConfig config, Shared* shared, int target)
+      : config_(std::move(config)), shared_(shared), target_(target) {}
+  Response Call(const Request&) override {
+    std::unique_lock<std::mutex> lock(shared_->mutex);
+    shared_->peak = std::max(shared_->peak, ++shared_->inside);
+    shared_->cv.notify_all();
+    shared_->cv.wait_for(lock, std::chrono::seconds(60), [&] { return shared_->peak >= target_; });
+    --shared_->inside;
+    Response r;
+    r.usage.total_tokens = 10;
+    return r;
+  }
+  const VlmConfig& config() const override { return config_; }
+
+ private:
+  VlmConfig config_;
+  Shared* shared_;
+  int target_;
+};
+
+TEST(ThrottleTest, WithoutLimitsEveryCallIsInFlightAtOnce) {
   VlmConfig config;
   config.name = "unlimited";
   SetMaxInFlight(0);
-  // four threads calling at once overlap at least once (each call holds 15 ms)
-  EXPECT_GE(PeakWith(config, 4, 5), 2);
+  RendezvousClient::Shared shared;
+  std::vector<std::thread> ts;
+  for (int t = 0; t < 4; ++t) {
+    ts.emplace_back([&] {
+      auto c = WithThrottle(std::make_unique<RendezvousClient>(config, &shared, 4));
+      c->Call(Request{});
+    });
+  }
+  for (auto& t : ts) t.join();
+  // all four calls were inside the client together: nothing held them back
+  EXPECT_EQ(shared.peak, 4);
 }
 
 TEST(ThrottleTest, TokenBucketQueuesReservationsBeyondTheMinute) {
   TokenBucket b(60);  // one per second, holds 60
   EXPECT_DOUBLE_EQ(b.Reserve(60, 100.0), 0.0);
-  EXPECT_DOUBLE_EQ(b.Reserve(1, 100.0), 1.0);   // empty: wait a second
-  EXPECT_DOUBLE_EQ(b.Reserve(1, 100.0), 2.0);   // queued behind the first
-  EXPECT_DOUBLE_EQ(b.Reserve(1, 110.0), 0.0);   // ten seconds refilled ten
-  b.Settle(20);                                  // the server reported 20 more than reserved
+  EXPECT_DOUBLE_EQ(b.Reserve(1, 100.0), 1.0);  // empty: wait a second
+  EXPECT_DOUBLE_EQ(b.Reserve(1, 100.0), 2.0);  // queued behind the first
+  EXPECT_DOUBLE_EQ(b.Reserve(1, 110.0), 0.0);  // ten seconds refilled ten
+  b.Settle(20);                                // the server reported 20 more than reserved
   EXPECT_DOUBLE_EQ(b.level(), 7.0 - 20.0);
   EXPECT_DOUBLE_EQ(b.Reserve(0, 110.0), 13.0);
   TokenBucket full(600);
