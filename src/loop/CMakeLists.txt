@@ -1,5 +1,6 @@
 rb_module(loop
   SOURCES
+    adversarial.cc
     algorithm.cc
     context.cc
     environment.cc
@@ -7,6 +8,8 @@ rb_module(loop
     kinematic_environment.cc
     mujoco_environment.cc
     options.cc
+    recorder.cc
+    run_record.cc
     scenario.cc
     vlm_models.cc
   PUBLIC_DEPS

@@ -1,16 +1,22 @@
-// The episode runner: plays scenarios through Algorithm 1 (algorithm.h) against an Environment
-// (the simulated cell, or the kinematic stand-in) with model clients, filling the synthetic
-// models' Oracle from the environment's ground truth, and writes every call, verdict, image and
-// judge result into the results database (store/store.h), one transaction per step.
+// The episode runner: plays one scenario per episode through Algorithm 1 (algorithm.h), or the
+// isolated adversarial check (adversarial.h), against an Environment (the simulated cell, or
+// the kinematic stand-in) with model clients, and writes every call, verdict, image and judge
+// result into the results database (store/store.h), one transaction per step.
 //
-//   KinematicEnvironmentFactory env;                 // or the MuJoCo cell's factory
-//   VlmModelFactory models(ParseVlmSpec("synthetic:o4-mini"), client_options);
+//   KinematicEnvironmentFactory env;                 // or MujocoEnvironmentFactory
+//   VlmModelFactory models("synthetic:o4-mini",      // vlm_models.h
+//                          vlm::MakeClient(vlm::ParseVlmSpec("synthetic:o4-mini"), {}),
+//                          vlm::PromptSet::Load());
 //   RunConfig config;  config.loop.corrections = Corrections::kFull; ...
-//   Store store = Store::Create(out, MakeRunRecord(config, models, env));
+//   store::Store store = store::Store::Create(out, MakeRunRecord(config, models, env));
 //   EpisodeRunner runner(config, env, models, &store);
 //   EpisodeResult r = runner.Run(scenario);          // one episode, committed step by step
 //
 // RunScenarios adds resume: incomplete episodes are discarded, completed ones skipped.
+//
+// Sources: episode_runner.cc plays an episode, recorder.cc turns its records into store rows,
+// adversarial.cc plays the adversarial check, run_record.cc builds the run record and opens or
+// resumes a run directory.
 //
 // Thread safety: EpisodeRunner::Run keeps all per-episode state in per-episode objects (the
 // Environment, the models, the context, the call log), so an ablation driver may call Run from
@@ -141,12 +147,11 @@ class EpisodeRunner {
   struct Episode;
   std::unique_ptr<Episode> Prepare(const Scenario& scenario, std::uint64_t seed,
                                    const store::EpisodeRecord& row);
-  EpisodeResult RunAlgorithm(const Scenario& scenario);
-  EpisodeResult RunAdversarial(const Scenario& scenario);
-  // Records every step as InfraError when the environment offers no candidate at all.
-  EpisodeResult EmptyCandidateSet(const Scenario& scenario, Environment& environment,
-                                  std::chrono::steady_clock::time_point start,
-                                  EpisodeResult result);
+  // Algorithm 1 over the episode, reported to `listener`; returns its steps.
+  std::vector<StepRecord> PlayAlgorithm(const Scenario& scenario, Episode& episode,
+                                        EpisodeListener& listener);
+  // The one tail of every episode: the wall time and the store's FinishEpisode.
+  EpisodeResult FinishEpisode(EpisodeResult result, std::chrono::steady_clock::time_point start);
 
   RunConfig config_;
   const EnvironmentFactory& environments_;
@@ -155,6 +160,8 @@ class EpisodeRunner {
   store::Store* store_;
   std::function<void(const AttemptLine&)> printer_;
 };
+
+// --- the run record and resume (run_record.cc) ---
 
 // The run's provenance (git revision, libraries, compiler, host, run seed, prompt hashes, every
 // loop option, the environment backend) and configuration echo, and the runs row built from
@@ -174,9 +181,6 @@ struct RunSummary {
   double wall_s = 0;
 };
 
-// Plays `scenarios` into the run directory `out` (created, or opened with `resume`). With
-// resume, episodes left incomplete by an interrupted run are discarded and replayed, completed
-// ones skipped. Without resume an existing database is an InputError.
 // The run directory's database for `wanted`: created; or, with `resume` and an existing
 // database, opened, checked to hold the same configuration (an InputError otherwise: a resumed
 // run must equal an uninterrupted one), its incomplete episodes discarded and the keys of the
@@ -189,6 +193,9 @@ struct OpenedRun {
 OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
                        bool resume);
 
+// Plays `scenarios` into the run directory `out` (created, or opened with `resume`). With
+// resume, episodes left incomplete by an interrupted run are discarded and replayed, completed
+// ones skipped. Without resume an existing database is an InputError.
 RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
                         const EnvironmentFactory& environments, ModelFactory& models,
                         const std::filesystem::path& out, bool resume,

@@ -1,0 +1,127 @@
+// The run record (provenance, configuration echo, the runs row), the create-or-resume prologue
+// of a run directory, and RunScenarios, which plays a scenario list with resume (declared in
+// episode_runner.h).
+#include <algorithm>
+#include <chrono>
+
+#include "replanbench/common/hash.h"
+#include "replanbench/common/provenance.h"
+#include "replanbench/loop/episode_runner.h"
+
+namespace replanbench::loop {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+}  // namespace
+
+nlohmann::json RunProvenance(const RunConfig& config, const ModelFactory& models,
+                             const EnvironmentFactory& environments) {
+  nlohmann::json j = store::ProvenanceJson(CollectProvenance());
+  j["run_seed"] = config.seed;
+  j["threads"] = 1;
+  j["prompt_template_hashes"] = models.PromptHashes();
+  j["loop_options"] = ToJson(config.loop);
+  j["environment"] = environments.Backend();
+  j["synthetic_models"] = models.Synthetic();
+  // the documented choices where the paper is loose, spelled out
+  j["choices"] = {
+      {"after_failure",
+       config.loop.after_failure == AfterFailure::kEndEpisode
+           ? "Algorithm 1 returns: the episode ends, its remaining steps count as failed"
+           : "continue with the next instruction"},
+      {"unexecutable_selection_without_internal",
+       config.loop.unexecutable == Unexecutable::kNoOp
+           ? "stored as o_target, nothing executed, x_new captured and checked as usual"
+           : "the step fails at once"},
+      {"before_image_after_failure", BeforeImageName(config.loop.before_image)},
+      {"external_sees_history", config.loop.external_sees_history},
+      {"candidate_set", "O generated once per episode, as Algorithm 1 initialises it"},
+      {"unparsable_verdict", "counts as a failed check (not YES)"},
+  };
+  return j;
+}
+
+nlohmann::json RunConfiguration(const RunConfig& config, const ModelFactory& models,
+                                const EnvironmentFactory& environments) {
+  return nlohmann::json{{"vlm", models.Name()},
+                        {"vlm_config", models.Describe()},
+                        {"scenario_set", config.scenario_set},
+                        {"seed", config.seed},
+                        {"variant", config.variant},
+                        {"trial", config.trial},
+                        {"environment", environments.Backend()},
+                        {"loop", ToJson(config.loop)}};
+}
+
+store::RunRecord MakeRunRecord(const RunConfig& config, const ModelFactory& models,
+                               const EnvironmentFactory& environments) {
+  store::RunRecord r;
+  std::string vlm = models.Name();
+  std::replace(vlm.begin(), vlm.end(), ':', '_');
+  r.run_id = config.scenario_set + "-" + vlm + "-" + CorrectionsName(config.loop.corrections) +
+             "-s" + std::to_string(config.seed);
+  r.created_utc = store::NowUtcIso();
+  const Provenance p = CollectProvenance();
+  r.git_revision = p.git_revision;
+  const nlohmann::json configuration = RunConfiguration(config, models, environments);
+  r.grid_hash = Sha256Hex(configuration.dump());
+  r.provenance_json = RunProvenance(config, models, environments).dump();
+  r.config_json = configuration.dump();
+  return r;
+}
+
+OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
+                       bool resume) {
+  const bool exists = std::filesystem::exists(out / store::kDatabaseFile);
+  if (!(resume && exists)) return OpenedRun{store::Store::Create(out, wanted), {}, 0};
+  OpenedRun r{store::Store::Open(out), {}, 0};
+  const std::vector<store::RunRecord> runs = r.db.Runs();
+  if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
+    throw InputError(out.string() + ": --resume: expected the run's configuration (" +
+                     (runs.empty() ? std::string("none") : runs[0].config_json) +
+                     "), found another one (" + wanted.config_json + ")");
+  }
+  Result<int> discarded = r.db.DiscardIncompleteEpisodes();
+  if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
+  r.discarded = *discarded;
+  Result<std::set<std::string>> keys = r.db.CompletedEpisodeKeys();
+  if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
+  r.completed = *keys;
+  return r;
+}
+
+RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
+                        const EnvironmentFactory& environments, ModelFactory& models,
+                        const std::filesystem::path& out, bool resume,
+                        std::function<void(const AttemptLine&)> printer) {
+  const auto start = Clock::now();
+  RunSummary summary;
+  OpenedRun opened = OpenRunStore(out, MakeRunRecord(config, models, environments), resume);
+  store::Store& db = opened.db;
+  summary.discarded = opened.discarded;
+  const std::set<std::string>& completed = opened.completed;
+  EpisodeRunner runner(config, environments, models, &db);
+  runner.set_printer(std::move(printer));
+  for (const Scenario& s : scenarios) {
+    const std::string key = runner.EpisodeRow(s).Key();
+    if (completed.count(key)) {
+      EpisodeResult skipped;
+      skipped.episode_key = key;
+      skipped.scenario_id = s.id;
+      skipped.skipped = true;
+      summary.episodes.push_back(skipped);
+      ++summary.skipped;
+      continue;
+    }
+    summary.episodes.push_back(runner.Run(s));
+  }
+  summary.wall_s = Seconds(start, Clock::now());
+  return summary;
+}
+
+}  // namespace replanbench::loop
