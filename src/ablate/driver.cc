@@ -71,12 +71,7 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
   run.provenance_json = prov.dump();
   nlohmann::json config;
   config["grid"] = grid.source;
-  nlohmann::json pricing = nlohmann::json::object();
-  for (const auto& [model, price] : grid.pricing) {
-    pricing[model] = {{"input_usd_per_mtok", price.input_usd_per_mtok},
-                      {"output_usd_per_mtok", price.output_usd_per_mtok}};
-  }
-  config["pricing"] = pricing;
+  config["pricing"] = store::PricingJson(grid.pricing);
   run.config_json = config.dump();
   return run;
 }

@@ -94,15 +94,7 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
   }
   if (r.Has("pricing")) {
     JsonReader p = r.Object("pricing");
-    for (const std::string& model : p.Keys()) {
-      JsonReader m = p.Object(model);
-      Price price;
-      price.input_usd_per_mtok = m.Number("input_usd_per_mtok");
-      price.output_usd_per_mtok = m.Number("output_usd_per_mtok");
-      m.Finish();
-      g.pricing[model] = price;
-    }
-    p.Finish();
+    g.pricing = store::ReadPricing(p);
   }
   r.Finish();
   return g;

@@ -115,23 +115,24 @@ class ImageInliner {
   ImageInliner(std::filesystem::path dir, int width) : dir_(std::move(dir)), width_(width) {}
 
   // An <img> for the stored image, or a placeholder when the file is missing or unreadable.
-  std::string Tag(const std::optional<std::string>& sha, const std::string& label) {
-    if (!sha) return "";
-    auto it = cache_.find(*sha);
+  std::string Tag(const std::optional<store::ImageRef>& image, const std::string& label) {
+    if (!image) return "";
+    const std::string& sha = image->sha256;
+    auto it = cache_.find(sha);
     if (it == cache_.end()) {
       std::string url;
-      auto img = ReadPng(dir_ / "images" / (*sha + ".png"));
+      auto img = ReadPng(dir_ / "images" / (sha + ".png"));
       if (img) {
         const auto png = EncodePng(Downscale(*img, width_));
         url = DataUrl("image/png", std::string(png.begin(), png.end()));
       }
-      it = cache_.emplace(*sha, url).first;
+      it = cache_.emplace(sha, url).first;
     }
     std::string body =
         it->second.empty()
-            ? "<div class=\"missing\">image " + Esc(sha->substr(0, 12)) + " missing</div>"
+            ? "<div class=\"missing\">image " + Esc(sha.substr(0, 12)) + " missing</div>"
             : "<img class=\"shot\" alt=\"" + Esc(label) + "\" src=\"" + it->second + "\">";
-    return "<figure>" + body + "<figcaption>" + Esc(label) + " " + Esc(sha->substr(0, 8)) +
+    return "<figure>" + body + "<figcaption>" + Esc(label) + " " + Esc(sha.substr(0, 8)) +
            "</figcaption></figure>";
   }
 
@@ -311,17 +312,17 @@ std::string Timeline(const RunData& run, const ReportOptions& options) {
         out << "<div class=\"attempt\"><div class=\"shots\">"
             << images.Tag(a.before_image, "before") << images.Tag(a.after_image, "after")
             << "</div><div class=\"verdicts\">\n<p><b>Attempt " << a.attempt_index
-            << "</b>: selection " << Esc(a.selection_json)
+            << "</b>: selection " << Esc(nlohmann::json(a.selection).dump())
             << (a.format_valid ? "" : " <span class=\"bad\">(format invalid)</span>") << "</p>\n";
         if (!a.selection_reason.empty()) {
           out << "<p class=\"reason\">" << Esc(a.selection_reason) << "</p>\n";
         }
-        out << "<p>internal: <b>" << Esc(a.internal_verdict) << "</b>";
+        out << "<p>internal: <b>" << store::InternalVerdictName(a.internal_verdict) << "</b>";
         if (!a.internal_reason.empty()) {
           out << " <span class=\"reason\">" << Esc(a.internal_reason) << "</span>";
         }
         out << "</p>\n<p>executed: " << (a.executed ? "yes" : "no") << " · external: <b>"
-            << Esc(a.external_verdict) << "</b>";
+            << store::ExternalVerdictName(a.external_verdict) << "</b>";
         if (!a.external_reason.empty()) {
           out << " <span class=\"reason\">" << Esc(a.external_reason) << "</span>";
         }

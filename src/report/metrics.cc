@@ -14,27 +14,6 @@ namespace {
 using store::CorrectionMode;
 using store::Outcome;
 
-// Unwraps a store Result in the loader: a failed query on a database that passed the schema
-// check is an I/O problem the user must see.
-template <class T>
-T Need(Result<T> r, const std::filesystem::path& file) {
-  if (!r) throw InputError(file.string() + ": " + r.error().message);
-  return std::move(*r);
-}
-
-std::optional<std::string> OptText(const store::Statement& st, int col) {
-  if (st.IsNull(col)) return std::nullopt;
-  return st.Text(col);
-}
-
-Outcome ParseOutcomeOrThrow(const std::string& text, const std::filesystem::path& file) {
-  Outcome o;
-  if (!store::ParseOutcome(text, &o)) {
-    throw InputError::At(file.string(), "outcome", "an outcome name", "\"" + text + "\"");
-  }
-  return o;
-}
-
 CellKey KeyOf(const ConfigRow& c) {
   return CellKey{c.vlm_config, c.scenario_set, c.variant, c.corrections};
 }
@@ -56,8 +35,20 @@ double Quantile(const std::vector<double>& sorted, double q) {
   return sorted[i] * (1 - f) + sorted[i + 1] * f;
 }
 
-bool Rejected(const std::string& internal_verdict) {
-  return internal_verdict == "reject" || internal_verdict == "reject_format";
+using store::ExternalVerdict;
+using store::InternalVerdict;
+
+bool Rejected(InternalVerdict v) {
+  return v == InternalVerdict::kRejectConsistency || v == InternalVerdict::kRejectFormat;
+}
+
+// The internal checker gave a verdict (it ran, and its call did not fail).
+bool InternalJudged(InternalVerdict v) {
+  return v != InternalVerdict::kNotRun && v != InternalVerdict::kError;
+}
+
+bool ExternalJudged(ExternalVerdict v) {
+  return v == ExternalVerdict::kYes || v == ExternalVerdict::kNo;
 }
 
 std::string Lower(std::string s) {
@@ -101,160 +92,45 @@ std::string PaperColumn(const std::string& vlm_config) {
 }
 
 RunData LoadRun(store::Store& s) {
+  store::StoredRun stored = store::ReadRun(s);
   RunData run;
   run.dir = s.dir();
-  run.runs = s.Runs();
-  store::Database& db = s.db();
-  const auto file = db.path();
-  if (!run.runs.empty()) {
-    const auto cfg = nlohmann::json::parse(run.runs.front().config_json, nullptr, false);
-    if (cfg.is_object() && cfg.contains("pricing") && cfg["pricing"].is_object()) {
-      run.pricing = cfg["pricing"];
-    }
+  run.runs = std::move(stored.runs);
+  run.pricing = std::move(stored.pricing);
+  run.incomplete_episodes = stored.incomplete_episodes;
+  for (const auto& [key, stored_config] : stored.configs) {
+    const store::ConfigRecord& r = stored_config.record;
+    ConfigRow c;
+    c.key = key;
+    c.vlm_config = r.vlm_config;
+    c.corrections = r.corrections;
+    c.scenario_set = r.scenario_set;
+    c.seed = static_cast<std::int64_t>(r.seed);
+    c.variant = r.variant;
+    c.synthetic = r.synthetic;
+    run.configs[c.key] = c;
   }
-  // configurations
-  {
-    auto st = Need(db.Prepare("SELECT config_key, vlm_config, corrections, scenario_set, seed, "
-                              "variant, synthetic FROM configs"),
-                   file);
-    while (Need(st.Step(), file)) {
-      ConfigRow c;
-      c.key = st.Text(0);
-      c.vlm_config = st.Text(1);
-      if (!store::ParseCorrectionMode(st.Text(2), &c.corrections)) {
-        throw InputError::At(file.string(), "configs.corrections", "none|internal|external|full",
-                             st.Text(2));
-      }
-      c.scenario_set = st.Text(3);
-      c.seed = st.Int(4);
-      c.variant = st.Text(5);
-      c.synthetic = st.Int(6) != 0;
-      run.configs[c.key] = c;
-    }
-  }
-  run.incomplete_episodes = static_cast<int>(
-      Need(db.QueryInt("SELECT count(*) FROM episodes WHERE status <> 'complete'"), file));
-  // episodes, steps, attempts and calls of complete episodes, in key order
-  std::map<std::string, std::size_t> episode_at;
-  {
-    auto st = Need(db.Prepare("SELECT episode_key, config_key, scenario_id, scenario_file, "
-                              "trial, task, arm, num_steps, seed, outcome, error, "
-                              "coalesce(wall_s, 0) FROM episodes WHERE status = 'complete' "
-                              "ORDER BY episode_key"),
-                   file);
-    while (Need(st.Step(), file)) {
-      EpisodeRow e;
-      e.key = st.Text(0);
-      e.config_key = st.Text(1);
-      e.scenario_id = st.Text(2);
-      e.scenario_file = st.Text(3);
-      e.trial = static_cast<int>(st.Int(4));
-      e.task = st.Text(5);
-      e.arm = st.Text(6);
-      e.num_steps = static_cast<int>(st.Int(7));
-      e.seed = st.Int(8);
-      e.outcome = ParseOutcomeOrThrow(st.Text(9), file);
-      e.error = st.Text(10);
-      e.wall_s = st.Real(11);
-      episode_at[e.key] = run.episodes.size();
-      run.episodes.push_back(std::move(e));
-    }
-  }
-  std::map<std::pair<std::string, int>, StepRow> steps;
-  {
-    auto st = Need(db.Prepare("SELECT episode_key, step_index, instruction, category, outcome, "
-                              "n_attempts, internal_rejections, external_rejections, "
-                              "final_selection_json, judge_task_success, judge_selection_valid, "
-                              "error, context_json FROM steps"),
-                   file);
-    while (Need(st.Step(), file)) {
-      if (!episode_at.count(st.Text(0))) continue;
-      StepRow r;
-      r.recorded = true;
-      r.step_index = static_cast<int>(st.Int(1));
-      r.instruction = st.Text(2);
-      r.category = st.Text(3);
-      r.outcome = ParseOutcomeOrThrow(st.Text(4), file);
-      r.n_attempts = static_cast<int>(st.Int(5));
-      r.internal_rejections = static_cast<int>(st.Int(6));
-      r.external_rejections = static_cast<int>(st.Int(7));
-      r.final_selection_json = st.Text(8);
-      r.judge_task_success = st.OptBool(9);
-      r.judge_selection_valid = st.OptBool(10);
-      r.error = st.Text(11);
-      r.context_json = st.Text(12);
-      steps[{st.Text(0), r.step_index}] = std::move(r);
-    }
-  }
-  std::map<std::tuple<std::string, int, int>, AttemptRow> attempts;
-  {
-    auto st = Need(db.Prepare("SELECT episode_key, step_index, attempt_index, selection_json, "
-                              "selection_reason, format_valid, internal_verdict, "
-                              "internal_reason, executed, execution_ok, external_verdict, "
-                              "external_reason, judge_task_success, judge_selection_valid, "
-                              "judge_detail_json, truth_selection_consistent, "
-                              "truth_execution_succeeded, before_image, after_image, "
-                              "initial_image, error FROM attempts"),
-                   file);
-    while (Need(st.Step(), file)) {
-      if (!episode_at.count(st.Text(0))) continue;
-      AttemptRow a;
-      a.attempt_index = static_cast<int>(st.Int(2));
-      a.selection_json = st.Text(3);
-      a.selection_reason = st.Text(4);
-      a.format_valid = st.Int(5) != 0;
-      a.internal_verdict = st.Text(6);
-      a.internal_reason = st.Text(7);
-      a.executed = st.Int(8) != 0;
-      a.execution_ok = st.OptBool(9);
-      a.external_verdict = st.Text(10);
-      a.external_reason = st.Text(11);
-      a.judge_task_success = st.OptBool(12);
-      a.judge_selection_valid = st.OptBool(13);
-      a.judge_detail_json = st.Text(14);
-      a.truth_selection_consistent = st.OptBool(15);
-      a.truth_execution_succeeded = st.OptBool(16);
-      a.before_image = OptText(st, 17);
-      a.after_image = OptText(st, 18);
-      a.initial_image = OptText(st, 19);
-      a.error = st.Text(20);
-      attempts[{st.Text(0), static_cast<int>(st.Int(1)), a.attempt_index}] = std::move(a);
-    }
-  }
-  {
-    auto st = Need(db.Prepare("SELECT episode_key, step_index, attempt_index, role, backend, "
-                              "model_id, latency_s, latency_modelled, prompt_tokens, "
-                              "completion_tokens, reasoning_tokens, raw_answer, parsed_json, "
-                              "outcome_class, error, http_attempts FROM model_calls "
-                              "ORDER BY episode_key, step_index, attempt_index, call_index"),
-                   file);
-    while (Need(st.Step(), file)) {
-      auto it =
-          attempts.find({st.Text(0), static_cast<int>(st.Int(1)), static_cast<int>(st.Int(2))});
-      if (it == attempts.end()) continue;
-      CallRow c;
-      c.role = st.Text(3);
-      c.backend = st.Text(4);
-      c.model_id = st.Text(5);
-      c.latency_s = st.Real(6);
-      c.latency_modelled = st.Int(7) != 0;
-      c.prompt_tokens = st.OptInt(8);
-      c.completion_tokens = st.OptInt(9);
-      c.reasoning_tokens = st.OptInt(10);
-      c.raw_answer = st.Text(11);
-      c.parsed_json = st.Text(12);
-      c.outcome_class = st.Text(13);
-      c.error = st.Text(14);
-      c.http_attempts = static_cast<int>(st.Int(15));
-      it->second.calls.push_back(std::move(c));
-    }
-  }
-  for (auto& [key, a] : attempts) {
-    steps.at({std::get<0>(key), std::get<1>(key)}).attempts.push_back(std::move(a));
+  std::map<std::string, std::vector<StepRow>> by_episode;
+  for (store::StoredEpisode& stored_episode : stored.episodes) {
+    const store::EpisodeRecord& r = stored_episode.record;
+    EpisodeRow e;
+    e.key = stored_episode.key;
+    e.config_key = stored_episode.config_key;
+    e.scenario_id = r.scenario_id;
+    e.scenario_file = r.scenario_file;
+    e.trial = r.trial;
+    e.task = r.task;
+    e.arm = r.arm;
+    e.num_steps = r.num_steps;
+    e.seed = static_cast<std::int64_t>(r.seed);
+    e.outcome = stored_episode.outcome;
+    e.error = stored_episode.error;
+    e.wall_s = stored_episode.wall_s;
+    std::vector<StepRow>& steps = by_episode[e.key];
+    for (store::StepRecord& step : stored_episode.steps) steps.emplace_back(std::move(step));
+    run.episodes.push_back(std::move(e));
   }
   // assemble: steps 1..max(num_steps, last recorded), gaps are NotReached
-  std::map<std::string, std::vector<StepRow>> by_episode;
-  for (auto& [key, s] : steps) by_episode[key.first].push_back(std::move(s));
   for (EpisodeRow& e : run.episodes) {
     std::vector<StepRow>& recorded = by_episode[e.key];
     int last = e.num_steps;
@@ -325,15 +201,13 @@ std::vector<CellMetrics> ComputeCellMetrics(const RunData& run) {
         ++acc.m.attempts_histogram[static_cast<int>(s.attempts.size())];
       }
       for (const AttemptRow& a : s.attempts) {
-        if (a.truth_selection_consistent && a.internal_verdict != "not_run" &&
-            a.internal_verdict != "error") {
+        if (a.truth_selection_consistent && InternalJudged(a.internal_verdict)) {
           const bool accepted = !Rejected(a.internal_verdict);
           acc.m.internal.Add(*a.truth_selection_consistent, accepted);
           acc.m.internal_by_turn[s.step_index].Add(*a.truth_selection_consistent, accepted);
         }
-        if (a.truth_execution_succeeded &&
-            (a.external_verdict == "yes" || a.external_verdict == "no")) {
-          const bool accepted = a.external_verdict == "yes";
+        if (a.truth_execution_succeeded && ExternalJudged(a.external_verdict)) {
+          const bool accepted = a.external_verdict == ExternalVerdict::kYes;
           acc.m.external.Add(*a.truth_execution_succeeded, accepted);
           acc.m.external_by_turn[s.step_index].Add(*a.truth_execution_succeeded, accepted);
         }
@@ -418,16 +292,11 @@ std::vector<TokenRow> ComputeTokens(const RunData& run) {
   std::vector<TokenRow> out;
   for (auto& [key, r] : rows) {
     // a price per 1M tokens, by model id, else by VLM configuration name
-    const nlohmann::json* price = nullptr;
-    for (const std::string& name : {r.model_id, r.vlm_config}) {
-      if (!price && run.pricing.contains(name) && run.pricing[name].is_object()) {
-        price = &run.pricing[name];
-      }
-    }
-    if (price && price->contains("input_usd_per_mtok") && price->contains("output_usd_per_mtok") &&
-        (*price)["input_usd_per_mtok"].is_number() && (*price)["output_usd_per_mtok"].is_number()) {
-      r.cost_usd = (r.prompt * (*price)["input_usd_per_mtok"].get<double>() +
-                    r.completion * (*price)["output_usd_per_mtok"].get<double>()) /
+    auto price = run.pricing.find(r.model_id);
+    if (price == run.pricing.end()) price = run.pricing.find(r.vlm_config);
+    if (price != run.pricing.end()) {
+      r.cost_usd = (r.prompt * price->second.input_usd_per_mtok +
+                    r.completion * price->second.output_usd_per_mtok) /
                    1e6;
     }
     out.push_back(r);
@@ -493,8 +362,7 @@ std::vector<DetectionRow> ComputeDetection(const RunData& run) {
       if (s.category == "adversarial_internal") {
         // the first attempt with a faulty selection that the internal checker judged
         for (const AttemptRow& a : s.attempts) {
-          if (a.truth_selection_consistent.value_or(true) || a.internal_verdict == "not_run" ||
-              a.internal_verdict == "error") {
+          if (a.truth_selection_consistent.value_or(true) || !InternalJudged(a.internal_verdict)) {
             continue;
           }
           ++internal.size;
@@ -503,12 +371,11 @@ std::vector<DetectionRow> ComputeDetection(const RunData& run) {
         }
       } else if (s.category == "adversarial_external") {
         for (const AttemptRow& a : s.attempts) {
-          if (a.truth_execution_succeeded.value_or(true) ||
-              (a.external_verdict != "yes" && a.external_verdict != "no")) {
+          if (a.truth_execution_succeeded.value_or(true) || !ExternalJudged(a.external_verdict)) {
             continue;
           }
           ++external.size;
-          external.successes += a.external_verdict == "no";
+          external.successes += a.external_verdict == ExternalVerdict::kNo;
           break;
         }
       }

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <set>
 
+#include "replanbench/common/json_strict.h"
+#include "replanbench/common/provenance.h"
 #include "replanbench/report/report.h"
 
 namespace replanbench::report {
@@ -638,39 +640,53 @@ const char* Table3RowLabel(CorrectionMode mode) {
   return "?";
 }
 
-const std::vector<PaperValue>& PaperValues() {
-  static const std::vector<PaperValue> values = [] {
-    std::vector<PaperValue> v;
-    struct Row {
-      CorrectionMode mode;
-      double task[3];
-      double sel[3];  // < 0: the paper prints "-"
-    };
-    const char* columns[] = {"o4-mini", "5.4-mini (medium)", "5.4-mini (none)"};
-    const Row rows[] = {
-        {CorrectionMode::kNone, {0.94, 0.99, 0.87}, {0.86, 0.97, 0.85}},
-        {CorrectionMode::kExternal, {0.61, 1.00, 0.83}, {-1, -1, -1}},
-        {CorrectionMode::kInternal, {1.00, 1.00, 0.89}, {1.00, 1.00, 0.87}},
-        {CorrectionMode::kFull, {0.72, 1.00, 0.94}, {1.00, 1.00, 0.87}},
-    };
-    for (const Row& r : rows) {
-      for (int c = 0; c < 3; ++c) {
-        v.push_back({"Table 3", columns[c], r.mode, "task", r.task[c], -1, -1});
-        if (r.sel[c] >= 0)
-          v.push_back({"Table 3", columns[c], r.mode, "selection", r.sel[c], -1, -1});
+std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file) {
+  const nlohmann::json j = ReadJsonFile(file);
+  JsonReader r(j, file.string());
+  r.String("description", "");
+  std::vector<PaperValue> out;
+  for (JsonReader& v : r.Objects("values")) {
+    PaperValue p;
+    p.table = v.Enum("table", {"Table 1", "Table 3", "adversarial"});
+    if (p.table == "Table 3") {
+      p.vlm_column = v.Enum("vlm_column", {"o4-mini", "5.4-mini (medium)", "5.4-mini (none)"});
+      p.metric = v.Enum("metric", {"task", "selection", "latency"});
+    } else if (p.table == "Table 1") {
+      std::vector<std::string> categories;
+      for (const Table1Row& row : kTable1Rows) categories.push_back(row.category);
+      p.metric = v.Enum("metric", categories);
+    } else {
+      p.metric = v.Enum("metric", {"internal", "external"});
+    }
+    const std::string mode = v.String("corrections");
+    if (!store::ParseCorrectionMode(mode, &p.corrections)) {
+      v.Fail("corrections", "one of \"none\", \"internal\", \"external\", \"full\"",
+             "\"" + mode + "\"");
+    }
+    if (v.Has("n")) {
+      if (v.Has("value")) v.Fail("value", "either value or successes and n", "both");
+      p.n = static_cast<int>(v.Int("n"));
+      p.successes = static_cast<int>(v.Int("successes"));
+      if (p.n < 1 || p.successes < 0 || p.successes > p.n) {
+        v.Fail("successes", "counts with 0 <= successes <= n and n >= 1",
+               std::to_string(p.successes) + "/" + std::to_string(p.n));
+      }
+      p.value = double(p.successes) / p.n;
+    } else {
+      p.value = v.Number("value");
+      if (p.metric != "latency" && (p.value < 0 || p.value > 1)) {
+        v.Fail("value", "a fraction in [0, 1]", std::to_string(p.value));
       }
     }
-    const double latency[] = {17.7, 19.5, 3.59};
-    for (int c = 0; c < 3; ++c) {
-      v.push_back({"Table 3", columns[c], CorrectionMode::kFull, "latency", latency[c], -1, -1});
-    }
-    v.push_back({"Table 1", "", CorrectionMode::kFull, "position_adjustment", 1.0, 20, 20});
-    v.push_back({"Table 1", "", CorrectionMode::kFull, "initial_selection", 1.0, 10, 10});
-    v.push_back({"Table 1", "", CorrectionMode::kFull, "corrective_selection", 0.9, 9, 10});
-    v.push_back({"adversarial", "", CorrectionMode::kFull, "internal", 1.0, 10, 10});
-    v.push_back({"adversarial", "", CorrectionMode::kFull, "external", 1.0, 10, 10});
-    return v;
-  }();
+    v.Finish();
+    out.push_back(p);
+  }
+  r.Finish();
+  return out;
+}
+
+const std::vector<PaperValue>& PaperValues() {
+  static const std::vector<PaperValue> values = LoadPaperValues(DataPath(kPaperValuesFile));
   return values;
 }
 

@@ -5,6 +5,7 @@ rb_module(store
     sqlite.cc
     store.cc
     export.cc
+    reader.cc
   PUBLIC_DEPS
     rb::common
     nlohmann_json::nlohmann_json

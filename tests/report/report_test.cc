@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "replanbench/common/image.h"
+#include "replanbench/common/provenance.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::report {
@@ -467,6 +468,63 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
   }
   // the 5.4-mini (medium) column has no data in the fixture: 7 of its values stay n/a
   EXPECT_EQ(with_ours, 29 - 8);
+}
+
+const PaperValue* FindPaperValue(const std::vector<PaperValue>& values, const std::string& table,
+                                 const std::string& column, CorrectionMode mode,
+                                 const std::string& metric) {
+  for (const PaperValue& v : values) {
+    if (v.table == table && v.vlm_column == column && v.corrections == mode && v.metric == metric)
+      return &v;
+  }
+  return nullptr;
+}
+
+TEST(PaperValuesTest, TheDataFileHoldsThePublishedValues) {
+  const std::vector<PaperValue> values = LoadPaperValues(DataPath(kPaperValuesFile));
+  // Table 3: 12 task + 9 selection + 3 latency; Table 1: 3; adversarial: 2
+  ASSERT_EQ(values.size(), 29u);
+  EXPECT_EQ(PaperValues().size(), values.size());
+  // spot checks against the paper's text (Table 3, Section 4)
+  const PaperValue* full_o4 =
+      FindPaperValue(values, "Table 3", "o4-mini", CorrectionMode::kFull, "task");
+  ASSERT_NE(full_o4, nullptr);
+  EXPECT_DOUBLE_EQ(full_o4->value, 0.72);
+  EXPECT_EQ(full_o4->n, -1);
+  const PaperValue* none_sel =
+      FindPaperValue(values, "Table 3", "5.4-mini (none)", CorrectionMode::kNone, "selection");
+  ASSERT_NE(none_sel, nullptr);
+  EXPECT_DOUBLE_EQ(none_sel->value, 0.85);
+  EXPECT_EQ(FindPaperValue(values, "Table 3", "o4-mini", CorrectionMode::kExternal, "selection"),
+            nullptr);  // the paper prints "-"
+  const PaperValue* latency =
+      FindPaperValue(values, "Table 3", "5.4-mini (none)", CorrectionMode::kFull, "latency");
+  ASSERT_NE(latency, nullptr);
+  EXPECT_DOUBLE_EQ(latency->value, 3.59);
+  const PaperValue* corrective =
+      FindPaperValue(values, "Table 1", "", CorrectionMode::kFull, "corrective_selection");
+  ASSERT_NE(corrective, nullptr);
+  EXPECT_EQ(corrective->successes, 9);
+  EXPECT_EQ(corrective->n, 10);
+  EXPECT_DOUBLE_EQ(corrective->value, 0.9);
+}
+
+TEST(PaperValuesTest, AnUnknownMetricNamesThePath) {
+  const fs::path file =
+      fs::temp_directory_path() / ("rb_paper_values." + std::to_string(::getpid()) + ".json");
+  {
+    std::ofstream out(file);
+    out << R"({"values": [{"table": "Table 3", "vlm_column": "o4-mini", "corrections": "full",)"
+        << R"( "metric": "speed", "value": 0.5}]})";
+  }
+  try {
+    LoadPaperValues(file);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("$.values[0].metric"), std::string::npos) << e.what();
+  }
+  std::error_code ec;
+  fs::remove(file, ec);
 }
 
 TEST_F(ReportTest, PairedTestsAndCost) {

@@ -13,6 +13,7 @@
 
 #include "replanbench/loop/options.h"
 #include "replanbench/loop/scenario.h"
+#include "replanbench/store/reader.h"
 
 namespace replanbench::ablate {
 
@@ -23,11 +24,9 @@ struct Experiment {
   std::string scenario_set;                      // folder name (table1, table3, adversarial)
 };
 
-// Price of a model, US dollars per million tokens (for --plan and the report's cost column).
-struct Price {
-  double input_usd_per_mtok = 0;
-  double output_usd_per_mtok = 0;
-};
+// Price of a model, US dollars per million tokens (for --plan and the report's cost column):
+// the store's type, so that the run's echo is read back typed (store/reader.h).
+using Price = store::Price;
 
 struct Grid {
   std::string name;                   // "paper"
@@ -40,7 +39,7 @@ struct Grid {
   std::vector<Experiment> experiments;
   loop::LoopOptions loop;             // the loop options of every cell (corrections per cell)
   std::string variant = "paper";      // name of this loop-option variant
-  std::map<std::string, Price> pricing;  // model id or VLM name -> price
+  store::Pricing pricing;             // model id or VLM name -> price
   nlohmann::json source;              // the file's JSON, for the configuration echo
 };
 

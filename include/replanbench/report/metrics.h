@@ -28,38 +28,24 @@
 #include <vector>
 
 #include "replanbench/report/stats.h"
+#include "replanbench/store/reader.h"
 #include "replanbench/store/records.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::report {
 
-struct CallRow {
-  std::string role, backend, model_id, outcome_class, raw_answer, parsed_json, error;
-  double latency_s = 0;
-  bool latency_modelled = false;
-  std::optional<std::int64_t> prompt_tokens, completion_tokens, reasoning_tokens;
-  int http_attempts = 0;
-};
+// The store's typed rows (store/reader.h), as the report reads them.
+using CallRow = store::ModelCallRecord;
+using AttemptRow = store::AttemptRecord;
 
-struct AttemptRow {
-  int attempt_index = 0;
-  std::string selection_json, selection_reason, internal_verdict, internal_reason, external_verdict,
-      external_reason, judge_detail_json, error;
-  bool format_valid = false, executed = false;
-  std::optional<bool> execution_ok, judge_task_success, judge_selection_valid,
-      truth_selection_consistent, truth_execution_succeeded;
-  std::optional<std::string> before_image, after_image, initial_image;  // sha256
-  std::vector<CallRow> calls;
-};
-
-struct StepRow {
-  int step_index = 0;
+// One instruction of an episode: its recorded step, or a NotReached placeholder for an
+// instruction the episode never reached (no row; category and instruction are taken from the
+// same scenario's step in another episode when one recorded it).
+struct StepRow : store::StepRecord {
+  StepRow() { outcome = store::Outcome::kNotReached; }
+  explicit StepRow(store::StepRecord recorded_step)
+      : store::StepRecord(std::move(recorded_step)), recorded(true) {}
   bool recorded = false;  // false: no row (the episode ended first); outcome is NotReached
-  std::string instruction, category, final_selection_json, error, context_json;
-  store::Outcome outcome = store::Outcome::kNotReached;
-  int n_attempts = 0, internal_rejections = 0, external_rejections = 0;
-  std::optional<bool> judge_task_success, judge_selection_valid;
-  std::vector<AttemptRow> attempts;
 };
 
 struct ConfigRow {
@@ -85,11 +71,12 @@ struct RunData {
   std::filesystem::path dir;
   std::vector<store::RunRecord> runs;
   std::map<std::string, ConfigRow> configs;
-  std::vector<EpisodeRow> episodes;                   // complete episodes, ordered by key
-  int incomplete_episodes = 0;                        // status 'running': left out of every metric
-  nlohmann::json pricing = nlohmann::json::object();  // runs[0].config_json.pricing
+  std::vector<EpisodeRow> episodes;  // complete episodes, ordered by key
+  int incomplete_episodes = 0;       // status 'running': left out of every metric
+  store::Pricing pricing;            // runs[0].config_json.pricing, typed
 };
 
+// Reads the run through store::ReadRun (complete episodes only) and fills the unreached steps.
 RunData LoadRun(store::Store& store);
 
 bool StepTaskSuccess(const StepRow& s);

@@ -27,9 +27,17 @@ struct PaperValue {
   int successes = -1;  // k of k/n where the paper gives counts, else -1
   int n = -1;
 };
-// The paper's simulation results: Table 1 (20/20, 10/10, 9/10), Table 3 (three VLM
-// configurations x four correction configurations, Task / Selection Success, selection
-// latency), and the adversarial tests (10/10 internal, 10/10 external).
+// The data file of the paper's published values, relative to the source root (DataPath).
+inline constexpr const char* kPaperValuesFile = "configs/paper_values.json";
+// Reads a paper-values file strictly: {"description": "...", "values": [{"table", "vlm_column"
+// (Table 3), "corrections", "metric", and either "value" or "successes" and "n"}]}. An unknown
+// key, table, column, metric or correction name, or a fraction outside [0, 1], is an
+// InputError naming the file and the path inside it. Values keep the file's order.
+std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file);
+// The paper's simulation results from kPaperValuesFile, loaded on first use: Table 1 (20/20,
+// 10/10, 9/10), Table 3 (three VLM configurations x four correction configurations, Task /
+// Selection Success, selection latency), and the adversarial tests (10/10 internal, 10/10
+// external).
 const std::vector<PaperValue>& PaperValues();
 
 // Table 3's row label for a correction configuration ("w/o Both (Baseline)", ...).
