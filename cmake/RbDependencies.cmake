@@ -14,12 +14,15 @@ find_package(fcl REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 # OMPL 1.5.2 exports variables, not a target, and its pkg-config file is broken on Debian 12:
-# wrap the variables in an imported target.
+# wrap them in an imported target. OMPL_LIBRARIES also names the unversioned boost .so files
+# that only the boost -dev packages install (absent on our machines); libompl.so records its
+# boost libraries itself, so rb::ompl carries OMPL's own library and include directory only.
 find_package(ompl REQUIRED)
 if(NOT TARGET rb::ompl)
+  list(GET OMPL_LIBRARIES 0 RB_OMPL_LIBRARY)
   add_library(rb::ompl INTERFACE IMPORTED)
   target_include_directories(rb::ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
-  target_link_libraries(rb::ompl INTERFACE ${OMPL_LIBRARIES})
+  target_link_libraries(rb::ompl INTERFACE ${RB_OMPL_LIBRARY})
 endif()
 
 # header-only libraries without a CMake package
