@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
-#include <numeric>
-
 #include <nlohmann/json.hpp>
+#include <numeric>
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/json_strict.h"
@@ -18,8 +18,7 @@ namespace replanbench::grasp {
 namespace {
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 Pose Translate(const Vec3& t) {
@@ -62,10 +61,14 @@ void OpenGripper(const mjModel* m, const robot::ArmModel& arm, double* qpos) {
 
 const char* StageName(Stage s) {
   switch (s) {
-    case Stage::kSampled: return "sampled";
-    case Stage::kCollisionFree: return "collision_free";
-    case Stage::kReachable: return "reachable";
-    case Stage::kPlannable: return "plannable";
+    case Stage::kSampled:
+      return "sampled";
+    case Stage::kCollisionFree:
+      return "collision_free";
+    case Stage::kReachable:
+      return "reachable";
+    case Stage::kPlannable:
+      return "plannable";
   }
   return "sampled";
 }
@@ -148,35 +151,51 @@ const GraspCandidate* CandidateSet::Find(int id) const {
   return nullptr;
 }
 
-CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm which,
-                                std::uint64_t seed, const FunnelOptions& opt,
-                                const InstructionFrame& frame) {
-  const robot::ArmModel arm =
-      robot::ArmModel::Create(m, robot::NextageArmSpec(which), "model");
-  const int held = HeldBody(m, d, arm);
-  if (held < 0) {
-    throw InputError(std::string("grasp: the ") + robot::ArmName(which) +
-                     " arm holds no piece in this state (no free body around its TCP)");
-  }
-  const Piece piece = ReadPiece(m, d, mj_id2name(m, mjOBJ_BODY, held));
+namespace {
 
+// What every funnel stage needs: the arm, its kinematics on the current base, the open-gripper
+// state and the near-contact collision world (shared by the collision and plannable stages).
+struct Funnel {
+  const mjModel* m;
+  const FunnelOptions& opt;
+  const robot::ArmModel arm;
+  const Piece piece;
+  robot::Kinematics kin;
+  std::vector<double> q_open;  // the whole qpos with the arm's gripper open
+  plan::CollisionWorld world;  // contact padding: the gripper and the last centimetres
   CandidateSet set;
-  set.arm = robot::ArmName(which);
-  set.piece = piece.name;
-  set.seed = seed;
-  set.X_WO = piece.X_WO;
-  set.q_start = arm.Get(d->qpos);
 
-  robot::Kinematics kin(m, arm);
-  kin.SetBaseQpos(d->qpos);
-  set.X_WT_current = kin.Fk(set.q_start);
-  set.p_I_current = frame.ToInstruction(set.X_WT_current.translation());
+  Funnel(const mjModel* model, const mjData* d, robot::Arm which, robot::ArmModel a, Piece p,
+         std::uint64_t seed, const FunnelOptions& o, const InstructionFrame& frame)
+      : m(model),
+        opt(o),
+        arm(std::move(a)),
+        piece(std::move(p)),
+        kin(model, arm),
+        q_open(d->qpos, d->qpos + model->nq),
+        world(model, o.contact_padding) {
+    set.arm = robot::ArmName(which);
+    set.piece = piece.name;
+    set.seed = seed;
+    set.X_WO = piece.X_WO;
+    set.q_start = arm.Get(d->qpos);
+    kin.SetBaseQpos(d->qpos);
+    set.X_WT_current = kin.Fk(set.q_start);
+    set.p_I_current = frame.ToInstruction(set.X_WT_current.translation());
+    OpenGripper(m, arm, q_open.data());
+    world.SetQpos(q_open.data());
+  }
+};
 
-  // sampling
-  double t0 = Now();
-  Rng rng(DeriveSeed(seed, 0, "grasp.sample"));
+// Stage 1: num_samples grasps on the piece's centre line (candidates.h, "Sampling").
+void SampleGrasps(Funnel& f, const InstructionFrame& frame) {
+  const FunnelOptions& opt = f.opt;
+  const Piece& piece = f.piece;
+  CandidateSet& set = f.set;
+  Rng rng(DeriveSeed(set.seed, 0, "grasp.sample"));
   const double reach = piece.half_length - opt.pad_half_width - opt.end_margin;
-  const bool standing = std::abs((piece.X_WO.linear() * piece.axis_O).z()) > std::cos(M_PI / 4);
+  const bool standing =
+      std::abs((piece.X_WO.linear() * piece.axis_O).z()) > std::cos(opt.standing_max_angle);
   for (int i = 0; i < opt.num_samples; ++i) {
     GraspCandidate c;
     c.id = i;
@@ -187,10 +206,22 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     const Vec3 n1 = piece.normal1_O, n2 = piece.normal2_O;
     Vec3 x, z;
     switch (c.face) {
-      case 0: z = -n2; x = n1; break;
-      case 1: z = n2; x = n1; break;
-      case 2: z = -n1; x = n2; break;
-      default: z = n1; x = n2; break;
+      case 0:
+        z = -n2;
+        x = n1;
+        break;
+      case 1:
+        z = n2;
+        x = n1;
+        break;
+      case 2:
+        z = -n1;
+        x = n2;
+        break;
+      default:
+        z = n1;
+        x = n2;
+        break;
     }
     if (opt.nearest_flip) {
       // (the draw above still advances the stream, so the other samples stay where they were)
@@ -219,32 +250,27 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     set.all.push_back(c);
   }
   set.funnel.sampled = opt.num_samples;
-  set.funnel.t_sample = Now() - t0;
+}
 
-  // collision: the open gripper alone at pre-grasp and grasp
-  t0 = Now();
-  std::vector<double> q_open(d->qpos, d->qpos + m->nq);
-  OpenGripper(m, arm, q_open.data());
-  plan::CollisionWorld world(m, opt.contact_padding);
-  world.SetQpos(q_open.data());
+// Stage 2: the open gripper alone at pre-grasp and grasp, against everything but its own arm.
+void FilterCollisions(Funnel& f) {
+  CandidateSet& set = f.set;
+  const std::vector<int>& gripper = f.arm.gripper_bodies();
   std::vector<int> arm_links;
-  for (int b : arm.subtree_bodies()) {
-    if (std::find(arm.gripper_bodies().begin(), arm.gripper_bodies().end(), b) ==
-        arm.gripper_bodies().end()) {
-      arm_links.push_back(b);
-    }
+  for (int b : f.arm.subtree_bodies()) {
+    if (std::find(gripper.begin(), gripper.end(), b) == gripper.end()) arm_links.push_back(b);
   }
   const plan::PairList gripper_pairs =
-      plan::BuildGroupPairs(m, arm.gripper_bodies(), arm_links, {}, /*respect_masks=*/false);
+      plan::BuildGroupPairs(f.m, gripper, arm_links, {}, /*respect_masks=*/false);
   for (auto& c : set.all) {
     bool hit = false;
     for (const Pose* X : {&c.X_WT_pre, &c.X_WT}) {
-      world.SetQpos(q_open.data());
-      world.MoveBodiesRigidly(arm.gripper_bodies(), (*X) * set.X_WT_current.inverse());
-      if (world.InCollision(gripper_pairs)) {
+      f.world.SetQpos(f.q_open.data());
+      f.world.MoveBodiesRigidly(gripper, (*X) * set.X_WT_current.inverse());
+      if (f.world.InCollision(gripper_pairs)) {
         hit = true;
-        c.rejection = X == &c.X_WT ? "gripper collides at the grasp"
-                                   : "gripper collides at the pre-grasp";
+        c.rejection =
+            X == &c.X_WT ? "gripper collides at the grasp" : "gripper collides at the pre-grasp";
         break;
       }
     }
@@ -253,26 +279,29 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
       ++set.funnel.collision_free;
     }
   }
-  world.SetQpos(q_open.data());
-  set.funnel.t_collision = Now() - t0;
+  f.world.SetQpos(f.q_open.data());
+}
 
-  // IK reachability
-  t0 = Now();
-  Rng ik_rng(DeriveSeed(seed, 0, "grasp.ik"));
+// Stage 3: IK for the grasp, then the pre-grasp from it, without a joint flip between them.
+void FilterReachable(Funnel& f, Rng& ik_rng) {
+  CandidateSet& set = f.set;
   for (auto& c : set.all) {
     if (c.stage != Stage::kCollisionFree) continue;
-    auto g = robot::SolveIk(kin, c.X_WT, set.q_start, ik_rng, opt.ik);
+    auto g = robot::SolveIk(f.kin, c.X_WT, set.q_start, ik_rng, f.opt.ik);
     if (!g) {
       c.rejection = "no IK solution at the grasp (" + g.error().message + ")";
       continue;
     }
-    auto p = robot::SolveIk(kin, c.X_WT_pre, g->q, ik_rng, opt.ik);
+    auto p = robot::SolveIk(f.kin, c.X_WT_pre, g->q, ik_rng, f.opt.ik);
     if (!p) {
       c.rejection = "no IK solution at the pre-grasp (" + p.error().message + ")";
       continue;
     }
-    if ((p->q - g->q).cwiseAbs().maxCoeff() > 1.0) {
-      c.rejection = "approach needs a joint flip (> 1 rad)";
+    if ((p->q - g->q).cwiseAbs().maxCoeff() > f.opt.max_approach_joint_change) {
+      char why[64];
+      std::snprintf(why, sizeof why, "approach needs a joint flip (> %g rad)",
+                    f.opt.max_approach_joint_change);
+      c.rejection = why;
       continue;
     }
     c.q_grasp = g->q;
@@ -280,19 +309,39 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     c.stage = Stage::kReachable;
     ++set.funnel.reachable;
   }
-  set.funnel.t_ik = Now() - t0;
+}
 
-  // planner feasibility from the retreat configuration, best-first
-  t0 = Now();
+// The first collision along the straight segment a -> b at `samples` + 1 points, as
+// " (at P%: pairs)", or "" when none of them collides.
+std::string FirstCollisionOnSegment(plan::JointPlanner& planner, const VecX& a, const VecX& b,
+                                    int samples) {
+  for (int i = 0; i <= samples; ++i) {
+    const VecX q = a + (b - a) * (static_cast<double>(i) / samples);
+    if (!planner.IsValid(q)) {
+      return " (at " + std::to_string(i * (100 / samples)) + "%: " + planner.DescribeCollisions(q) +
+             ")";
+    }
+  }
+  return "";
+}
+
+// Stage 4: from the retreat configuration, best-first (closest pre-grasp in joint space first),
+// the grasp state and the approach segment free, and RRT-Connect to the pre-grasp.
+void FilterPlannable(Funnel& f, Rng& ik_rng) {
+  const FunnelOptions& opt = f.opt;
+  const mjModel* m = f.m;
+  const robot::ArmModel& arm = f.arm;
+  CandidateSet& set = f.set;
   // the free-space search keeps the planning padding; the last centimetres near the piece
   // (retreat, approach, grasp) are checked with the small contact padding
   plan::CollisionWorld plan_world(m, opt.padding);
-  plan_world.SetQpos(q_open.data());
-  plan::JointPlanner planner(
-      &plan_world, arm, plan::ArmPlanningPairs(&plan_world, arm, {}, {}, plan::HomeQpos(m)));
-  plan::JointPlanner near(&world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, plan::HomeQpos(m)));
+  plan_world.SetQpos(f.q_open.data());
+  plan::JointPlanner planner(&plan_world, arm,
+                             plan::ArmPlanningPairs(&plan_world, arm, {}, {}, plan::HomeQpos(m)));
+  plan::JointPlanner near(&f.world, arm,
+                          plan::ArmPlanningPairs(&f.world, arm, {}, {}, plan::HomeQpos(m)));
   const double step = planner.SegmentStep(opt.planner);
-  const int held_body = piece.body;
+  const int held_body = f.piece.body;
   const std::vector<int> gripper = arm.gripper_bodies();
   auto gripper_or_held = [&](int b1, int b2) {
     const bool g1 = std::find(gripper.begin(), gripper.end(), b1) != gripper.end();
@@ -306,13 +355,16 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
   planner.AllowCollisionsAt(set.q_start, robot_pair);
   near.AllowCollisionsAt(set.q_start, robot_pair);
   const plan::PairList near_pairs = near.pairs();
-  near.set_pairs(plan::ArmPlanningPairs(&world, arm, {}, gripper_or_held, plan::HomeQpos(m)));
+  near.set_pairs(plan::ArmPlanningPairs(&f.world, arm, {}, gripper_or_held, plan::HomeQpos(m)));
   near.AllowCollisionsAt(set.q_start, robot_pair);
   const plan::PairList release_pairs = near.pairs();
   near.set_pairs(near_pairs);
+
+  // the current grasp's retreat: the first retreat pose with an IK solution, its segment free
+  // of everything but the released piece, its end clear of the planning padding
   Result<robot::IkSolution> retreat = MakeError(ErrorCode::kNoSolution, "no retreat pose");
   for (const Pose& X : RetreatPoses(set.X_WT_current, opt.retreat_distance)) {
-    retreat = robot::SolveIk(kin, X, set.q_start, ik_rng, opt.ik);
+    retreat = robot::SolveIk(f.kin, X, set.q_start, ik_rng, opt.ik);
     if (retreat) break;
   }
   bool retreat_ok = false;
@@ -321,15 +373,8 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     near.set_pairs(release_pairs);
     retreat_ok = near.SegmentValid(set.q_start, retreat->q, step);
     if (!retreat_ok) {
-      retreat_why = "the retreat segment collides";
-      for (int i = 0; i <= 10; ++i) {
-        const VecX q = set.q_start + (retreat->q - set.q_start) * (i / 10.0);
-        if (!near.IsValid(q)) {
-          retreat_why += " (at " + std::to_string(i * 10) + "%: " + near.DescribeCollisions(q) +
-                         ")";
-          break;
-        }
-      }
+      retreat_why = "the retreat segment collides" +
+                    FirstCollisionOnSegment(near, set.q_start, retreat->q, 10);
     } else if (!planner.IsValid(retreat->q)) {
       retreat_ok = false;
       retreat_why = "the retreat collides with the planning padding (" +
@@ -338,6 +383,7 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     near.set_pairs(near_pairs);
   }
   if (retreat_ok) set.q_retreat = retreat->q;
+
   std::vector<GraspCandidate*> order;
   for (auto& c : set.all) {
     if (c.stage == Stage::kReachable) order.push_back(&c);
@@ -363,15 +409,8 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
       continue;
     }
     if (!near.SegmentValid(c->q_pregrasp, c->q_grasp, step)) {
-      c->rejection = "approach segment collides";
-      for (int i = 0; i <= 20; ++i) {
-        const VecX q = c->q_pregrasp + (c->q_grasp - c->q_pregrasp) * (i / 20.0);
-        if (!near.IsValid(q)) {
-          c->rejection += " (at " + std::to_string(i * 5) + "%: " + near.DescribeCollisions(q) +
-                          ")";
-          break;
-        }
-      }
+      c->rejection = "approach segment collides" +
+                     FirstCollisionOnSegment(near, c->q_pregrasp, c->q_grasp, 20);
       c->plan_time = Now() - tc;
       continue;
     }
@@ -393,8 +432,36 @@ CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm wh
     c->rejection.clear();
     ++set.funnel.plannable;
   }
-  set.funnel.t_plan = Now() - t0;
-  return set;
+}
+
+}  // namespace
+
+CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm which,
+                                std::uint64_t seed, const FunnelOptions& opt,
+                                const InstructionFrame& frame) {
+  robot::ArmModel arm = robot::ArmModel::Create(m, robot::NextageArmSpec(which), "model");
+  const int held = HeldBody(m, d, arm);
+  if (held < 0) {
+    throw InputError(std::string("grasp: the ") + robot::ArmName(which) +
+                     " arm holds no piece in this state (no free body around its TCP)");
+  }
+  Funnel f(m, d, which, std::move(arm), ReadPiece(m, d, mj_id2name(m, mjOBJ_BODY, held)), seed, opt,
+           frame);
+  double t0 = Now();
+  SampleGrasps(f, frame);
+  f.set.funnel.t_sample = Now() - t0;
+  t0 = Now();
+  FilterCollisions(f);
+  f.set.funnel.t_collision = Now() - t0;
+  // one IK stream for the reachable and the plannable (retreat) stages, in that order
+  Rng ik_rng(DeriveSeed(seed, 0, "grasp.ik"));
+  t0 = Now();
+  FilterReachable(f, ik_rng);
+  f.set.funnel.t_ik = Now() - t0;
+  t0 = Now();
+  FilterPlannable(f, ik_rng);
+  f.set.funnel.t_plan = Now() - t0;
+  return std::move(f.set);
 }
 
 // ---- JSON ----
@@ -448,14 +515,10 @@ std::string CandidateSetToJson(const CandidateSet& set, bool feasible_only) {
   j["p_I_current"] = {set.p_I_current.x(), set.p_I_current.y(), set.p_I_current.z()};
   j["q_start"] = VecJson(set.q_start);
   j["q_retreat"] = VecJson(set.q_retreat);
-  j["funnel"] = {{"sampled", set.funnel.sampled},
-                 {"collision_free", set.funnel.collision_free},
-                 {"reachable", set.funnel.reachable},
-                 {"plannable", set.funnel.plannable},
-                 {"t_sample", set.funnel.t_sample},
-                 {"t_collision", set.funnel.t_collision},
-                 {"t_ik", set.funnel.t_ik},
-                 {"t_plan", set.funnel.t_plan}};
+  j["funnel"] = {{"sampled", set.funnel.sampled},     {"collision_free", set.funnel.collision_free},
+                 {"reachable", set.funnel.reachable}, {"plannable", set.funnel.plannable},
+                 {"t_sample", set.funnel.t_sample},   {"t_collision", set.funnel.t_collision},
+                 {"t_ik", set.funnel.t_ik},           {"t_plan", set.funnel.t_plan}};
   nlohmann::ordered_json cands = nlohmann::ordered_json::array();
   for (const auto& c : set.all) {
     if (feasible_only && c.stage != Stage::kPlannable) continue;

@@ -43,6 +43,8 @@ std::vector<int> FingerBodies(const mjModel* m, const robot::ArmModel& arm) {
   return out;
 }
 
+constexpr double kPadContactDistance = 0.001;  // m: a pad within this distance touches
+
 int GripperBase(const mjModel* m, const robot::ArmModel& arm) {
   for (int b : arm.gripper_bodies()) {
     if (m->body_jntnum[b] == 0) return b;
@@ -54,11 +56,16 @@ int GripperBase(const mjModel* m, const robot::ArmModel& arm) {
 
 const char* FaultKindName(FaultKind k) {
   switch (k) {
-    case FaultKind::kNone: return "none";
-    case FaultKind::kGraspSlip: return "grasp_slip";
-    case FaultKind::kMissedPick: return "missed_pick";
-    case FaultKind::kBlockedMotion: return "blocked_motion";
-    case FaultKind::kWrongCandidate: return "wrong_candidate";
+    case FaultKind::kNone:
+      return "none";
+    case FaultKind::kGraspSlip:
+      return "grasp_slip";
+    case FaultKind::kMissedPick:
+      return "missed_pick";
+    case FaultKind::kBlockedMotion:
+      return "blocked_motion";
+    case FaultKind::kWrongCandidate:
+      return "wrong_candidate";
   }
   return "none";
 }
@@ -89,7 +96,7 @@ bool PadsHold(const mjModel* m, const mjData* d, const robot::ArmModel& arm, int
   std::set<int> touching;
   for (int i = 0; i < d->ncon; ++i) {
     const mjContact& c = d->contact[i];
-    if (c.dist > 0.001) continue;
+    if (c.dist > kPadContactDistance) continue;
     const int b1 = m->geom_bodyid[c.geom1], b2 = m->geom_bodyid[c.geom2];
     if (b1 == body && Contains(fingers, b2)) touching.insert(b2);
     if (b2 == body && Contains(fingers, b1)) touching.insert(b1);
@@ -103,18 +110,21 @@ struct Executor::Run {
   sim::Sim& sim;
   const ExecutorOptions& opt;
   const robot::ArmModel& arm;
-  ExecutionReport& rep;
-  std::vector<int> act;   // arm actuators, by joint order
+  ExecutionReport rep;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  std::vector<int> act;  // arm actuators, by joint order
   int grip_act = -1;
-  int touch_body = -1;    // the part the gripper may touch
-  int attached = -1;      // the part carried (moves with the gripper in planning)
+  int touch_body = -1;  // the part the gripper may touch
+  int attached = -1;    // the part carried (moves with the gripper in planning)
   std::set<std::string> contacts;
   std::vector<Vec3> start_pos;  // every body's position at the start
   VecX commanded;               // last arm setpoint
 
   Run(const mjModel* model, sim::Sim& s, const ExecutorOptions& o, const robot::ArmModel& a,
-      ExecutionReport& r)
-      : m(model), sim(s), opt(o), arm(a), rep(r) {
+      const char* skill, const FaultSpec& fault)
+      : m(model), sim(s), opt(o), arm(a) {
+    rep.skill = skill;
+    rep.fault_injected = FaultKindName(fault.kind);
     for (int j : arm.joint_ids()) {
       const int id = mj_name2id(m, mjOBJ_ACTUATOR, mj_id2name(m, mjOBJ_JOINT, j));
       RB_CHECK_MSG(id >= 0, "every arm joint needs a position actuator of the same name");
@@ -293,7 +303,8 @@ struct Executor::Run {
       bool valid = true;
       for (std::size_t k = 1; valid && k + 1 < blended->blend.size(); ++k) {
         const double half = 0.5 * blended->blend[k];
-        for (double t = blended->tau[k] - half; valid && t <= blended->tau[k] + half; t += 0.01) {
+        for (double t = blended->tau[k] - half; valid && t <= blended->tau[k] + half;
+             t += opt.blend_check_step) {
           valid = planner_->IsValid(blended->Position(t));
         }
       }
@@ -313,8 +324,8 @@ struct Executor::Run {
 
   // Plans from `start` to the first collision-free configuration of `goals` against the current
   // simulator state. The planner and its world stay (planner_) until the next plan.
-  Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals,
-                                           std::uint64_t call_seed, const VecX& start) {
+  Result<plan::JointPath> PlanToFirstValid(const std::vector<VecX>& goals, std::uint64_t call_seed,
+                                           const VecX& start) {
     RB_CHECK(!goals.empty());
     const auto t0 = std::chrono::steady_clock::now();
     // a carried tool swings with the tracking lag (about 0.05 rad at 1 rad/s): more clearance
@@ -344,8 +355,9 @@ struct Executor::Run {
     const plan::BodyPairFilter robot_pair = plan::RobotBodyPairs(m, arm);
     if (!planner.IsValid(start)) {
       const int n = planner.AllowCollisionsAt(start, robot_pair);
-      if (n > 0) rep.notes.push_back("start-state robot self-contacts allowed: " +
-                                     std::to_string(n) + " pairs");
+      if (n > 0)
+        rep.notes.push_back("start-state robot self-contacts allowed: " + std::to_string(n) +
+                            " pairs");
     }
     VecX goal = goals.front();
     for (const VecX& g : goals) {
@@ -355,8 +367,7 @@ struct Executor::Run {
       }
     }
     auto path = planner.Plan(start, goal, opt.planner, call_seed);
-    rep.plan_time +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rep.plan_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!path && path.error().code == ErrorCode::kTimeout) {
       // the wall-clock safety net: an infrastructure error, never an execution outcome
       throw SimError(rep.skill + ": the planner hit its wall-clock safety net (" +
@@ -368,7 +379,8 @@ struct Executor::Run {
   std::unique_ptr<plan::CollisionWorld> world_;
   std::unique_ptr<plan::JointPlanner> planner_;
 
-  void Finish() {
+  // The report of the skill as it stands: contacts, knocked bystanders, the hold, wall time.
+  ExecutionReport Done() {
     rep.unexpected_contacts.assign(contacts.begin(), contacts.end());
     const mjData* d = sim.data();
     for (int b = 1; b < m->nbody; ++b) {
@@ -378,6 +390,9 @@ struct Executor::Run {
         rep.knocked.push_back(BodyName(m, b));
       }
     }
+    rep.held = touch_body >= 0 && PadsHold(m, d, arm, touch_body);
+    rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
   }
 };
 
@@ -391,23 +406,14 @@ Executor::Executor(const mjModel* m, ExecutorOptions options)
 ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
                                          const grasp::GraspCandidate& selected,
                                          const FaultSpec& fault) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ExecutionReport rep;
-  rep.skill = "regrasp";
-  rep.fault_injected = FaultKindName(fault.kind);
   const grasp::GraspCandidate& cand =
       fault.kind == FaultKind::kWrongCandidate && fault.substitute ? *fault.substitute : selected;
-  rep.executed_candidate = cand.id;
   const robot::ArmModel& a = arm(which);
-  Run run(m_, sim, opt_, a, rep);
+  Run run(m_, sim, opt_, a, "regrasp", fault);
+  ExecutionReport& rep = run.rep;
+  auto done = [&run] { return run.Done(); };
+  rep.executed_candidate = cand.id;
   Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(cand.id), "skills.regrasp"));
-  auto done = [&]() {
-    run.Finish();
-    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
-    rep.wall_time =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return rep;
-  };
 
   run.touch_body = grasp::HeldBody(m_, sim.data(), a);
   if (run.touch_body < 0) {
@@ -464,8 +470,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     }
     if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
     // the approach stops short
-    auto shortq =
-        run.Ik(cand.X_WT * Translate(Vec3(0, 0, -fault.missed_offset)), q_grasp, rng);
+    auto shortq = run.Ik(cand.X_WT * Translate(Vec3(0, 0, -fault.missed_offset)), q_grasp, rng);
     run.MoveStraight(shortq ? shortq->q : q_pre);
   }
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
@@ -495,29 +500,18 @@ Pose ToolGraspPose(const Vec3& p, bool flip) {
   return X;
 }
 
-constexpr double kTcpAboveDriver = 0.17;  // m, TCP height above the driver's origin when held
-
 }  // namespace
 
 ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fault) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ExecutionReport rep;
-  rep.skill = "pick_tool";
-  rep.fault_injected = FaultKindName(fault.kind);
   const int use_slot = fault.kind == FaultKind::kWrongCandidate && fault.substitute_slot >= 0
                            ? fault.substitute_slot
                            : slot;
-  rep.executed_slot = use_slot;
   const robot::ArmModel& a = arm(kToolArm);
-  Run run(m_, sim, opt_, a, rep);
+  Run run(m_, sim, opt_, a, "pick_tool", fault);
+  ExecutionReport& rep = run.rep;
+  auto done = [&run] { return run.Done(); };
+  rep.executed_slot = use_slot;
   Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(use_slot), "skills.pick"));
-  auto done = [&]() {
-    run.Finish();
-    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
-    rep.wall_time =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return rep;
-  };
   const grasp::ToolInfo* tool = nullptr;
   for (const auto& t : tools_) {
     if (t.slot == use_slot) tool = &t;
@@ -533,9 +527,14 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
   // orientation closer to the current configuration within it
   Result<robot::IkSolution> grasp_q = MakeError(ErrorCode::kNoSolution, "none");
   Pose X_grasp;
-  for (double tilt_deg : {0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0}) {
+  std::vector<double> tilts_deg{0.0};
+  for (int k = 1; k <= opt_.tool_tilt_steps; ++k) {
+    tilts_deg.push_back(k * opt_.tool_tilt_step_deg);
+    tilts_deg.push_back(-k * opt_.tool_tilt_step_deg);
+  }
+  for (double tilt_deg : tilts_deg) {
     for (bool flip : {false, true}) {
-      const Pose X = ToolGraspPose(p_driver + Vec3(0, 0, kTcpAboveDriver), flip) *
+      const Pose X = ToolGraspPose(p_driver + Vec3(0, 0, opt_.tool_grasp_height), flip) *
                      Pose(Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, Vec3::UnitX()));
       auto s = run.Ik(X, run.Q(), rng);
       if (s && (!grasp_q || (s->q - run.Q()).norm() < (grasp_q->q - run.Q()).norm())) {
@@ -549,16 +548,15 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     rep.failure = "no IK solution for the pick";
     return done();
   }
-  auto pre = run.Ik(X_grasp * Translate(Vec3(0, 0, -0.10)), grasp_q->q, rng);
+  auto pre = run.Ik(X_grasp * Translate(Vec3(0, 0, -opt_.tool_approach_distance)), grasp_q->q, rng);
   if (!pre) {
     rep.failure = "no IK solution above the driver";
     return done();
   }
-  run.Gripper(opt_.open_ctrl, 0.1);
+  run.Gripper(opt_.open_ctrl, opt_.tool_open_time);
   if (fault.kind != FaultKind::kBlockedMotion && fault.kind != FaultKind::kMissedPick) {
     // transfer and approach as one motion (blended where collision-free)
-    auto motion =
-        run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {grasp_q->q});
+    auto motion = run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {grasp_q->q});
     if (!motion) {
       rep.failure = "planning failed: " + motion.error().message;
       return done();
@@ -572,8 +570,9 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
       return done();
     }
     if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
-    auto s = run.Ik(X_grasp * Translate(Vec3(0, 0, -fault.missed_offset - 0.03)), grasp_q->q,
-                    rng);
+    auto s = run.Ik(
+        X_grasp * Translate(Vec3(0, 0, -fault.missed_offset - opt_.tool_missed_extra_offset)),
+        grasp_q->q, rng);
     run.MoveStraight(s ? s->q : pre->q);
   }
   run.Gripper(opt_.closed_ctrl, opt_.close_time);
@@ -584,7 +583,8 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
   // straight up in W, so the bit leaves its hole vertically
   // (as high as reach allows, down to 3/4 of the nominal lift)
   Result<robot::IkSolution> lift = MakeError(ErrorCode::kNoSolution, "none");
-  for (double f = 1.0; f >= 0.74 && !lift; f -= 0.05) {
+  for (double f = 1.0; f >= opt_.min_lift_fraction - 0.5 * opt_.lift_fraction_step && !lift;
+       f -= opt_.lift_fraction_step) {
     lift = run.Ik(Translate(Vec3(0, 0, f * opt_.lift_distance)) * X_grasp, grasp_q->q, rng);
   }
   if (!lift) {
@@ -598,20 +598,11 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
 }
 
 ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ExecutionReport rep;
-  rep.skill = "hand_over";
-  rep.fault_injected = FaultKindName(fault.kind);
   const robot::ArmModel& a = arm(kToolArm);
-  Run run(m_, sim, opt_, a, rep);
+  Run run(m_, sim, opt_, a, "hand_over", fault);
+  ExecutionReport& rep = run.rep;
+  auto done = [&run] { return run.Done(); };
   Rng rng(DeriveSeed(opt_.seed, 0, "skills.handover"));
-  auto done = [&]() {
-    run.Finish();
-    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
-    rep.wall_time =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return rep;
-  };
   for (const auto& t : tools_) {
     if (PadsHold(m_, sim.data(), a, t.body)) run.touch_body = t.body;
   }
@@ -629,7 +620,8 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
   // (about W's y axis) as far as reach needs
   const Pose X_now = run.Tcp();
   std::vector<VecX> goals;
-  for (double pitch_deg = 0.0; pitch_deg <= 90.0; pitch_deg += 15.0) {
+  for (double pitch_deg = 0.0; pitch_deg <= opt_.handover_max_pitch_deg;
+       pitch_deg += opt_.handover_pitch_step_deg) {
     Pose X_goal = Pose::Identity();
     X_goal.linear() =
         Eigen::AngleAxisd(-pitch_deg * M_PI / 180.0, Vec3::UnitY()).toRotationMatrix() *
@@ -650,7 +642,7 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
   const VecX goal_q = motion->path.waypoints.back();
   if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
   if (fault.kind == FaultKind::kGraspSlip) {
-    run.Gripper(opt_.open_ctrl, opt_.open_time + 0.3, /*until_still=*/false);
+    run.Gripper(opt_.open_ctrl, opt_.open_time + opt_.slip_extra_time, /*until_still=*/false);
   }
   {
     robot::Kinematics kin(m_, a);
@@ -664,21 +656,12 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
 }
 
 ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& fault) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ExecutionReport rep;
-  rep.skill = "return_tool";
-  rep.fault_injected = FaultKindName(fault.kind);
-  rep.executed_slot = slot;
   const robot::ArmModel& a = arm(kToolArm);
-  Run run(m_, sim, opt_, a, rep);
+  Run run(m_, sim, opt_, a, "return_tool", fault);
+  ExecutionReport& rep = run.rep;
+  auto done = [&run] { return run.Done(); };
+  rep.executed_slot = slot;
   Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(slot), "skills.return"));
-  auto done = [&]() {
-    run.Finish();
-    rep.held = run.touch_body >= 0 && PadsHold(m_, sim.data(), a, run.touch_body);
-    rep.wall_time =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return rep;
-  };
   for (const auto& t : tools_) {
     if (PadsHold(m_, sim.data(), a, t.body)) run.touch_body = t.body;
   }
@@ -692,7 +675,8 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
   const Vec3 p_driver(sim.data()->xpos + 3 * run.touch_body);
   const Vec3 p_slot(sim.data()->site_xpos + 3 * site);
   Pose X_in = X_now;
-  X_in.translation() = p_slot + (X_now.translation() - p_driver) + Vec3(0, 0, 0.003);
+  X_in.translation() =
+      p_slot + (X_now.translation() - p_driver) + Vec3(0, 0, opt_.slot_release_height);
   Pose X_above = X_in;
   X_above.translation() += Vec3(0, 0, opt_.lift_distance);
   auto above = run.Ik(X_above, run.Q(), rng);
@@ -707,9 +691,9 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     return done();
   }
   if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
-  // descend along a vertical line (IK every 2 cm), so the bit stays above its hole
+  // descend along a vertical line (IK every descent_ik_step), so the bit stays above its hole
   std::vector<VecX> down{run.commanded};
-  const int n_down = static_cast<int>(std::ceil(opt_.lift_distance / 0.02));
+  const int n_down = static_cast<int>(std::ceil(opt_.lift_distance / opt_.descent_ik_step));
   for (int i = 1; i <= n_down; ++i) {
     Pose X = X_in;
     X.translation() += Vec3(0, 0, opt_.lift_distance * (1.0 - double(i) / n_down));
@@ -717,21 +701,21 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     if (!q) break;
     down.push_back(q->q);
   }
-  // through the IK points without stopping when the blends stay within 1 mrad of them (the
-  // points lie on a straight line, so consecutive directions barely differ)
+  // through the IK points without stopping when the blends stay within max_descent_corner_cut of
+  // them (the points lie on a straight line, so consecutive directions barely differ)
   const plan::BlendedTrajectory down_blended =
       plan::BlendThrough(down, run.vmax, run.amax, opt_.max_blend_fraction);
   double cut = 0.0;
   for (std::size_t k = 1; k + 1 < down_blended.blend.size(); ++k) {
     cut = std::max(cut, down_blended.CornerCut(k));
   }
-  if (opt_.blend_waypoints && cut <= 1e-3) {
+  if (opt_.blend_waypoints && cut <= opt_.max_descent_corner_cut) {
     run.Track(down_blended);
   } else {
     run.Track(plan::TimeParameterize(down, run.vmax, run.amax));
   }
   run.Gripper(opt_.open_ctrl, opt_.open_time);
-  auto up = run.Ik(X_in * Translate(Vec3(0, 0, -0.10)), in->q, rng);
+  auto up = run.Ik(X_in * Translate(Vec3(0, 0, -opt_.tool_approach_distance)), in->q, rng);
   run.attached = -1;
   if (up) run.MoveStraight(up->q);
   rep.completed = true;

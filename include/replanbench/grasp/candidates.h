@@ -22,12 +22,12 @@
 // Frames: X_WT is the TCP pose in W; p_I/q_I the same grasp in the instruction frame.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/pose.h"
@@ -45,11 +45,11 @@ const char* StageName(Stage s);
 struct Piece {
   int body = -1;
   std::string name;
-  Pose X_WO;                  // body pose in W
+  Pose X_WO;                    // body pose in W
   Vec3 axis_O = Vec3::UnitZ();  // unit long axis in the body frame
-  Vec3 normal1_O, normal2_O;  // unit face normals in the body frame (normal1 x normal2 = axis)
-  double half_length = 0.0;   // m
-  double half_width = 0.0;    // m, half the profile (0.02 for a 40 mm profile)
+  Vec3 normal1_O, normal2_O;    // unit face normals in the body frame (normal1 x normal2 = axis)
+  double half_length = 0.0;     // m
+  double half_width = 0.0;      // m, half the profile (0.02 for a 40 mm profile)
   Vec3 AxisW() const { return X_WO.linear() * axis_O; }
   Vec3 CentreW() const { return X_WO.translation(); }
 };
@@ -57,8 +57,8 @@ struct Piece {
 // Reads a piece's geometry from its collidable box geoms and its pose from `d`. Throws
 // InputError when the body is unknown or has no box geom.
 Piece ReadPiece(const mjModel* m, const mjData* d, const std::string& body_name);
-// The body squeezed between both pads of `arm`'s gripper in `d` (contacts after mj_forward),
-// or -1.
+// The free body whose largest collidable box contains `arm`'s TCP in `d` (the box inflated by
+// 5 mm), or -1: the piece the arm holds or is about to hold (contacts are not consulted).
 int HeldBody(const mjModel* m, const mjData* d, const robot::ArmModel& arm);
 
 // Retreat poses of a grasp X_WT, in order of preference: `distance` straight back along -z_T,
@@ -69,18 +69,18 @@ std::vector<Pose> RetreatPoses(const Pose& X_WT, double distance);
 
 struct GraspCandidate {
   int id = -1;
-  Stage stage = Stage::kSampled;   // the last funnel stage passed
-  std::string rejection;           // why the next stage rejected it (empty when plannable)
-  double s = 0.0;                  // m along the piece axis from its centre
-  int face = 0;                    // 0..3: approach direction around the profile
-  int flip = 0;                    // 0/1: finger orientation
-  double tilt = 0.0;               // rad about the closing axis
-  Pose X_WT;                       // TCP at the grasp, W
-  Pose X_WT_pre;                   // TCP at the pre-grasp, W
-  Vec3 p_I = Vec3::Zero();         // grasp point in the instruction frame (WAIST origin)
-  Quat q_I = Quat::Identity();     // TCP orientation in the instruction frame
-  VecX q_grasp, q_pregrasp;        // IK solutions (empty before the reachable stage)
-  double plan_time = 0.0;          // s spent in the plannable stage
+  Stage stage = Stage::kSampled;  // the last funnel stage passed
+  std::string rejection;          // why the next stage rejected it (empty when plannable)
+  double s = 0.0;                 // m along the piece axis from its centre
+  int face = 0;                   // 0..3: approach direction around the profile
+  int flip = 0;                   // 0/1: finger orientation
+  double tilt = 0.0;              // rad about the closing axis
+  Pose X_WT;                      // TCP at the grasp, W
+  Pose X_WT_pre;                  // TCP at the pre-grasp, W
+  Vec3 p_I = Vec3::Zero();        // grasp point in the instruction frame (WAIST origin)
+  Quat q_I = Quat::Identity();    // TCP orientation in the instruction frame
+  VecX q_grasp, q_pregrasp;       // IK solutions (empty before the reachable stage)
+  double plan_time = 0.0;         // s spent in the plannable stage
 };
 
 struct FunnelCounts {
@@ -90,10 +90,10 @@ struct FunnelCounts {
 };
 
 struct FunnelOptions {
-  int num_samples = 100;
-  double end_margin = 0.005;        // m beyond the pad half-width at each end of the piece
-  double pad_half_width = 0.035;    // m, half the pad length along the piece
-  double max_tilt = 10.0 * M_PI / 180.0;
+  int num_samples = 100;                  // grasps sampled per set
+  double end_margin = 0.005;              // m beyond the pad half-width at each end of the piece
+  double pad_half_width = 0.035;          // m, half the pad length along the piece
+  double max_tilt = 10.0 * M_PI / 180.0;  // rad, the uniform tilt about the closing axis
   // The 2F-140 is symmetric about its approach axis, so both finger orientations of a grasp hold
   // the piece the same way. true: take the one whose closing axis is nearer the current grasp's
   // (less wrist roll to get there; the other needs about pi of JOINT5 and up to 3.5 s more
@@ -104,16 +104,20 @@ struct FunnelOptions {
   // arm of `fixation` reaches the standing piece horizontally only at the edge of its workspace
   // (IK fails a few cm lower or farther back), and a shallow approach puts the pre-grasp pads
   // into the tool stand plate; 30-70 deg gives 11-17 plannable of 100 (seeds 1-4).
-  double standing_lean_min = 30.0 * M_PI / 180.0;
-  double standing_lean_max = 70.0 * M_PI / 180.0;
+  double standing_lean_min = 30.0 * M_PI / 180.0;  // rad
+  double standing_lean_max = 70.0 * M_PI / 180.0;  // rad
+  double standing_max_angle = M_PI / 4;            // rad between the axis and +z_W: standing
+  // rad, the largest per-joint change between the grasp's and the pre-grasp's IK solutions (a
+  // larger one is a joint flip: the straight approach would swing the arm)
+  double max_approach_joint_change = 1.0;
   double grasp_depth = 0.005;       // m the TCP sits off the centre line towards the approach
   double contact_padding = 0.001;   // m, padding of the near-contact checks (gripper, approach)
   double pregrasp_distance = 0.10;  // m back along the approach axis
   double retreat_distance = 0.10;   // m the current grasp backs off before moving
-  double padding = plan::kPlanningPadding;
+  double padding = plan::kPlanningPadding;  // m, padding of the free-space feasibility plans
   robot::IkOptions ik;
   plan::PlannerOptions planner = FastFeasibility();
-  int max_plannable = 0;            // stop after this many plannable (0: check all)
+  int max_plannable = 0;  // stop after this many plannable (0: check all)
   static plan::PlannerOptions FastFeasibility() {
     plan::PlannerOptions o;
     o.time_limit = 10.0;  // safety net only (see plan::PlannerOptions)
@@ -124,14 +128,14 @@ struct FunnelOptions {
 };
 
 struct CandidateSet {
-  std::string arm;           // "left" / "right"
-  std::string piece;         // body name
+  std::string arm;    // "left" / "right"
+  std::string piece;  // body name
   std::uint64_t seed = 0;
-  Pose X_WO;                 // the piece's pose when sampled
-  Pose X_WT_current;         // the current grasp (TCP) when sampled
+  Pose X_WO;          // the piece's pose when sampled
+  Pose X_WT_current;  // the current grasp (TCP) when sampled
   Vec3 p_I_current = Vec3::Zero();
-  VecX q_start;              // the arm's configuration when sampled
-  VecX q_retreat;            // start of the feasibility plans (empty when the retreat failed)
+  VecX q_start;    // the arm's configuration when sampled
+  VecX q_retreat;  // start of the feasibility plans (empty when the retreat failed)
   FunnelCounts funnel;
   std::vector<GraspCandidate> all;  // every sample, in id order, with its stage
   // The feasible set O (stage kPlannable), in id order.
@@ -140,8 +144,7 @@ struct CandidateSet {
 };
 
 // Runs the funnel for the piece `arm` holds in `d` (the arm's current state). Throws InputError
-// when the arm holds nothing. `home_qpos` is the reference for structural robot overlaps
-// (nullptr: the model's "home" keyframe, else qpos0).
+// when the arm holds nothing. Structural robot overlaps are taken from plan::HomeQpos(m).
 CandidateSet GenerateCandidates(const mjModel* m, const mjData* d, robot::Arm arm,
                                 std::uint64_t seed, const FunnelOptions& options = {},
                                 const InstructionFrame& frame = InstructionFrame());

@@ -65,15 +65,39 @@ struct ExecutorOptions {
   double finger_still_speed = 0.002;  // m/s per finger joint
   double arm_still_speed = 0.01;      // rad/s per arm joint
   double still_time = 0.03;           // s
-  double closed_ctrl = 0.14;       // gripper command closed (m of closure)
+  double closed_ctrl = 0.14;          // gripper command closed (m of closure)
   double open_ctrl = 0.0;
   double contact_tolerance = 0.0001;  // m of penetration below which a contact is a touch
-  double knock_distance = 0.01;      // m a bystander may move before it counts as knocked
-  double carry_padding = 0.01;       // m of planning padding while a tool is carried
+  double knock_distance = 0.01;       // m a bystander may move before it counts as knocked
+  double carry_padding = 0.01;        // m of planning padding while a tool is carried
   // planned motions pass through their waypoints without stopping (plan::BlendThrough) where
   // the blended curve is collision-free; a blend spans at most this share of a segment
   bool blend_waypoints = true;
   double max_blend_fraction = 0.5;
+  double blend_check_step = 0.01;  // s between the collision checks along a corner blend
+  // tools: the top-down grasp of a driver handle, tilted about the closing axis by 0, +-step,
+  // +-2 step, ... (the hand leans towards the robot for the far slots) until IK solves
+  double tool_grasp_height = 0.17;         // m, TCP above the driver's origin when held
+  double tool_tilt_step_deg = 15.0;        // deg
+  int tool_tilt_steps = 3;                 // tilts on each side of top-down (3: up to 45 deg)
+  double tool_approach_distance = 0.10;    // m above the grasp before a pick, after a return
+  double tool_open_time = 0.1;             // s, at most, to open before a pick
+  double tool_missed_extra_offset = 0.03;  // m, kMissedPick on a driver stops this much higher
+  // the lift out of the stand goes straight up lift_distance, else shorter by steps of
+  // lift_fraction_step of it down to min_lift_fraction where reach ends
+  double min_lift_fraction = 0.75;
+  double lift_fraction_step = 0.05;
+  // the hand-over pose keeps the hand's orientation, pitched towards the worker by 0, step,
+  // 2 step, ... up to the maximum where reach needs it
+  double handover_pitch_step_deg = 15.0;  // deg
+  double handover_max_pitch_deg = 90.0;   // deg
+  double slip_extra_time = 0.3;  // s the hand-over's kGraspSlip holds open beyond open_time
+  // the return: the driver is released this far above its seated height (it drops in), after
+  // a vertical descent with an IK point every descent_ik_step, blended through them when no
+  // corner is cut by more than max_descent_corner_cut
+  double slot_release_height = 0.003;    // m
+  double descent_ik_step = 0.02;         // m
+  double max_descent_corner_cut = 1e-3;  // rad
   plan::PlannerOptions planner = DefaultPlanner();
   robot::IkOptions ik;
   std::uint64_t seed = 1;
@@ -95,13 +119,13 @@ struct ExecutionReport {
   std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...
   std::vector<std::string> knocked;              // bystander bodies moved > knock_distance
   std::vector<std::string> notes;                // relaxations applied, for the record
-  bool held = false;            // both pads on the part at the end
-  double position_error = -1;   // m, final TCP vs target (regrasp)
-  double rotation_error = -1;   // rad
-  double sim_time = 0;          // s simulated
+  bool held = false;                             // both pads on the part at the end
+  double position_error = -1;                    // m, final TCP vs target (regrasp)
+  double rotation_error = -1;                    // rad
+  double sim_time = 0;                           // s simulated
   int physics_steps = 0;
-  double plan_time = 0;         // s planning
-  double wall_time = 0;         // s
+  double plan_time = 0;  // s planning
+  double wall_time = 0;  // s
   bool Faulted() const { return !unexpected_contacts.empty() || !knocked.empty(); }
 };
 
