@@ -44,6 +44,7 @@ nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
           {"unexpected_contacts", r.unexpected_contacts},
           {"knocked", r.knocked},
           {"notes", r.notes},
+          {"physics_warnings", r.physics_warnings},
           {"held", r.held},
           {"position_error_m", r.position_error},
           {"rotation_error_rad", r.rotation_error},

@@ -169,6 +169,7 @@ class Recorder : public EpisodeListener {
       detail["execution"] = a.execution->detail;
       detail["executed_id"] = a.execution->executed_id;
       r.judge_detail_json = detail.dump();
+      r.physics_warnings = a.execution->physics_warnings;
     }
     if (a.selection_judge) {
       r.judge_selection_valid = a.selection_judge->ok;

@@ -275,6 +275,7 @@ class MujocoEnvironment : public Environment {
       r.executed = rep.completed;
       r.executed_id = std::to_string(rep.executed_candidate);
       r.detail = Describe(rep);
+      r.physics_warnings = rep.physics_warnings;
       last_report_ = rep;
     } else {
       // return the driver held now, pick the selected one, hand it over
@@ -282,16 +283,21 @@ class MujocoEnvironment : public Environment {
       if (!handed_over_.empty()) {
         const skills::ExecutionReport back = executor_.ReturnTool(sim_, slots_.at(handed_over_));
         detail += Describe(back) + "; ";
+        r.physics_warnings = back.physics_warnings;
         handed_over_.clear();
       }
       const int slot = slots_.at(target);
       if (fault.kind == skills::FaultKind::kWrongCandidate) fault.substitute_slot = (slot + 1) % 6;
       skills::ExecutionReport pick = executor_.PickTool(sim_, slot, fault);
       detail += Describe(pick);
+      r.physics_warnings.insert(r.physics_warnings.end(), pick.physics_warnings.begin(),
+                                pick.physics_warnings.end());
       r.executed = pick.completed;
       if (pick.completed) {
         skills::ExecutionReport hand = executor_.HandOver(sim_);
         detail += "; " + Describe(hand);
+        r.physics_warnings.insert(r.physics_warnings.end(), hand.physics_warnings.begin(),
+                                  hand.physics_warnings.end());
         r.executed = hand.completed;
         for (const ToolInfo& t : tools_) {
           if (slots_.at(t.name) == pick.executed_slot) r.executed_id = t.name;

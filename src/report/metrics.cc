@@ -194,7 +194,7 @@ RunData LoadRun(store::Store& s) {
                               "external_reason, judge_task_success, judge_selection_valid, "
                               "judge_detail_json, truth_selection_consistent, "
                               "truth_execution_succeeded, before_image, after_image, "
-                              "initial_image, error FROM attempts"),
+                              "initial_image, error, physics_warnings_json FROM attempts"),
                    file);
     while (Need(st.Step(), file)) {
       if (!episode_at.count(st.Text(0))) continue;
@@ -218,6 +218,7 @@ RunData LoadRun(store::Store& s) {
       a.after_image = OptText(st, 18);
       a.initial_image = OptText(st, 19);
       a.error = st.Text(20);
+      a.physics_warnings_json = st.Text(21);
       attempts[{st.Text(0), static_cast<int>(st.Int(1)), a.attempt_index}] = std::move(a);
     }
   }

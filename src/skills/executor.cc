@@ -379,7 +379,8 @@ struct Executor::Run {
   std::unique_ptr<plan::CollisionWorld> world_;
   std::unique_ptr<plan::JointPlanner> planner_;
 
-  // The report of the skill as it stands: contacts, knocked bystanders, the hold, wall time.
+  // The report of the skill as it stands: contacts, knocked bystanders, the hold, the physics
+  // warnings, wall time.
   ExecutionReport Done() {
     rep.unexpected_contacts.assign(contacts.begin(), contacts.end());
     const mjData* d = sim.data();
@@ -391,6 +392,7 @@ struct Executor::Run {
       }
     }
     rep.held = touch_body >= 0 && PadsHold(m, d, arm, touch_body);
+    rep.physics_warnings = sim.TakeWarnings();
     rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   }

@@ -107,6 +107,7 @@ CREATE TABLE attempts (
   after_image TEXT REFERENCES images (sha256),
   initial_image TEXT REFERENCES images (sha256),
   error TEXT NOT NULL,
+  physics_warnings_json TEXT NOT NULL CHECK (json_valid(physics_warnings_json)),
   PRIMARY KEY (episode_key, step_index, attempt_index),
   FOREIGN KEY (episode_key, step_index) REFERENCES steps (episode_key, step_index)
       ON DELETE CASCADE

@@ -1,11 +1,11 @@
-#include <cmath>
-
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "replanbench/grasp/candidates.h"
+#include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
-#include "replanbench/sim/world.h"
 
 namespace replanbench::skills {
 namespace {
@@ -57,8 +57,8 @@ TEST(RegraspTest, EndsAtTheCandidateHoldingThePieceAndTheJudgeAgrees) {
   EXPECT_TRUE(rep.knocked.empty());
   // the other arm kept its piece
   const mjModel* m = Cell()->model();
-  EXPECT_TRUE(PadsHold(m, f.sim.data(), exec.arm(Arm::kRight),
-                       mj_name2id(m, mjOBJ_BODY, "extrusion_200")));
+  EXPECT_TRUE(
+      PadsHold(m, f.sim.data(), exec.arm(Arm::kRight), mj_name2id(m, mjOBJ_BODY, "extrusion_200")));
   const auto good = judge::MakeFixationExpectation(f.set, f.TowardsFar());
   const auto j = judge::JudgeFixationStep(f.before, f.sim, good, &rep);
   EXPECT_TRUE(j.success) << j.reason;
@@ -108,6 +108,24 @@ TEST(RegraspTest, SameSeedGivesIdenticalFinalState) {
   for (int i = 0; i < m->nq; ++i) EXPECT_EQ(a.sim.data()->qpos[i], b.sim.data()->qpos[i]) << i;
 }
 
+// A clean skill reports no physics warning; a warning MuJoCo counts during (or before) a skill
+// lands in that skill's report once, and not in the next one's.
+TEST(RegraspTest, PhysicsWarningsLandInTheReportOnce) {
+  Fixation f;
+  Executor exec(Cell()->model());
+  f.sim.TakeWarnings();
+  const ExecutionReport clean = exec.ExecuteRegrasp(f.sim, Arm::kLeft, f.Far());
+  ASSERT_TRUE(clean.completed) << clean.failure;
+  EXPECT_TRUE(clean.physics_warnings.empty()) << clean.physics_warnings.front();
+  f.sim.data()->warning[mjWARN_BADQACC].number += 2;
+  const ExecutionReport warned = exec.ExecuteRegrasp(f.sim, Arm::kLeft, *f.set.Feasible().front());
+  ASSERT_EQ(warned.physics_warnings.size(), 1u);
+  EXPECT_EQ(warned.physics_warnings[0].rfind("mjWARN_BADQACC x2", 0), 0u)
+      << warned.physics_warnings[0];
+  const ExecutionReport after = exec.ExecuteRegrasp(f.sim, Arm::kLeft, f.Far());
+  EXPECT_TRUE(after.physics_warnings.empty());
+}
+
 class FaultTest : public ::testing::TestWithParam<FaultKind> {};
 
 TEST_P(FaultTest, EachInjectedFaultProducesItsFailureAndTheJudgeSeesIt) {
@@ -154,8 +172,7 @@ TEST_P(FaultTest, EachInjectedFaultProducesItsFailureAndTheJudgeSeesIt) {
 
 INSTANTIATE_TEST_SUITE_P(Faults, FaultTest,
                          ::testing::Values(FaultKind::kGraspSlip, FaultKind::kMissedPick,
-                                           FaultKind::kBlockedMotion,
-                                           FaultKind::kWrongCandidate),
+                                           FaultKind::kBlockedMotion, FaultKind::kWrongCandidate),
                          [](const auto& info) { return std::string(FaultKindName(info.param)); });
 
 class ToolTest : public ::testing::TestWithParam<int> {};

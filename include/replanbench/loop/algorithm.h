@@ -32,6 +32,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "replanbench/common/error.h"
@@ -119,9 +120,14 @@ struct ExecuteRequest {
 };
 
 struct ExecutionResult {
+  ExecutionResult() = default;
+  // (a constructor, not an aggregate: the brace-initialised results leave physics_warnings out)
+  ExecutionResult(bool e, std::string id, std::string d)
+      : executed(e), executed_id(std::move(id)), detail(std::move(d)) {}
   bool executed = false;    // a motion ran to its end (it may still be wrong: faults, slips)
   std::string executed_id;  // the candidate that was executed (a fallback when the first failed)
   std::string detail;       // skill outcome, fault injected, planner status
+  std::vector<std::string> physics_warnings;  // MuJoCo's warnings during the skills, in order
 };
 
 struct ExternalRequest {

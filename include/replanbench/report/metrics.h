@@ -49,6 +49,7 @@ struct AttemptRow {
   std::optional<bool> execution_ok, judge_task_success, judge_selection_valid,
       truth_selection_consistent, truth_execution_succeeded;
   std::optional<std::string> before_image, after_image, initial_image;  // sha256
+  std::string physics_warnings_json = "[]";  // MuJoCo's warnings during the executed skills
   std::vector<CallRow> calls;
 };
 

@@ -7,7 +7,8 @@
 // timestep, 2 ms in the cell; sim::Sim::Step gravity-compensates the joints). Gripper phases
 // have fixed durations (ExecutorOptions). Every step is monitored with MuJoCo's own contacts:
 // a contact of the moving arm against anything but the part it is meant to touch, and a
-// bystander object moved by more than 1 cm, are execution faults.
+// bystander object moved by more than 1 cm, are execution faults. MuJoCo's physics warnings
+// go into the report (recorded with the attempt, never judged).
 //
 // Not thread-safe: one Executor per thread; the model is only read.
 #pragma once
@@ -119,10 +120,13 @@ struct ExecutionReport {
   std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...
   std::vector<std::string> knocked;              // bystander bodies moved > knock_distance
   std::vector<std::string> notes;                // relaxations applied, for the record
-  bool held = false;                             // both pads on the part at the end
-  double position_error = -1;                    // m, final TCP vs target (regrasp)
-  double rotation_error = -1;                    // rad
-  double sim_time = 0;                           // s simulated
+  // MuJoCo's warnings (sim::Sim::TakeWarnings) since the last skill on this Sim, collected when
+  // the skill ends: "mjWARN_BADQACC x3 (info 7)", ... Recorded, never judged.
+  std::vector<std::string> physics_warnings;
+  bool held = false;           // both pads on the part at the end
+  double position_error = -1;  // m, final TCP vs target (regrasp)
+  double rotation_error = -1;  // rad
+  double sim_time = 0;         // s simulated
   int physics_steps = 0;
   double plan_time = 0;  // s planning
   double wall_time = 0;  // s

@@ -182,6 +182,8 @@ struct AttemptRecord {
   std::optional<ImageRef> after_image;             // x_new after execution
   std::optional<ImageRef> initial_image;  // the step's initial image, when the option keeps it
   std::string error;                      // the failed call's or the simulator's error, else empty
+  // MuJoCo's warnings during the executed skills (empty when none, or nothing ran).
+  std::vector<std::string> physics_warnings;
   std::vector<ModelCallRecord> calls;
 };
 
