@@ -30,6 +30,10 @@ std::string GeomLabel(const mjModel* m, int g) {
   return n ? n : BodyName(m, m->geom_bodyid[g]);
 }
 
+Pose BodyPose(const mjData* d, int b) {
+  return MakePose(Vec3(d->xpos + 3 * b), QuatFromWxyz(d->xquat + 4 * b));
+}
+
 bool Contains(const std::vector<int>& v, int x) {
   return std::find(v.begin(), v.end(), x) != v.end();
 }
@@ -516,6 +520,10 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
   Rng rng(DeriveSeed(opt_.seed, static_cast<std::uint64_t>(use_slot), "skills.pick"));
   const grasp::ToolInfo* tool = nullptr;
   for (const auto& t : tools_) {
+    if (PadsHold(m_, sim.data(), a, t.body)) {
+      rep.failure = "the gripper already holds " + t.name;
+      return done();
+    }
     if (t.slot == use_slot) tool = &t;
   }
   if (!tool) {
@@ -673,16 +681,30 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     return done();
   }
   run.attached = run.touch_body;
-  const Pose X_now = run.Tcp();
-  const Vec3 p_driver(sim.data()->xpos + 3 * run.touch_body);
-  const Vec3 p_slot(sim.data()->site_xpos + 3 * site);
-  Pose X_in = X_now;
-  X_in.translation() =
-      p_slot + (X_now.translation() - p_driver) + Vec3(0, 0, opt_.slot_release_height);
-  Pose X_above = X_in;
-  X_above.translation() += Vec3(0, 0, opt_.lift_distance);
-  auto above = run.Ik(X_above, run.Q(), rng);
-  auto in = above ? run.Ik(X_in, above->q, rng) : above;
+  // the grip on the driver as it is now; the driver goes back upright (the hand-over pitches it
+  // towards the worker: the smallest rotation that brings its axis to +z_W), its origin
+  // slot_release_height above its seat, the grip unchanged
+  const Pose X_WD = BodyPose(sim.data(), run.touch_body);
+  const Pose X_DT = X_WD.inverse() * run.Tcp();
+  Pose X_WD_in = X_WD;
+  X_WD_in.linear() =
+      Quat::FromTwoVectors(X_WD.linear().col(2), Vec3::UnitZ()).toRotationMatrix() * X_WD.linear();
+  X_WD_in.translation() =
+      Vec3(sim.data()->site_xpos + 3 * site) + Vec3(0, 0, opt_.slot_release_height);
+  const Pose X_in = X_WD_in * X_DT;
+  // above the slot as high as reach allows, down to min_lift_fraction of the lift (the far
+  // slots: the pick's lift ends there too)
+  Result<robot::IkSolution> above = MakeError(ErrorCode::kNoSolution, "none");
+  Result<robot::IkSolution> in = MakeError(ErrorCode::kNoSolution, "none");
+  double height = 0.0;
+  for (double f = 1.0; f >= opt_.min_lift_fraction - 0.5 * opt_.lift_fraction_step;
+       f -= opt_.lift_fraction_step) {
+    height = f * opt_.lift_distance;
+    above = run.Ik(Translate(Vec3(0, 0, height)) * X_in, run.Q(), rng);
+    if (!above) continue;
+    in = run.Ik(X_in, above->q, rng);
+    if (in) break;
+  }
   if (!above || !in) {
     rep.failure = "no IK solution above the slot";
     return done();
@@ -695,12 +717,16 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
   if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
   // descend along a vertical line (IK every descent_ik_step), so the bit stays above its hole
   std::vector<VecX> down{run.commanded};
-  const int n_down = static_cast<int>(std::ceil(opt_.lift_distance / opt_.descent_ik_step));
+  const int n_down = static_cast<int>(std::ceil(height / opt_.descent_ik_step));
   for (int i = 1; i <= n_down; ++i) {
     Pose X = X_in;
-    X.translation() += Vec3(0, 0, opt_.lift_distance * (1.0 - double(i) / n_down));
+    X.translation() += Vec3(0, 0, height * (1.0 - double(i) / n_down));
     auto q = run.Ik(X, down.back(), rng);
-    if (!q) break;
+    if (!q) {
+      // the driver stays in the hand above the slot rather than dropping
+      rep.failure = "no IK solution on the descent into the slot";
+      return done();
+    }
     down.push_back(q->q);
   }
   // through the IK points without stopping when the blends stay within max_descent_corner_cut of
