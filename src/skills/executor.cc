@@ -345,11 +345,13 @@ struct Executor::Run {
       world.Attach(attached, GripperBase(m, arm));
       extra.push_back(attached);
     }
-    const int tb = touch_body;
+    // the carried part may touch its own gripper; the part about to be grasped may not: only
+    // the approach and the closing touch it (a released standing piece tips over when a
+    // transfer brushes it)
+    const int tb = attached;
     const std::vector<int> grip = arm.gripper_bodies();
     auto allowed = [tb, grip](int b1, int b2) {
-      // the carried part may touch its own gripper
-      return (b1 == tb && Contains(grip, b2)) || (b2 == tb && Contains(grip, b1));
+      return tb >= 0 && ((b1 == tb && Contains(grip, b2)) || (b2 == tb && Contains(grip, b1)));
     };
     planner_ = std::make_unique<plan::JointPlanner>(
         &world, arm, plan::ArmPlanningPairs(&world, arm, extra, allowed, plan::HomeQpos(m)));
