@@ -12,6 +12,13 @@ target_link_libraries(bench_motion PRIVATE rb::skills rb::grasp rb::plan rb::sim
                       benchmark::benchmark)
 set_target_properties(bench_motion PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
+# the motion ceiling: right-arm regrasps of the standing piece and the tool pick / hand-over /
+# return matrix, failures counted by cause (a plain program: counts over seeds, not timings)
+add_executable(bench_ceiling bench_ceiling.cc)
+target_compile_options(bench_ceiling PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_ceiling PRIVATE rb::skills rb::grasp rb::sim)
+set_target_properties(bench_ceiling PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
 # latency-bound throughput against a loopback server that answers after 1 s (--jobs 1, 4, 16)
 pkg_check_modules(RB_BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(bench_throughput bench_throughput.cc)

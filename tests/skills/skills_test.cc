@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
+#include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
@@ -217,6 +219,89 @@ TEST(ToolFaultTest, MissedPickLeavesTheGripperEmptyAndReturnToolRestoresTheStand
   const int site = mj_name2id(m, mjOBJ_SITE, "slot_2");
   t.Forward();
   EXPECT_LT((Vec3(t.data()->xpos + 3 * body) - Vec3(t.data()->site_xpos + 3 * site)).norm(), 0.01);
+}
+
+// Every driver in its slot (within 1 cm of the slot site), `except` aside.
+void ExpectStandFull(const sim::Sim& s, const Executor& exec, int except = -1) {
+  const mjModel* m = s.model();
+  for (const auto& t : exec.tools()) {
+    if (t.slot == except) continue;
+    const int site = mj_name2id(m, mjOBJ_SITE, t.slot_site.c_str());
+    EXPECT_LT((Vec3(s.data()->xpos + 3 * t.body) - Vec3(s.data()->site_xpos + 3 * site)).norm(),
+              0.01)
+        << t.name;
+  }
+}
+
+// A corrective tool step: the driver handed over (the hand pitched towards the worker) goes back
+// into its slot, from the near and the far end of the stand, and the next one is picked clean.
+class ReturnTest : public ::testing::TestWithParam<std::pair<int, int>> {};
+
+TEST_P(ReturnTest, HandedOverDriverGoesBackAndTheNextIsPickedWithoutContact) {
+  const auto [held, next] = GetParam();
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("tools");
+  Executor exec(Cell()->model());
+  ASSERT_TRUE(exec.PickTool(s, held).held);
+  ASSERT_TRUE(exec.HandOver(s).completed);
+  const ExecutionReport back = exec.ReturnTool(s, held);
+  ASSERT_TRUE(back.completed) << back.failure;
+  EXPECT_FALSE(back.held);
+  EXPECT_FALSE(back.Faulted()) << (back.unexpected_contacts.empty()
+                                       ? back.knocked.front()
+                                       : back.unexpected_contacts.front());
+  s.Forward();
+  ExpectStandFull(s, exec);
+  const ExecutionReport pick = exec.PickTool(s, next);
+  ASSERT_TRUE(pick.completed) << pick.failure;
+  EXPECT_TRUE(pick.held);
+  EXPECT_FALSE(pick.Faulted()) << (pick.unexpected_contacts.empty()
+                                       ? pick.knocked.front()
+                                       : pick.unexpected_contacts.front());
+  s.Forward();
+  ExpectStandFull(s, exec, next);
+}
+
+INSTANTIATE_TEST_SUITE_P(Slots, ReturnTest, ::testing::Values(std::pair{5, 0}, std::pair{0, 4}),
+                         [](const auto& info) {
+                           return "from" + std::to_string(info.param.first) + "to" +
+                                  std::to_string(info.param.second);
+                         });
+
+TEST(ToolTest, PickWithADriverInTheGripperStopsBeforeMoving) {
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("tools");
+  Executor exec(Cell()->model());
+  ASSERT_TRUE(exec.PickTool(s, 1).held);
+  const ExecutionReport second = exec.PickTool(s, 3);
+  EXPECT_FALSE(second.completed);
+  EXPECT_EQ(second.failure, "the gripper already holds driver_2_5");
+  EXPECT_EQ(second.physics_steps, 0);
+}
+
+// Consecutive right-arm regrasps of the standing piece (a trial's steps, random feasible
+// candidates) keep a two-finger hold without contact.
+TEST(RightArmRegraspTest, ConsecutiveRegraspsOfTheStandingPieceKeepTheHold) {
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("fixation");
+  const mjModel* m = Cell()->model();
+  const int piece = mj_name2id(m, mjOBJ_BODY, "extrusion_200");
+  const CandidateSet set = grasp::GenerateCandidates(m, s.data(), Arm::kRight, 11);
+  const auto feasible = set.Feasible();
+  ASSERT_FALSE(feasible.empty());
+  ExecutorOptions o;
+  o.seed = 11;
+  Executor exec(m, o);
+  Rng rng(DeriveSeed(11, 0, "test.right_regrasp"));
+  for (int k = 0; k < 3; ++k) {
+    const GraspCandidate& c = *feasible[rng.UniformInt(feasible.size())];
+    const ExecutionReport rep = exec.ExecuteRegrasp(s, Arm::kRight, c);
+    ASSERT_TRUE(rep.completed) << "step " << k << ", candidate " << c.id << ": " << rep.failure;
+    s.Forward();
+    EXPECT_TRUE(PadsHold(m, s.data(), exec.arm(Arm::kRight), piece))
+        << "step " << k << ", candidate " << c.id;
+    EXPECT_FALSE(rep.Faulted()) << "step " << k << ", candidate " << c.id;
+  }
 }
 
 TEST(SelectionValidityTest, DirectionAndDistanceRule) {
