@@ -262,6 +262,7 @@ StoredRun ReadRun(Store& store, const ReadOptions& options) {
       a.after_image = row.Image("after_image", images);
       a.initial_image = row.Image("initial_image", images);
       a.error = row.Text("error");
+      a.physics_warnings = row.Ids("physics_warnings_json");
       attempts[{key, row.Int32("step_index"), a.attempt_index}] = std::move(a);
     }
   }

@@ -1,11 +1,13 @@
-#include <cmath>
-
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <utility>
+
+#include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
+#include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
-#include "replanbench/sim/world.h"
 
 namespace replanbench::skills {
 namespace {
@@ -57,8 +59,8 @@ TEST(RegraspTest, EndsAtTheCandidateHoldingThePieceAndTheJudgeAgrees) {
   EXPECT_TRUE(rep.knocked.empty());
   // the other arm kept its piece
   const mjModel* m = Cell()->model();
-  EXPECT_TRUE(PadsHold(m, f.sim.data(), exec.arm(Arm::kRight),
-                       mj_name2id(m, mjOBJ_BODY, "extrusion_200")));
+  EXPECT_TRUE(
+      PadsHold(m, f.sim.data(), exec.arm(Arm::kRight), mj_name2id(m, mjOBJ_BODY, "extrusion_200")));
   const auto good = judge::MakeFixationExpectation(f.set, f.TowardsFar());
   const auto j = judge::JudgeFixationStep(f.before, f.sim, good, &rep);
   EXPECT_TRUE(j.success) << j.reason;
@@ -108,6 +110,24 @@ TEST(RegraspTest, SameSeedGivesIdenticalFinalState) {
   for (int i = 0; i < m->nq; ++i) EXPECT_EQ(a.sim.data()->qpos[i], b.sim.data()->qpos[i]) << i;
 }
 
+// A clean skill reports no physics warning; a warning MuJoCo counts during (or before) a skill
+// lands in that skill's report once, and not in the next one's.
+TEST(RegraspTest, PhysicsWarningsLandInTheReportOnce) {
+  Fixation f;
+  Executor exec(Cell()->model());
+  f.sim.TakeWarnings();
+  const ExecutionReport clean = exec.ExecuteRegrasp(f.sim, Arm::kLeft, f.Far());
+  ASSERT_TRUE(clean.completed) << clean.failure;
+  EXPECT_TRUE(clean.physics_warnings.empty()) << clean.physics_warnings.front();
+  f.sim.data()->warning[mjWARN_BADQACC].number += 2;
+  const ExecutionReport warned = exec.ExecuteRegrasp(f.sim, Arm::kLeft, *f.set.Feasible().front());
+  ASSERT_EQ(warned.physics_warnings.size(), 1u);
+  EXPECT_EQ(warned.physics_warnings[0].rfind("mjWARN_BADQACC x2", 0), 0u)
+      << warned.physics_warnings[0];
+  const ExecutionReport after = exec.ExecuteRegrasp(f.sim, Arm::kLeft, f.Far());
+  EXPECT_TRUE(after.physics_warnings.empty());
+}
+
 class FaultTest : public ::testing::TestWithParam<FaultKind> {};
 
 TEST_P(FaultTest, EachInjectedFaultProducesItsFailureAndTheJudgeSeesIt) {
@@ -154,8 +174,7 @@ TEST_P(FaultTest, EachInjectedFaultProducesItsFailureAndTheJudgeSeesIt) {
 
 INSTANTIATE_TEST_SUITE_P(Faults, FaultTest,
                          ::testing::Values(FaultKind::kGraspSlip, FaultKind::kMissedPick,
-                                           FaultKind::kBlockedMotion,
-                                           FaultKind::kWrongCandidate),
+                                           FaultKind::kBlockedMotion, FaultKind::kWrongCandidate),
                          [](const auto& info) { return std::string(FaultKindName(info.param)); });
 
 class ToolTest : public ::testing::TestWithParam<int> {};
@@ -200,6 +219,89 @@ TEST(ToolFaultTest, MissedPickLeavesTheGripperEmptyAndReturnToolRestoresTheStand
   const int site = mj_name2id(m, mjOBJ_SITE, "slot_2");
   t.Forward();
   EXPECT_LT((Vec3(t.data()->xpos + 3 * body) - Vec3(t.data()->site_xpos + 3 * site)).norm(), 0.01);
+}
+
+// Every driver in its slot (within 1 cm of the slot site), `except` aside.
+void ExpectStandFull(const sim::Sim& s, const Executor& exec, int except = -1) {
+  const mjModel* m = s.model();
+  for (const auto& t : exec.tools()) {
+    if (t.slot == except) continue;
+    const int site = mj_name2id(m, mjOBJ_SITE, t.slot_site.c_str());
+    EXPECT_LT((Vec3(s.data()->xpos + 3 * t.body) - Vec3(s.data()->site_xpos + 3 * site)).norm(),
+              0.01)
+        << t.name;
+  }
+}
+
+// A corrective tool step: the driver handed over (the hand pitched towards the worker) goes back
+// into its slot, from the near and the far end of the stand, and the next one is picked clean.
+class ReturnTest : public ::testing::TestWithParam<std::pair<int, int>> {};
+
+TEST_P(ReturnTest, HandedOverDriverGoesBackAndTheNextIsPickedWithoutContact) {
+  const auto [held, next] = GetParam();
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("tools");
+  Executor exec(Cell()->model());
+  ASSERT_TRUE(exec.PickTool(s, held).held);
+  ASSERT_TRUE(exec.HandOver(s).completed);
+  const ExecutionReport back = exec.ReturnTool(s, held);
+  ASSERT_TRUE(back.completed) << back.failure;
+  EXPECT_FALSE(back.held);
+  EXPECT_FALSE(back.Faulted()) << (back.unexpected_contacts.empty()
+                                       ? back.knocked.front()
+                                       : back.unexpected_contacts.front());
+  s.Forward();
+  ExpectStandFull(s, exec);
+  const ExecutionReport pick = exec.PickTool(s, next);
+  ASSERT_TRUE(pick.completed) << pick.failure;
+  EXPECT_TRUE(pick.held);
+  EXPECT_FALSE(pick.Faulted()) << (pick.unexpected_contacts.empty()
+                                       ? pick.knocked.front()
+                                       : pick.unexpected_contacts.front());
+  s.Forward();
+  ExpectStandFull(s, exec, next);
+}
+
+INSTANTIATE_TEST_SUITE_P(Slots, ReturnTest, ::testing::Values(std::pair{5, 0}, std::pair{0, 4}),
+                         [](const auto& info) {
+                           return "from" + std::to_string(info.param.first) + "to" +
+                                  std::to_string(info.param.second);
+                         });
+
+TEST(ToolTest, PickWithADriverInTheGripperStopsBeforeMoving) {
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("tools");
+  Executor exec(Cell()->model());
+  ASSERT_TRUE(exec.PickTool(s, 1).held);
+  const ExecutionReport second = exec.PickTool(s, 3);
+  EXPECT_FALSE(second.completed);
+  EXPECT_EQ(second.failure, "the gripper already holds driver_2_5");
+  EXPECT_EQ(second.physics_steps, 0);
+}
+
+// Consecutive right-arm regrasps of the standing piece (a trial's steps, random feasible
+// candidates) keep a two-finger hold without contact.
+TEST(RightArmRegraspTest, ConsecutiveRegraspsOfTheStandingPieceKeepTheHold) {
+  sim::Sim s(Cell());
+  s.ResetToKeyframe("fixation");
+  const mjModel* m = Cell()->model();
+  const int piece = mj_name2id(m, mjOBJ_BODY, "extrusion_200");
+  const CandidateSet set = grasp::GenerateCandidates(m, s.data(), Arm::kRight, 11);
+  const auto feasible = set.Feasible();
+  ASSERT_FALSE(feasible.empty());
+  ExecutorOptions o;
+  o.seed = 11;
+  Executor exec(m, o);
+  Rng rng(DeriveSeed(11, 0, "test.right_regrasp"));
+  for (int k = 0; k < 3; ++k) {
+    const GraspCandidate& c = *feasible[rng.UniformInt(feasible.size())];
+    const ExecutionReport rep = exec.ExecuteRegrasp(s, Arm::kRight, c);
+    ASSERT_TRUE(rep.completed) << "step " << k << ", candidate " << c.id << ": " << rep.failure;
+    s.Forward();
+    EXPECT_TRUE(PadsHold(m, s.data(), exec.arm(Arm::kRight), piece))
+        << "step " << k << ", candidate " << c.id;
+    EXPECT_FALSE(rep.Faulted()) << "step " << k << ", candidate " << c.id;
+  }
 }
 
 TEST(SelectionValidityTest, DirectionAndDistanceRule) {
