@@ -223,6 +223,8 @@ Result<int> MergeRuns(const std::vector<fs::path>& inputs, const fs::path& outpu
         "  USING (episode_key) WHERE e.status = 'complete';"
         "INSERT INTO model_calls SELECT c.* FROM shard.model_calls c JOIN shard.episodes e "
         "  USING (episode_key) WHERE e.status = 'complete';"
+        "INSERT INTO episode_inputs SELECT i.* FROM shard.episode_inputs i JOIN shard.episodes "
+        "  e USING (episode_key) WHERE e.status = 'complete';"
         "COMMIT;";
     if (auto r = db.Exec(kCopy); !r) {
       (void)db.Exec("ROLLBACK;");

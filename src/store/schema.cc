@@ -1,4 +1,4 @@
-// Schema version 1 of run.sqlite. docs/results-schema.md documents every column; keep the two
+// Schema version 2 of run.sqlite. docs/results-schema.md documents every column; keep the two
 // in step (tests/store/store_test.cc checks that every column is documented).
 #include "replanbench/store/store.h"
 
@@ -39,7 +39,7 @@ CREATE TABLE episodes (
   arm TEXT NOT NULL,
   num_steps INTEGER NOT NULL CHECK (num_steps >= 0),
   seed INTEGER NOT NULL,
-  status TEXT NOT NULL CHECK (status IN ('running', 'complete')),
+  status TEXT NOT NULL CHECK (status IN ('running', 'complete', 'failed')),
   outcome TEXT CHECK (outcome IS NULL OR outcome IN
       ('Success', 'SelectionFailure', 'ExecutionFailure', 'InfraError', 'NotReached',
        'Unexecutable')),
@@ -135,6 +135,13 @@ CREATE TABLE model_calls (
   PRIMARY KEY (episode_key, step_index, attempt_index, call_index),
   FOREIGN KEY (episode_key, step_index, attempt_index)
       REFERENCES attempts (episode_key, step_index, attempt_index) ON DELETE CASCADE
+) STRICT;
+
+CREATE TABLE episode_inputs (
+  episode_key TEXT NOT NULL REFERENCES episodes (episode_key) ON DELETE CASCADE,
+  input TEXT NOT NULL,
+  sha256 TEXT NOT NULL,
+  PRIMARY KEY (episode_key, input)
 ) STRICT;
 
 CREATE INDEX episodes_by_config ON episodes (config_key, status);

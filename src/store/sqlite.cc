@@ -155,11 +155,36 @@ std::optional<std::int64_t> Statement::OptInt(int col) const {
 
 // ---- Database
 
+namespace {
+
+// "file:" URI of a path, with the characters a URI gives meaning to escaped
+std::string FileUri(const std::filesystem::path& file, const char* query) {
+  std::string uri = "file:";
+  for (char c : file.string()) {
+    if (c == '%' || c == '?' || c == '#') {
+      static const char* kHex = "0123456789ABCDEF";
+      uri += '%';
+      uri += kHex[(static_cast<unsigned char>(c) >> 4) & 0xF];
+      uri += kHex[static_cast<unsigned char>(c) & 0xF];
+    } else {
+      uri += c;
+    }
+  }
+  return uri + query;
+}
+
+}  // namespace
+
 Result<Database> Database::Open(const std::filesystem::path& file, Mode mode) {
   int flags = SQLITE_OPEN_NOMUTEX;
+  std::string name = file.string();
   switch (mode) {
     case Mode::kReadOnly:
       flags |= SQLITE_OPEN_READONLY;
+      break;
+    case Mode::kImmutable:
+      flags |= SQLITE_OPEN_READONLY | SQLITE_OPEN_URI;
+      name = FileUri(file, "?immutable=1");
       break;
     case Mode::kReadWrite:
       flags |= SQLITE_OPEN_READWRITE;
@@ -169,7 +194,7 @@ Result<Database> Database::Open(const std::filesystem::path& file, Mode mode) {
       break;
   }
   sqlite3* raw = nullptr;
-  const int rc = sqlite3_open_v2(file.c_str(), &raw, flags, nullptr);
+  const int rc = sqlite3_open_v2(name.c_str(), &raw, flags, nullptr);
   Database db(raw, file);
   if (rc != SQLITE_OK) {
     std::string msg =

@@ -1,13 +1,18 @@
 #include "replanbench/store/store.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 #include <system_error>
 #include <thread>
+#include <utility>
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/hash.h"
@@ -82,7 +87,65 @@ T OrThrow(Result<T> r, const std::string& what) {
   if constexpr (!std::is_void_v<T>) return std::move(*r);
 }
 
+std::string HostName() {
+  char host[256] = {0};
+  if (gethostname(host, sizeof(host) - 1) != 0) return "unknown";
+  return host;
+}
+
 }  // namespace
+
+WriterLock::WriterLock(const fs::path& dir) {
+  path_ = dir / kLockFile;
+  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw InputError(path_.string() + ": cannot open the run's lock file: " + std::strerror(errno));
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    // the holder wrote "pid <n> host <h> since <utc>" when it took the lock
+    std::string holder(256, '\0');
+    const ssize_t n = ::pread(fd_, holder.data(), holder.size(), 0);
+    holder.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == '\0')) holder.pop_back();
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK) {
+      throw InputError(dir.string() + ": the run is being written by another process (" +
+                       (holder.empty() ? std::string("holder unknown") : holder) + ", lock " +
+                       path_.string() +
+                       "); one writer per run directory: wait for it to finish, or choose "
+                       "another --out");
+    }
+    throw InputError(path_.string() + ": cannot lock the run: " + std::strerror(err));
+  }
+  const std::string me =
+      "pid " + std::to_string(::getpid()) + " host " + HostName() + " since " + NowUtcIso() + "\n";
+  if (::ftruncate(fd_, 0) != 0 ||
+      ::pwrite(fd_, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(path_.string() + ": cannot write the run's lock file: " + why);
+  }
+}
+
+WriterLock::WriterLock(WriterLock&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)), path_(std::move(other.path_)) {}
+
+WriterLock& WriterLock::operator=(WriterLock&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = std::exchange(other.fd_, -1);
+    path_ = std::move(other.path_);
+  }
+  return *this;
+}
+
+// the file stays: removing it would let a third process lock a new inode beside a holder
+WriterLock::~WriterLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
 
 nlohmann::json ProvenanceJson(const Provenance& p) {
   nlohmann::json j;
@@ -95,13 +158,14 @@ nlohmann::json ProvenanceJson(const Provenance& p) {
 }
 
 struct Store::Impl {
+  std::optional<WriterLock> lock;  // declared first: released after the database closes
   Database db;
   fs::path dir;
   bool writable = false;
   std::mutex mutex;
   // prepared once for the write path
   Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call, insert_image,
-      finish_episode, episode_status, step_exists;
+      insert_input, finish_episode, episode_status, step_exists;
 
   Result<void> PrepareWrites() {
     auto prep = [&](Statement* st, const char* sql) -> Result<void> {
@@ -144,9 +208,13 @@ struct Store::Impl {
     RB_TRY(prep(&insert_image,
                 "INSERT OR IGNORE INTO images (sha256, width, height, kind) "
                 "VALUES (?1, ?2, ?3, ?4)"));
+    RB_TRY(prep(&insert_input,
+                "INSERT INTO episode_inputs (episode_key, input, sha256) VALUES (?1, ?2, ?3)"));
+    // an infrastructure failure is not a result: the episode stays incomplete ("failed")
     RB_TRY(prep(&finish_episode,
-                "UPDATE episodes SET status = 'complete', outcome = ?2, finished_utc = ?3, "
-                "wall_s = ?4, error = ?5 WHERE episode_key = ?1 AND status = 'running'"));
+                "UPDATE episodes SET status = CASE WHEN ?2 = 'InfraError' THEN 'failed' ELSE "
+                "'complete' END, outcome = ?2, finished_utc = ?3, wall_s = ?4, error = ?5 "
+                "WHERE episode_key = ?1 AND status = 'running'"));
     RB_TRY(prep(&episode_status, "SELECT status FROM episodes WHERE episode_key = ?1"));
     return {};
   }
@@ -168,11 +236,13 @@ Store Store::Create(const fs::path& dir, const RunRecord& run) {
   fs::create_directories(dir / "images", ec);
   if (ec) throw InputError(dir.string() + ": cannot create the run directory: " + ec.message());
   const fs::path file = dir / kDatabaseFile;
+  // the lock before the existence check: of two creators, the second finds the first's file
+  auto impl = std::make_unique<Impl>();
+  impl->lock.emplace(dir);
   if (fs::exists(file)) {
     throw InputError(file.string() +
                      ": a results database exists already (resume it, or choose another --out)");
   }
-  auto impl = std::make_unique<Impl>();
   impl->dir = dir;
   impl->writable = true;
   impl->db = OrThrow(Database::Open(file, Database::Mode::kCreate), file.string());
@@ -210,6 +280,7 @@ Store Store::Open(const fs::path& dir) {
   }
   auto impl = std::make_unique<Impl>();
   impl->dir = file.parent_path();
+  impl->lock.emplace(impl->dir.empty() ? fs::path(".") : impl->dir);
   impl->writable = true;
   impl->db = OrThrow(Database::Open(file, Database::Mode::kReadWrite), file.string());
   OrThrow(CheckSchemaVersion(impl->db), file.string());
@@ -225,7 +296,15 @@ Store Store::OpenReadOnly(const fs::path& dir) {
   }
   auto impl = std::make_unique<Impl>();
   impl->dir = file.parent_path();
-  impl->db = OrThrow(Database::Open(file, Database::Mode::kReadOnly), file.string());
+  // a WAL database needs its -shm file: in a directory we cannot write, a finished run (no
+  // -wal left) is read as immutable; a -wal left there is read through the normal path
+  const fs::path dir_of_file = impl->dir.empty() ? fs::path(".") : impl->dir;
+  std::error_code ec;
+  const bool finished = !fs::exists(fs::path(file.string() + "-wal"), ec);
+  const bool read_only_dir = ::access(dir_of_file.c_str(), W_OK) != 0;
+  const auto mode =
+      finished && read_only_dir ? Database::Mode::kImmutable : Database::Mode::kReadOnly;
+  impl->db = OrThrow(Database::Open(file, mode), file.string());
   OrThrow(CheckSchemaVersion(impl->db), file.string());
   return Store(std::move(impl));
 }
@@ -288,6 +367,10 @@ Result<void> Store::BeginEpisode(const EpisodeRecord& e) {
       .Bind(11, e.started_utc.empty() ? NowUtcIso() : e.started_utc);
   if (auto r = m.insert_episode.Run(); !r) {
     return MakeError(ErrorCode::kInvalid, "episode " + key + ": " + r.error().message);
+  }
+  for (const auto& [input, sha256] : e.inputs) {
+    m.insert_input.Bind(1, key).Bind(2, input).Bind(3, sha256);
+    RB_TRY(m.insert_input.Run());
   }
   RB_TRY(tx.Commit());
   return {};
@@ -443,6 +526,37 @@ Result<std::set<std::string>> Store::CompletedEpisodeKeys() const {
   return keys;
 }
 
+namespace {
+
+// image and configuration rows that no attempt / episode references any more
+Result<void> DeleteOrphans(Database& db) {
+  RB_TRY(
+      db.Exec("DELETE FROM images WHERE sha256 NOT IN ("
+              "SELECT before_image FROM attempts WHERE before_image IS NOT NULL UNION "
+              "SELECT after_image FROM attempts WHERE after_image IS NOT NULL UNION "
+              "SELECT initial_image FROM attempts WHERE initial_image IS NOT NULL);"));
+  return db.Exec("DELETE FROM configs WHERE config_key NOT IN (SELECT config_key FROM episodes);");
+}
+
+std::vector<std::string> StringArray(const std::string& json_text) {
+  const nlohmann::json j = nlohmann::json::parse(json_text, nullptr, false);
+  std::vector<std::string> out;
+  if (!j.is_array()) return out;
+  for (const auto& v : j) {
+    if (v.is_string()) out.push_back(v.get<std::string>());
+  }
+  return out;
+}
+
+std::optional<bool> OptBoolOf(const Statement& st, int col) { return st.OptBool(col); }
+
+std::optional<int> OptIntOf(const Statement& st, int col) {
+  if (st.IsNull(col)) return std::nullopt;
+  return static_cast<int>(st.Int(col));
+}
+
+}  // namespace
+
 Result<int> Store::DiscardIncompleteEpisodes() {
   RB_CHECK_MSG(impl_->writable, "store opened read-only");
   std::lock_guard<std::mutex> lock(impl_->mutex);
@@ -452,16 +566,243 @@ Result<int> Store::DiscardIncompleteEpisodes() {
   // the foreign keys cascade from episodes to steps, attempts and model calls
   RB_TRY(db.Exec("DELETE FROM episodes WHERE status <> 'complete';"));
   const int discarded = static_cast<int>(db.Changes());
-  RB_TRY(
-      db.Exec("DELETE FROM images WHERE sha256 NOT IN ("
-              "SELECT before_image FROM attempts WHERE before_image IS NOT NULL UNION "
-              "SELECT after_image FROM attempts WHERE after_image IS NOT NULL UNION "
-              "SELECT initial_image FROM attempts WHERE initial_image IS NOT NULL);"));
-  RB_TRY(
-      db.Exec("DELETE FROM configs WHERE config_key NOT IN "
-              "(SELECT config_key FROM episodes);"));
+  RB_TRY(DeleteOrphans(db));
   RB_TRY(tx.Commit());
   return discarded;
+}
+
+Result<std::vector<Store::StoredEpisode>> Store::Episodes() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Database& db = impl_->db;
+  auto st = db.Prepare(
+      "SELECT e.episode_key, e.status, coalesce(e.outcome, ''), e.error, (SELECT count(*) FROM "
+      "steps s WHERE s.episode_key = e.episode_key) FROM episodes e ORDER BY e.episode_key");
+  if (!st) return tl::unexpected(st.error());
+  std::vector<StoredEpisode> out;
+  std::map<std::string, std::size_t> index;
+  while (true) {
+    auto row = st->Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) break;
+    StoredEpisode e;
+    e.key = st->Text(0);
+    e.status = st->Text(1);
+    e.outcome = st->Text(2);
+    e.error = st->Text(3);
+    e.steps = static_cast<int>(st->Int(4));
+    index[e.key] = out.size();
+    out.push_back(std::move(e));
+  }
+  auto in = db.Prepare("SELECT episode_key, input, sha256 FROM episode_inputs");
+  if (!in) return tl::unexpected(in.error());
+  while (true) {
+    auto row = in->Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) break;
+    auto it = index.find(in->Text(0));
+    if (it != index.end()) out[it->second].inputs[in->Text(1)] = in->Text(2);
+  }
+  return out;
+}
+
+Result<void> Store::DiscardEpisode(const std::string& episode_key) {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Database& db = impl_->db;
+  Transaction tx(db);
+  RB_TRY(tx.Begin());
+  auto st = db.Prepare("DELETE FROM episodes WHERE episode_key = ?1");
+  if (!st) return tl::unexpected(st.error());
+  st->Bind(1, episode_key);
+  RB_TRY(st->Run());
+  if (db.Changes() != 1) {
+    return MakeError(ErrorCode::kInvalid, "episode " + episode_key + ": not in the database");
+  }
+  RB_TRY(DeleteOrphans(db));
+  RB_TRY(tx.Commit());
+  return {};
+}
+
+Result<int> Store::ReopenEpisode(const std::string& episode_key) {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Database& db = impl_->db;
+  Transaction tx(db);
+  RB_TRY(tx.Begin());
+  impl_->episode_status.Bind(1, episode_key);
+  auto row = impl_->episode_status.Step();
+  const std::string status = row && *row ? impl_->episode_status.Text(0) : "";
+  impl_->episode_status.Reset();
+  if (!row) return tl::unexpected(row.error());
+  if (status != "running" && status != "failed") {
+    return MakeError(ErrorCode::kInvalid,
+                     "episode " + episode_key +
+                         ": expected an incomplete episode to reopen, found " +
+                         (status.empty() ? std::string("none") : "status " + status));
+  }
+  // the steps before the first infrastructure failure (or gap) are kept
+  auto first_bad = db.Prepare(
+      "SELECT coalesce(min(step_index), 1 << 30) FROM steps WHERE episode_key = ?1 AND "
+      "(outcome = 'InfraError' OR step_index <> (SELECT count(*) FROM steps t WHERE "
+      "t.episode_key = ?1 AND t.step_index <= steps.step_index))");
+  if (!first_bad) return tl::unexpected(first_bad.error());
+  first_bad->Bind(1, episode_key);
+  auto bad = first_bad->Step();
+  if (!bad) return tl::unexpected(bad.error());
+  const std::int64_t cut = first_bad->Int(0);
+  auto del = db.Prepare("DELETE FROM steps WHERE episode_key = ?1 AND step_index >= ?2");
+  if (!del) return tl::unexpected(del.error());
+  del->Bind(1, episode_key).Bind(2, cut);
+  RB_TRY(del->Run());
+  auto reopen = db.Prepare(
+      "UPDATE episodes SET status = 'running', outcome = NULL, error = '', finished_utc = NULL, "
+      "wall_s = NULL WHERE episode_key = ?1");
+  if (!reopen) return tl::unexpected(reopen.error());
+  reopen->Bind(1, episode_key);
+  RB_TRY(reopen->Run());
+  RB_TRY(DeleteOrphans(db));
+  auto kept = db.Prepare("SELECT count(*) FROM steps WHERE episode_key = ?1");
+  if (!kept) return tl::unexpected(kept.error());
+  kept->Bind(1, episode_key);
+  auto k = kept->Step();
+  if (!k) return tl::unexpected(k.error());
+  const int n = static_cast<int>(kept->Int(0));
+  kept->Reset();
+  RB_TRY(tx.Commit());
+  return n;
+}
+
+Result<void> Store::TruncateSteps(const std::string& episode_key, int keep) {
+  RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Database& db = impl_->db;
+  Transaction tx(db);
+  RB_TRY(tx.Begin());
+  impl_->episode_status.Bind(1, episode_key);
+  auto row = impl_->episode_status.Step();
+  const std::string status = row && *row ? impl_->episode_status.Text(0) : "";
+  impl_->episode_status.Reset();
+  if (!row) return tl::unexpected(row.error());
+  if (status != "running") {
+    return MakeError(ErrorCode::kInvalid, "episode " + episode_key +
+                                              ": expected a running episode to truncate, found " +
+                                              (status.empty() ? std::string("none") : status));
+  }
+  auto del = db.Prepare("DELETE FROM steps WHERE episode_key = ?1 AND step_index > ?2");
+  if (!del) return tl::unexpected(del.error());
+  del->Bind(1, episode_key).Bind(2, keep);
+  RB_TRY(del->Run());
+  RB_TRY(DeleteOrphans(db));
+  RB_TRY(tx.Commit());
+  return {};
+}
+
+Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key) const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Database& db = impl_->db;
+  auto st = db.Prepare(
+      "SELECT step_index, instruction, category, expectation_json, outcome, "
+      "internal_rejections, external_rejections, final_selection_json, judge_task_success, "
+      "judge_selection_valid, funnel_sampled, funnel_collision_free, funnel_reachable, "
+      "funnel_plannable, context_json, error, started_utc, finished_utc, wall_s FROM steps "
+      "WHERE episode_key = ?1 ORDER BY step_index");
+  if (!st) return tl::unexpected(st.error());
+  st->Bind(1, episode_key);
+  std::vector<StepRecord> steps;
+  std::map<int, std::size_t> by_index;
+  while (true) {
+    auto row = st->Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) break;
+    StepRecord r;
+    r.episode_key = episode_key;
+    r.step_index = static_cast<int>(st->Int(0));
+    r.instruction = st->Text(1);
+    r.category = st->Text(2);
+    r.expectation_json = st->Text(3);
+    ParseOutcome(st->Text(4), &r.outcome);
+    r.internal_rejections = static_cast<int>(st->Int(5));
+    r.external_rejections = static_cast<int>(st->Int(6));
+    r.final_selection = StringArray(st->Text(7));
+    r.judge_task_success = OptBoolOf(*st, 8);
+    r.judge_selection_valid = OptBoolOf(*st, 9);
+    r.funnel =
+        FunnelCounts{OptIntOf(*st, 10), OptIntOf(*st, 11), OptIntOf(*st, 12), OptIntOf(*st, 13)};
+    r.context_json = st->Text(14);
+    r.error = st->Text(15);
+    r.started_utc = st->Text(16);
+    r.finished_utc = st->Text(17);
+    r.wall_s = st->Real(18);
+    by_index[r.step_index] = steps.size();
+    steps.push_back(std::move(r));
+  }
+  auto at = db.Prepare(
+      "SELECT step_index, attempt_index, selection_json, selection_reason, format_valid, "
+      "internal_verdict, internal_reason, executed, execution_ok, external_verdict, "
+      "external_reason, judge_task_success, judge_selection_valid, judge_detail_json, "
+      "truth_selection_consistent, truth_execution_succeeded, error FROM attempts WHERE "
+      "episode_key = ?1 ORDER BY step_index, attempt_index");
+  if (!at) return tl::unexpected(at.error());
+  at->Bind(1, episode_key);
+  while (true) {
+    auto row = at->Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) break;
+    AttemptRecord a;
+    a.attempt_index = static_cast<int>(at->Int(1));
+    a.selection = StringArray(at->Text(2));
+    a.selection_reason = at->Text(3);
+    a.format_valid = at->Int(4) != 0;
+    ParseInternalVerdict(at->Text(5), &a.internal_verdict);
+    a.internal_reason = at->Text(6);
+    a.executed = at->Int(7) != 0;
+    a.execution_ok = OptBoolOf(*at, 8);
+    ParseExternalVerdict(at->Text(9), &a.external_verdict);
+    a.external_reason = at->Text(10);
+    a.judge_task_success = OptBoolOf(*at, 11);
+    a.judge_selection_valid = OptBoolOf(*at, 12);
+    a.judge_detail_json = at->Text(13);
+    a.truth_selection_consistent = OptBoolOf(*at, 14);
+    a.truth_execution_succeeded = OptBoolOf(*at, 15);
+    a.error = at->Text(16);
+    auto it = by_index.find(static_cast<int>(at->Int(0)));
+    if (it != by_index.end()) steps[it->second].attempts.push_back(std::move(a));
+  }
+  auto calls = db.Prepare(
+      "SELECT step_index, attempt_index, call_index, role, backend, model_id, request_hash, "
+      "prompt_template_hash, latency_s, latency_modelled, prompt_tokens, completion_tokens, "
+      "reasoning_tokens, raw_answer, parsed_json, outcome_class, error, http_attempts FROM "
+      "model_calls WHERE episode_key = ?1 ORDER BY step_index, attempt_index, call_index");
+  if (!calls) return tl::unexpected(calls.error());
+  calls->Bind(1, episode_key);
+  while (true) {
+    auto row = calls->Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) break;
+    ModelCallRecord c;
+    c.call_index = static_cast<int>(calls->Int(2));
+    c.role = calls->Text(3);
+    c.backend = calls->Text(4);
+    c.model_id = calls->Text(5);
+    c.request_hash = calls->Text(6);
+    c.prompt_template_hash = calls->Text(7);
+    c.latency_s = calls->Real(8);
+    c.latency_modelled = calls->Int(9) != 0;
+    c.prompt_tokens = calls->OptInt(10);
+    c.completion_tokens = calls->OptInt(11);
+    c.reasoning_tokens = calls->OptInt(12);
+    c.raw_answer = calls->Text(13);
+    c.parsed_json = calls->Text(14);
+    c.outcome_class = calls->Text(15);
+    c.error = calls->Text(16);
+    c.http_attempts = static_cast<int>(calls->Int(17));
+    auto it = by_index.find(static_cast<int>(calls->Int(0)));
+    if (it == by_index.end()) continue;
+    for (AttemptRecord& a : steps[it->second].attempts) {
+      if (a.attempt_index == calls->Int(1)) a.calls.push_back(std::move(c));
+    }
+  }
+  return steps;
 }
 
 Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {

@@ -72,7 +72,7 @@ TEST(StoreTest, CreateWritesSchemaVersionAndWal) {
   auto tables = s.db().Tables();
   ASSERT_TRUE(tables);
   EXPECT_EQ(*tables, (std::vector<std::string>{"runs", "configs", "episodes", "steps", "images",
-                                               "attempts", "model_calls"}));
+                                               "attempts", "model_calls", "episode_inputs"}));
   ASSERT_EQ(s.Runs().size(), 1u);
   EXPECT_EQ(s.Runs()[0].run_id, "test-run");
   // a second Create on the same directory is refused
@@ -100,6 +100,189 @@ TEST(StoreTest, OpenRejectsMissingAndForeignDatabases) {
     EXPECT_NE(std::string(e.what()).find("user_version"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("found version 0"), std::string::npos) << e.what();
   }
+}
+
+std::string HostName() {
+  char host[256] = {0};
+  gethostname(host, sizeof(host) - 1);
+  return host;
+}
+
+TEST(StoreTest, SecondWriterInAnotherProcessIsRefusedNamingTheHolder) {
+  const fs::path dir = FreshDir("locked");
+  int ready[2], release[2];
+  ASSERT_EQ(pipe(ready), 0);
+  ASSERT_EQ(pipe(release), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // the first writer: creates the run, commits a step, then waits to be released
+    Store s = Store::Create(dir, MakeRun());
+    const auto e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0);
+    if (!s.BeginEpisode(e) || !s.CommitStep(MakeStep(e, 1, 1, true))) _exit(3);
+    char c = 'r';
+    if (write(ready[1], &c, 1) != 1) _exit(4);
+    if (read(release[0], &c, 1) != 1) _exit(5);
+    _exit(0);
+  }
+  char c = 0;
+  ASSERT_EQ(read(ready[0], &c, 1), 1);
+  // a second writer, as Open (resume) and as Create, meets the lock and names the holder
+  for (int how = 0; how < 2; ++how) {
+    try {
+      if (how == 0) {
+        Store::Open(dir);
+      } else {
+        Store::Create(dir, MakeRun());
+      }
+      ADD_FAILURE() << "expected InputError (" << how << ")";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("being written by another process"), std::string::npos) << what;
+      EXPECT_NE(what.find("pid " + std::to_string(child) + " host " + HostName()),
+                std::string::npos)
+          << what;
+      EXPECT_NE(what.find(kLockFile), std::string::npos) << what;
+    }
+  }
+  // a reader is not a writer
+  {
+    Store r = Store::OpenReadOnly(dir);
+    EXPECT_EQ(Count(r, "SELECT count(*) FROM steps"), 1);
+  }
+  ASSERT_EQ(write(release[1], &c, 1), 1);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  // the holder is gone: the lock is free, nothing was deleted
+  Store s = Store::Open(dir);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 1);
+  for (int fd : {ready[0], ready[1], release[0], release[1]}) close(fd);
+}
+
+TEST(StoreTest, SecondStoreInOneProcessIsRefusedAndAKilledHolderReleases) {
+  const fs::path dir = FreshDir("locked_here");
+  {
+    Store s = Store::Create(dir, MakeRun());
+    EXPECT_THROW(Store::Open(dir), InputError);
+  }
+  // a writer killed with SIGKILL leaves the lock free
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    Store s = Store::Open(dir);
+    while (true) pause();
+  }
+  // wait until the child holds the lock (bounded)
+  bool held = false;
+  for (int poll = 0; poll < 2000 && !held; ++poll) {
+    try {
+      WriterLock probe(dir);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    } catch (const InputError&) {
+      held = true;
+    }
+  }
+  kill(child, SIGKILL);
+  waitpid(child, nullptr, 0);
+  ASSERT_TRUE(held);
+  EXPECT_NO_THROW(Store::Open(dir));
+}
+
+TEST(StoreTest, ReadOnlyDirectoryOpensReadOnly) {
+  const fs::path dir = FreshDir("read_only");
+  {
+    Store s = Store::Create(dir, MakeRun());
+    PlayEpisode(s, MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0));
+  }
+  ASSERT_FALSE(fs::exists(dir / (std::string(kDatabaseFile) + "-wal")));
+  fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                           fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  // root writes anywhere: read as an unprivileged user in a child process then
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    if (geteuid() == 0 && setuid(65534) != 0) _exit(10);
+    if (access(dir.c_str(), W_OK) == 0) _exit(11);
+    try {
+      Store r = Store::OpenReadOnly(dir);
+      auto n = r.db().QueryInt("SELECT count(*) FROM steps");
+      auto dump = CanonicalDump(r.db(), true);
+      if (!n || *n != 5 || !dump) _exit(12);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      _exit(13);
+    }
+    _exit(0);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  fs::permissions(dir, fs::perms::owner_all, fs::perm_options::add);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_FALSE(fs::exists(dir / (std::string(kDatabaseFile) + "-shm")));
+}
+
+// an infrastructure error is not a result: the episode stays incomplete and reopens at the
+// failed step, keeping the finished ones
+TEST(StoreTest, InfraErrorEpisodesStayIncompleteAndReopenAtTheFailedStep) {
+  const fs::path dir = FreshDir("infra");
+  Store s = Store::Create(dir, MakeRun());
+  auto e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0, 5);
+  e.inputs = {{"scenario:scenarios/table3/t1.json", "aa"}, {"prompt:select", "bb"}};
+  ASSERT_TRUE(s.BeginEpisode(e));
+  for (int i = 1; i <= 3; ++i) ASSERT_TRUE(s.CommitStep(MakeStep(e, i, 2, true)));
+  StepRecord failed = MakeStep(e, 4, 1, false);
+  failed.outcome = Outcome::kInfraError;
+  failed.error = "selection model call failed (transport): connection refused";
+  ASSERT_TRUE(s.CommitStep(failed));
+  ASSERT_TRUE(s.FinishEpisode(e.Key(), Outcome::kInfraError, "", 1.0, failed.error));
+  EXPECT_TRUE(s.CompletedEpisodeKeys()->empty());
+  auto stored = s.Episodes();
+  ASSERT_TRUE(stored);
+  ASSERT_EQ(stored->size(), 1u);
+  EXPECT_EQ((*stored)[0].status, "failed");
+  EXPECT_EQ((*stored)[0].outcome, "InfraError");
+  EXPECT_EQ((*stored)[0].error, failed.error);
+  EXPECT_EQ((*stored)[0].steps, 4);
+  EXPECT_EQ((*stored)[0].inputs, e.inputs);
+  // the steps read back as they were written
+  auto steps = s.ReadSteps(e.Key());
+  ASSERT_TRUE(steps);
+  ASSERT_EQ(steps->size(), 4u);
+  const StepRecord want = MakeStep(e, 2, 2, true);
+  const StepRecord& got = (*steps)[1];
+  EXPECT_EQ(got.step_index, 2);
+  EXPECT_EQ(got.context_json, want.context_json);
+  EXPECT_EQ(got.final_selection, want.final_selection);
+  EXPECT_EQ(got.judge_task_success, want.judge_task_success);
+  ASSERT_EQ(got.attempts.size(), 2u);
+  EXPECT_EQ(got.attempts[1].selection, want.attempts[1].selection);
+  EXPECT_EQ(got.attempts[1].internal_verdict, want.attempts[1].internal_verdict);
+  ASSERT_EQ(got.attempts[1].calls.size(), want.attempts[1].calls.size());
+  EXPECT_EQ(got.attempts[1].calls[0].raw_answer, want.attempts[1].calls[0].raw_answer);
+  EXPECT_EQ(got.attempts[1].calls[0].prompt_tokens, want.attempts[1].calls[0].prompt_tokens);
+  // reopened: steps 1-3 stay, the failed step goes, the episode runs again
+  auto kept = s.ReopenEpisode(e.Key());
+  ASSERT_TRUE(kept) << kept.error().ToString();
+  EXPECT_EQ(*kept, 3);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 3);
+  EXPECT_EQ(*s.db().QueryText("SELECT status FROM episodes"), "running");
+  EXPECT_FALSE(s.ReopenEpisode("no such episode"));
+  ASSERT_TRUE(s.TruncateSteps(e.Key(), 2));  // a replay that diverged at step 3
+  EXPECT_EQ(Count(s, "SELECT max(step_index) FROM steps"), 2);
+  ASSERT_TRUE(s.CommitStep(MakeStep(e, 3, 2, true)));
+  for (int i = 4; i <= 5; ++i) ASSERT_TRUE(s.CommitStep(MakeStep(e, i, 1, true)));
+  ASSERT_TRUE(s.FinishEpisode(e.Key(), Outcome::kSuccess, "", 1.0));
+  EXPECT_EQ(s.CompletedEpisodeKeys()->size(), 1u);
+  EXPECT_FALSE(s.ReopenEpisode(e.Key()));  // complete: nothing to reopen
+  // discarding one episode takes its inputs and steps with it
+  ASSERT_TRUE(s.DiscardEpisode(e.Key()));
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM episode_inputs"), 0);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 0);
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM configs"), 0);
+  EXPECT_FALSE(s.DiscardEpisode(e.Key()));
 }
 
 TEST(StoreTest, CommitStepWritesTheWholeStep) {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -117,6 +118,10 @@ struct EpisodeRecord {
   int num_steps = 0;          // instructions in the scenario; unrecorded ones are NotReached
   std::uint64_t seed = 0;     // the episode's derived seed
   std::string started_utc;    // ISO 8601 UTC
+  // Content hashes of the files the episode's results depend on, input name -> SHA-256 (rows
+  // of `episode_inputs`): "scenario:<file>", "prompt:<template>", "profile:<name>",
+  // "model:<file>". A resume compares them with the current files.
+  std::map<std::string, std::string> inputs;
 
   // "<config key>/<scenario_id>#<trial>". The statistics cluster steps by this key (trial).
   std::string Key() const;

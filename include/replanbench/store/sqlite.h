@@ -70,7 +70,9 @@ class Statement {
 
 class Database {
  public:
-  enum class Mode { kReadOnly, kReadWrite, kCreate };
+  // kImmutable reads a file that nothing may change while it is open (SQLite's immutable=1:
+  // no locks, no -shm or -wal files), e.g. a finished run in a read-only directory.
+  enum class Mode { kReadOnly, kImmutable, kReadWrite, kCreate };
 
   // Opens (or creates) the database file. Errors are kIo with SQLite's message and the path.
   static Result<Database> Open(const std::filesystem::path& file, Mode mode);

@@ -4,20 +4,33 @@
 // Durability contract:
 //   - BeginEpisode, CommitStep and FinishEpisode each write in ONE transaction, so a run killed
 //     at any point leaves whole episodes-in-progress, whole steps and nothing else.
-//   - An episode is complete only after FinishEpisode. On resume, DiscardIncompleteEpisodes()
-//     deletes every row of incomplete episodes (cascading to steps, attempts, calls) and
-//     unreferenced image rows; CompletedEpisodeKeys() tells the runner what to skip. A resumed
-//     run then holds exactly the rows of an uninterrupted one (CanonicalDump compares them).
+//   - An episode is complete only after FinishEpisode with a result. FinishEpisode with
+//     kInfraError marks it "failed": an infrastructure failure is not a result, and a resume
+//     plays it again. On resume the runner either continues an incomplete ("running" or
+//     "failed") episode from its first unfinished step (ReopenEpisode, ReadSteps) or discards it
+//     (DiscardEpisode, DiscardIncompleteEpisodes: every row, cascading to steps, attempts, calls,
+//     and unreferenced image rows); CompletedEpisodeKeys() tells it what to skip. A resumed run
+//     then holds exactly the rows of an uninterrupted one (CanonicalDump compares them).
+//   - Each episode row carries the content hashes of its inputs (EpisodeRecord::inputs, table
+//     episode_inputs), so a resume can tell which finished episodes a changed file affects.
 //   - Image files are written once (temporary file + atomic rename) before the step that
 //     references them commits; a file without a row is harmless and is reused.
 //
+// One writer per run directory: Create and Open take an exclusive advisory lock (flock) on
+// <dir>/run.lock for the Store's life, and write "pid <n> host <h> since <utc>" into it; a
+// second writer (another process, or a second Store in this one) gets an InputError naming the
+// holder. The kernel releases the lock when the holder exits or is killed, so a killed run can
+// be resumed at once. OpenReadOnly takes no lock.
+//
 // Thread safety: a Store may be shared by the episode threads of one process; every public
-// method locks an internal mutex. One process per run directory.
+// method locks an internal mutex.
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -31,9 +44,30 @@
 namespace replanbench::store {
 
 // PRAGMA user_version of the schema this build writes and reads.
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 // File name of the database inside a run directory.
 inline constexpr const char* kDatabaseFile = "run.sqlite";
+
+// File name of the writer's lock inside a run directory.
+inline constexpr const char* kLockFile = "run.lock";
+
+// The exclusive advisory lock of one writer on a run directory (see above). Move-only owner of
+// the lock file's descriptor; the lock is released when it is destroyed.
+class WriterLock {
+ public:
+  // Takes the lock on <dir>/run.lock without waiting; an InputError naming the holder's pid
+  // and host when another writer holds it.
+  explicit WriterLock(const std::filesystem::path& dir);
+  WriterLock(const WriterLock&) = delete;
+  WriterLock& operator=(const WriterLock&) = delete;
+  WriterLock(WriterLock&& other) noexcept;
+  WriterLock& operator=(WriterLock&& other) noexcept;
+  ~WriterLock();
+
+ private:
+  int fd_ = -1;
+  std::filesystem::path path_;
+};
 
 // The full schema (CREATE TABLE statements), for docs and tests.
 const char* SchemaSql();
@@ -50,6 +84,8 @@ class Store {
   // Opens an existing run for resuming (read-write) or reading. `dir` may also name the
   // run.sqlite file itself. A missing database or another schema version is an InputError.
   static Store Open(const std::filesystem::path& dir);
+  // Read-only, without the writer's lock; works in a directory this process cannot write (a
+  // finished run there is read as immutable).
   static Store OpenReadOnly(const std::filesystem::path& dir);
 
   Store(Store&&) noexcept;
@@ -76,6 +112,32 @@ class Store {
   Result<std::set<std::string>> CompletedEpisodeKeys() const;
   // Deletes every row of the episodes not marked complete; returns how many were discarded.
   Result<int> DiscardIncompleteEpisodes();
+
+  // One stored episode as a resume sees it.
+  struct StoredEpisode {
+    std::string key;
+    std::string status;   // "running" (interrupted), "complete" or "failed" (InfraError)
+    std::string outcome;  // OutcomeName, "" while running
+    std::string error;    // the infrastructure error of a failed episode
+    int steps = 0;        // committed step rows
+    std::map<std::string, std::string> inputs;  // episode_inputs: input name -> SHA-256
+  };
+  // Every episode, ordered by key.
+  Result<std::vector<StoredEpisode>> Episodes() const;
+  // Deletes one episode with its steps, attempts, calls and inputs (and the image and
+  // configuration rows nothing references any more). A missing key is kInvalid.
+  Result<void> DiscardEpisode(const std::string& episode_key);
+  // Makes an incomplete ("running" or "failed") episode running again for a step-level
+  // resume: the steps from the first InfraError step on are deleted, the outcome and error
+  // cleared. Returns the number of steps kept (steps 1..n). A complete or missing episode is
+  // kInvalid.
+  Result<int> ReopenEpisode(const std::string& episode_key);
+  // Deletes the steps after the first `keep` of a running episode (a step-level resume whose
+  // replay diverged at step keep + 1). A missing or finished episode is kInvalid.
+  Result<void> TruncateSteps(const std::string& episode_key, int keep);
+  // The committed steps of an episode with their attempts and model calls, in order (images
+  // as references, funnel counts and times as stored).
+  Result<std::vector<StepRecord>> ReadSteps(const std::string& episode_key) const;
 
   // Encodes the image as PNG and writes <dir>/images/<sha256>.png once (atomic rename). The
   // row in `images` is written by the CommitStep that references it.
