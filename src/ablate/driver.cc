@@ -129,7 +129,9 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
     throw InputError(o.out.string() + ": a run database exists already; pass --resume to "
                      "continue it or choose another --out");
   }
+  // every VLM's client now (a missing API key, a missing cassette), before the database exists
   std::unique_ptr<loop::VlmModelFactory> sample = MakeModels(grid, grid.vlms.front(), o.client);
+  for (std::size_t i = 1; i < grid.vlms.size(); ++i) (void)MakeModels(grid, grid.vlms[i], o.client);
   store::Store db = exists ? store::Store::Open(o.out)
                            : store::Store::Create(o.out, MakeRun(grid, o, backend, *sample));
   std::set<std::string> completed;

@@ -1,9 +1,14 @@
 #include "replanbench/ablate/grid.h"
 
+#include <map>
+#include <optional>
+
 #include "replanbench/common/error.h"
 #include "replanbench/common/hash.h"
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/provenance.h"
+#include "replanbench/vlm/config.h"
+#include "replanbench/vlm/synthetic.h"
 
 namespace replanbench::ablate {
 namespace {
@@ -38,7 +43,67 @@ std::filesystem::path Resolve(const std::filesystem::path& p) {
   return p.is_absolute() ? p : DataPath(p);
 }
 
+std::string Indexed(const std::string& path, std::size_t i) {
+  return path + "[" + std::to_string(i) + "]";
+}
+
+// the first earlier element equal to items[i], if any
+template <class T>
+std::optional<std::size_t> EarlierCopy(const std::vector<T>& items, std::size_t i) {
+  for (std::size_t j = 0; j < i; ++j) {
+    if (items[j] == items[i]) return j;
+  }
+  return std::nullopt;
+}
+
+// each cell of the grid once: a seed, a VLM or a correction named twice is a duplicate
+template <class T, class Show>
+void RequireUnique(const std::string& file, const std::string& path, const std::vector<T>& items,
+                   const char* what, Show show) {
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (auto j = EarlierCopy(items, i)) {
+      throw InputError::At(file, Indexed(path, i), std::string("each ") + what + " once",
+                           show(items[i]) + " again (also at " + Indexed(path, *j) + ")");
+    }
+  }
+}
+
+std::string Quoted(const std::string& s) { return "\"" + s + "\""; }
+
 }  // namespace
+
+void ValidateVlms(const Grid& grid) {
+  const std::string file = grid.file.string();
+  const std::filesystem::path config_file =
+      grid.vlm_config.empty() ? std::filesystem::path() : Resolve(grid.vlm_config);
+  std::optional<std::map<std::string, vlm::SyntheticProfile>> profiles;
+  for (std::size_t i = 0; i < grid.vlms.size(); ++i) {
+    const std::string path = Indexed("$.vlms", i);
+    vlm::VlmConfig config;
+    try {
+      config = vlm::ParseVlmSpec(grid.vlms[i], config_file);
+    } catch (const InputError& e) {
+      throw InputError(file + ": at " + path + ": " + e.what());
+    }
+    if (config.provider != vlm::Provider::kSynthetic) continue;
+    // the profile the synthetic backend would load, checked now (also for --plan)
+    std::map<std::string, vlm::SyntheticProfile> shipped;
+    const std::map<std::string, vlm::SyntheticProfile>* known = nullptr;
+    if (config.profiles_file.empty()) {
+      if (!profiles) profiles = vlm::LoadSyntheticProfiles();
+      known = &*profiles;
+    } else {
+      shipped = vlm::LoadSyntheticProfiles(config.profiles_file);
+      known = &shipped;
+    }
+    if (!known->count(config.profile)) {
+      std::string names;
+      for (const auto& [n, p] : *known) names += (names.empty() ? "" : ", ") + n;
+      throw InputError::At(file, path, "a synthetic profile (" + names + ")",
+                           Quoted(grid.vlms[i]) + " (no profile \"" + config.profile + "\")");
+    }
+  }
+}
 
 Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
   JsonReader r(j, origin);
@@ -49,6 +114,7 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
   g.description = r.String("description", "");
   g.vlms = r.Strings("vlms");
   if (g.vlms.empty()) r.Fail("vlms", "at least one VLM configuration name", "an empty array");
+  RequireUnique(origin, r.PathOf("vlms"), g.vlms, "VLM configuration", Quoted);
   g.vlm_config = r.String("vlm_config", "");
   g.env = r.Enum("env", {"mujoco", "kinematic"}, "mujoco");
   g.variant = r.String("variant", "paper");
@@ -59,6 +125,9 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     g.seeds.push_back(static_cast<std::uint64_t>(s));
   }
   if (g.seeds.empty()) r.Fail("seeds", "at least one seed", "an empty array");
+  RequireUnique(origin, r.PathOf("seeds"), g.seeds, "seed",
+                [](std::uint64_t s) { return std::to_string(s); });
+  std::vector<std::filesystem::path> experiment_files;  // canonical, to find repeats
   for (JsonReader& e : r.Objects("experiments")) {
     Experiment x;
     x.scenarios = e.String("scenarios");
@@ -73,6 +142,8 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     if (x.corrections.empty()) {
       e.Fail("corrections", "at least one correction configuration", "an empty array");
     }
+    RequireUnique(origin, e.PathOf("corrections"), x.corrections, "correction configuration",
+                  [](loop::Corrections c) { return Quoted(loop::CorrectionsName(c)); });
     const auto resolved = Resolve(x.scenarios);
     if (!std::filesystem::exists(resolved)) {
       std::string found = "\"";
@@ -85,6 +156,22 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     const auto set_dir = std::filesystem::is_directory(resolved) ? resolved : resolved.parent_path();
     x.scenario_set = std::filesystem::weakly_canonical(set_dir).filename().string();
     e.Finish();
+    // the same scenarios under a correction already listed: the same cells twice
+    const std::filesystem::path canonical = std::filesystem::weakly_canonical(resolved);
+    for (std::size_t k = 0; k < g.experiments.size(); ++k) {
+      if (experiment_files[k] != canonical) continue;
+      for (std::size_t i = 0; i < x.corrections.size(); ++i) {
+        for (std::size_t m = 0; m < g.experiments[k].corrections.size(); ++m) {
+          if (g.experiments[k].corrections[m] != x.corrections[i]) continue;
+          throw InputError::At(
+              origin, Indexed(e.PathOf("corrections"), i), "each experiment's cells once",
+              Quoted(loop::CorrectionsName(x.corrections[i])) + " on " +
+                  Quoted(x.scenarios.string()) + " again (also at " +
+                  Indexed("$.experiments[" + std::to_string(k) + "].corrections", m) + ")");
+        }
+      }
+    }
+    experiment_files.push_back(canonical);
     g.experiments.push_back(std::move(x));
   }
   if (g.experiments.empty()) r.Fail("experiments", "at least one experiment", "an empty array");
@@ -105,6 +192,7 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     p.Finish();
   }
   r.Finish();
+  ValidateVlms(g);
   return g;
 }
 
@@ -118,6 +206,26 @@ ScenarioLibrary LoadScenarioLibrary(const Grid& grid) {
   ScenarioLibrary lib;
   for (const Experiment& e : grid.experiments) {
     lib.push_back(loop::LoadScenarios(Resolve(e.scenarios)));
+  }
+  // one scenario in two experiments of one set under one correction (a file and its folder,
+  // say) would be the same episode twice
+  std::map<std::pair<std::string, std::string>, std::pair<std::size_t, std::string>> seen;
+  for (std::size_t k = 0; k < grid.experiments.size(); ++k) {
+    const Experiment& x = grid.experiments[k];
+    for (const loop::Scenario& s : lib[k]) {
+      for (std::size_t i = 0; i < x.corrections.size(); ++i) {
+        const std::string corrections = loop::CorrectionsName(x.corrections[i]);
+        const std::string here =
+            "$.experiments[" + std::to_string(k) + "].corrections[" + std::to_string(i) + "]";
+        auto [it, fresh] = seen.emplace(std::make_pair(x.scenario_set + "/" + s.id, corrections),
+                                        std::make_pair(k, here));
+        if (fresh || it->second.first == k) continue;
+        throw InputError::At(grid.file.string(), here, "each experiment's cells once",
+                             "scenario " + Quoted(s.id) + " of set " + Quoted(x.scenario_set) +
+                                 " (" + s.file + ") under " + Quoted(corrections) +
+                                 " again (also at " + it->second.second + ")");
+      }
+    }
   }
   return lib;
 }

@@ -191,4 +191,21 @@ std::string FormatPlan(const Plan& p) {
   return out;
 }
 
+std::vector<std::string> PlanWarnings(const Plan& plan, const PlanLimits& limits) {
+  std::vector<std::string> out;
+  char buf[256];
+  if (plan.cost_usd > limits.warn_cost_usd) {
+    std::snprintf(buf, sizeof buf, "warning: the expected cost $%.2f is above --warn-cost-usd %.2f",
+                  plan.cost_usd, limits.warn_cost_usd);
+    out.push_back(buf);
+  }
+  if (plan.wall_s / 3600 > limits.warn_hours) {
+    std::snprintf(buf, sizeof buf,
+                  "warning: the expected wall time %.1f h is above --warn-hours %.1f",
+                  plan.wall_s / 3600, limits.warn_hours);
+    out.push_back(buf);
+  }
+  return out;
+}
+
 }  // namespace replanbench::ablate

@@ -68,5 +68,73 @@ TEST(GridTest, BadShardAndBadGridsAreClearErrors) {
             std::string::npos);
 }
 
+// a duplicate cell names both places: the file and the two JSON paths
+TEST(GridTest, DuplicateCellsNameBothPlaces) {
+  const std::string head = R"({"name": "x", )";
+  const std::string one_vlm = R"("vlms": ["synthetic:o4-mini"], )";
+  const std::string one_seed = R"("seeds": [0], )";
+  const std::string table3 = R"({"scenarios": "scenarios/table3", "corrections": ["full"]})";
+  const std::string seeds =
+      ErrorOf(head + one_vlm + R"("seeds": [0, 7, 7], "experiments": [)" + table3 + "]}");
+  EXPECT_NE(seeds.find("g.json: at $.seeds[2]"), std::string::npos) << seeds;
+  EXPECT_NE(seeds.find("7 again (also at $.seeds[1])"), std::string::npos) << seeds;
+  const std::string vlms =
+      ErrorOf(head + R"("vlms": ["synthetic:o4-mini", "synthetic:o4-mini"], )" + one_seed +
+              R"("experiments": [)" + table3 + "]}");
+  EXPECT_NE(vlms.find("at $.vlms[1]"), std::string::npos) << vlms;
+  EXPECT_NE(vlms.find("also at $.vlms[0]"), std::string::npos) << vlms;
+  const std::string corrections =
+      ErrorOf(head + one_vlm + one_seed +
+              R"("experiments": [{"scenarios": "scenarios/table3", "corrections": ["none", "full",
+              "none"]}]})");
+  EXPECT_NE(corrections.find("at $.experiments[0].corrections[2]"), std::string::npos)
+      << corrections;
+  EXPECT_NE(corrections.find("also at $.experiments[0].corrections[0]"), std::string::npos)
+      << corrections;
+  const std::string experiments =
+      ErrorOf(head + one_vlm + one_seed + R"("experiments": [)" + table3 + ", " + table3 + "]}");
+  EXPECT_NE(experiments.find("at $.experiments[1].corrections[0]"), std::string::npos)
+      << experiments;
+  EXPECT_NE(experiments.find("also at $.experiments[0].corrections[0]"), std::string::npos)
+      << experiments;
+  // the same scenarios under other corrections are other cells
+  EXPECT_EQ(ErrorOf(head + one_vlm + one_seed +
+                    R"("experiments": [{"scenarios": "scenarios/table3", "corrections": ["none"]},
+                    {"scenarios": "scenarios/table3", "corrections": ["full"]}]})"),
+            "");
+}
+
+TEST(GridTest, AFileAndItsFolderUnderOneCorrectionAreDuplicates) {
+  const Grid g = ParseGrid(
+      ParseJson(R"({"name": "x", "vlms": ["synthetic:o4-mini"], "seeds": [0], "experiments": [
+        {"scenarios": "scenarios/table3/trial_02.json", "corrections": ["full", "none"]},
+        {"scenarios": "scenarios/table3", "corrections": ["none"]}]})",
+                "g.json"),
+      "g.json");
+  try {
+    LoadScenarioLibrary(g);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("g.json: at $.experiments[1].corrections[0]"), std::string::npos) << what;
+    EXPECT_NE(what.find("also at $.experiments[0].corrections[1]"), std::string::npos) << what;
+    EXPECT_NE(what.find("trial_02"), std::string::npos) << what;
+  }
+}
+
+TEST(GridTest, UnknownVlmsNameTheGridFileAndIndex) {
+  const std::string base = R"({"name": "x", "seeds": [0], "experiments": [
+      {"scenarios": "scenarios/table3", "corrections": ["full"]}], )";
+  const std::string profile =
+      ErrorOf(base + R"("vlms": ["synthetic:o4-mini", "synthetic:gpt-17"]})");
+  EXPECT_NE(profile.find("g.json: at $.vlms[1]"), std::string::npos) << profile;
+  EXPECT_NE(profile.find("no profile \"gpt-17\""), std::string::npos) << profile;
+  EXPECT_NE(profile.find("o4-mini"), std::string::npos) << profile;  // the known ones listed
+  const std::string named =
+      ErrorOf(base + R"("vlms": ["o4-mini", "o5-maxi"], "vlm_config": "configs/vlm.json"})");
+  EXPECT_NE(named.find("g.json: at $.vlms[1]"), std::string::npos) << named;
+  EXPECT_NE(named.find("no configuration named \"o5-maxi\""), std::string::npos) << named;
+}
+
 }  // namespace
 }  // namespace replanbench::ablate

@@ -54,5 +54,21 @@ TEST(PlanTest, MinimumCallsCountOneAttemptPerStepAndCheck) {
   EXPECT_EQ(p.vlms[0].steps, 4 * steps);
 }
 
+TEST(PlanTest, WarnsAboveTheCostAndTimeLimits) {
+  Plan p;
+  p.cost_usd = 150;
+  p.wall_s = 10 * 3600;
+  const auto both = PlanWarnings(p, PlanLimits{100, 5});
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_NE(both[0].find("$150.00 is above --warn-cost-usd 100.00"), std::string::npos);
+  EXPECT_NE(both[1].find("10.0 h is above --warn-hours 5.0"), std::string::npos);
+  EXPECT_TRUE(PlanWarnings(p, PlanLimits{150, 10}).empty());  // at the limit: no warning
+  // the shipped paper grid (about $9 and 9 h at one job) is within the defaults, not within 5/5
+  Grid grid = LoadGrid(std::string(RB_SOURCE_DIR) + "/grids/paper.json");
+  const Plan paper = MakePlan(grid, LoadScenarioLibrary(grid), 1, 0);
+  EXPECT_TRUE(PlanWarnings(paper, PlanLimits{}).empty());
+  EXPECT_EQ(PlanWarnings(paper, PlanLimits{5, 5}).size(), 2u);
+}
+
 }  // namespace
 }  // namespace replanbench::ablate

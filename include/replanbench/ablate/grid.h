@@ -46,8 +46,15 @@ struct Grid {
 
 // Loads a grid; every error names the file, the JSON path, what was expected and found.
 // Scenario paths are resolved against the source root (common/provenance.h) when relative.
+// Every cell is played once: a seed, a VLM or a correction of an experiment listed twice, or an
+// experiment repeating another's scenarios under the same correction, is an InputError naming
+// both JSON paths. The VLMs are checked as ValidateVlms does.
 Grid LoadGrid(const std::filesystem::path& file);
 Grid ParseGrid(const nlohmann::json& j, const std::string& origin);
+
+// Every VLM name resolves (in the grid's vlm_config, or as synthetic:PROFILE with a profile the
+// synthetic backend knows); an InputError naming the grid file and $.vlms[i] otherwise.
+void ValidateVlms(const Grid& grid);
 
 // SHA-256 of the grid's canonical JSON: shards of one grid share it, and merge checks it.
 std::string GridHash(const Grid& grid);
@@ -62,7 +69,9 @@ struct WorkUnit {
   const loop::Scenario* scenario = nullptr;
 };
 
-// Loaded scenarios of every experiment, by experiment index; they back the WorkUnits.
+// Loaded scenarios of every experiment, by experiment index; they back the WorkUnits. A scenario
+// that two experiments of one scenario set play under the same correction (a file and its
+// folder) is an InputError naming both experiments' JSON paths.
 using ScenarioLibrary = std::vector<std::vector<loop::Scenario>>;
 ScenarioLibrary LoadScenarioLibrary(const Grid& grid);
 

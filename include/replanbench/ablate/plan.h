@@ -46,4 +46,12 @@ struct Plan {
 Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int max_in_flight);
 std::string FormatPlan(const Plan& plan);
 
+// Thresholds above which a plan is worth a second look before it runs.
+struct PlanLimits {
+  double warn_cost_usd = 100;  // expected cost, US dollars
+  double warn_hours = 24;      // expected wall time, hours
+};
+// One "warning: ..." line per exceeded limit (empty when the plan is within both).
+std::vector<std::string> PlanWarnings(const Plan& plan, const PlanLimits& limits);
+
 }  // namespace replanbench::ablate
