@@ -97,7 +97,9 @@ const ScenarioVocabulary& DefaultVocabulary() {
   static const ScenarioVocabulary v{
       {"driver_2", "driver_2_5", "driver_3", "driver_4", "driver_5", "driver_6"},
       {},
-      {"grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"}};
+      {"grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"},
+      {0, 1},
+      {"extrusion_300 lying along x_I (left/right)", "extrusion_200 standing along y_I (up/down)"}};
   return v;
 }
 
@@ -146,6 +148,18 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
       JsonReader e = st.Object("expect");
       if (s.task == TaskKind::kFixation) {
         step.displacement = ParseDisplacement(e);
+        // the grip slides only along the held piece: another axis has no travel at all
+        const int arm = static_cast<int>(s.arm);
+        const int want = vocabulary.fixation_axis[arm];
+        if (want >= 0 && step.displacement->axis != want) {
+          const std::string held = vocabulary.held_piece[arm].empty()
+                                       ? std::string()
+                                       : " (it holds " + vocabulary.held_piece[arm] + ")";
+          e.Fail("axis",
+                 Quoted(std::string(1, static_cast<char>('x' + want))) + " for the " +
+                     ArmName(s.arm) + " arm" + held,
+                 Quoted(std::string(1, static_cast<char>('x' + step.displacement->axis))));
+        }
       } else {
         step.tool = ParseTool(e, vocabulary);
         if (step.tool->relation && s.steps.empty()) {
@@ -235,16 +249,30 @@ Scenario LoadScenario(const std::filesystem::path& file, const ScenarioVocabular
 std::vector<Scenario> LoadScenarios(const std::filesystem::path& file_or_folder,
                                     const ScenarioVocabulary& vocabulary) {
   namespace fs = std::filesystem;
+  // a path the file system cannot resolve (a symlink loop, no permission) is bad input
+  auto fail = [&](const fs::path& p, const std::error_code& ec) {
+    throw InputError(p.string() + ": cannot read the scenario path: " + ec.message());
+  };
+  std::error_code ec;
   std::vector<fs::path> files;
-  if (fs::is_directory(file_or_folder)) {
-    for (const auto& e : fs::recursive_directory_iterator(file_or_folder)) {
-      if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
+  const fs::file_status status = fs::status(file_or_folder, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory) fail(file_or_folder, ec);
+  if (fs::is_directory(status)) {
+    fs::recursive_directory_iterator it(file_or_folder, ec), end;
+    if (ec) fail(file_or_folder, ec);
+    for (; it != end; it.increment(ec)) {
+      if (ec) fail(file_or_folder, ec);
+      if (it->path().extension() != ".json") continue;
+      const bool regular = it->is_regular_file(ec);
+      if (ec) fail(it->path(), ec);
+      if (regular) files.push_back(it->path());
     }
+    if (ec) fail(file_or_folder, ec);
     std::sort(files.begin(), files.end());
     if (files.empty()) {
       throw InputError(file_or_folder.string() + ": expected scenario files (*.json), found none");
     }
-  } else if (fs::is_regular_file(file_or_folder)) {
+  } else if (fs::is_regular_file(status)) {
     files.push_back(file_or_folder);
   } else {
     throw InputError(file_or_folder.string() +

@@ -103,6 +103,38 @@ TEST(ScenarioTest, WrongTypes) {
   EXPECT_EQ(ErrorOf(j), "case.json: at $.steps[0].expect.sign: expected 1 or -1, found 0");
 }
 
+// the grip slides along the held piece only: left arm left/right (x), right arm up/down (y)
+TEST(ScenarioTest, AxisMustFollowTheArmsHeldPiece) {
+  auto j = Valid();
+  j["steps"][0]["expect"]["axis"] = "y";
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[0].expect.axis: expected \"x\" for the left arm (it holds "
+            "extrusion_300 lying along x_I (left/right)), found \"y\"");
+  j = Valid();
+  j["arm"] = "right";  // a right-arm scenario with a left/right step
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.steps[0].expect.axis: expected \"y\" for the right arm (it holds "
+            "extrusion_200 standing along y_I (up/down)), found \"x\"");
+  j["steps"][0]["expect"]["axis"] = "y";
+  EXPECT_EQ(ErrorOf(j), "");
+  for (const char* arm : {"left", "right"}) {
+    j = Valid();
+    j["arm"] = arm;
+    j["steps"][0]["expect"]["axis"] = "z";  // front/back: no travel on either piece
+    EXPECT_NE(ErrorOf(j).find("$.steps[0].expect.axis"), std::string::npos) << arm;
+  }
+  // the error names the later step that is wrong, and a vocabulary without the rule accepts it
+  j = Valid();
+  j["steps"] = nlohmann::json::array(
+      {{{"instruction", "Left"}, {"expect", {{"axis", "x"}, {"sign", 1}, {"min_fraction", 0.1}}}},
+       {{"instruction", "Up"}, {"expect", {{"axis", "y"}, {"sign", 1}, {"min_fraction", 0.1}}}}});
+  j.erase("perturbations");
+  EXPECT_NE(ErrorOf(j).find("case.json: at $.steps[1].expect.axis"), std::string::npos);
+  ScenarioVocabulary any = DefaultVocabulary();
+  any.fixation_axis = {-1, -1};
+  EXPECT_NO_THROW(ParseScenario(j, "case.json", any));
+}
+
 TEST(ScenarioTest, UnknownArmTaskAxisFault) {
   auto j = Valid();
   j["arm"] = "middle";
@@ -214,6 +246,28 @@ TEST(ScenarioTest, MissingPathAndDuplicateIds) {
         << e.what();
   }
   EXPECT_THROW(LoadScenarios(dir / "nothing_here"), InputError);
+}
+
+// a symlink loop is bad input (an InputError naming the path), as a file and inside a folder
+TEST(ScenarioTest, SymlinkLoopIsAnInputError) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(RB_BINARY_DIR) / "tests" / "loop" / "loop_scenarios";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "a.json") << kValid;
+  fs::create_symlink("b.json", dir / "c.json");
+  fs::create_symlink("c.json", dir / "b.json");
+  for (const fs::path& p : {dir / "b.json", dir}) {
+    try {
+      LoadScenarios(p);
+      ADD_FAILURE() << "accepted " << p;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("cannot read the scenario path"), std::string::npos) << what;
+      EXPECT_NE(what.find(".json"), std::string::npos) << what;
+    }
+  }
+  fs::remove_all(dir);
 }
 
 // The committed library: counts and coverage the issue asks for.

@@ -101,8 +101,15 @@ struct ScenarioVocabulary {
   std::vector<std::string> tools;  // in increasing size, for bigger/smaller
   std::vector<std::string> keyframes;
   std::vector<std::string> fault_kinds;
+  // The instruction-frame axis (0 = x, 1 = y, 2 = z) a fixation step of each arm (indexed by
+  // Arm) must move along: a regrasp slides only along the held piece; -1 accepts any axis.
+  std::array<int, 2> fixation_axis{-1, -1};
+  // What the arm holds, for the error message ("extrusion_300 lying along x_I").
+  std::array<std::string, 2> held_piece;
 };
-// The cell's six drivers (driver_2 ... driver_6) and the skills' fault kinds.
+// The cell's six drivers (driver_2 ... driver_6), the skills' fault kinds and the held pieces of
+// the cell: the left arm holds extrusion_300 lying along x_I (left/right, axis "x"), the right
+// arm extrusion_200 standing along y_I (up/down, axis "y"); scenarios/README.md.
 const ScenarioVocabulary& DefaultVocabulary();
 
 Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
