@@ -26,6 +26,7 @@ struct AblateCliOptions {
   bool quiet = false;
   bool plan = false;
   int max_in_flight = 0;
+  ablate::PlanLimits limits;
 };
 
 std::atomic<bool> g_stop{false};
@@ -38,15 +39,30 @@ extern "C" void OnInterrupt(int) {
 }
 
 int RunAblate(const AblateCliOptions& c) {
+  // everything a run would refuse, --plan refuses too
   const ablate::Grid grid = ablate::LoadGrid(c.grid);
   const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
   if (c.max_in_flight < 0) {
     throw InputError("--max-in-flight: expected an integer >= 0, found " +
                      std::to_string(c.max_in_flight));
   }
+  if (c.jobs < 1) {
+    throw InputError("--jobs: expected an integer >= 1, found " + std::to_string(c.jobs));
+  }
+  if (!c.env.empty() && c.env != "mujoco" && c.env != "kinematic") {
+    throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + c.env + "\"");
+  }
+  if (!(c.limits.warn_cost_usd >= 0) || !(c.limits.warn_hours >= 0)) {
+    throw InputError("--warn-cost-usd / --warn-hours: expected numbers >= 0");
+  }
+  const ablate::Shard shard = ablate::ParseShard(c.shard);
   if (c.plan) {
     const ablate::Plan plan = ablate::MakePlan(grid, library, c.jobs, c.max_in_flight);
     std::printf("%s", ablate::FormatPlan(plan).c_str());
+    for (const std::string& w : ablate::PlanWarnings(plan, c.limits)) {
+      std::printf("%s\n", w.c_str());
+      std::fprintf(stderr, "%s\n", w.c_str());
+    }
     return 0;
   }
   if (c.out.empty()) throw InputError("--out: required unless --plan");
@@ -55,7 +71,7 @@ int RunAblate(const AblateCliOptions& c) {
   o.out = c.out;
   o.resume = c.resume;
   o.jobs = c.jobs;
-  o.shard = ablate::ParseShard(c.shard);
+  o.shard = shard;
   o.env_override = c.env;
   o.client.dump_requests_dir = c.dump_requests;
   if (!c.cassette.empty()) {
@@ -123,6 +139,12 @@ void AddAblateCommand(CLI::App& app) {
   sub->add_flag("--plan", o->plan,
                 "run nothing: print per VLM configuration the model calls, expected tokens, cost "
                 "(the grid's pricing) and wall time at --jobs / --max-in-flight (estimates)");
+  sub->add_option("--warn-cost-usd", o->limits.warn_cost_usd,
+                  "--plan: warn when the expected cost is above this many US dollars")
+      ->capture_default_str();
+  sub->add_option("--warn-hours", o->limits.warn_hours,
+                  "--plan: warn when the expected wall time is above this many hours")
+      ->capture_default_str();
   sub->add_option("--max-in-flight", o->max_in_flight,
                   "process-wide limit on concurrent model requests (0 = no limit); per-"
                   "configuration limits are the VLM configuration's max_concurrent, rpm, tpm")

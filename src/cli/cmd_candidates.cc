@@ -22,6 +22,7 @@ struct CandidatesOptions {
 };
 
 int RunCandidates(const CandidatesOptions& o) {
+  RequireRange("samples", o.samples, 1, 1000000);
   robot::Arm arm;
   if (!robot::ParseArm(o.arm, &arm)) {
     throw InputError("--arm: expected left or right, found '" + o.arm + "'");

@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -20,13 +21,16 @@ namespace replanbench::cli {
 
 namespace {
 
+// the default of --candidate and --tool: not given
+constexpr int kUnset = std::numeric_limits<int>::min();
+
 struct ExecuteOptions {
   std::string model;
   std::string keyframe;  // default: fixation, or tools with --tool
   std::string arm = "left";
   std::uint64_t seed = 1;
-  int candidate = -1;
-  int tool = -1;
+  int candidate = kUnset;
+  int tool = kUnset;
   std::string axis = "x";
   std::string sign = "+";
   std::string fault = "none";
@@ -73,8 +77,14 @@ int RunExecute(const ExecuteOptions& o) {
     throw InputError("--fault: expected none, grasp_slip, missed_pick, blocked_motion or "
                      "wrong_candidate, found '" + o.fault + "'");
   }
-  const bool tool_mode = o.tool >= 0;
-  if (!tool_mode && o.candidate < 0) throw InputError("--candidate ID or --tool SLOT is required");
+  if (o.candidate != kUnset) RequireRange("candidate", o.candidate, 0, 1 << 30);
+  if (o.tool != kUnset) RequireRange("tool", o.tool, 0, 5);
+  RequireRange("width", o.width, 1, kMaxImageSide);
+  RequireRange("height", o.height, 1, kMaxImageSide);
+  const bool tool_mode = o.tool != kUnset;
+  if (!tool_mode && o.candidate == kUnset) {
+    throw InputError("--candidate ID or --tool SLOT is required");
+  }
   std::filesystem::create_directories(o.out);
   auto world = o.model.empty() ? sim::World::LoadCell() : sim::World::Load(o.model);
   sim::Sim sim(world);

@@ -26,6 +26,8 @@ struct RenderCommandOptions {
 };
 
 int RunRender(const RenderCommandOptions& o) {
+  RequireRange("width", o.width, 1, kMaxImageSide);
+  RequireRange("height", o.height, 1, kMaxImageSide);
   const render::Quality quality = render::ParseQuality(o.quality);
   const std::string model = o.model.empty() ? DataPath("models/cell.xml").string() : o.model;
   auto world = sim::World::Load(model);
@@ -56,8 +58,8 @@ void AddRenderCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--camera", opts->camera, "camera: webcam, head_left or head_right")
       ->capture_default_str();
-  sub->add_option("--width", opts->width, "image width, px")->capture_default_str();
-  sub->add_option("--height", opts->height, "image height, px")->capture_default_str();
+  sub->add_option("--width", opts->width, "image width, px (1 to 4096)")->capture_default_str();
+  sub->add_option("--height", opts->height, "image height, px (1 to 4096)")->capture_default_str();
   sub->add_option("--out", opts->out, "output PNG")->capture_default_str();
   sub->add_option("--segmentation", opts->segmentation,
                   "also write a per-body false-colour segmentation PNG here");

@@ -10,6 +10,13 @@ namespace replanbench::cli {
 // Exit code of the subcommand that ran.
 int& ExitCode();
 
+// The largest image side the render, execute and camera options accept, px (a 4096x4096 RGB
+// frame with its depth buffer is about 130 MB; MuJoCo's offscreen buffer grows with it).
+inline constexpr int kMaxImageSide = 4096;
+
+// An InputError "--FLAG: expected an integer in [LO, HI], found VALUE" unless lo <= value <= hi.
+void RequireRange(const char* flag, long long value, long long lo, long long hi);
+
 void AddVersionCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);

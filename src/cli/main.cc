@@ -1,6 +1,8 @@
 // replanbench: simulation benchmark harness for VLM-driven replanning with dual correction.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <string>
 
 #include "commands.h"
 #include "replanbench/common/error.h"
@@ -10,6 +12,12 @@ namespace replanbench::cli {
 int& ExitCode() {
   static int code = 0;
   return code;
+}
+
+void RequireRange(const char* flag, long long value, long long lo, long long hi) {
+  if (value >= lo && value <= hi) return;
+  throw InputError(std::string("--") + flag + ": expected an integer in [" + std::to_string(lo) +
+                   ", " + std::to_string(hi) + "], found " + std::to_string(value));
 }
 
 }  // namespace replanbench::cli
@@ -39,6 +47,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // a path the user gave that the file system cannot resolve (a symlink loop, no permission)
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const SimError& e) {

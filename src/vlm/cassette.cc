@@ -73,25 +73,45 @@ Cassette Cassette::Load(const std::filesystem::path& file) {
       }
       continue;
     }
-    try {
-      CassetteEntry e;
-      e.key = j.at("key").get<std::string>();
-      e.role = j.value("role", "");
-      e.template_name = j.value("template_name", "");
-      e.template_hash = j.value("template_hash", "");
-      e.request = j.at("request");
-      const json& r = j.at("response");
-      e.response.status = r.at("status").get<int>();
-      e.response.body = r.at("body").get<std::string>();
-      e.response.duration_s = r.value("duration_s", 0.0);
-      e.response.attempts = r.value("attempts", 1);
-      e.model = r.value("model", "");
-      e.system_fingerprint = r.value("system_fingerprint", "");
-      c.by_key_[e.key].push_back(c.entries_.size());
-      c.entries_.push_back(std::move(e));
-    } catch (const json::exception& ex) {
-      fail("an entry with key, request and response {status, body}", ex.what());
+    // each member by type, so an error names its JSON path
+    auto member = [&](const json& obj, const std::string& path, const char* key, bool required,
+                      bool (json::*is)() const noexcept, const char* type) -> const json* {
+      const auto it = obj.find(key);
+      if (it == obj.end()) {
+        if (required) fail(std::string("a member \"") + key + "\" at " + path, "none");
+        return nullptr;
+      }
+      if (!((*it).*is)()) {
+        fail(type + std::string(" at ") + path + "." + key, it->dump().substr(0, 80));
+      }
+      return &*it;
+    };
+    auto text = [&](const json& obj, const std::string& path, const char* key, bool required) {
+      const json* v = member(obj, path, key, required, &json::is_string, "a string");
+      return v ? v->get<std::string>() : std::string();
+    };
+    CassetteEntry e;
+    e.key = text(j, "$", "key", true);
+    e.role = text(j, "$", "role", false);
+    e.template_name = text(j, "$", "template_name", false);
+    e.template_hash = text(j, "$", "template_hash", false);
+    e.request = *member(j, "$", "request", true, &json::is_object, "an object");
+    const json& r = *member(j, "$", "response", true, &json::is_object, "an object");
+    e.response.status =
+        member(r, "$.response", "status", true, &json::is_number_integer, "an integer")->get<int>();
+    e.response.body = text(r, "$.response", "body", true);
+    if (const json* d =
+            member(r, "$.response", "duration_s", false, &json::is_number, "a number")) {
+      e.response.duration_s = d->get<double>();
     }
+    if (const json* a =
+            member(r, "$.response", "attempts", false, &json::is_number_integer, "an integer")) {
+      e.response.attempts = a->get<int>();
+    }
+    e.model = text(r, "$.response", "model", false);
+    e.system_fingerprint = text(r, "$.response", "system_fingerprint", false);
+    c.by_key_[e.key].push_back(c.entries_.size());
+    c.entries_.push_back(std::move(e));
   }
   if (number == 0) fail("a header line", "an empty file");
   return c;

@@ -87,6 +87,8 @@ class HttpBackend : public Backend {
   HttpBackend(const VlmConfig& config, const ClientOptions& options)
       : config_(config), options_(options), rng_(Mix64(options.seed ^ HashString("http-retry"))) {
     GlobalInit();
+    // a missing key is bad input, found before a run writes anything
+    LoadKey();
   }
 
   WireResponse Send(const Request&, const WireRequest& wire) override {

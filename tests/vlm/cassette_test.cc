@@ -301,7 +301,31 @@ TEST_F(CassetteTest, BadFilesAreClearErrors) {
     Cassette::Load(bad);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.jsonl:2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.jsonl:2: expected a string at $.key, found 3"),
+              std::string::npos)
+        << e.what();
+  }
+  // a type error inside the response names its JSON path
+  std::ofstream(bad) << "{\"format\": \"replanbench-vlm-cassette\", \"version\": 1}\n"
+                     << "{\"key\": \"k\", \"request\": {}, \"response\": {\"status\": \"200\", "
+                        "\"body\": \"{}\"}}\n";
+  try {
+    Cassette::Load(bad);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "bad.jsonl:2: expected an integer at $.response.status, found \"200\""),
+              std::string::npos)
+        << e.what();
+  }
+  std::ofstream(bad) << "{\"format\": \"replanbench-vlm-cassette\", \"version\": 1}\n"
+                     << "{\"key\": \"k\", \"request\": {}}\n";
+  try {
+    Cassette::Load(bad);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("expected a member \"response\" at $"), std::string::npos)
+        << e.what();
   }
   std::ofstream(bad) << "{\"format\": \"replanbench-vlm-cassette\", \"version\": 2}\n";
   EXPECT_THROW(Cassette::Load(bad), InputError);

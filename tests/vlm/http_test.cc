@@ -286,9 +286,9 @@ TEST_F(HttpTest, MissingKeyNamesTheVariableOnly) {
   VlmConfig c = Config(server->base_url());
   c.api_key_env = "RB_VLM_SURELY_UNSET_KEY";
   unsetenv("RB_VLM_SURELY_UNSET_KEY");
-  auto client = MakeClient(c, Options());
+  // when the client is made, before any request (and before a run creates its database)
   try {
-    client->Call(ExternalRequest());
+    auto client = MakeClient(c, Options());
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("RB_VLM_SURELY_UNSET_KEY"), std::string::npos);
