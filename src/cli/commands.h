@@ -16,6 +16,7 @@ void AddRenderCommand(CLI::App& app);
 void AddCandidatesCommand(CLI::App& app);
 void AddExecuteCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
+void AddCertifyCommand(CLI::App& app);
 void AddAblateCommand(CLI::App& app);
 void AddVlmCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   cli::AddCandidatesCommand(app);
   cli::AddExecuteCommand(app);
   cli::AddRunCommand(app);
+  cli::AddCertifyCommand(app);
   cli::AddAblateCommand(app);
   cli::AddVlmCommand(app);
   cli::AddReportCommand(app);

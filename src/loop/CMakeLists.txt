@@ -1,6 +1,7 @@
 rb_module(loop
   SOURCES
     algorithm.cc
+    certify.cc
     context.cc
     environment.cc
     episode_runner.cc

@@ -243,8 +243,11 @@ EpisodeModels VlmModelFactory::Make(const EpisodeModelContext& context) {
   return m;
 }
 
+// the oracle is no measurement of a model either: its results carry the synthetic flag, and the
+// report labels them `oracle` by name (report/tables.cc, html.cc)
 bool VlmModelFactory::Synthetic() const {
-  return client_->config().provider == vlm::Provider::kSynthetic;
+  const vlm::Provider p = client_->config().provider;
+  return p == vlm::Provider::kSynthetic || p == vlm::Provider::kOracle;
 }
 
 nlohmann::json VlmModelFactory::Describe() const {
@@ -257,6 +260,11 @@ nlohmann::json VlmModelFactory::Describe() const {
   if (c.temperature) j["temperature"] = *c.temperature;
   if (c.max_output_tokens) j["max_output_tokens"] = *c.max_output_tokens;
   if (!c.profile.empty()) j["profile"] = c.profile;
+  if (c.provider == vlm::Provider::kOracle) {
+    j["label"] = "oracle";
+    j["selector"] = "perfect model: solves the instruction from the rendered prompt alone";
+    j["checkers"] = "ground-truth verifiers: answer from the judges (the harness's ceiling)";
+  }
   return j;
 }
 

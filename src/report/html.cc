@@ -159,6 +159,7 @@ std::string Chart(const BarChart& chart, const std::string& caption) {
 }
 
 std::string VlmLabel(const std::string& vlm, bool synthetic) {
+  if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
   std::string name = vlm.rfind("synthetic:", 0) == 0 ? vlm.substr(10) : vlm;
   return synthetic ? name + " [synthetic]" : name;
 }
@@ -360,7 +361,9 @@ std::string RenderHtml(const RunData& run, const ReportTables& tables,
   if (synthetic) {
     out << "<div class=\"banner\" id=\"synthetic-banner\"><b>Synthetic results.</b> Columns "
            "marked [synthetic] come from synthetic model profiles: simulated model behaviour "
-           "calibrated to the paper, not measurements of a real model.</div>\n";
+           "calibrated to the paper, not measurements of a real model. Columns marked [oracle] are "
+           "the harness's ceiling (a perfect selector reading only the prompt, ground-truth "
+           "verifiers as checkers), not a model.</div>\n";
   }
   out << "<section id=\"provenance\"><h2>Run</h2><dl class=\"prov\">\n";
   for (const store::RunRecord& r : run.runs) {

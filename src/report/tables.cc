@@ -47,6 +47,7 @@ std::string CountCell(const ClusteredProportion& cp) {
 }
 
 std::string VlmName(const std::string& vlm, bool synthetic) {
+  if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
   std::string name = vlm;
   if (name.rfind("synthetic:", 0) == 0) name = name.substr(10);
   return synthetic ? name + " [synthetic]" : name;

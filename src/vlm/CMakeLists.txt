@@ -11,6 +11,7 @@ rb_module(vlm
     config.cc
     http_backend.cc
     loopback_server.cc
+    perfect_model.cc
     prompts.cc
     synthetic.cc
     throttle.cc

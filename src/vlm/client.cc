@@ -11,6 +11,7 @@
 #include "replanbench/common/error.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/cassette.h"
+#include "replanbench/vlm/perfect_model.h"
 #include "replanbench/vlm/synthetic.h"
 #include "replanbench/vlm/throttle.h"
 
@@ -40,6 +41,20 @@ class SyntheticBackend : public Backend {
  private:
   SyntheticProfile profile_;
   Rng rng_;
+};
+
+// the perfect model (perfect_model.h): reads the rendered prompt; its checkers read the Oracle
+class PerfectBackend : public Backend {
+ public:
+  WireResponse Send(const Request& request, const WireRequest&) override {
+    WireResponse w;
+    w.status = 200;
+    w.body = PerfectModelBody(request);
+    w.duration_s = 0.0;
+    w.attempts = 0;  // no HTTP
+    return w;
+  }
+  bool modelled() const override { return true; }
 };
 
 }  // namespace
@@ -80,7 +95,7 @@ class BackendClient : public Client {
     // synthetic call's cost); the key comes from pixel hashes, never from decoding PNGs
     const bool need_wire = !backend_->modelled() || !options_.dump_requests_dir.empty();
     const WireRequest wire = need_wire ? BuildWireRequest(config_, request) : WireRequest{};
-    const Api api = config_.provider == Provider::kSynthetic ? Api::kChat : config_.api;
+    const Api api = backend_->modelled() ? Api::kChat : config_.api;
     nlohmann::json canonical = CanonicalRequestFor(config_, request);
     const std::string key = Sha256Hex(canonical.dump());
     if (!options_.dump_requests_dir.empty()) Dump(request, wire, key);
@@ -90,7 +105,8 @@ class BackendClient : public Client {
       if (const CassetteEntry* e = cassette_->Next(key)) {
         Response r = DecodeWireResponse(api, e->response, request);
         r.replayed = true;
-        r.latency_modelled = config_.provider == Provider::kSynthetic;
+        r.latency_modelled = config_.provider == Provider::kSynthetic ||
+                             config_.provider == Provider::kOracle;
         r.cassette_key = key;
         return r;
       }
@@ -184,6 +200,8 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
   std::unique_ptr<internal::Backend> backend;
   if (config.provider == Provider::kSynthetic) {
     backend = internal::MakeSyntheticBackend(config, options);
+  } else if (config.provider == Provider::kOracle) {
+    backend = std::make_unique<internal::PerfectBackend>();
   } else if (cassette && !record) {
     backend = std::make_unique<NoBackend>();
   } else {
@@ -192,7 +210,8 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
   auto client = std::make_unique<BackendClient>(config, options, std::move(backend),
                                                 std::move(cassette), record);
   // a client that reaches a server obeys the throughput limits (throttle.h)
-  const bool live = config.provider != Provider::kSynthetic && (!cassette_ptr || record);
+  const bool live = config.provider != Provider::kSynthetic &&
+                    config.provider != Provider::kOracle && (!cassette_ptr || record);
   if (live) return WithThrottle(std::move(client));
   return client;
 }

@@ -114,6 +114,14 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
 }
 
 VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file) {
+  if (spec == "oracle") {
+    VlmConfig c;
+    c.name = spec;
+    c.provider = Provider::kOracle;
+    c.model = "oracle";
+    c.source = "--vlm oracle";
+    return c;
+  }
   if (spec.starts_with("synthetic:")) {
     VlmConfig c;
     c.name = spec;
@@ -134,7 +142,7 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
     std::string names;
     for (const auto& [n, c] : all) names += (names.empty() ? "" : ", ") + n;
     throw InputError(file.string() + ": no configuration named \"" + spec + "\" (found: " +
-                     names + "; or use synthetic:PROFILE)");
+                     names + "; or use synthetic:PROFILE, or oracle)");
   }
   return it->second;
 }

@@ -70,6 +70,7 @@ const char* ProviderName(Provider p) {
     case Provider::kLlamaCpp: return "llamacpp";
     case Provider::kLmStudio: return "lmstudio";
     case Provider::kSynthetic: return "synthetic";
+    case Provider::kOracle: return "oracle";
   }
   return "?";
 }

@@ -47,7 +47,9 @@ Settings Merge(const VlmConfig& c, const Request& r) {
   return s;
 }
 
-bool IsHostedRules(Provider p) { return p == Provider::kOpenAi || p == Provider::kSynthetic; }
+bool IsHostedRules(Provider p) {
+  return p == Provider::kOpenAi || p == Provider::kSynthetic || p == Provider::kOracle;
+}
 
 // temperature: hosted reasoning models reject it; local servers always get it explicitly
 std::optional<double> TemperatureToSend(const VlmConfig& c, const Settings& s) {
@@ -71,7 +73,8 @@ const ProviderProfile& ProfileOf(Provider p) {
   static const ProviderProfile lmstudio{"max_tokens", true, false, false, "reasoning_content"};
   switch (p) {
     case Provider::kOpenAi:
-    case Provider::kSynthetic: return openai;
+    case Provider::kSynthetic:
+    case Provider::kOracle: return openai;
     case Provider::kVllm: return vllm;
     case Provider::kOllama: return ollama;
     case Provider::kLlamaCpp: return llamacpp;

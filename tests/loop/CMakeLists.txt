@@ -1,5 +1,6 @@
 rb_test(loop_test
-  SOURCES algorithm_test.cc context_test.cc scenario_test.cc kinematic_environment_test.cc
+  SOURCES algorithm_test.cc certify_test.cc context_test.cc scenario_test.cc
+          kinematic_environment_test.cc vlm_models_test.cc
   DEPS rb::loop)
 rb_test(loop_runner_test
   SOURCES runner_test.cc
@@ -16,4 +17,10 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME loop_scenarios_up_to_date
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/gen_scenarios.py --check)
+endif()
+# the committed library certified in the MuJoCo cell for the committed grids' seeds (the funnel
+# of every fixation episode plus the kinematic successor of the oracle's choices; certify.h)
+if(TARGET replanbench)
+  add_test(NAME loop_certify_mujoco COMMAND replanbench certify --env mujoco --quiet)
+  set_tests_properties(loop_certify_mujoco PROPERTIES LABELS certify)
 endif()

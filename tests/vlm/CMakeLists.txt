@@ -4,6 +4,7 @@ rb_test(vlm_test
     cassette_test.cc
     config_test.cc
     http_test.cc
+    perfect_model_test.cc
     prompts_test.cc
     scripted_test.cc
     synthetic_test.cc

@@ -10,6 +10,10 @@
 // only with LoopOptions::external_sees_history and the step's initial image with
 // BeforeImage::kKeepInitial (as an extra "<figure_0>" part before the template's images).
 //
+// `--vlm oracle` (vlm/perfect_model.h) comes through the same adapters: its selector reads only
+// the rendered prompt (the Oracle attached to selection requests is for synthetic models and is
+// ignored), its checkers are ground-truth verifiers answering from the Oracle filled here.
+//
 // A factory owns one client shared by the episodes it makes: use one factory per thread.
 #pragma once
 
@@ -24,7 +28,7 @@ namespace replanbench::loop {
 
 class VlmModelFactory : public ModelFactory {
  public:
-  // `name` is the --vlm argument as given ("synthetic:o4-mini").
+  // `name` is the --vlm argument as given ("synthetic:o4-mini", "oracle").
   VlmModelFactory(std::string name, std::unique_ptr<vlm::Client> client, vlm::PromptSet prompts);
 
   EpisodeModels Make(const EpisodeModelContext& context) override;

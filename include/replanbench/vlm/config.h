@@ -19,7 +19,8 @@
 
 namespace replanbench::vlm {
 
-enum class Provider { kOpenAi, kVllm, kOllama, kLlamaCpp, kLmStudio, kSynthetic };
+// kOracle is the built-in perfect model (perfect_model.h), made only by ParseVlmSpec("oracle").
+enum class Provider { kOpenAi, kVllm, kOllama, kLlamaCpp, kLmStudio, kSynthetic, kOracle };
 const char* ProviderName(Provider p);  // "openai", "vllm", ...
 
 enum class Api { kChat, kResponses };
@@ -56,7 +57,8 @@ struct VlmConfig {
 std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& file);
 
 // Resolves a --vlm argument: "synthetic:PROFILE" needs no file (the shipped profiles file,
-// configs/synthetic_profiles.json); any other NAME is looked up in `config_file`. Throws
+// configs/synthetic_profiles.json), nor does "oracle" (the perfect model, perfect_model.h: the
+// harness's ceiling); any other NAME is looked up in `config_file`. Throws
 // InputError when the name or file is unknown, listing the names that exist.
 VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file = {});
 

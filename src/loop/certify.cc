@@ -1,0 +1,176 @@
+#include "replanbench/loop/certify.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "replanbench/loop/episode_runner.h"
+#include "replanbench/loop/vlm_models.h"
+#include "replanbench/vlm/client.h"
+#include "replanbench/vlm/config.h"
+#include "replanbench/vlm/prompts.h"
+
+namespace replanbench::loop {
+namespace {
+
+vlm::GraspText ToText(const GraspInfo& g) { return vlm::GraspText{g.id, g.p_I, g.q_I}; }
+
+// the travel range the environment judges with, read back from its facts at the step's start
+// (|displacement| / fraction is the same range for every candidate that moved)
+double TravelRangeOf(const std::vector<CandidateFact>& facts) {
+  for (const CandidateFact& f : facts) {
+    if (f.travel_fraction > 0) return std::abs(f.displacement_m) / f.travel_fraction;
+  }
+  return 0.0;
+}
+
+// a blank frame for the prompt's image marker: the oracle does not look at images
+std::shared_ptr<const Image> BlankImage() {
+  auto img = std::make_shared<Image>(8, 8, 3);
+  for (int y = 0; y < 8; ++y) {
+    for (int x = 0; x < 8; ++x) {
+      std::uint8_t* p = img->At(x, y);
+      p[0] = p[1] = p[2] = 128;
+    }
+  }
+  return img;
+}
+
+// the oracle's answer to one rendered selection prompt
+std::vector<std::string> AskOracle(vlm::Client& oracle, const vlm::PromptSet& prompts,
+                                   TaskKind task, const vlm::PromptInputs& in) {
+  const vlm::Role role =
+      task == TaskKind::kFixation ? vlm::Role::kSelectFixation : vlm::Role::kSelectTools;
+  const vlm::Request request =
+      prompts.Render(vlm::PromptSet::NameFor(role, TaskKindName(task)), role, in);
+  const vlm::Response r = oracle.Call(request);
+  if (!r.ok()) return {};
+  return task == TaskKind::kFixation ? r.answer.ids : std::vector<std::string>{r.answer.tool};
+}
+
+std::string Number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+}  // namespace
+
+int EpisodeCertificate::Infeasible() const {
+  return static_cast<int>(std::count_if(steps.begin(), steps.end(),
+                                        [](const StepCertificate& s) { return !s.feasible; }));
+}
+
+EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFactory& environments,
+                                  std::uint64_t run_seed, const CertifyOptions& options) {
+  const vlm::PromptSet prompts = vlm::PromptSet::Load();
+  const vlm::VlmConfig config = vlm::ParseVlmSpec("oracle");
+  // the episode seed exactly as a run derives it
+  VlmModelFactory models("oracle", vlm::MakeClient(config), prompts);
+  RunConfig run;
+  run.seed = run_seed;
+  run.trial = options.trial;
+  const EpisodeRunner runner(run, environments, models, nullptr);
+  std::unique_ptr<vlm::Client> oracle = vlm::MakeClient(config);
+
+  EpisodeCertificate out;
+  out.scenario_id = scenario.id;
+  out.scenario_file = scenario.file;
+  out.run_seed = run_seed;
+  out.episode_seed = runner.EpisodeSeed(scenario);
+  out.backend = environments.Backend();
+  std::unique_ptr<Environment> env = environments.Make(scenario, out.episode_seed, {});
+  const std::shared_ptr<const Image> image = BlankImage();
+
+  // the path's state: the grasp point (fixation) or the tool held (tools)
+  std::optional<GraspInfo> grasp = env->CurrentGrasp();
+  std::string held = env->CurrentTool();
+  const int judged = scenario.adversarial ? 1 : scenario.JudgedSteps();
+  for (int k = 0; k < judged; ++k) {
+    const ScenarioStep& step = scenario.steps.at(k);
+    StepCertificate c;
+    c.step = k;
+    c.instruction = step.instruction;
+    env->BeginStep(k, step);
+    vlm::PromptInputs in;
+    in.instruction = step.instruction;
+    in.current_image = image;
+    if (scenario.task == TaskKind::kFixation && step.displacement) {
+      const DisplacementExpectation& e = *step.displacement;
+      const std::vector<CandidateFact> at_start = env->CandidateFacts();
+      const double range = TravelRangeOf(at_start);
+      std::vector<CandidateFact> facts;
+      for (const GraspInfo& g : env->Grasps()) {
+        facts.push_back(MakeCandidateFact(g.id, g.p_I[e.axis], grasp->p_I[e.axis], e.sign, range,
+                                          e.min_fraction));
+      }
+      c.offered = static_cast<int>(facts.size());
+      c.valid_candidates = static_cast<int>(std::count_if(
+          facts.begin(), facts.end(), [](const CandidateFact& f) { return f.valid; }));
+      c.feasible = c.valid_candidates >= options.min_valid;
+      c.detail = "grasp at " + Number(1000 * grasp->p_I[e.axis]) + " mm on " +
+                 std::string(1, static_cast<char>('x' + e.axis)) + ", travel range " +
+                 Number(1000 * range) + " mm";
+      if (auto first = env->FirstGrasp()) in.first_grasp = ToText(*first);
+      in.current_grasp = ToText(*grasp);
+      for (const GraspInfo& g : env->Grasps()) in.candidates.push_back(ToText(g));
+      c.oracle_choice = AskOracle(*oracle, prompts, scenario.task, in);
+      Selection s;
+      s.ids = c.oracle_choice;
+      c.oracle_valid = JudgeFixationSelection(s, facts).ok;
+      // the kinematic successor: the grasp moves to the first choice's point
+      for (const GraspInfo& g : env->Grasps()) {
+        if (!c.oracle_choice.empty() && g.id == c.oracle_choice.front()) {
+          grasp->p_I = g.p_I;
+          grasp->q_I = g.q_I;
+        }
+      }
+      if (scenario.adversarial) {
+        const std::string& inject = scenario.adversarial->inject;
+        if (inject == "opposite_selection" || inject == "too_small_selection") {
+          const bool caught = !env->JudgeSelection(env->ForgeSelection(inject)).ok;
+          c.feasible = c.feasible && caught;
+          if (!caught) c.detail += "; the forged " + inject + " is consistent";
+        } else if (inject == "opposite_execution") {
+          const bool any = std::any_of(at_start.begin(), at_start.end(),
+                                       [](const CandidateFact& f) { return f.displacement_m < 0; });
+          c.feasible = c.feasible && any;
+          if (!any) c.detail += "; no candidate moves against the instruction";
+        }
+      }
+      if (c.valid_candidates < options.min_valid) {
+        c.detail += "; only " + std::to_string(c.valid_candidates) + " of " +
+                    std::to_string(c.offered) + " candidates satisfy the instruction";
+      }
+    } else if (scenario.task == TaskKind::kTools && step.tool) {
+      const std::vector<ToolInfo>& tools = env->Tools();
+      const std::string expected = ExpectedToolFor(tools, *step.tool, held);
+      c.offered = static_cast<int>(tools.size());
+      for (const ToolInfo& t : tools) {
+        c.valid_candidates += t.name != held && ToolFitsExpectation(tools, step.tool, held, t.name);
+      }
+      const bool exists = ToolSize(tools, expected) > 0;
+      c.feasible = exists && expected != held;
+      c.detail = "held " + (held.empty() ? std::string("(none)") : held) + ", asked for " +
+                 (expected.empty() ? std::string("(none)") : expected);
+      if (!c.feasible) c.detail += exists ? "; it is the one held" : "; no such tool";
+      for (const ToolInfo& t : tools) in.tools.push_back(vlm::ToolText{t.name, t.characteristics});
+      in.current_tool = held;
+      c.oracle_choice = AskOracle(*oracle, prompts, scenario.task, in);
+      c.oracle_valid = c.oracle_choice.size() == 1 &&
+                       ToolFitsExpectation(tools, step.tool, held, c.oracle_choice.front());
+      if (scenario.adversarial && scenario.adversarial->inject == "wrong_tool") {
+        const bool caught = !env->JudgeSelection(env->ForgeSelection("wrong_tool")).ok;
+        c.feasible = c.feasible && caught;
+        if (!caught) c.detail += "; the forged wrong tool is the right one";
+      }
+      if (!c.oracle_choice.empty()) held = c.oracle_choice.front();
+    } else {
+      c.detail = "the step has no expectation for its task";
+    }
+    out.steps.push_back(std::move(c));
+  }
+  return out;
+}
+
+}  // namespace replanbench::loop
