@@ -185,28 +185,35 @@ def adversarial():
     return out
 
 
-def failing_scenarios(binary):
-    """Runs `replanbench certify` on the written library; the ids of scenarios with an
-    infeasible step in any environment or seed."""
+def failing_scenarios(binary, paths):
+    """Runs `replanbench certify` on the written scenario files or folders `paths`; the
+    (id, file) of the scenarios with an infeasible step in any environment or seed."""
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "certify.json"
-        proc = subprocess.run([binary, "certify", "--scenario", str(ROOT), "--env", "kinematic",
-                               "--env", "mujoco", "--quiet", "--json", str(out)])
+        cmd = [binary, "certify", "--env", "kinematic", "--env", "mujoco", "--quiet",
+               "--json", str(out)]
+        for path in paths:
+            cmd += ["--scenario", str(path)]
+        proc = subprocess.run(cmd)
         if proc.returncode not in (0, 1):
             sys.exit(f"certify failed with exit code {proc.returncode}")
         doc = json.loads(out.read_text())
-    return sorted({e["scenario_id"] for e in doc["episodes"] if e["infeasible"] > 0})
+    return sorted({(e["scenario_id"], e["scenario_file"]) for e in doc["episodes"]
+                   if e["infeasible"] > 0})
 
 
-def certify(binary, rounds=10):
+def certify(binary, paths=None, rounds=10):
+    # the whole library first (or the files given), then only the files regenerated
+    paths = paths or [ROOT]
     for _ in range(rounds):
         write_library()
-        failing = failing_scenarios(binary)
+        failing = failing_scenarios(binary, paths)
         if not failing:
             print("every step of the library is certified")
             return 0
-        print("regenerating (seed + %d):" % SEED_STEP, *failing)
-        for sid in failing:
+        print("regenerating (seed + %d):" % SEED_STEP, *[sid for sid, _ in failing])
+        paths = [file for _, file in failing]
+        for sid, _ in failing:
             OFFSETS[sid] = OFFSETS.get(sid, 0) + SEED_STEP
         OFFSETS_FILE.write_text(json.dumps(
             {"$comment": "written by scripts/gen_scenarios.py --certify: seed offsets of the "
@@ -232,9 +239,11 @@ def main():
                     help="write, certify with replanbench and regenerate what fails")
     ap.add_argument("--binary", default=str(REPO / "build" / "replanbench"),
                     help="the replanbench executable for --certify")
+    ap.add_argument("files", nargs="*",
+                    help="--certify: start with these scenario files instead of the library")
     args = ap.parse_args()
     if args.certify:
-        return certify(args.binary)
+        return certify(args.binary, [pathlib.Path(f).resolve() for f in args.files])
     files = {**table1(), **table3(), **adversarial()}
     stale = []
     for rel, data in sorted(files.items()):
