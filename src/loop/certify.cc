@@ -61,6 +61,20 @@ int EpisodeCertificate::Infeasible() const {
                                         [](const StepCertificate& s) { return !s.feasible; }));
 }
 
+int CountValidCandidates(const Environment& env, TaskKind task) {
+  int n = 0;
+  if (task == TaskKind::kFixation) {
+    for (const CandidateFact& f : env.CandidateFacts()) n += f.valid ? 1 : 0;
+    return n;
+  }
+  for (const ToolInfo& t : env.Tools()) {
+    Selection s;
+    s.ids = {t.name};
+    n += env.JudgeSelection(s).ok ? 1 : 0;
+  }
+  return n;
+}
+
 EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFactory& environments,
                                   std::uint64_t run_seed, const CertifyOptions& options) {
   const vlm::PromptSet prompts = vlm::PromptSet::Load();

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "replanbench/loop/certify.h"
+
 namespace replanbench::loop {
 namespace {
 
@@ -191,6 +193,9 @@ void Recorder::OnStep(const StepRecord& s, const ReasoningContext& context) {
   }
   if (s.final_judge) r.judge_task_success = s.final_judge->ok;
   r.funnel = Counts(env_->CandidateFunnel());
+  if (s.outcome != StepOutcome::kNotRun) {
+    r.valid_candidates = CountValidCandidates(*env_, scenario_.task);
+  }
   r.context_json = ContextJson(context, s.context_begin, s.context_end);
   for (const AttemptRecord& a : s.attempts) {
     if (a.end == AttemptEnd::kModelError) r.error = a.error;

@@ -69,6 +69,7 @@ CREATE TABLE steps (
   funnel_collision_free INTEGER,
   funnel_reachable INTEGER,
   funnel_plannable INTEGER,
+  valid_candidates INTEGER,
   context_json TEXT NOT NULL CHECK (json_valid(context_json)),
   error TEXT NOT NULL,
   started_utc TEXT NOT NULL,

@@ -125,8 +125,8 @@ struct Store::Impl {
                 "external_rejections, final_selection_json, judge_task_success, "
                 "judge_selection_valid, funnel_sampled, funnel_collision_free, "
                 "funnel_reachable, funnel_plannable, context_json, error, started_utc, "
-                "finished_utc, wall_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
-                "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21)"));
+                "finished_utc, wall_s, valid_candidates) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+                "?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22)"));
     RB_TRY(prep(&insert_attempt,
                 "INSERT INTO attempts (episode_key, step_index, attempt_index, selection_json, "
                 "selection_reason, format_valid, internal_verdict, internal_reason, executed, "
@@ -334,7 +334,8 @@ Result<void> Store::CommitStep(const StepRecord& s) {
       .Bind(18, s.error)
       .Bind(19, s.started_utc)
       .Bind(20, s.finished_utc)
-      .Bind(21, s.wall_s);
+      .Bind(21, s.wall_s)
+      .Bind(22, s.valid_candidates);
   if (auto r = m.insert_step.Run(); !r) {
     return MakeError(ErrorCode::kInvalid, where + ": " + r.error().message);
   }

@@ -59,6 +59,11 @@ struct EpisodeCertificate {
   int Infeasible() const;
 };
 
+// The candidates of O (fixation: facts of the current step that are valid) or the tools (the
+// selection judge accepts them alone) that satisfy the current step of `env` from its start
+// state, as recorded in steps.valid_candidates.
+int CountValidCandidates(const Environment& env, TaskKind task);
+
 // Certifies one scenario for one run seed in `environments`. Throws InputError for a scenario
 // the environment cannot play (as a run would).
 EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFactory& environments,

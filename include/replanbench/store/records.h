@@ -203,6 +203,9 @@ struct StepRecord {
   std::optional<bool> judge_task_success;
   std::optional<bool> judge_selection_valid;
   FunnelCounts funnel;
+  // Candidates of O (fixation) or tools that satisfy the step's instruction from its start
+  // state (loop/certify.h, CountValidCandidates); unset when the step was not played.
+  std::optional<int> valid_candidates;
   // The step's entries of the persistent reasoning context l_current, in order, as a JSON
   // array of {"kind": "instruction"|"target"|"logic"|"physical"|"success", "text": ...}.
   std::string context_json = "[]";

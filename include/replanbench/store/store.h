@@ -31,7 +31,7 @@
 namespace replanbench::store {
 
 // PRAGMA user_version of the schema this build writes and reads.
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;  // 2: steps.valid_candidates
 // File name of the database inside a run directory.
 inline constexpr const char* kDatabaseFile = "run.sqlite";
 
