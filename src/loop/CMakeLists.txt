@@ -2,6 +2,7 @@ rb_module(loop
   SOURCES
     adversarial.cc
     algorithm.cc
+    certify.cc
     context.cc
     environment.cc
     episode_runner.cc

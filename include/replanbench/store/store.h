@@ -44,7 +44,9 @@
 namespace replanbench::store {
 
 // PRAGMA user_version of the schema this build writes and reads.
-inline constexpr int kSchemaVersion = 2;  // 2: attempts.physics_warnings_json, episode_inputs, episodes.status failed
+// 2: attempts.physics_warnings_json, steps.valid_candidates, episode_inputs, episodes.status
+// 'failed'
+inline constexpr int kSchemaVersion = 2;
 // File name of the database inside a run directory.
 inline constexpr const char* kDatabaseFile = "run.sqlite";
 
