@@ -229,6 +229,7 @@ StoredRun ReadRun(Store& store, const ReadOptions& options) {
       s.started_utc = row.Text("started_utc");
       s.finished_utc = row.Text("finished_utc");
       s.wall_s = row.Real("wall_s");
+      s.valid_candidates = row.OptInt32("valid_candidates");
       steps[{s.episode_key, s.step_index}] = std::move(s);
     }
   }
