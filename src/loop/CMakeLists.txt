@@ -9,6 +9,7 @@ rb_module(loop
     mujoco_environment.cc
     options.cc
     recorder.cc
+    resume.cc
     run_record.cc
     scenario.cc
     vlm_models.cc

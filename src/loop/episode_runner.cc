@@ -1,6 +1,7 @@
 #include "replanbench/loop/episode_runner.h"
 
 #include <chrono>
+#include <cstdio>
 
 #include "recorder.h"
 #include "replanbench/common/provenance.h"
@@ -109,6 +110,10 @@ store::EpisodeRecord EpisodeRunner::EpisodeRow(const Scenario& scenario) const {
   e.num_steps = scenario.JudgedSteps();
   e.seed = EpisodeSeed(scenario);
   e.started_utc = store::NowUtcIso();
+  // what the results depend on, so that a resume notices an edited file
+  e.inputs = config_.inputs;
+  e.inputs.merge(ScenarioInputs(scenario));
+  e.inputs.merge(PromptInputs(models_.PromptHashes()));
   return e;
 }
 
@@ -122,7 +127,8 @@ struct EpisodeRunner::Episode {
 
 std::unique_ptr<EpisodeRunner::Episode> EpisodeRunner::Prepare(const Scenario& scenario,
                                                                std::uint64_t seed,
-                                                               const store::EpisodeRecord& row) {
+                                                               const store::EpisodeRecord& row,
+                                                               bool begin) {
   auto e = std::make_unique<Episode>();
   const ImageOptions image_options{config_.loop.annotate_images,
                                    config_.loop.occlusion_free_render};
@@ -140,15 +146,16 @@ std::unique_ptr<EpisodeRunner::Episode> EpisodeRunner::Prepare(const Scenario& s
     std::lock_guard<std::mutex> lock(models_mutex_);
     e->models = models_.Make(e->model_context);
   }
-  if (store_) {
+  if (store_ && begin) {
     Result<void> begun = store_->BeginEpisode(row);
     if (!begun) throw InputError("results database: " + begun.error().ToString());
   }
   return e;
 }
 
-std::vector<StepRecord> EpisodeRunner::PlayAlgorithm(const Scenario& scenario, Episode& episode,
-                                                     EpisodeListener& listener) {
+std::vector<StepRecord> EpisodeRunner::PlayAlgorithm(
+    const Scenario& scenario, Episode& episode, EpisodeListener& listener,
+    const std::vector<store::StepRecord>& recorded) {
   EpisodeSpec spec;
   spec.task = scenario.task;
   spec.selection_size = scenario.task == TaskKind::kFixation ? 3 : 1;
@@ -156,17 +163,43 @@ std::vector<StepRecord> EpisodeRunner::PlayAlgorithm(const Scenario& scenario, E
   spec.candidates = episode.candidates;
   EnvironmentJudge judge(scenario, *episode.env);
   EpisodeModels& models = episode.models;
-  EpisodeDeps deps{models.selector.get(),
-                   models.internal.get(),
+  // the finished steps answer from the database, the rest from the models
+  const ReplayedModels replay =
+      ReplayModels(models.selector.get(), models.internal.get(), models.external.get(), &recorded);
+  const bool rebuild = !recorded.empty();
+  EpisodeDeps deps{rebuild ? replay.selector.get() : models.selector.get(),
+                   rebuild ? replay.internal.get() : models.internal.get(),
                    episode.env.get(),
                    episode.env.get(),
-                   models.external.get(),
+                   rebuild ? replay.external.get() : models.external.get(),
                    &judge,
                    &listener};
   return RunAlgorithm1(spec, config_.loop, deps).steps;
 }
 
-EpisodeResult EpisodeRunner::Run(const Scenario& scenario) {
+EpisodeResult EpisodeRunner::Run(const Scenario& scenario,
+                                 std::optional<std::vector<store::StepRecord>> continued) {
+  const bool resumed = continued.has_value();
+  std::vector<store::StepRecord> recorded =
+      resumed ? std::move(*continued) : std::vector<store::StepRecord>{};
+  for (;;) {
+    try {
+      return Play(scenario, resumed, recorded);
+    } catch (const ReplayDiverged& d) {
+      // the state after that step cannot be rebuilt exactly: keep the steps before it
+      if (!store_) throw;
+      const std::string key = EpisodeRow(scenario).Key();
+      std::fprintf(stderr, "resume: %s: %s; playing it again from step %d\n", key.c_str(), d.what(),
+                   d.step_index());
+      Result<void> cut = store_->TruncateSteps(key, d.step_index() - 1);
+      if (!cut) throw InputError("results database: " + cut.error().ToString());
+      recorded.resize(static_cast<std::size_t>(d.step_index() - 1));
+    }
+  }
+}
+
+EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
+                                  const std::vector<store::StepRecord>& recorded) {
   const auto start = Clock::now();
   const std::uint64_t seed = EpisodeSeed(scenario);
   const store::EpisodeRecord row = EpisodeRow(scenario);
@@ -174,14 +207,25 @@ EpisodeResult EpisodeRunner::Run(const Scenario& scenario) {
   result.episode_key = row.Key();
   result.scenario_id = scenario.id;
 
+  // an isolated check whose one step was recorded before the run stopped: finish it as recorded
+  if (scenario.adversarial && !recorded.empty()) {
+    const store::StepRecord& done = recorded.front();
+    result.outcome = done.outcome;
+    result.error = done.error;
+    result.steps = result.resumed_steps = 1;
+    ++result.step_outcomes[store::OutcomeName(done.outcome)];
+    result.steps_success =
+        done.outcome == store::Outcome::kSuccess && done.judge_task_success.value_or(false);
+    return FinishEpisode(std::move(result), start);
+  }
   // the world first: a scenario it cannot play is an InputError before anything is written
-  const std::unique_ptr<Episode> episode = Prepare(scenario, seed, row);
+  const std::unique_ptr<Episode> episode = Prepare(scenario, seed, row, !continued);
   // an adversarial check is recorded under the correction it checks
-  const LoopOptions recorded = scenario.adversarial
-                                   ? AdversarialRecordOptions(config_.loop, *scenario.adversarial)
-                                   : config_.loop;
-  Recorder recorder(scenario, recorded, episode->env.get(), episode->calls, store_,
-                    result.episode_key, printer_, &result);
+  const LoopOptions options = scenario.adversarial
+                                  ? AdversarialRecordOptions(config_.loop, *scenario.adversarial)
+                                  : config_.loop;
+  Recorder recorder(scenario, options, episode->env.get(), episode->calls, store_,
+                    result.episode_key, printer_, &result, &recorded);
   try {
     if (episode->candidates.empty()) {
       // an empty O (every candidate filtered out) is the cell's failure, not the models'
@@ -195,7 +239,7 @@ EpisodeResult EpisodeRunner::Run(const Scenario& scenario) {
                     scenario, episode->candidates,
                     AdversarialDeps{episode->env.get(), episode->models.internal.get(),
                                     episode->models.external.get(), &recorder})}
-              : PlayAlgorithm(scenario, *episode, recorder);
+              : PlayAlgorithm(scenario, *episode, recorder, recorded);
       std::vector<store::Outcome> outcomes;
       for (const StepRecord& s : steps) outcomes.push_back(OutcomeOf(s.outcome));
       result.outcome = EpisodeOutcome(outcomes);
@@ -209,8 +253,9 @@ EpisodeResult EpisodeRunner::Run(const Scenario& scenario) {
     result.outcome = store::Outcome::kInfraError;
     result.error = std::string("simulator: ") + e.what();
   } catch (const Recorder::StoreFailure& e) {
-    result.outcome = store::Outcome::kInfraError;
-    result.error = std::string("results database: ") + e.what();
+    // storage is gone: stop the run rather than record an empty episode (it stays running)
+    throw InputError("results database " + store_->dir().string() + ": " + e.what() +
+                     "; the run stops (finished steps are kept: fix it and --resume)");
   }
   return FinishEpisode(std::move(result), start);
 }

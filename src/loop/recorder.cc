@@ -74,7 +74,7 @@ store::Outcome EpisodeOutcome(const std::vector<store::Outcome>& steps) {
 Recorder::Recorder(const Scenario& scenario, const LoopOptions& options,
                    const Environment* environment, CallLog& calls, store::Store* store,
                    std::string episode_key, const std::function<void(const AttemptLine&)>& printer,
-                   EpisodeResult* result)
+                   EpisodeResult* result, const std::vector<store::StepRecord>* recorded)
     : scenario_(scenario),
       options_(options),
       env_(environment),
@@ -83,10 +83,12 @@ Recorder::Recorder(const Scenario& scenario, const LoopOptions& options,
       episode_key_(std::move(episode_key)),
       printer_(printer),
       result_(result),
+      recorded_(recorded),
       mark_utc_(store::NowUtcIso()),
       mark_(Clock::now()) {}
 
 void Recorder::OnAttempt(const AttemptRecord& a) {
+  const bool replayed = Replayed(a.step);
   store::AttemptRecord r;
   r.attempt_index = a.attempt + 1;
   const bool internal_on = InternalOn(options_.corrections);
@@ -142,18 +144,23 @@ void Recorder::OnAttempt(const AttemptRecord& a) {
     const int from = a.external_before.empty() ? a.before.index : a.external_before[0].index;
     r.truth_execution_succeeded = env_->JudgeTransition(from, a.after->index).ok;
   }
-  r.before_image = Put(a.before, "before");
-  if (a.after) r.after_image = Put(*a.after, "after");
-  if (options_.before_image != BeforeImage::kReplace && !a.external_before.empty()) {
-    r.initial_image = Put(a.external_before[0], "initial");
+  // a rebuilt step is compared with its record, not written: no images, no calls, no line
+  if (!replayed) {
+    r.before_image = Put(a.before, "before");
+    if (a.after) r.after_image = Put(*a.after, "after");
+    if (options_.before_image != BeforeImage::kReplace && !a.external_before.empty()) {
+      r.initial_image = Put(a.external_before[0], "initial");
+    }
   }
   r.error = a.error;
   r.calls = calls_.Take(a.step, a.attempt);
-  result_->model_calls += static_cast<int>(r.calls.size());
-  ++result_->attempts;
+  if (!replayed) {
+    result_->model_calls += static_cast<int>(r.calls.size());
+    ++result_->attempts;
+  }
 
   // the progress line
-  if (printer_) {
+  if (printer_ && !replayed) {
     AttemptLine line;
     line.scenario_id = scenario_.id;
     line.step = a.step + 1;
@@ -203,6 +210,11 @@ void Recorder::OnStep(const StepRecord& s, const ReasoningContext& context) {
   mark_utc_ = r.finished_utc;
   r.attempts = std::move(attempts_);
   attempts_.clear();
+  // a rebuilt step must reproduce its record, or the state after it is not the recorded one
+  if (Replayed(s.step)) {
+    const std::string diff = StepDifference((*recorded_)[s.step], r);
+    if (!diff.empty()) throw ReplayDiverged(r.step_index, diff);
+  }
   Commit(r, s.task_success());
 }
 
@@ -232,6 +244,10 @@ void Recorder::Commit(const store::StepRecord& r, bool task_success) {
   ++result_->step_outcomes[store::OutcomeName(r.outcome)];
   ++result_->steps;
   if (task_success) ++result_->steps_success;
+  if (Replayed(r.step_index - 1)) {
+    ++result_->resumed_steps;  // in the database already
+    return;
+  }
   if (store_) {
     Result<void> ok = store_->CommitStep(r);
     if (!ok) throw StoreFailure(ok.error().ToString());

@@ -4,8 +4,10 @@
 //
 // Every store::StepRecord of an episode is built by StepRow, whether the step was played
 // (OnStep) or not (RecordUnplayedSteps: the episode ended before anything could be played). A
-// failed store write throws StoreFailure, which the runner turns into the episode's
-// InfraError. One Recorder per episode, on the episode's thread; the Store locks itself.
+// failed store write throws StoreFailure, which stops the run. Steps rebuilt from the database
+// (a step-level resume, `recorded`) are compared with their record instead of written:
+// ReplayDiverged when they differ. One Recorder per episode, on the episode's thread; the
+// Store locks itself.
 #pragma once
 
 #include <chrono>
@@ -34,10 +36,12 @@ class Recorder : public EpisodeListener {
  public:
   // `environment` (the judge of the truth columns and the funnel counts) may be null when
   // nothing will be played (RecordUnplayedSteps only); `store` may be null (nothing written).
-  // Everything referenced outlives the recorder.
+  // Everything referenced outlives the recorder. `recorded`: the finished steps of a continued
+  // episode (steps 1..n), or null.
   Recorder(const Scenario& scenario, const LoopOptions& options, const Environment* environment,
            CallLog& calls, store::Store* store, std::string episode_key,
-           const std::function<void(const AttemptLine&)>& printer, EpisodeResult* result);
+           const std::function<void(const AttemptLine&)>& printer, EpisodeResult* result,
+           const std::vector<store::StepRecord>* recorded = nullptr);
 
   void OnAttempt(const AttemptRecord& a) override;
   void OnStep(const StepRecord& s, const ReasoningContext& context) override;
@@ -46,7 +50,7 @@ class Recorder : public EpisodeListener {
   // an empty candidate set, or a world that could not be made) and `funnel`.
   void RecordUnplayedSteps(const Funnel& funnel, const std::string& error);
 
-  // A failed store write; the runner ends the episode with it.
+  // A failed store write; the runner stops the run with it.
   struct StoreFailure : std::runtime_error {
     using std::runtime_error::runtime_error;
   };
@@ -58,6 +62,8 @@ class Recorder : public EpisodeListener {
   // counts the step into the result and commits it
   void Commit(const store::StepRecord& r, bool task_success);
   std::optional<store::ImageRef> Put(const Frame& f, const char* kind);
+  // the step (0-based) is one of the recorded ones being rebuilt
+  bool Replayed(int step) const { return recorded_ && step < static_cast<int>(recorded_->size()); }
 
   const Scenario& scenario_;
   const LoopOptions& options_;
@@ -67,6 +73,7 @@ class Recorder : public EpisodeListener {
   std::string episode_key_;
   const std::function<void(const AttemptLine&)>& printer_;
   EpisodeResult* result_;
+  const std::vector<store::StepRecord>* recorded_;
   std::string mark_utc_;
   Clock::time_point mark_;
   std::vector<store::AttemptRecord> attempts_;

@@ -76,35 +76,40 @@ store::RunRecord MakeRunRecord(const RunConfig& config, const ModelFactory& mode
 }
 
 OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
-                       bool resume) {
+                       bool resume, const std::vector<store::EpisodeRecord>& episodes,
+                       bool replay_changed) {
   const bool exists = std::filesystem::exists(out / store::kDatabaseFile);
-  if (!(resume && exists)) return OpenedRun{store::Store::Create(out, wanted), {}, 0};
-  OpenedRun r{store::Store::Open(out), {}, 0};
+  if (!(resume && exists)) return OpenedRun{store::Store::Create(out, wanted), {}};
+  OpenedRun r{store::Store::Open(out), {}};
   const std::vector<store::RunRecord> runs = r.db.Runs();
   if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
     throw InputError(out.string() + ": --resume: expected the run's configuration (" +
                      (runs.empty() ? std::string("none") : runs[0].config_json) +
                      "), found another one (" + wanted.config_json + ")");
   }
-  Result<int> discarded = r.db.DiscardIncompleteEpisodes();
-  if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
-  r.discarded = *discarded;
-  Result<std::set<std::string>> keys = r.db.CompletedEpisodeKeys();
-  if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
-  r.completed = *keys;
+  r.plan = PlanResume(r.db, episodes, replay_changed, out);
   return r;
 }
 
 RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
                         const EnvironmentFactory& environments, ModelFactory& models,
                         const std::filesystem::path& out, bool resume,
-                        std::function<void(const AttemptLine&)> printer) {
+                        std::function<void(const AttemptLine&)> printer, bool replay_changed) {
   const auto start = Clock::now();
   RunSummary summary;
-  OpenedRun opened = OpenRunStore(out, MakeRunRecord(config, models, environments), resume);
+  std::vector<store::EpisodeRecord> rows;
+  {
+    const EpisodeRunner rows_of(config, environments, models, nullptr);
+    for (const Scenario& s : scenarios) rows.push_back(rows_of.EpisodeRow(s));
+  }
+  OpenedRun opened =
+      OpenRunStore(out, MakeRunRecord(config, models, environments), resume, rows, replay_changed);
   store::Store& db = opened.db;
-  summary.discarded = opened.discarded;
-  const std::set<std::string>& completed = opened.completed;
+  summary.discarded = opened.plan.discarded;
+  summary.continued = static_cast<int>(opened.plan.continued.size());
+  summary.retried = opened.plan.retried;
+  summary.replayed_changed = opened.plan.replayed_changed;
+  const std::set<std::string>& completed = opened.plan.completed;
   EpisodeRunner runner(config, environments, models, &db);
   runner.set_printer(std::move(printer));
   for (const Scenario& s : scenarios) {
@@ -118,7 +123,7 @@ RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig&
       ++summary.skipped;
       continue;
     }
-    summary.episodes.push_back(runner.Run(s));
+    summary.episodes.push_back(runner.Run(s, ContinuationOf(db, opened.plan.continued, key)));
   }
   summary.wall_s = Seconds(start, Clock::now());
   return summary;

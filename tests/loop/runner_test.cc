@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "replanbench/loop/episode_runner.h"
@@ -206,7 +207,7 @@ TEST(EpisodeRunnerTest, ResumeAfterAnInterruptionEqualsAnUninterruptedRun) {
   auto models = Models();
   const RunSummary resumed =
       RunScenarios(scenarios, Config("smallset"), env, *models, root / "cut", true);
-  EXPECT_EQ(resumed.discarded, 1);
+  EXPECT_EQ(resumed.discarded + resumed.continued, 1);
   EXPECT_GE(resumed.skipped, 1);
   EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
   // resuming a complete run plays nothing and changes nothing
@@ -291,6 +292,228 @@ TEST(EpisodeRunnerTest, SigkillMidEpisodeThenResumeEqualsAnUninterruptedRun) {
     store::Store s = store::Store::OpenReadOnly(root / "cut");
     EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'complete'"), 6);
   }
+}
+
+// counts the model calls of the episodes it makes; optionally dies ("killed") when step
+// `die_at` (0-based) asks for its first selection, or fails that step's selection with a
+// transport error (a server that is down)
+class CountingFactory : public ModelFactory {
+ public:
+  enum class Fault { kNone, kDie, kTransport };
+  CountingFactory(ModelFactory& inner, Fault fault = Fault::kNone, int at = -1)
+      : inner_(inner), fault_(fault), at_(at) {}
+  EpisodeModels Make(const EpisodeModelContext& c) override {
+    EpisodeModels m = inner_.Make(c);
+    m.selector = std::make_unique<CountSelect>(std::move(m.selector), this);
+    m.internal = std::make_unique<CountInternal>(std::move(m.internal), &calls);
+    m.external = std::make_unique<CountExternal>(std::move(m.external), &calls);
+    return m;
+  }
+  std::string Name() const override { return inner_.Name(); }
+  bool Synthetic() const override { return inner_.Synthetic(); }
+  std::map<std::string, std::string> PromptHashes() const override { return inner_.PromptHashes(); }
+  nlohmann::json Describe() const override { return inner_.Describe(); }
+  int calls = 0;
+
+ private:
+  struct CountSelect : Selector {
+    CountSelect(std::unique_ptr<Selector> s, CountingFactory* f) : inner(std::move(s)), f(f) {}
+    Result<Selection> Select(const SelectionRequest& r) override {
+      if (r.step == f->at_ && f->fault_ == Fault::kDie) throw std::runtime_error("killed");
+      if (r.step == f->at_ && f->fault_ == Fault::kTransport) {
+        return MakeError(ErrorCode::kTransport,
+                         "selection model call failed (transport): "
+                         "connection refused");
+      }
+      ++f->calls;
+      return inner->Select(r);
+    }
+    std::unique_ptr<Selector> inner;
+    CountingFactory* f;
+  };
+  struct CountInternal : InternalChecker {
+    CountInternal(std::unique_ptr<InternalChecker> c, int* n) : inner(std::move(c)), n(n) {}
+    Result<Verdict> Check(const InternalRequest& r) override {
+      ++*n;
+      return inner->Check(r);
+    }
+    std::unique_ptr<InternalChecker> inner;
+    int* n;
+  };
+  struct CountExternal : ExternalChecker {
+    CountExternal(std::unique_ptr<ExternalChecker> c, int* n) : inner(std::move(c)), n(n) {}
+    Result<Verdict> Check(const ExternalRequest& r) override {
+      ++*n;
+      return inner->Check(r);
+    }
+    std::unique_ptr<ExternalChecker> inner;
+    int* n;
+  };
+  ModelFactory& inner_;
+  Fault fault_;
+  int at_;
+};
+
+// every step is played (no early end), so a cut after step 3 leaves steps 4 and 5 to play
+RunConfig FiveSteps() {
+  RunConfig c = Config("smallset");
+  c.loop.after_failure = AfterFailure::kContinue;
+  return c;
+}
+
+// the acceptance check of step-level resume: killed after step 3 of 5, the resumed run makes
+// exactly the model calls of steps 4 and 5 and ends with the uninterrupted run's rows
+TEST(EpisodeRunnerTest, KilledAfterStep3ResumesWithOnlyTheCallsOfSteps4And5) {
+  const fs::path set = SmallSet("step_resume");
+  const fs::path root = Scratch("step_resume_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
+  ASSERT_EQ(scenarios[0].JudgedSteps(), 5);
+  KinematicEnvironmentFactory env;
+  {
+    auto models = Models();
+    RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
+  }
+  {
+    auto models = Models();
+    CountingFactory dying(*models, CountingFactory::Fault::kDie, 3);
+    EXPECT_THROW(RunScenarios(scenarios, FiveSteps(), env, dying, root / "cut", false),
+                 std::runtime_error);
+  }
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "cut");
+    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM steps"), 3);
+  }
+  std::int64_t calls_4_5 = 0;
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "whole");
+    calls_4_5 = Count(s, "SELECT COUNT(*) FROM model_calls WHERE step_index >= 4");
+  }
+  auto models = Models();
+  CountingFactory counting(*models);
+  const RunSummary resumed =
+      RunScenarios(scenarios, FiveSteps(), env, counting, root / "cut", true);
+  EXPECT_EQ(resumed.continued, 1);
+  EXPECT_EQ(resumed.discarded, 0);
+  EXPECT_GT(calls_4_5, 0);
+  EXPECT_EQ(counting.calls, calls_4_5);
+  ASSERT_EQ(resumed.episodes.size(), 1u);
+  EXPECT_EQ(resumed.episodes[0].model_calls, calls_4_5);
+  EXPECT_EQ(resumed.episodes[0].resumed_steps, 3);
+  std::printf(
+      "step-level resume: killed after step 3 of 5; the resumed run made %d model "
+      "call(s), the uninterrupted run's steps 4-5 hold %lld\n",
+      counting.calls, static_cast<long long>(calls_4_5));
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+}
+
+// a model server that is down, then comes back: the episode is not a result until it is played
+// again, and the resume continues at the failed step
+TEST(EpisodeRunnerTest, InfraErrorIsRetriedOnResumeFromTheFailedStep) {
+  const fs::path set = SmallSet("infra_resume");
+  const fs::path root = Scratch("infra_resume_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
+  KinematicEnvironmentFactory env;
+  {
+    auto models = Models();
+    RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
+  }
+  {
+    auto models = Models();
+    CountingFactory down(*models, CountingFactory::Fault::kTransport, 1);
+    const RunSummary s = RunScenarios(scenarios, FiveSteps(), env, down, root / "cut", false);
+    ASSERT_EQ(s.episodes.size(), 1u);
+    EXPECT_EQ(s.episodes[0].outcome, store::Outcome::kInfraError);
+    EXPECT_NE(s.episodes[0].error.find("connection refused"), std::string::npos);
+  }
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "cut");
+    EXPECT_EQ(*s.db().QueryText("SELECT status FROM episodes"), "failed");
+    EXPECT_TRUE(s.CompletedEpisodeKeys()->empty());
+  }
+  std::int64_t calls_2_5 = 0;
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "whole");
+    calls_2_5 = Count(s, "SELECT COUNT(*) FROM model_calls WHERE step_index >= 2");
+  }
+  auto models = Models();
+  CountingFactory back(*models);
+  const RunSummary resumed = RunScenarios(scenarios, FiveSteps(), env, back, root / "cut", true);
+  EXPECT_EQ(resumed.retried, 1);
+  EXPECT_EQ(resumed.continued, 1);
+  EXPECT_EQ(back.calls, calls_2_5);
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+}
+
+// an unwritable images/ folder stops the run (an InputError naming it) instead of recording
+// empty episodes; after the folder is fixed a resume equals an uninterrupted run
+TEST(EpisodeRunnerTest, UnwritableImagesStopTheRunAndNothingIsRecordedAsAResult) {
+  const fs::path set = SmallSet("noimg");
+  const fs::path root = Scratch("noimg_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
+  KinematicEnvironmentFactory env;
+  {
+    auto models = Models();
+    RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
+  }
+  fs::create_directories(root / "cut");
+  fs::create_directory_symlink("/proc/1", root / "cut" / "images");  // a folder nobody writes
+  {
+    auto models = Models();
+    try {
+      RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", false);
+      FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("images"), std::string::npos) << e.what();
+    }
+  }
+  {
+    store::Store s = store::Store::OpenReadOnly(root / "cut");
+    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status <> 'running'"), 0);
+  }
+  fs::remove(root / "cut" / "images");
+  fs::create_directory(root / "cut" / "images");
+  auto models = Models();
+  RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", true);
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+}
+
+// a scenario edited after it was played: the resume refuses naming the file; with
+// --replay-changed exactly that episode is played again
+TEST(EpisodeRunnerTest, EditedScenarioIsNoticedOnResume) {
+  const fs::path set = SmallSet("edited");
+  const fs::path out = Scratch("edited_run") / "run";
+  KinematicEnvironmentFactory env;
+  auto models = Models();
+  const fs::path two[] = {set / "trial_01.json", set / "tools_01.json"};
+  auto load = [&] {
+    std::vector<Scenario> v;
+    for (const fs::path& f : two) v.push_back(LoadScenario(f));
+    return v;
+  };
+  RunScenarios(load(), Config("smallset"), env, *models, out, false);
+  {
+    std::ifstream in(two[0]);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    const auto at = text.find("\"seed\": ");
+    ASSERT_NE(at, std::string::npos);
+    text.insert(at + 8, "9");  // another seed
+    std::ofstream(two[0]) << text;
+  }
+  try {
+    RunScenarios(load(), Config("smallset"), env, *models, out, true);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("scenario:"), std::string::npos) << what;
+    EXPECT_NE(what.find("trial_01.json (1 episode)"), std::string::npos) << what;
+    EXPECT_EQ(what.find("tools_01"), std::string::npos) << what;
+  }
+  const RunSummary r = RunScenarios(load(), Config("smallset"), env, *models, out, true, {},
+                                    /*replay_changed=*/true);
+  EXPECT_EQ(r.replayed_changed, 1);
+  EXPECT_EQ(r.skipped, 1);
 }
 
 }  // namespace

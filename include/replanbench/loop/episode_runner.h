@@ -32,6 +32,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -39,6 +40,7 @@
 #include "replanbench/loop/algorithm.h"
 #include "replanbench/loop/environment.h"
 #include "replanbench/loop/options.h"
+#include "replanbench/loop/resume.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/store/records.h"
 #include "replanbench/store/store.h"
@@ -92,6 +94,9 @@ struct RunConfig {
   std::uint64_t seed = 0;                  // run seed
   std::string variant = "paper";           // loop-option variant name
   int trial = 0;                           // repetition index written into episode keys
+  // Input hashes every episode records beside its scenario's and the prompts' (resume.h):
+  // VlmInputs and EnvironmentInputs of the run.
+  InputHashes inputs;
 };
 
 // One printed line per attempt (the CLI's progress output).
@@ -115,7 +120,8 @@ struct EpisodeResult {
   int steps_success = 0;                     // Algorithm 1 Success and the judge agrees
   std::map<std::string, int> step_outcomes;  // OutcomeName -> count
   int attempts = 0;
-  int model_calls = 0;
+  int model_calls = 0;    // calls made by this run (not those of resumed steps)
+  int resumed_steps = 0;  // steps rebuilt from the database without model calls
   double wall_s = 0;
   std::string error;  // an infrastructure error that ended the episode
 };
@@ -132,8 +138,19 @@ class EpisodeRunner {
 
   // Plays one scenario (Algorithm 1, or an isolated adversarial check) and records it. An
   // InputError from the environment (the scenario cannot be played) propagates; a SimError or a
-  // failed store write ends the episode as InfraError.
-  EpisodeResult Run(const Scenario& scenario);
+  // failed model call ends the episode as InfraError (the store marks it failed: not a
+  // result); a failed store write (an unwritable images/ folder) is an InputError that stops
+  // the run, the episode left running for a resume.
+  //
+  // `continued`: the episode's row exists (running) and holds these finished steps
+  // (store::Store::ReadSteps after ReopenEpisode). They are rebuilt, not paid again: Algorithm 1
+  // replays them with the recorded answers (ReplayModels, no model call) against a fresh
+  // environment that re-executes the recorded selections, so the simulator state, the context
+  // and the seeds are the uninterrupted run's; the first unfinished step is then played live.
+  // A replayed step that does not reproduce its record is reported on stderr with the reason,
+  // and the episode is played live from that step.
+  EpisodeResult Run(const Scenario& scenario,
+                    std::optional<std::vector<store::StepRecord>> continued = std::nullopt);
 
   store::ConfigRecord ConfigRow() const;
   store::EpisodeRecord EpisodeRow(const Scenario& scenario) const;
@@ -145,11 +162,17 @@ class EpisodeRunner {
   // What both episode kinds set up the same way: the environment, O in prompt order, the call
   // log, the models and the episode row in the store. Heap-held: the models point into it.
   struct Episode;
+  // `begin`: write the episode row (false when a resume continues it).
   std::unique_ptr<Episode> Prepare(const Scenario& scenario, std::uint64_t seed,
-                                   const store::EpisodeRecord& row);
-  // Algorithm 1 over the episode, reported to `listener`; returns its steps.
+                                   const store::EpisodeRecord& row, bool begin);
+  // One try of Run: ReplayDiverged when a recorded step is not reproduced.
+  EpisodeResult Play(const Scenario& scenario, bool continued,
+                     const std::vector<store::StepRecord>& recorded);
+  // Algorithm 1 over the episode, reported to `listener`, the `recorded` steps answered from
+  // the database; returns its steps.
   std::vector<StepRecord> PlayAlgorithm(const Scenario& scenario, Episode& episode,
-                                        EpisodeListener& listener);
+                                        EpisodeListener& listener,
+                                        const std::vector<store::StepRecord>& recorded);
   // The one tail of every episode: the wall time and the store's FinishEpisode.
   EpisodeResult FinishEpisode(EpisodeResult result, std::chrono::steady_clock::time_point start);
 
@@ -176,29 +199,36 @@ store::RunRecord MakeRunRecord(const RunConfig& config, const ModelFactory& mode
 
 struct RunSummary {
   std::vector<EpisodeResult> episodes;
-  int discarded = 0;  // incomplete episodes removed before resuming
+  int discarded = 0;         // incomplete episodes without a finished step, played afresh
+  int continued = 0;         // incomplete episodes continued from their first open step
+  int retried = 0;           // of those, episodes that had ended in an infrastructure error
+  int replayed_changed = 0;  // complete episodes replayed because their inputs changed
   int skipped = 0;
   double wall_s = 0;
 };
 
 // The run directory's database for `wanted`: created; or, with `resume` and an existing
-// database, opened, checked to hold the same configuration (an InputError otherwise: a resumed
-// run must equal an uninterrupted one), its incomplete episodes discarded and the keys of the
-// complete ones returned.
+// database, opened (the writer's lock taken: a second writer is refused), checked to hold the
+// same configuration (an InputError otherwise: a resumed run must equal an uninterrupted one),
+// and `episodes` (the rows the run will play, with their input hashes) compared with what it
+// holds (PlanResume: changed inputs are refused unless `replay_changed`; incomplete episodes
+// are reopened for a step-level resume).
 struct OpenedRun {
   store::Store db;
-  std::set<std::string> completed;
-  int discarded = 0;
+  ResumePlan plan;
 };
 OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
-                       bool resume);
+                       bool resume, const std::vector<store::EpisodeRecord>& episodes = {},
+                       bool replay_changed = false);
 
 // Plays `scenarios` into the run directory `out` (created, or opened with `resume`). With
-// resume, episodes left incomplete by an interrupted run are discarded and replayed, completed
-// ones skipped. Without resume an existing database is an InputError.
+// resume, complete episodes are skipped, incomplete ones continued from their first unfinished
+// step (Run's `continued`), and changed inputs refused unless `replay_changed` (OpenRunStore).
+// Without resume an existing database is an InputError.
 RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
                         const EnvironmentFactory& environments, ModelFactory& models,
                         const std::filesystem::path& out, bool resume,
-                        std::function<void(const AttemptLine&)> printer = {});
+                        std::function<void(const AttemptLine&)> printer = {},
+                        bool replay_changed = false);
 
 }  // namespace replanbench::loop
