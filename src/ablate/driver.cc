@@ -12,6 +12,7 @@
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/loop/resume.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
 #include "replanbench/vlm/config.h"
@@ -22,23 +23,26 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-loop::RunConfig CellConfig(const Grid& grid, const WorkUnit& u) {
+loop::RunConfig CellConfig(const Grid& grid, const WorkUnit& u, const loop::InputHashes& inputs) {
   loop::RunConfig c;
   c.loop = grid.loop;
   c.loop.corrections = u.corrections;
   c.scenario_set = u.experiment->scenario_set;
   c.seed = u.seed;
   c.variant = grid.variant;
+  c.inputs = inputs;
   return c;
+}
+
+std::filesystem::path VlmConfigFile(const Grid& grid) {
+  return grid.vlm_config.empty() ? std::filesystem::path()
+                                 : (grid.vlm_config.is_absolute() ? grid.vlm_config
+                                                                  : DataPath(grid.vlm_config));
 }
 
 std::unique_ptr<loop::VlmModelFactory> MakeModels(const Grid& grid, const std::string& vlm,
                                                   const vlm::ClientOptions& client) {
-  const std::filesystem::path config_file =
-      grid.vlm_config.empty() ? std::filesystem::path()
-                              : (grid.vlm_config.is_absolute() ? grid.vlm_config
-                                                               : DataPath(grid.vlm_config));
-  const vlm::VlmConfig config = vlm::ParseVlmSpec(vlm, config_file);
+  const vlm::VlmConfig config = vlm::ParseVlmSpec(vlm, VlmConfigFile(grid));
   return std::make_unique<loop::VlmModelFactory>(vlm, vlm::MakeClient(config, client),
                                                  vlm::PromptSet::Load());
 }
@@ -129,12 +133,22 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
     throw InputError(o.out.string() + ": a run database exists already; pass --resume to "
                      "continue it or choose another --out");
   }
-  // every VLM's client now (a missing API key, a missing cassette), before the database exists
-  std::unique_ptr<loop::VlmModelFactory> sample = MakeModels(grid, grid.vlms.front(), o.client);
-  for (std::size_t i = 1; i < grid.vlms.size(); ++i) (void)MakeModels(grid, grid.vlms[i], o.client);
+  // every VLM's client now (a missing API key, a missing cassette), before the database exists;
+  // and the input hashes each VLM's episodes record
+  std::map<std::string, std::unique_ptr<loop::VlmModelFactory>> checked;
+  std::map<std::string, loop::InputHashes> inputs;
+  for (const std::string& vlm : grid.vlms) {
+    checked[vlm] = MakeModels(grid, vlm, o.client);
+    loop::InputHashes& in = inputs[vlm];
+    in = loop::PromptInputs(checked[vlm]->PromptHashes());
+    in.merge(loop::VlmInputs(vlm, VlmConfigFile(grid)));
+    in.merge(loop::EnvironmentInputs(backend));
+  }
+  const loop::VlmModelFactory& sample = *checked.at(grid.vlms.front());
   store::Store db = exists ? store::Store::Open(o.out)
-                           : store::Store::Create(o.out, MakeRun(grid, o, backend, *sample));
+                           : store::Store::Create(o.out, MakeRun(grid, o, backend, sample));
   std::set<std::string> completed;
+  std::map<std::string, int> continued;  // episode key -> steps kept
   if (exists) {
     const auto runs = db.Runs();
     if (!runs.empty() && runs.front().grid_hash != GridHash(grid)) {
@@ -142,12 +156,18 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
                        runs.front().grid_hash.substr(0, 12) + "), not " + grid.file.string() +
                        " (hash " + GridHash(grid).substr(0, 12) + ")");
     }
-    Result<int> discarded = db.DiscardIncompleteEpisodes();
-    if (!discarded) throw InputError(o.out.string() + ": " + discarded.error().ToString());
-    summary.discarded = *discarded;
-    Result<std::set<std::string>> keys = db.CompletedEpisodeKeys();
-    if (!keys) throw InputError(o.out.string() + ": " + keys.error().ToString());
-    completed = *keys;
+    std::vector<store::EpisodeRecord> rows;
+    for (const WorkUnit& u : units) {
+      loop::EpisodeRunner runner(CellConfig(grid, u, inputs.at(u.vlm)), *env, *checked.at(u.vlm),
+                                 nullptr);
+      rows.push_back(runner.EpisodeRow(*u.scenario));
+    }
+    const loop::ResumePlan plan = loop::PlanResume(db, rows, o.replay_changed, o.out);
+    summary.discarded = plan.discarded;
+    summary.continued = static_cast<int>(plan.continued.size());
+    summary.replayed_changed = plan.replayed_changed;
+    completed = plan.completed;
+    continued = plan.continued;
   }
   summary.run_id = db.Runs().empty() ? grid.name : db.Runs().front().run_id;
 
@@ -169,11 +189,11 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
       const WorkUnit& u = units[i];
       auto& factory = models[u.vlm];
       if (!factory) factory = MakeModels(grid, u.vlm, o.client);
-      loop::EpisodeRunner runner(CellConfig(grid, u), *env, *factory, &db);
+      loop::EpisodeRunner runner(CellConfig(grid, u, inputs.at(u.vlm)), *env, *factory, &db);
       const std::string key = runner.EpisodeRow(*u.scenario).Key();
       loop::EpisodeResult r;
       const bool skip = completed.count(key) > 0;
-      if (!skip) r = runner.Run(*u.scenario);
+      if (!skip) r = runner.Run(*u.scenario, loop::ContinuationOf(db, continued, key));
       std::lock_guard<std::mutex> lock(mu);
       const int steps = u.scenario->JudgedSteps();
       ++done;
@@ -187,7 +207,10 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
         steps_played += steps;
         summary.steps += r.steps;
         summary.steps_success += r.steps_success;
-        if (r.outcome == store::Outcome::kInfraError) ++summary.infra_errors;
+        if (r.outcome == store::Outcome::kInfraError) {
+          ++summary.infra_errors;
+          ++summary.infra_reasons[r.error.substr(0, 200)];
+        }
         p.outcome = store::OutcomeName(r.outcome);
         p.steps = r.steps;
         p.steps_success = r.steps_success;

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <map>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -17,7 +18,8 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
                                       const loop::EnvironmentFactory& environments,
                                       const ModelFactoryMaker& make_models,
                                       const std::filesystem::path& out, bool resume, int jobs,
-                                      std::function<void(const loop::AttemptLine&)> printer) {
+                                      std::function<void(const loop::AttemptLine&)> printer,
+                                      bool replay_changed) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   if (jobs < 1) {
@@ -31,10 +33,19 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
     wanted.provenance_json = prov.dump();
   }
   loop::RunSummary summary;
-  loop::OpenedRun opened = loop::OpenRunStore(out, wanted, resume);
+  std::vector<store::EpisodeRecord> rows;
+  {
+    const loop::EpisodeRunner rows_of(config, environments, *first, nullptr);
+    for (const loop::Scenario& s : scenarios) rows.push_back(rows_of.EpisodeRow(s));
+  }
+  loop::OpenedRun opened = loop::OpenRunStore(out, wanted, resume, rows, replay_changed);
   store::Store& db = opened.db;
-  summary.discarded = opened.discarded;
-  const std::set<std::string>& completed = opened.completed;
+  summary.discarded = opened.plan.discarded;
+  summary.continued = static_cast<int>(opened.plan.continued.size());
+  summary.retried = opened.plan.retried;
+  summary.replayed_changed = opened.plan.replayed_changed;
+  const std::set<std::string>& completed = opened.plan.completed;
+  const std::map<std::string, int>& continued = opened.plan.continued;
 
   summary.episodes.resize(scenarios.size());
   std::mutex mu;
@@ -64,7 +75,7 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
           summary.episodes[i] = skipped;
           continue;
         }
-        summary.episodes[i] = runner.Run(scenarios[i]);
+        summary.episodes[i] = runner.Run(scenarios[i], loop::ContinuationOf(db, continued, key));
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(mu);

@@ -13,6 +13,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -29,6 +30,7 @@ std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::stri
 struct AblateOptions {
   std::filesystem::path out;       // run directory: run.sqlite + images/
   bool resume = false;             // continue an interrupted run in `out`
+  bool replay_changed = false;     // resume: replay the episodes whose inputs changed
   int jobs = 1;                    // worker threads
   Shard shard;                     // this process's shard of the grid
   std::string env_override;        // "" = the grid's env
@@ -56,8 +58,11 @@ struct AblateSummary {
   int shard_units = 0;             // episodes of this shard
   int played = 0;
   int skipped = 0;                 // complete in an earlier session (resume)
-  int discarded = 0;               // incomplete episodes removed before resuming
-  int infra_errors = 0;
+  int discarded = 0;               // incomplete episodes replayed from their first step
+  int continued = 0;               // incomplete episodes continued from their first open step
+  int replayed_changed = 0;        // complete episodes replayed because their inputs changed
+  int infra_errors = 0;            // episodes that ended in an infrastructure error (not results)
+  std::map<std::string, int> infra_reasons;  // error text -> episodes
   int steps = 0;
   int steps_success = 0;
   double wall_s = 0;
@@ -66,8 +71,10 @@ struct AblateSummary {
 };
 
 // Plays the grid. Without `resume` an existing database in `out` is an InputError; with it,
-// incomplete episodes are discarded and replayed, complete ones skipped, and the grid must be
-// the one the run was made with (grid hash). `progress` is called under a lock after each
+// the grid must be the one the run was made with (grid hash), complete episodes are skipped,
+// incomplete ones (interrupted, or ended in an infrastructure error) continue from their first
+// unfinished step, and episodes whose inputs changed are refused unless `replay_changed`
+// (loop::PlanResume). A second writer on `out` is refused (store::WriterLock). `progress` is called under a lock after each
 // episode.
 AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
                           const AblateOptions& options,

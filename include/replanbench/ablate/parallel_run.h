@@ -1,8 +1,9 @@
 // loop::RunScenarios in parallel threads, for `replanbench run --jobs N`: the same run
-// directory, rows and resume rules, with one model factory per thread (make_models is called
-// once per worker) and one Environment per episode. Episode seeds derive from the run seed and
-// the scenario, never from the thread, so the database is the same for any `jobs`
-// (CanonicalDump without the runs row, whose provenance records the thread count).
+// directory, rows and resume rules (step-level resume, input checks, `replay_changed`), with one
+// model factory per thread (make_models is called once per worker) and one Environment per episode.
+// Episode seeds derive from the run seed and the scenario, never from the thread, so the database
+// is the same for any `jobs` (CanonicalDump without the runs row, whose provenance records the
+// thread count).
 #pragma once
 
 #include <filesystem>
@@ -24,6 +25,7 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
                                       const loop::EnvironmentFactory& environments,
                                       const ModelFactoryMaker& make_models,
                                       const std::filesystem::path& out, bool resume, int jobs,
-                                      std::function<void(const loop::AttemptLine&)> printer = {});
+                                      std::function<void(const loop::AttemptLine&)> printer = {},
+                                      bool replay_changed = false);
 
 }  // namespace replanbench::ablate
