@@ -17,6 +17,7 @@ struct AblateCliOptions {
   std::string grid;
   std::string out;
   bool resume = false;
+  bool replay_changed = false;
   int jobs = 1;
   std::string shard = "0/1";
   std::string env;
@@ -70,6 +71,7 @@ int RunAblate(const AblateCliOptions& c) {
   ablate::AblateOptions o;
   o.out = c.out;
   o.resume = c.resume;
+  o.replay_changed = c.replay_changed;
   o.jobs = c.jobs;
   o.shard = shard;
   o.env_override = c.env;
@@ -109,10 +111,11 @@ int RunAblate(const AblateCliOptions& c) {
     std::fflush(stdout);
   };
   const ablate::AblateSummary s = ablate::RunAblation(grid, library, o, progress);
-  std::printf("ablate: %d episode(s) played, %d skipped (complete), %d discarded (incomplete), "
-              "%d infrastructure error(s); steps %d, successful %d; wall %s\n",
-              s.played, s.skipped, s.discarded, s.infra_errors, s.steps, s.steps_success,
-              ablate::FormatDuration(s.wall_s).c_str());
+  std::printf("ablate: %d episode(s) played, %d skipped (complete), %d continued from their "
+              "first open step, %d replayed (inputs changed), %d infrastructure error(s); steps "
+              "%d, successful %d; wall %s\n",
+              s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
+              s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
   if (s.interrupted) {
     std::printf("ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
                 "  replanbench ablate --grid %s --out %s --resume\n",
@@ -121,6 +124,16 @@ int RunAblate(const AblateCliOptions& c) {
   }
   std::printf("ablate: database %s/run.sqlite; tables: replanbench report --db %s --out DIR\n",
               c.out.c_str(), c.out.c_str());
+  if (s.infra_errors > 0) {
+    std::fprintf(stderr,
+                 "ablate: %d episode(s) ended in infrastructure errors; they are not results "
+                 "(the report leaves them out) and --resume plays them again:\n",
+                 s.infra_errors);
+    for (const auto& [why, n] : s.infra_reasons) {
+      std::fprintf(stderr, "  %d x %s\n", n, why.c_str());
+    }
+    return 3;
+  }
   return 0;
 }
 
@@ -152,6 +165,9 @@ void AddAblateCommand(CLI::App& app) {
   sub->add_flag("--resume", o->resume,
                 "continue an interrupted run in OUT: incomplete episodes are replayed, complete "
                 "ones skipped; the grid must be the same");
+  sub->add_flag("--replay-changed", o->replay_changed,
+                "with --resume: play again the recorded episodes whose inputs (scenario, "
+                "prompts, profile, model files) changed, instead of refusing");
   sub->add_option("--jobs,-j", o->jobs, "episodes played in parallel threads")
       ->capture_default_str();
   sub->add_option("--shard", o->shard,

@@ -9,6 +9,7 @@
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/loop/resume.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/sim/world.h"
@@ -30,6 +31,7 @@ struct RunOptions {
   std::string out;
   std::uint64_t seed = 0;
   bool resume = false;
+  bool replay_changed = false;
   std::string env = "mujoco";
   bool high_quality = false;
   std::string after_failure = "end_episode";
@@ -62,6 +64,24 @@ E ParseOption(const std::string& flag, const std::string& value,
     throw InputError("--" + flag + ": expected one of " + allowed + ", found \"" + value + "\"");
   }
   return e;
+}
+
+// infrastructure errors are not results: say how many and why, and exit 3
+int ReportInfrastructureErrors(const std::vector<loop::EpisodeResult>& episodes,
+                               const std::string& out) {
+  std::map<std::string, int> why;
+  int n = 0;
+  for (const loop::EpisodeResult& e : episodes) {
+    if (e.skipped || e.outcome != store::Outcome::kInfraError) continue;
+    ++n;
+    ++why[e.error.substr(0, 200)];
+  }
+  std::fprintf(stderr,
+               "run: %d episode(s) ended in infrastructure errors; they are not results (the "
+               "report leaves them out) and 'run ... --out %s --resume' plays them again:\n",
+               n, out.c_str());
+  for (const auto& [text, count] : why) std::fprintf(stderr, "  %d x %s\n", count, text.c_str());
+  return 3;
 }
 
 int Run(const RunOptions& o) {
@@ -132,6 +152,9 @@ int Run(const RunOptions& o) {
     throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + o.env + "\"");
   }
   const loop::EnvironmentFactory& environments = *environments_owner;
+  // what every episode's results depend on besides its scenario and the prompts (resume.h)
+  config.inputs = loop::VlmInputs(o.vlm, o.vlm_config);
+  config.inputs.merge(loop::EnvironmentInputs(environments.Backend()));
 
   std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu, "
               "%d job(s) -> %s\n",
@@ -148,7 +171,7 @@ int Run(const RunOptions& o) {
   };
   const loop::RunSummary summary =
       ablate::RunScenariosParallel(scenarios, config, environments, make_models, o.out, o.resume,
-                                   o.jobs, printer);
+                                   o.jobs, printer, o.replay_changed);
 
   // the summary
   std::map<std::string, int> outcomes;
@@ -164,8 +187,16 @@ int Run(const RunOptions& o) {
     for (const auto& [name, n] : e.step_outcomes) outcomes[name] += n;
   }
   const std::uintmax_t bytes = TreeBytes(o.out);
-  std::printf("summary: %d episode(s) played, %d skipped (complete), %d discarded (incomplete)\n",
-              episodes, summary.skipped, summary.discarded);
+  std::printf("summary: %d episode(s) played, %d skipped (complete), %d continued from their "
+              "first open step (%d after an infrastructure error), %d replayed (inputs changed)\n",
+              episodes, summary.skipped, summary.continued, summary.retried,
+              summary.replayed_changed);
+  int resumed_steps = 0;
+  for (const loop::EpisodeResult& e : summary.episodes) resumed_steps += e.resumed_steps;
+  if (resumed_steps > 0) {
+    std::printf("  %d finished step(s) rebuilt from the database without model calls\n",
+                resumed_steps);
+  }
   std::printf("  steps %d, task success %d (%.1f%%; Algorithm 1 Success and the judge agrees)\n",
               steps, success, steps ? 100.0 * success / steps : 0.0);
   std::printf("  step outcomes:");
@@ -174,6 +205,7 @@ int Run(const RunOptions& o) {
               infra);
   std::printf("  wall %.2f s; database %s: %.1f KiB (%.1f KiB per step)\n", summary.wall_s,
               o.out.c_str(), bytes / 1024.0, steps ? bytes / 1024.0 / steps : 0.0);
+  if (infra > 0) return ReportInfrastructureErrors(summary.episodes, o.out);
   return 0;
 }
 
@@ -202,8 +234,13 @@ void AddRunCommand(CLI::App& app) {
   sub->add_option("--out", opts->out, "run directory (run.sqlite + images/)")->required();
   sub->add_option("--seed", opts->seed, "run seed")->capture_default_str();
   sub->add_flag("--resume", opts->resume,
-                "continue an interrupted run in OUT: incomplete episodes are replayed, complete "
-                "ones skipped");
+                "continue an interrupted run in OUT: complete episodes are skipped, incomplete "
+                "ones (interrupted, or ended in an infrastructure error) continue from their "
+                "first unfinished step; refused when a scenario, prompt, profile or model file "
+                "changed");
+  sub->add_flag("--replay-changed", opts->replay_changed,
+                "with --resume: play again the episodes whose inputs changed, instead of "
+                "refusing");
   sub->add_option("--env", opts->env,
                   "world backend: mujoco (the simulated cell) | kinematic (physics-free stand-in "
                   "for quick checks; its numbers say nothing about the robot)")
