@@ -11,3 +11,10 @@ if(TARGET replanbench)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression_replay.sh $<TARGET_FILE:replanbench>
                    ${PROJECT_SOURCE_DIR})
 endif()
+
+# the faults a new user meets, through the CLI (issue 15): locks, resume checks, strict inputs
+if(TARGET replanbench)
+  add_test(NAME faults
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+endif()

@@ -404,7 +404,9 @@ TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
 TEST_F(ReportTest, MetricsSeparateInfrastructureErrorsAndCountUnreachedSteps) {
   store::Store s = Open();
   const RunData run = LoadRun(s);
-  EXPECT_EQ(run.incomplete_episodes, 1);
+  // the fixture's running episode, and "SSX" of full o4-mini: an episode that ended in an
+  // infrastructure error is not a result (status failed), so it is missing, not counted
+  EXPECT_EQ(run.incomplete_episodes, 2);
   const auto cells = ComputeCellMetrics(run);
   const CellMetrics* full_o4 = nullptr;
   const CellMetrics* ext_o4 = nullptr;
@@ -414,16 +416,17 @@ TEST_F(ReportTest, MetricsSeparateInfrastructureErrorsAndCountUnreachedSteps) {
     if (m.key.corrections == CorrectionMode::kExternal) ext_o4 = &m;
   }
   ASSERT_TRUE(full_o4 && ext_o4);
-  // full: "SSE" + 5 + "SSRSS" + "SSX": the infra episode's 3 remaining steps are left out
-  EXPECT_EQ(full_o4->infra_steps, 3);
-  EXPECT_EQ(full_o4->task.n, 17);
-  EXPECT_EQ(full_o4->task.successes, 2 + 5 + 5 + 2);
-  EXPECT_EQ(full_o4->task.clusters, 4);
-  EXPECT_EQ(full_o4->outcomes.at(Outcome::kNotReached), 2 + 2);
-  EXPECT_EQ(full_o4->outcomes.at(Outcome::kInfraError), 1);
+  // full: "SSE" + 5 + "SSRSS"; "SSX" is left out with all its steps
+  EXPECT_EQ(full_o4->episodes, 3);
+  EXPECT_EQ(full_o4->infra_steps, 0);
+  EXPECT_EQ(full_o4->task.n, 15);
+  EXPECT_EQ(full_o4->task.successes, 2 + 5 + 5);
+  EXPECT_EQ(full_o4->task.clusters, 3);
+  EXPECT_EQ(full_o4->outcomes.at(Outcome::kNotReached), 2);
+  EXPECT_EQ(full_o4->outcomes.count(Outcome::kInfraError), 0u);
   // selection success counts reached steps; the ExecutionFailure step had a valid selection
-  EXPECT_EQ(full_o4->selection.n, 3 + 5 + 5 + 2);
-  EXPECT_EQ(full_o4->selection.successes, 15);
+  EXPECT_EQ(full_o4->selection.n, 3 + 5 + 5);
+  EXPECT_EQ(full_o4->selection.successes, 13);
   // the external checker's three false negatives on the ExecutionFailure step, all at turn 3
   EXPECT_EQ(full_o4->external.fn, 3);
   EXPECT_EQ(full_o4->external_by_turn.at(3).fn, 3);
