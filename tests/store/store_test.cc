@@ -168,25 +168,23 @@ TEST(StoreTest, SecondStoreInOneProcessIsRefusedAndAKilledHolderReleases) {
     EXPECT_THROW(Store::Open(dir), InputError);
   }
   // a writer killed with SIGKILL leaves the lock free
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
     Store s = Store::Open(dir);
+    char c = 'r';
+    if (write(ready[1], &c, 1) != 1) _exit(4);
     while (true) pause();
   }
-  // wait until the child holds the lock (bounded)
-  bool held = false;
-  for (int poll = 0; poll < 2000 && !held; ++poll) {
-    try {
-      WriterLock probe(dir);
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    } catch (const InputError&) {
-      held = true;
-    }
-  }
+  char c = 0;
+  ASSERT_EQ(read(ready[0], &c, 1), 1);
+  EXPECT_THROW(WriterLock probe(dir), InputError);  // held by the child
   kill(child, SIGKILL);
   waitpid(child, nullptr, 0);
-  ASSERT_TRUE(held);
+  close(ready[0]);
+  close(ready[1]);
   EXPECT_NO_THROW(Store::Open(dir));
 }
 
@@ -517,7 +515,7 @@ TEST(StoreTest, ExportsCsvAndJsonLines) {
   PlayEpisode(s, MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0));
   auto csv = ExportTables(s.db(), dir / "csv", ExportFormat::kCsv);
   ASSERT_TRUE(csv);
-  EXPECT_EQ(csv->size(), 7u);
+  EXPECT_EQ(csv->size(), 8u);  // one file per table
   const std::string calls = ReadFile(dir / "csv" / "model_calls.csv");
   EXPECT_EQ(calls.rfind("episode_key,step_index,attempt_index,call_index,role,", 0), 0u);
   // the raw answer holds a newline, a comma and quotes: RFC 4180 quoting
