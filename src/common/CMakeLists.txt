@@ -3,6 +3,7 @@ rb_module(common
     error.cc
     hash.cc
     image.cc
+    image_evidence.cc
     json_strict.cc
     pose.cc
     provenance.cc

@@ -208,7 +208,9 @@ class KinematicEnvironment : public Environment {
     frames_[index] = state_;
     visible_[index] = visible_now_;
     last_frame_ = index;
-    return Frame{index, label, image};
+    Frame frame{index, label, image};
+    frame.labels = std::make_shared<const LabelMask>(std::move(labels_now_));
+    return frame;
   }
 
  private:
@@ -323,7 +325,10 @@ class KinematicEnvironment : public Environment {
       };
       return Rgb{s(c.r), s(c.g), s(c.b)};
     };
-    auto rect = [&](int x0, int y0, int x1, int y1, Rgb c, std::vector<std::uint8_t>* mask) {
+    // evidence labels: what each pixel shows last (a later rect paints over them)
+    labels_now_ = LabelMask(kWidth, kHeight);
+    auto rect = [&](int x0, int y0, int x1, int y1, Rgb c, std::vector<std::uint8_t>* mask,
+                    std::uint8_t bits = 0) {
       const Rgb s = shade(c);
       for (int y = std::max(0, y0); y < std::min(kHeight, y1); ++y) {
         for (int x = std::max(0, x0); x < std::min(kWidth, x1); ++x) {
@@ -332,6 +337,7 @@ class KinematicEnvironment : public Environment {
           p[1] = s.g;
           p[2] = s.b;
           if (mask) (*mask)[y * kWidth + x] = 1;
+          labels_now_.bits[y * kWidth + x] = bits;
         }
       }
     };
@@ -366,7 +372,8 @@ class KinematicEnvironment : public Environment {
         }
       }
       // the acting gripper, drawn open (light) when it lost the piece
-      rect(tx0, ty0, tx1, ty1, state_.piece_held ? Rgb{30, 60, 160} : Rgb{120, 150, 230}, &target);
+      rect(tx0, ty0, tx1, ty1, state_.piece_held ? Rgb{30, 60, 160} : Rgb{120, 150, 230}, &target,
+           LabelMask::kTarget | LabelMask::kGripper);
       const int ox = scenario_.arm == Arm::kLeft ? 20 : 140;
       rect(ox - 5, 30, ox + 5, 40, {30, 60, 160}, nullptr);  // the other gripper, idle
     } else {
@@ -387,8 +394,8 @@ class KinematicEnvironment : public Environment {
         ty0 = 70;
         tx1 = x + w / 2 + 1;
         ty1 = 98;
-        rect(tx0, ty0, tx1, ty1, {230, 230, 225}, &target);
-        rect(x - 6, 64, x + 6, 72, {30, 60, 160}, nullptr);  // gripper holding it
+        rect(tx0, ty0, tx1, ty1, {230, 230, 225}, &target, LabelMask::kTarget);
+        rect(x - 6, 64, x + 6, 72, {30, 60, 160}, nullptr, LabelMask::kGripper);  // its gripper
       }
     }
     // occluders: boxes in W, drawn in the instruction-frame projection (x_I = y_W, y_I = z_W)
@@ -437,6 +444,7 @@ class KinematicEnvironment : public Environment {
   std::vector<State> frames_;
   std::vector<double> visible_;
   double visible_now_ = 1.0;
+  LabelMask labels_now_;  // the last Render's evidence labels
 };
 
 }  // namespace

@@ -313,7 +313,24 @@ class MujocoEnvironment : public Environment {
     auto image = std::make_shared<Image>(
         renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
     const std::string target = TargetBody();
-    const double visible = target.empty() ? 1.0 : MeasureVisibleFraction(renderer, target);
+    // one segmentation pass gives the visible pixels and the evidence labels
+    const render::Segmentation seg =
+        renderer.Segment(sim_.data(), options_.camera, options_.width, options_.height);
+    const double visible = target.empty() ? 1.0 : MeasureVisibleFraction(renderer, target, seg);
+    auto labels = std::make_shared<LabelMask>(seg.width, seg.height);
+    const int target_id = target.empty() ? -2 : world_->BodyId(target);
+    const std::string arm = scenario_.arm == Arm::kLeft ? "LARM" : "RARM";
+    std::vector<int> gripper_ids;
+    for (const char* part : {"_gripper_base", "_gripper_finger_a", "_gripper_finger_b"}) {
+      gripper_ids.push_back(world_->BodyId(arm + part));
+    }
+    for (std::size_t i = 0; i < seg.body.size(); ++i) {
+      const int b = seg.body[i];
+      if (b == target_id) labels->bits[i] |= LabelMask::kTarget;
+      if (std::find(gripper_ids.begin(), gripper_ids.end(), b) != gripper_ids.end()) {
+        labels->bits[i] |= LabelMask::kGripper;
+      }
+    }
     if (images_.annotate) Annotate(image.get(), target);
     if (static_cast<int>(frames_.size()) <= index) {
       frames_.resize(index + 1);
@@ -322,7 +339,9 @@ class MujocoEnvironment : public Environment {
     frames_[index] = sim_.Save();
     visible_[index] = visible;
     last_frame_ = index;
-    return Frame{index, label, image};
+    Frame frame{index, label, image};
+    frame.labels = std::move(labels);
+    return frame;
   }
 
  private:
@@ -344,8 +363,10 @@ class MujocoEnvironment : public Environment {
   // Renderer::VisibleFraction, with the body-alone count kept while the body and the camera
   // stay within 0.1 mm and 0.1 mrad of where it was counted (well under a pixel at the webcam's
   // range): the held piece of the fixation task does not move, so each capture needs one
-  // segmentation pass instead of two. Per episode, so results do not depend on --jobs.
-  double MeasureVisibleFraction(render::Renderer& renderer, const std::string& body) {
+  // segmentation pass instead of two (`seg`, the capture's full-scene pass, which also gives the
+  // evidence labels). Per episode, so results do not depend on --jobs.
+  double MeasureVisibleFraction(render::Renderer& renderer, const std::string& body,
+                                const render::Segmentation& seg) {
     const mjData* d = sim_.data();
     const int b = world_->BodyId(body);
     const int cam = world_->CameraId(options_.camera);
@@ -363,8 +384,7 @@ class MujocoEnvironment : public Environment {
       covered_pose_ = pose;
     }
     if (covered_ == 0) return 0.0;
-    const long visible =
-        renderer.VisiblePixels(d, options_.camera, body, options_.width, options_.height);
+    const long visible = seg.Count(b);
     return std::min(1.0, static_cast<double>(visible) / static_cast<double>(covered_));
   }
 

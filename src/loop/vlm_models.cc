@@ -69,6 +69,9 @@ vlm::Response CallAndLog(vlm::Client& client, const vlm::Request& request,
   rec.outcome_class = vlm::OutcomeName(r.outcome);
   rec.error = r.error;
   rec.http_attempts = r.http_attempts;
+  if (request.oracle && request.oracle->evidence) {
+    rec.evidence_json = EvidenceJson(*request.oracle->evidence);
+  }
   c.calls->Add(step, attempt, std::move(rec));
   return r;
 }
@@ -173,6 +176,11 @@ class VlmInternal : public InternalChecker {
                         vlm::Role::kInternal, in);
     vlm::Oracle oracle;
     oracle.proposal_consistent = c_.environment->JudgeSelection(*q.selection).ok;
+    if (q.task == TaskKind::kFixation) {
+      for (const CandidateFact& f : c_.environment->CandidateFacts()) {
+        oracle.candidates.push_back({f.id, f.displacement_m, f.travel_fraction, f.valid});
+      }
+    }
     request.oracle = oracle;
     request.sample_seed = SampleSeed(c_, q.step, q.attempt, "internal");
     return ToVerdict(CallAndLog(client_, request, c_, q.step, q.attempt, "internal"), "internal");
@@ -218,6 +226,16 @@ class VlmExternal : public ExternalChecker {
     oracle.visible_fraction_before = env.VisibleFraction(q.before.front()->index);
     oracle.visible_fraction_after = env.VisibleFraction(q.after->index);
     oracle.lighting_scale = env.LightingScale();
+    // the evidence on the two images the template shows, measured by the harness
+    static const LabelMask kNoLabels;
+    const Frame& shown_before = *q.before.back();
+    ImageEvidence evidence = MeasureImageEvidence(
+        *shown_before.image, shown_before.labels ? *shown_before.labels : kNoLabels,
+        *q.after->image, q.after->labels ? *q.after->labels : kNoLabels);
+    evidence.target_visible_before = env.VisibleFraction(shown_before.index);
+    evidence.target_visible_after = oracle.visible_fraction_after;
+    evidence.lighting_scale = oracle.lighting_scale;
+    oracle.evidence = evidence;
     request.oracle = oracle;
     request.sample_seed = SampleSeed(c_, q.step, q.attempt, "external");
     return ToVerdict(CallAndLog(client_, request, c_, q.step, q.attempt, "external"), "external");

@@ -132,6 +132,7 @@ CREATE TABLE model_calls (
   outcome_class TEXT NOT NULL,
   error TEXT NOT NULL,
   http_attempts INTEGER NOT NULL,
+  evidence_json TEXT NOT NULL CHECK (evidence_json = '' OR json_valid(evidence_json)),
   PRIMARY KEY (episode_key, step_index, attempt_index, call_index),
   FOREIGN KEY (episode_key, step_index, attempt_index)
       REFERENCES attempts (episode_key, step_index, attempt_index) ON DELETE CASCADE

@@ -139,8 +139,9 @@ struct Store::Impl {
                 "INSERT INTO model_calls (episode_key, step_index, attempt_index, call_index, "
                 "role, backend, model_id, request_hash, prompt_template_hash, latency_s, "
                 "latency_modelled, prompt_tokens, completion_tokens, reasoning_tokens, "
-                "raw_answer, parsed_json, outcome_class, error, http_attempts) VALUES (?1, ?2, "
-                "?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)"));
+                "raw_answer, parsed_json, outcome_class, error, http_attempts, evidence_json) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
+                "?17, ?18, ?19, ?20)"));
     RB_TRY(prep(&insert_image,
                 "INSERT OR IGNORE INTO images (sha256, width, height, kind) "
                 "VALUES (?1, ?2, ?3, ?4)"));
@@ -395,7 +396,8 @@ Result<void> Store::CommitStep(const StepRecord& s) {
           .Bind(16, c.parsed_json)
           .Bind(17, c.outcome_class)
           .Bind(18, c.error)
-          .Bind(19, c.http_attempts);
+          .Bind(19, c.http_attempts)
+          .Bind(20, c.evidence_json);
       if (auto r = m.insert_call.Run(); !r) {
         return MakeError(ErrorCode::kInvalid,
                          where + " attempt " + std::to_string(a.attempt_index) + " call " +

@@ -182,6 +182,14 @@ Request PromptSet::Render(const std::string& name, Role role, const PromptInputs
   }
   r.template_name = name;
   r.template_hash = hashes_.at(name);
+  // the same facts, structured, for synthetic models
+  r.shown.instruction = inputs.instruction;
+  r.shown.history = inputs.history;
+  r.shown.feedback = inputs.feedback;
+  r.shown.proposal_ids = inputs.proposal.ids;
+  r.shown.proposal_tool = inputs.proposal.tool;
+  r.shown.current_tool = inputs.current_tool;
+  for (const auto& t : inputs.tools) r.shown.tools.emplace_back(t.name, t.characteristics);
   return r;
 }
 

@@ -2,10 +2,11 @@
 // measured through the same decoder and parser as real answers.
 #include "replanbench/vlm/synthetic.h"
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/answer.h"
@@ -107,26 +108,50 @@ TEST_P(SyntheticTest, ToolRatesConverge) {
   ExpectRate(invented, kCalls, p.p_tool_out_of_set, "p_tool_out_of_set");
 }
 
-TEST_P(SyntheticTest, InternalCheckerRatesConverge) {
+TEST_P(SyntheticTest, InternalCheckerRatesConvergePerErrorKind) {
   const SyntheticProfile p = WithoutFormatFaults(profile());
-  for (bool consistent : {false, true}) {
+  const Oracle truth = testing::FixationOracle();  // opposite 0-6, too small 7-8, valid 9-14
+  const struct {
+    std::vector<std::string> ids;
+    ProposalError kind;
+  } cases[] = {{{"9", "10", "11"}, ProposalError::kNone},
+               {{"2", "10", "11"}, ProposalError::kOpposite},
+               {{"8", "10", "11"}, ProposalError::kTooSmall},
+               {{"9", "10", "3"}, ProposalError::kFallback}};
+  int k = 0;
+  for (const auto& c : cases) {
+    ASSERT_EQ(ConsistentProposal(truth.candidates, c.ids), c.kind) << ProposalErrorName(c.kind);
     Request req = TextOnly(Role::kInternal);
-    req.oracle = Oracle{};
-    req.oracle->proposal_consistent = consistent;
+    req.oracle = truth;
+    req.shown.proposal_ids = c.ids;
     int no = 0;
     double latency = 0.0;
     for (int i = 0; i < kCalls; ++i) {
-      const SyntheticReply reply = SyntheticAnswer(p, req, Seed(i, consistent ? "ic" : "ii"));
+      const SyntheticReply reply = SyntheticAnswer(p, req, Seed(i, "int") + k);
       latency += reply.latency_s;
       const Response r = Decode(reply, req);
       ASSERT_TRUE(r.ok()) << r.error;
-      no += r.answer.verdict == Verdict::kNo;
+      if (r.answer.verdict == Verdict::kNo) {
+        ++no;
+        // the reason names the proposal, as the selector's memory reads it
+        EXPECT_NE(r.answer.reason.find("[" + c.ids[0] + ", "), std::string::npos);
+      }
     }
-    ExpectRate(no, kCalls, consistent ? p.internal_false_alarm : p.internal_detection,
-               consistent ? "internal_false_alarm" : "internal_detection");
+    ++k;
+    ExpectRate(no, kCalls, p.InternalNo(c.kind), ProposalErrorName(c.kind));
     const double mean = p.latency.at(Role::kInternal).mean_s;
     EXPECT_NEAR(latency / kCalls, mean, 0.02 * mean);
   }
+  // the tool checker: the harness's judge is its truth
+  Request req = TextOnly(Role::kInternal);
+  req.oracle = Oracle{};
+  req.oracle->proposal_consistent = false;
+  req.shown.proposal_tool = "driver_3";
+  int no = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    no += Decode(SyntheticAnswer(p, req, Seed(i, "int-tool")), req).answer.verdict == Verdict::kNo;
+  }
+  ExpectRate(no, kCalls, p.internal_detection_wrong_tool, "wrong_tool");
 }
 
 TEST_P(SyntheticTest, ExternalCheckerRatesConverge) {
@@ -134,8 +159,8 @@ TEST_P(SyntheticTest, ExternalCheckerRatesConverge) {
   struct Point {
     bool succeeded;
     double before, after, light;
-  } points[] = {{true, 1.0, 1.0, 1.0}, {true, 0.9, 0.5, 1.0}, {true, 0.8, 1.0, 0.6},
-                {false, 0.4, 0.4, 1.0}};
+  } points[] = {
+      {true, 1.0, 1.0, 1.0}, {true, 0.9, 0.5, 1.0}, {true, 0.8, 1.0, 0.6}, {false, 0.4, 0.4, 1.0}};
   int k = 0;
   for (const Point& pt : points) {
     Request req = TextOnly(Role::kExternal);
@@ -155,7 +180,7 @@ TEST_P(SyntheticTest, ExternalCheckerRatesConverge) {
     if (pt.succeeded) {
       ExpectRate(no, kCalls, p.ExternalFalseNegative(*req.oracle), "external false negative");
     } else {
-      ExpectRate(yes, kCalls, p.external_false_positive, "external_false_positive");
+      ExpectRate(yes, kCalls, p.ExternalFalsePositive(*req.oracle), "external_false_positive");
     }
   }
 }
@@ -201,8 +226,8 @@ TEST_P(SyntheticTest, LatencyAndTokensAreModelledPerRole) {
     const double mean = p.latency.at(role).mean_s;
     EXPECT_NEAR(sum / kCalls, mean, 0.02 * mean) << RoleName(role);
   }
-  const Response r = Decode(SyntheticAnswer(p, TextOnly(Role::kExternal), 5),
-                            TextOnly(Role::kExternal));
+  const Response r =
+      Decode(SyntheticAnswer(p, TextOnly(Role::kExternal), 5), TextOnly(Role::kExternal));
   EXPECT_EQ(r.usage.reasoning_tokens > 0, p.tokens.reasoning_tokens_median > 0);
   EXPECT_EQ(r.usage.total_tokens, r.usage.prompt_tokens + r.usage.completion_tokens);
   EXPECT_EQ(r.model, p.model_id);
@@ -252,6 +277,198 @@ TEST(SyntheticTest, NoOracleMeansNoPrivilegedKnowledge) {
     if (r.ok()) first[r.answer.ids[0]]++;
   }
   EXPECT_EQ(first.size(), 15u);  // uniform over the allowed ids
+}
+
+TEST(ConsistentProposalTest, JudgesLikeARealCheckerWithFewValidCandidates) {
+  // two valid candidates (3, 4): a proposal that ranks both first is consistent
+  Oracle o = testing::FixationOracle(5);  // displacements -0.02 .. 0.02
+  for (auto& c : o.candidates) c.valid = c.displacement_m > 0.005;
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"4", "3", "0"}), ProposalError::kNone);
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"3", "4", "2"}), ProposalError::kNone);
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"3", "2", "4"}), ProposalError::kFallback);
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"0", "3", "4"}), ProposalError::kOpposite);
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"2", "3", "4"}), ProposalError::kTooSmall);
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"3", "3", "4"}), ProposalError::kFallback);
+  // no valid candidate at all: nothing is consistent
+  for (auto& c : o.candidates) c.valid = false;
+  EXPECT_EQ(ConsistentProposal(o.candidates, {"4", "3", "2"}), ProposalError::kTooSmall);
+  // three or more valid: all three must be valid
+  const Oracle full = testing::FixationOracle();
+  EXPECT_EQ(ConsistentProposal(full.candidates, {"9", "10", "8"}), ProposalError::kFallback);
+}
+
+// a profile that answers correctly unless a test sets a rate
+SyntheticProfile Clean() {
+  SyntheticProfile p = LoadSyntheticProfiles().at("o4-mini");
+  p.format = FormatModel{};
+  p.p_opposite = p.p_too_small = p.p_out_of_set = p.p_fallback_invalid = 0;
+  p.p_repropose = p.p_repair = 0;
+  p.p_wrong_tool = p.p_tool_out_of_set = p.p_comparative_reversed = p.p_comparative_overshoot = 0;
+  return p;
+}
+
+Request FixationRequest() {
+  Request req = TextOnly(Role::kSelectFixation);
+  req.oracle = testing::FixationOracle();
+  for (const auto& c : req.oracle->candidates) req.allowed_ids.push_back(c.id);
+  return req;
+}
+
+TEST(SyntheticSelectorTest, PrefersTheSmallestAdequateMoveWithSpread) {
+  SyntheticProfile p = Clean();
+  p.magnitude_scale = 0.1;
+  const Request req = FixationRequest();
+  std::map<std::string, int> first;
+  for (int i = 0; i < 4000; ++i) {
+    const Response r = Decode(SyntheticAnswer(p, req, DeriveSeed(7, i, "mag")), req);
+    ASSERT_TRUE(r.ok());
+    first[r.answer.ids[0]]++;
+  }
+  // valid candidates 9..14 at fractions 0.2..0.7: weights exp(-k) for k = 0..5
+  const double z = (1 - std::exp(-6.0)) / (1 - std::exp(-1.0));
+  ExpectRate(first["9"], 4000, 1 / z, "smallest adequate");
+  ExpectRate(first["10"], 4000, std::exp(-1.0) / z, "next");
+  EXPECT_GT(first["14"], 0);              // spread: the largest move is still drawn sometimes
+  EXPECT_EQ(first["8"] + first["7"], 0);  // never a too-small one when answering correctly
+  // a wider spread approaches uniform
+  p.magnitude_scale = 100;
+  int smallest = 0;
+  for (int i = 0; i < 4000; ++i) {
+    smallest += Decode(SyntheticAnswer(p, req, DeriveSeed(8, i, "mag")), req).answer.ids[0] == "9";
+  }
+  ExpectRate(smallest, 4000, 1.0 / 6, "uniform");
+}
+
+TEST(SyntheticSelectorTest, OppositeErrorsKeepTheMagnitude) {
+  SyntheticProfile p = Clean();
+  p.p_opposite = 1;
+  p.magnitude_scale = 0.05;
+  const Request req = FixationRequest();
+  int nearest = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Response r = Decode(SyntheticAnswer(p, req, DeriveSeed(9, i, "opp")), req);
+    ASSERT_TRUE(r.ok());
+    EXPECT_LT(std::stoi(r.answer.ids[0]), 7);  // the wrong way
+    nearest += r.answer.ids[0] == "6";         // by the smallest amount
+  }
+  EXPECT_GT(nearest, 1600);  // 0.86 expected at this spread
+}
+
+TEST(SyntheticSelectorTest, RepairsOrReproposesAfterFeedback) {
+  Request req = FixationRequest();
+  req.shown.feedback = {
+      "Internal correction feedback: The proposal [2, 3, 4] moves the grasp "
+      "the opposite way to the instruction."};
+  SyntheticProfile p = Clean();
+  p.p_opposite = 1;  // without memory every answer would be wrong
+  p.p_repropose = 1;
+  const Response again = Decode(SyntheticAnswer(p, req, 11), req);
+  EXPECT_EQ(again.answer.ids, (std::vector<std::string>{"2", "3", "4"}));
+  p.p_repropose = 0;
+  p.p_repair = 1;
+  for (int i = 0; i < 200; ++i) {
+    const Response r = Decode(SyntheticAnswer(p, req, DeriveSeed(10, i, "rep")), req);
+    EXPECT_EQ(ConsistentProposal(req.oracle->candidates, r.answer.ids), ProposalError::kNone);
+  }
+  // an external rejection: the target before it is what was rejected, and repair avoids it
+  req.shown.feedback = {"Selected Action Target: 9, 10, 11",
+                        "External correction feedback: The images do not show the change."};
+  for (int i = 0; i < 200; ++i) {
+    const Response r = Decode(SyntheticAnswer(p, req, DeriveSeed(12, i, "rep")), req);
+    EXPECT_EQ(ConsistentProposal(req.oracle->candidates, r.answer.ids), ProposalError::kNone);
+    for (const auto& id : r.answer.ids) EXPECT_TRUE(id != "9" && id != "10" && id != "11") << id;
+  }
+  p.p_repair = 0;
+  p.p_repropose = 1;
+  EXPECT_EQ(Decode(SyntheticAnswer(p, req, 13), req).answer.ids,
+            (std::vector<std::string>{"9", "10", "11"}));
+  // without feedback memory plays no part
+  req.shown.feedback.clear();
+  p.p_opposite = 1;
+  EXPECT_LT(std::stoi(Decode(SyntheticAnswer(p, req, 14), req).answer.ids[0]), 7);
+}
+
+Request ToolRequest(const std::string& instruction, const std::string& held,
+                    const std::string& expected) {
+  Request req = TextOnly(Role::kSelectTools);
+  for (const char* size : {"2", "2.5", "3", "4", "5", "6"}) {
+    std::string name = std::string("driver_") + size;
+    std::replace(name.begin(), name.end(), '.', '_');
+    req.allowed_ids.push_back(name);
+    req.shown.tools.emplace_back(
+        name, std::string("electric screwdriver with a ") + size + " mm hex bit");
+  }
+  req.shown.instruction = instruction;
+  req.shown.current_tool = held;
+  req.oracle = Oracle{};
+  req.oracle->expected_tool = expected;
+  return req;
+}
+
+TEST(SyntheticSelectorTest, ToolComparativesFromTheHeldTool) {
+  SyntheticProfile p = Clean();
+  const Request bigger = ToolRequest("Take a bigger one", "driver_3", "driver_4");
+  EXPECT_EQ(Decode(SyntheticAnswer(p, bigger, 1), bigger).answer.tool, "driver_4");
+  p.p_comparative_reversed = 1;
+  EXPECT_EQ(Decode(SyntheticAnswer(p, bigger, 2), bigger).answer.tool, "driver_2_5");
+  p.p_comparative_reversed = 0;
+  p.p_comparative_overshoot = 1;
+  EXPECT_EQ(Decode(SyntheticAnswer(p, bigger, 3), bigger).answer.tool, "driver_5");
+  // a named tool: the wrong answer is a neighbouring size
+  p.p_comparative_overshoot = 0;
+  p.p_wrong_tool = 1;
+  const Request named = ToolRequest("Take the 4 mm hex driver", "", "driver_4");
+  for (int i = 0; i < 50; ++i) {
+    const std::string t =
+        Decode(SyntheticAnswer(p, named, DeriveSeed(3, i, "t")), named).answer.tool;
+    EXPECT_TRUE(t == "driver_3" || t == "driver_5") << t;
+  }
+}
+
+TEST(SyntheticExternalTest, FalseNegativesFollowTheImageEvidence) {
+  const SyntheticProfile p = LoadSyntheticProfiles().at("o4-mini");
+  auto fn = [&](double motion, double visible, double luminance, double contrast) {
+    Oracle o;
+    ImageEvidence e;
+    e.measured = true;
+    e.motion = motion;
+    e.target_visible_before = e.target_visible_after = visible;
+    e.luminance_after = luminance;
+    e.target_contrast = contrast;
+    o.evidence = e;
+    return p.ExternalFalseNegative(o);
+  };
+  const double clear = fn(0.1, 1.0, 0.5, 0.5);
+  EXPECT_GT(fn(0.005, 1.0, 0.5, 0.5), clear);  // a small visible displacement
+  EXPECT_GT(fn(0.1, 0.4, 0.5, 0.5), clear);    // occlusion
+  EXPECT_GT(fn(0.1, 1.0, 0.05, 0.5), clear);   // a dark frame
+  EXPECT_GT(fn(0.1, 1.0, 0.5, 0.01), clear);   // a target that does not stand out
+  EXPECT_NEAR(clear, 1 / (1 + std::exp(-p.fn_logit_base)), 1e-12);  // all terms saturated
+  // and the calls follow the probability
+  Request req = TextOnly(Role::kExternal);
+  req.oracle = Oracle{};
+  ImageEvidence e;
+  e.measured = true;
+  e.motion = 0.005;
+  e.luminance_after = 0.5;
+  e.target_contrast = 0.05;
+  req.oracle->evidence = e;
+  const SyntheticProfile q = WithoutFormatFaults(p);
+  int no = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    no +=
+        Decode(SyntheticAnswer(q, req, DeriveSeed(4, i, "ev")), req).answer.verdict == Verdict::kNo;
+  }
+  ExpectRate(no, kCalls, q.ExternalFalseNegative(*req.oracle), "evidence false negative");
+  // a failed execution that visibly moved is accepted more often than one that did not
+  Oracle moved, still;
+  moved.execution_succeeded = still.execution_succeeded = false;
+  moved.evidence = e;
+  moved.evidence->motion = 0.1;
+  still.evidence = e;
+  still.evidence->motion = 0;
+  EXPECT_GT(p.ExternalFalsePositive(moved), p.ExternalFalsePositive(still));
+  EXPECT_NEAR(p.ExternalFalsePositive(still), p.external_false_positive, 1e-9);
 }
 
 }  // namespace

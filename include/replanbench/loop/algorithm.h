@@ -36,6 +36,7 @@
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/image.h"
+#include "replanbench/common/image_evidence.h"
 #include "replanbench/loop/context.h"
 #include "replanbench/loop/options.h"
 
@@ -55,6 +56,9 @@ struct Frame {
   int index = 0;
   std::string label;  // "initial", "step1.attempt0.after", ...
   std::shared_ptr<const Image> image;
+  // What the pixels show (target, acting gripper), for the image evidence the harness measures
+  // (common/image_evidence.h); null when the environment gives none.
+  std::shared_ptr<const LabelMask> labels = nullptr;
 };
 
 // The selection model's answer, o_target.

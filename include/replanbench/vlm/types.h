@@ -10,9 +10,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "replanbench/common/image.h"
+#include "replanbench/common/image_evidence.h"
 
 namespace replanbench::vlm {
 
@@ -37,22 +39,26 @@ struct ContentPart {
 
 // Ground truth for one candidate grasp, in the paper's instruction frame (pose.h).
 struct CandidateTruth {
-  std::string id;               // as written in the prompt ("0", "1", ...)
-  double displacement_m = 0.0;  // signed displacement from the current grasp along the
-                                // instruction's axis, multiplied by the instruction's sign, so
-                                // positive means "in the instructed direction"
+  std::string id;                // as written in the prompt ("0", "1", ...)
+  double displacement_m = 0.0;   // signed displacement from the current grasp along the
+                                 // instruction's axis, multiplied by the instruction's sign, so
+                                 // positive means "in the instructed direction"
   double travel_fraction = 0.0;  // |displacement| / total travel range along that axis
   bool valid = false;            // right sign and travel_fraction >= 0.10 (the judge's rule)
 };
 
 // Privileged truth for the synthetic models only. The loop fills the fields of the role it calls.
+// A synthetic model uses it to place its errors at the profile's rates (which answer is right is
+// ground truth); what it reacts to (instruction, history, feedback, the proposal under review) it
+// reads from Request::shown, which holds only what the prompt shows.
 struct Oracle {
-  // kSelectFixation: one entry per candidate id offered in the prompt.
+  // kSelectFixation and kInternal (fixation): one entry per candidate id offered in the prompt.
   std::vector<CandidateTruth> candidates;
   // kSelectTools: the tool the instruction asks for (one of Request::allowed_ids).
   std::string expected_tool;
-  // kInternal: whether the proposal under review is really consistent with the instruction
-  // (all proposed ids valid for fixation; the expected tool for tools).
+  // kInternal: the harness's judge of the proposal under review (all proposed ids valid for
+  // fixation; the expected tool for tools). The synthetic checker's own truth for fixation is
+  // ConsistentProposal (synthetic.h) over `candidates` when they are given.
   bool proposal_consistent = true;
   // kExternal: whether the execution really achieved the instruction, the target's visible-pixel
   // fraction (0..1, 1 = fully visible) in the before and after images, and the lighting scale of
@@ -61,6 +67,23 @@ struct Oracle {
   double visible_fraction_before = 1.0;
   double visible_fraction_after = 1.0;
   double lighting_scale = 1.0;
+  // kExternal: the evidence the harness measured on the before/after images shown
+  // (common/image_evidence.h; its visible fractions and lighting scale are the three above).
+  std::optional<ImageEvidence> evidence;
+};
+
+// The prompt's facts in structured form, as PromptSet::Render shows them in the text (the same
+// information, nothing more): what a synthetic model decides from. Never sent or recorded.
+struct Shown {
+  std::string instruction;
+  std::vector<std::string> history;       // previous action history, one line per entry
+  std::vector<std::string> feedback;      // this instruction's entries ("Selected Action Target:
+                                          // ...", "Internal correction feedback: ...", ...)
+  std::vector<std::string> proposal_ids;  // internal (fixation): the selection under review
+  std::string proposal_tool;              // internal (tools)
+  std::string current_tool;               // tools: "" = none held
+  // tools: (name, characteristics) in prompt order; sizes are read from the characteristics
+  std::vector<std::pair<std::string, std::string>> tools;
 };
 
 // Generation settings that a request may override; unset fields take the VlmConfig's values.
@@ -78,8 +101,9 @@ struct Request {
   std::string response_schema;            // JSON Schema text sent as strict json_schema;
                                           // empty: AnswerSchema(role) (schema.h)
   GenerationSettings settings;
-  std::vector<std::string> allowed_ids;   // candidate ids (fixation) or tool names (tools)
-  std::optional<Oracle> oracle;           // synthetic models only; never sent or recorded
+  std::vector<std::string> allowed_ids;  // candidate ids (fixation) or tool names (tools)
+  std::optional<Oracle> oracle;          // synthetic models only; never sent or recorded
+  Shown shown;                           // the prompt's facts (PromptSet::Render fills it)
   // Seed for synthetic sampling; 0 takes the client's own stream. The loop derives it from
   // (run seed, episode, step, role) so answers do not depend on call order across threads.
   std::uint64_t sample_seed = 0;
@@ -95,8 +119,8 @@ const char* VerdictName(Verdict v);  // "", "YES", "NO"
 // A parsed answer. Fields for other roles stay empty; a failed parse leaves all empty (no
 // default answer is ever invented).
 struct Answer {
-  std::vector<std::string> ids;  // kSelectFixation: three candidate ids in ranked order
-  std::string tool;              // kSelectTools
+  std::vector<std::string> ids;      // kSelectFixation: three candidate ids in ranked order
+  std::string tool;                  // kSelectTools
   Verdict verdict = Verdict::kNone;  // kInternal, kExternal
   std::string reason;
 };
@@ -132,16 +156,16 @@ struct Response {
   std::vector<std::string> extraction;  // extraction steps applied ("strip_code_fence", ...)
   std::string error;                    // human-readable detail when outcome != kOk
   Usage usage;
-  double latency_s = 0.0;        // wall time of the call, or the modelled time (synthetic),
-                                 // or the recorded time (cassette replay)
-  bool latency_modelled = false; // true for synthetic models: the time was drawn, not slept
-  bool replayed = false;         // served from a cassette
-  std::string model;             // model id reported by the server
+  double latency_s = 0.0;         // wall time of the call, or the modelled time (synthetic),
+                                  // or the recorded time (cassette replay)
+  bool latency_modelled = false;  // true for synthetic models: the time was drawn, not slept
+  bool replayed = false;          // served from a cassette
+  std::string model;              // model id reported by the server
   std::string system_fingerprint;
-  int http_status = 0;           // last HTTP status (0 when none)
-  int http_attempts = 0;         // HTTP attempts made (1 + retries); 0 for no HTTP
-  std::string cassette_key;      // SHA-256 of the canonical request (RequestKey, wire.h), set
-                                 // on every call, with or without a cassette
+  int http_status = 0;       // last HTTP status (0 when none)
+  int http_attempts = 0;     // HTTP attempts made (1 + retries); 0 for no HTTP
+  std::string cassette_key;  // SHA-256 of the canonical request (RequestKey, wire.h), set
+                             // on every call, with or without a cassette
   bool ok() const { return outcome == Outcome::kOk; }
 };
 
