@@ -157,8 +157,9 @@ struct ModelCallRecord {
   std::string outcome_class = "ok";  // "ok" or ErrorCodeName() of the failure ("parse", ...)
   std::string error;                 // error message when outcome_class != "ok"
   int http_attempts = 0;  // HTTP requests made (retries included); 0 for offline backends
-  std::string evidence_json;  // external calls: the image evidence the harness measured
-                              // (common/image_evidence.h, EvidenceJson); "" for other roles
+  // External calls: the image evidence the harness measured (common/image_evidence.h,
+  // EvidenceJson); "" for the other roles.
+  std::string evidence_json;
 };
 
 // One pass of Algorithm 1's inner loop: select, check, execute, verify (one row of `attempts`).
