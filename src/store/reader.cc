@@ -293,6 +293,7 @@ StoredRun ReadRun(Store& store, const ReadOptions& options) {
       c.outcome_class = row.Text("outcome_class");
       c.error = row.Text("error");
       c.http_attempts = row.Int32("http_attempts");
+      c.evidence_json = row.Text("evidence_json");
       it->second.calls.push_back(std::move(c));
     }
   }
