@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <set>
 
+#include "replanbench/common/enum_names.h"
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/report/report.h"
@@ -627,17 +628,14 @@ Table BuildPaired(const RunData& run, bool any_synthetic) {
 }  // namespace
 
 const char* Table3RowLabel(CorrectionMode mode) {
-  switch (mode) {
-    case CorrectionMode::kNone:
-      return "w/o Both (Baseline)";
-    case CorrectionMode::kExternal:
-      return "w/o Internal";
-    case CorrectionMode::kInternal:
-      return "w/o External";
-    case CorrectionMode::kFull:
-      return "Full (Internal + External)";
-  }
-  return "?";
+  static constexpr auto kLabels = std::to_array<EnumName<CorrectionMode>>({
+      {CorrectionMode::kNone, "w/o Both (Baseline)"},
+      {CorrectionMode::kInternal, "w/o External"},
+      {CorrectionMode::kExternal, "w/o Internal"},
+      {CorrectionMode::kFull, "Full (Internal + External)"},
+  });
+  static_assert(CoversEnum(kLabels));
+  return NameOf(kLabels, mode);
 }
 
 std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file) {
@@ -658,11 +656,8 @@ std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file) {
     } else {
       p.metric = v.Enum("metric", {"internal", "external"});
     }
-    const std::string mode = v.String("corrections");
-    if (!store::ParseCorrectionMode(mode, &p.corrections)) {
-      v.Fail("corrections", "one of \"none\", \"internal\", \"external\", \"full\"",
-             "\"" + mode + "\"");
-    }
+    p.corrections = store::ParseCorrectionModeOrThrow(v.String("corrections"),
+                                                      v.file() + ": at " + v.PathOf("corrections"));
     if (v.Has("n")) {
       if (v.Has("value")) v.Fail("value", "either value or successes and n", "both");
       p.n = static_cast<int>(v.Int("n"));

@@ -4,49 +4,70 @@
 #include <cstdio>
 #include <ctime>
 
+#include "replanbench/common/enum_names.h"
+
 namespace replanbench::store {
 
 namespace {
 
-template <class E, std::size_t N>
-bool ParseName(std::string_view name, const char* const (&names)[N], E* out) {
-  for (std::size_t i = 0; i < N; ++i) {
-    if (name == names[i]) {
-      *out = static_cast<E>(i);
-      return true;
-    }
-  }
-  return false;
-}
+constexpr auto kCorrectionNames = std::to_array<EnumName<CorrectionMode>>({
+    {CorrectionMode::kNone, "none"},
+    {CorrectionMode::kInternal, "internal"},
+    {CorrectionMode::kExternal, "external"},
+    {CorrectionMode::kFull, "full"},
+});
+static_assert(CoversEnum(kCorrectionNames));
 
-constexpr const char* kCorrectionNames[] = {"none", "internal", "external", "full"};
-constexpr const char* kOutcomeNames[] = {"Success",    "SelectionFailure", "ExecutionFailure",
-                                         "InfraError", "NotReached",       "Unexecutable"};
-constexpr const char* kInternalNames[] = {"not_run", "accept", "reject_format", "reject", "error"};
-constexpr const char* kExternalNames[] = {"not_run", "yes", "no", "error"};
+constexpr auto kOutcomeNames = std::to_array<EnumName<Outcome>>({
+    {Outcome::kSuccess, "Success"},
+    {Outcome::kSelectionFailure, "SelectionFailure"},
+    {Outcome::kExecutionFailure, "ExecutionFailure"},
+    {Outcome::kInfraError, "InfraError"},
+    {Outcome::kNotReached, "NotReached"},
+    {Outcome::kUnexecutable, "Unexecutable"},
+});
+static_assert(CoversEnum(kOutcomeNames));
+
+constexpr auto kInternalNames = std::to_array<EnumName<InternalVerdict>>({
+    {InternalVerdict::kNotRun, "not_run"},
+    {InternalVerdict::kAccept, "accept"},
+    {InternalVerdict::kRejectFormat, "reject_format"},
+    {InternalVerdict::kRejectConsistency, "reject"},
+    {InternalVerdict::kError, "error"},
+});
+static_assert(CoversEnum(kInternalNames));
+
+constexpr auto kExternalNames = std::to_array<EnumName<ExternalVerdict>>({
+    {ExternalVerdict::kNotRun, "not_run"},
+    {ExternalVerdict::kYes, "yes"},
+    {ExternalVerdict::kNo, "no"},
+    {ExternalVerdict::kError, "error"},
+});
+static_assert(CoversEnum(kExternalNames));
 
 }  // namespace
 
-const char* CorrectionModeName(CorrectionMode mode) {
-  return kCorrectionNames[static_cast<int>(mode)];
-}
+const char* CorrectionModeName(CorrectionMode mode) { return NameOf(kCorrectionNames, mode); }
 bool ParseCorrectionMode(std::string_view name, CorrectionMode* out) {
-  return ParseName(name, kCorrectionNames, out);
+  return ParseNameInto(kCorrectionNames, name, out);
+}
+CorrectionMode ParseCorrectionModeOrThrow(std::string_view name, std::string_view where) {
+  return ParseNameOrThrow(kCorrectionNames, name, where);
 }
 
-const char* OutcomeName(Outcome outcome) { return kOutcomeNames[static_cast<int>(outcome)]; }
+const char* OutcomeName(Outcome outcome) { return NameOf(kOutcomeNames, outcome); }
 bool ParseOutcome(std::string_view name, Outcome* out) {
-  return ParseName(name, kOutcomeNames, out);
+  return ParseNameInto(kOutcomeNames, name, out);
 }
 
-const char* InternalVerdictName(InternalVerdict v) { return kInternalNames[static_cast<int>(v)]; }
+const char* InternalVerdictName(InternalVerdict v) { return NameOf(kInternalNames, v); }
 bool ParseInternalVerdict(std::string_view name, InternalVerdict* out) {
-  return ParseName(name, kInternalNames, out);
+  return ParseNameInto(kInternalNames, name, out);
 }
 
-const char* ExternalVerdictName(ExternalVerdict v) { return kExternalNames[static_cast<int>(v)]; }
+const char* ExternalVerdictName(ExternalVerdict v) { return NameOf(kExternalNames, v); }
 bool ParseExternalVerdict(std::string_view name, ExternalVerdict* out) {
-  return ParseName(name, kExternalNames, out);
+  return ParseNameInto(kExternalNames, name, out);
 }
 
 std::string NowUtcIso() {

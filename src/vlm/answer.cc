@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <nlohmann/json.hpp>
 #include <set>
 
-#include <nlohmann/json.hpp>
+#include "replanbench/common/enum_names.h"
 
 namespace replanbench::vlm {
 namespace {
@@ -399,13 +400,14 @@ const std::string& AnswerSchema(Role role) {
 }
 
 const char* AnswerSchemaName(Role role) {
-  switch (role) {
-    case Role::kSelectFixation: return "fixation_selection";
-    case Role::kSelectTools: return "tool_selection";
-    case Role::kInternal: return "internal_verdict";
-    case Role::kExternal: return "external_verdict";
-  }
-  return "answer";
+  static constexpr auto kSchemaNames = std::to_array<EnumName<Role>>({
+      {Role::kSelectFixation, "fixation_selection"},
+      {Role::kSelectTools, "tool_selection"},
+      {Role::kInternal, "internal_verdict"},
+      {Role::kExternal, "external_verdict"},
+  });
+  static_assert(CoversEnum(kSchemaNames));
+  return NameOf(kSchemaNames, role, "answer");
 }
 
 ParseResult ParseAnswer(Role role, std::string_view raw_text, std::string_view finish_reason,

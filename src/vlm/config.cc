@@ -9,24 +9,13 @@
 namespace replanbench::vlm {
 namespace {
 
-const std::vector<std::string> kProviders = {"openai",   "vllm",     "ollama",
-                                             "llamacpp", "lmstudio", "synthetic"};
 const std::vector<std::string> kEfforts = {"none", "minimal", "low", "medium", "high", "xhigh"};
-
-Provider ProviderFrom(const std::string& s) {
-  if (s == "openai") return Provider::kOpenAi;
-  if (s == "vllm") return Provider::kVllm;
-  if (s == "ollama") return Provider::kOllama;
-  if (s == "llamacpp") return Provider::kLlamaCpp;
-  if (s == "lmstudio") return Provider::kLmStudio;
-  return Provider::kSynthetic;
-}
 
 VlmConfig ReadOne(JsonReader& r, const std::string& name) {
   VlmConfig c;
   c.name = name;
   c.source = r.file();
-  c.provider = ProviderFrom(r.Enum("provider", kProviders));
+  c.provider = *ParseProvider(r.Enum("provider", AllNames(kProviderNames)));
   const bool synthetic = c.provider == Provider::kSynthetic;
   if (synthetic) {
     c.profile = r.String("profile");
@@ -40,7 +29,7 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
     }
     c.model = r.String("model");
   }
-  c.api = r.Enum("api", {"chat", "responses"}, "chat") == "chat" ? Api::kChat : Api::kResponses;
+  c.api = *ParseApi(r.Enum("api", AllNames(kApiNames), "chat"));
   if (r.Has("reasoning_effort")) c.reasoning_effort = r.Enum("reasoning_effort", kEfforts);
   c.temperature = r.OptionalNumber("temperature");
   if (c.temperature && (*c.temperature < 0.0 || *c.temperature > 2.0)) {

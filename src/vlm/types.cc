@@ -1,29 +1,54 @@
 #include "replanbench/vlm/types.h"
 
+#include "replanbench/common/enum_names.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 
 namespace replanbench::vlm {
 
-const char* RoleName(Role role) {
-  switch (role) {
-    case Role::kSelectFixation: return "select_fixation";
-    case Role::kSelectTools: return "select_tools";
-    case Role::kInternal: return "internal";
-    case Role::kExternal: return "external";
-  }
-  return "?";
-}
+namespace {
 
-bool ParseRole(const std::string& s, Role* out) {
-  for (Role r : {Role::kSelectFixation, Role::kSelectTools, Role::kInternal, Role::kExternal}) {
-    if (s == RoleName(r)) {
-      *out = r;
-      return true;
-    }
-  }
-  return false;
-}
+constexpr auto kRoleNames = std::to_array<EnumName<Role>>({
+    {Role::kSelectFixation, "select_fixation"},
+    {Role::kSelectTools, "select_tools"},
+    {Role::kInternal, "internal"},
+    {Role::kExternal, "external"},
+});
+static_assert(CoversEnum(kRoleNames));
+
+constexpr auto kVerdictNames = std::to_array<EnumName<Verdict>>({
+    {Verdict::kNone, ""},
+    {Verdict::kYes, "YES"},
+    {Verdict::kNo, "NO"},
+});
+static_assert(CoversEnum(kVerdictNames));
+
+constexpr auto kOutcomeNames = std::to_array<EnumName<Outcome>>({
+    {Outcome::kOk, "ok"},
+    {Outcome::kTransport, "transport"},
+    {Outcome::kHttpError, "http_error"},
+    {Outcome::kTruncated, "truncated"},
+    {Outcome::kRefusal, "refusal"},
+    {Outcome::kContentFilter, "content_filter"},
+    {Outcome::kEmpty, "empty"},
+    {Outcome::kParseError, "parse_error"},
+    {Outcome::kSchemaError, "schema_error"},
+    {Outcome::kInvalidIds, "invalid_ids"},
+});
+static_assert(CoversEnum(kOutcomeNames));
+
+constexpr auto kRecordModeNames = std::to_array<EnumName<RecordMode>>({
+    {RecordMode::kNone, "none"},
+    {RecordMode::kOnce, "once"},
+    {RecordMode::kNewEpisodes, "new_episodes"},
+    {RecordMode::kAll, "all"},
+});
+static_assert(CoversEnum(kRecordModeNames));
+
+}  // namespace
+
+const char* RoleName(Role role) { return NameOf(kRoleNames, role); }
+bool ParseRole(const std::string& s, Role* out) { return ParseNameInto(kRoleNames, s, out); }
 
 ContentPart ContentPart::Text(std::string t) {
   ContentPart p;
@@ -37,64 +62,19 @@ ContentPart ContentPart::Picture(std::shared_ptr<const Image> img) {
   return p;
 }
 
-const char* VerdictName(Verdict v) {
-  switch (v) {
-    case Verdict::kNone: return "";
-    case Verdict::kYes: return "YES";
-    case Verdict::kNo: return "NO";
-  }
-  return "";
-}
+const char* VerdictName(Verdict v) { return NameOf(kVerdictNames, v, ""); }
 
-const char* OutcomeName(Outcome o) {
-  switch (o) {
-    case Outcome::kOk: return "ok";
-    case Outcome::kTransport: return "transport";
-    case Outcome::kHttpError: return "http_error";
-    case Outcome::kTruncated: return "truncated";
-    case Outcome::kRefusal: return "refusal";
-    case Outcome::kContentFilter: return "content_filter";
-    case Outcome::kEmpty: return "empty";
-    case Outcome::kParseError: return "parse_error";
-    case Outcome::kSchemaError: return "schema_error";
-    case Outcome::kInvalidIds: return "invalid_ids";
-  }
-  return "?";
-}
+const char* OutcomeName(Outcome o) { return NameOf(kOutcomeNames, o); }
 
-const char* ProviderName(Provider p) {
-  switch (p) {
-    case Provider::kOpenAi: return "openai";
-    case Provider::kVllm: return "vllm";
-    case Provider::kOllama: return "ollama";
-    case Provider::kLlamaCpp: return "llamacpp";
-    case Provider::kLmStudio: return "lmstudio";
-    case Provider::kSynthetic: return "synthetic";
-  }
-  return "?";
-}
+const char* ProviderName(Provider p) { return NameOf(kProviderNames, p); }
+std::optional<Provider> ParseProvider(std::string_view s) { return ParseName(kProviderNames, s); }
 
-const char* ApiName(Api a) { return a == Api::kChat ? "chat" : "responses"; }
+const char* ApiName(Api a) { return NameOf(kApiNames, a); }
+std::optional<Api> ParseApi(std::string_view s) { return ParseName(kApiNames, s); }
 
-const char* RecordModeName(RecordMode m) {
-  switch (m) {
-    case RecordMode::kNone: return "none";
-    case RecordMode::kOnce: return "once";
-    case RecordMode::kNewEpisodes: return "new_episodes";
-    case RecordMode::kAll: return "all";
-  }
-  return "?";
-}
-
+const char* RecordModeName(RecordMode m) { return NameOf(kRecordModeNames, m); }
 bool ParseRecordMode(const std::string& s, RecordMode* out) {
-  for (RecordMode m :
-       {RecordMode::kNone, RecordMode::kOnce, RecordMode::kNewEpisodes, RecordMode::kAll}) {
-    if (s == RecordModeName(m)) {
-      *out = m;
-      return true;
-    }
-  }
-  return false;
+  return ParseNameInto(kRecordModeNames, s, out);
 }
 
 }  // namespace replanbench::vlm

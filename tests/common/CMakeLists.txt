@@ -1,3 +1,3 @@
 rb_test(common_test
-  SOURCES json_strict_test.cc rng_test.cc pose_test.cc image_test.cc
+  SOURCES json_strict_test.cc rng_test.cc pose_test.cc image_test.cc enum_names_test.cc
   DEPS rb::common)

@@ -7,6 +7,7 @@ rb_test(vlm_test
     prompts_test.cc
     scripted_test.cc
     synthetic_test.cc
+    types_test.cc
     wire_test.cc
   DEPS rb::vlm
   LABELS vlm)

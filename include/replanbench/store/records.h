@@ -32,6 +32,8 @@ enum class CorrectionMode {
 // "none", "internal", "external", "full".
 const char* CorrectionModeName(CorrectionMode mode);
 bool ParseCorrectionMode(std::string_view name, CorrectionMode* out);
+// The mode named `name`; an InputError "WHERE: expected one of "none", ... found ..." otherwise.
+CorrectionMode ParseCorrectionModeOrThrow(std::string_view name, std::string_view where);
 
 // Outcome of a step or an episode. kInfraError (transport failure, timeout, HTTP error after
 // retries, a planner crash, a simulator error) is kept apart from the task failures; the report

@@ -16,14 +16,31 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
+
+#include "replanbench/common/enum_names.h"
 
 namespace replanbench::vlm {
 
 enum class Provider { kOpenAi, kVllm, kOllama, kLlamaCpp, kLmStudio, kSynthetic };
+inline constexpr auto kProviderNames = std::to_array<EnumName<Provider>>({
+    {Provider::kOpenAi, "openai"},
+    {Provider::kVllm, "vllm"},
+    {Provider::kOllama, "ollama"},
+    {Provider::kLlamaCpp, "llamacpp"},
+    {Provider::kLmStudio, "lmstudio"},
+    {Provider::kSynthetic, "synthetic"},
+});
+static_assert(CoversEnum(kProviderNames));
 const char* ProviderName(Provider p);  // "openai", "vllm", ...
+std::optional<Provider> ParseProvider(std::string_view s);
 
 enum class Api { kChat, kResponses };
+inline constexpr auto kApiNames =
+    std::to_array<EnumName<Api>>({{Api::kChat, "chat"}, {Api::kResponses, "responses"}});
+static_assert(CoversEnum(kApiNames));
 const char* ApiName(Api a);  // "chat", "responses"
+std::optional<Api> ParseApi(std::string_view s);
 
 struct VlmConfig {
   std::string name;                       // the key in the configuration file
