@@ -5,6 +5,7 @@ rb_module(report
     stats.cc
     table.cc
     metrics.cc
+    causes.cc
     tables.cc
     plot.cc
     html.cc

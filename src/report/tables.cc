@@ -7,6 +7,7 @@
 #include "replanbench/common/enum_names.h"
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/provenance.h"
+#include "replanbench/report/causes.h"
 #include "replanbench/report/report.h"
 
 namespace replanbench::report {
@@ -18,6 +19,14 @@ using store::Outcome;
 
 constexpr CorrectionMode kTable3Rows[] = {CorrectionMode::kNone, CorrectionMode::kExternal,
                                           CorrectionMode::kInternal, CorrectionMode::kFull};
+
+// The position of a correction configuration among Table 3's rows.
+int Table3RowIndex(CorrectionMode mode) {
+  for (int i = 0; i < 4; ++i) {
+    if (kTable3Rows[i] == mode) return i;
+  }
+  return 4;
+}
 
 const char* kSyntheticNote =
     "[synthetic] marks results of synthetic model profiles (configs/synthetic_profiles.json): "
@@ -625,6 +634,59 @@ Table BuildPaired(const RunData& run, bool any_synthetic) {
   return t;
 }
 
+Table BuildFailureCauses(const RunData& run, bool any_synthetic) {
+  // per cell of the paper variant (every set but the adversarial checks), cause -> steps
+  std::map<std::string, std::map<std::tuple<int, std::string, int>, std::map<StepCause, int>>>
+      by_set;
+  std::map<std::string, bool> synthetic;
+  for (const EpisodeRow& e : run.episodes) {
+    const ConfigRow& c = run.configs.at(e.config_key);
+    if (c.scenario_set == "adversarial" || c.variant != PaperVariant(run, c.scenario_set)) continue;
+    synthetic[c.vlm_config] = synthetic[c.vlm_config] || c.synthetic;
+    auto& counts = by_set[c.scenario_set]
+                         [{PaperOrder(c.vlm_config), c.vlm_config, Table3RowIndex(c.corrections)}];
+    for (const StepRow& s : e.steps) {
+      if (const auto cause = RootCause(e, s)) ++counts[*cause];
+    }
+  }
+  Table t;
+  t.id = "failure_causes";
+  t.title = "The root cause of every failed step, per Table 3 / Table 1 cell.";
+  t.header = {{{"vlm"}, {"corrections"}, {"scenario_set"}, {"cause"}, {"steps"}}};
+  t.align = "llllc";
+  for (const auto& [set, cells] : by_set) {
+    for (const auto& [cell, counts] : cells) {
+      const auto& [order, vlm, row] = cell;
+      for (const auto& [cause, steps] : counts) {
+        t.rows.push_back({{VlmName(vlm, synthetic[vlm])},
+                          {store::CorrectionModeName(kTable3Rows[row])},
+                          {set},
+                          {StepCauseName(cause)},
+                          {std::to_string(steps)}});
+      }
+    }
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no failed steps", 5}});
+  t.notes.push_back(
+      "A failed step is one that is not a Task Success; each gets exactly one cause, by the "
+      "first rule that applies (docs/ARCHITECTURE.md, report): infrastructure (left out of "
+      "the denominators), not_reached (after an earlier failure ended the episode), "
+      "infeasible_step (fewer than three candidates in O), unexecutable_selection, "
+      "selection_failure_valid_rejected / _invalid_rejected (SelectionFailure after rejections "
+      "of which at least one / none was of a valid selection), external_false_negative (a "
+      "successful execution rejected until ExecutionFailure), external_false_positive (a "
+      "failed execution accepted), wrong_selection_executed, execution_failed:<fault> (a valid "
+      "selection whose execution failed: no_hold, drop, collision, ik, no_plan, "
+      "wrong_candidate, off_target, other).");
+  t.notes.push_back(
+      "Per cell, the counts without infrastructure sum to the cell's failed steps (Steps minus "
+      "Task successes in the metrics table); cells without failed steps have no rows. "
+      "infeasible_step is read from the candidate funnel only: the validity of the offered "
+      "candidates is not recorded.");
+  if (any_synthetic) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
 }  // namespace
 
 const char* Table3RowLabel(CorrectionMode mode) {
@@ -686,7 +748,7 @@ const std::vector<PaperValue>& PaperValues() {
 }
 
 std::vector<const Table*> ReportTables::All() const {
-  return {&table3,    &table1,          &adversarial, &comparison, &metrics,
+  return {&table3,    &table1,          &adversarial, &comparison, &metrics, &failure_causes,
           &confusion, &confusion_turns, &latency,     &tokens,     &paired};
 }
 
@@ -699,6 +761,7 @@ ReportTables BuildTables(const RunData& run) {
   t.adversarial = BuildAdversarial(run);
   t.comparison = BuildComparison(run, cells);
   t.metrics = BuildMetrics(cells, synthetic);
+  t.failure_causes = BuildFailureCauses(run, synthetic);
   t.confusion = BuildConfusion(cells, synthetic);
   t.confusion_turns = BuildConfusionTurns(cells, synthetic);
   t.latency = BuildLatency(run, synthetic);

@@ -347,8 +347,9 @@ fs::path* ReportTest::out_ = nullptr;
 std::vector<fs::path>* ReportTest::files_ = nullptr;
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  for (const char* id : {"table1", "table3", "adversarial", "paper_comparison", "metrics",
-                         "confusion", "confusion_by_turn", "latency", "tokens", "paired_tests"}) {
+  for (const char* id :
+       {"table1", "table3", "adversarial", "paper_comparison", "metrics", "failure_causes",
+        "confusion", "confusion_by_turn", "latency", "tokens", "paired_tests"}) {
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
       const fs::path f = *out_ / (std::string(id) + ext);
       EXPECT_TRUE(fs::exists(f)) << f;
@@ -468,6 +469,58 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
   }
   // the 5.4-mini (medium) column has no data in the fixture: 7 of its values stay n/a
   EXPECT_EQ(with_ours, 29 - 8);
+}
+
+TEST_F(ReportTest, FailureCausesSumToEachCellsFailedSteps) {
+  store::Store s = Open();
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "failure_causes.json"));
+  const std::vector<std::string> columns = {"vlm", "corrections", "scenario_set", "cause", "steps"};
+  EXPECT_EQ(j["columns"], columns);
+  // (vlm, corrections, set) -> cause -> steps, from the table
+  std::map<std::tuple<std::string, std::string, std::string>, std::map<std::string, int>> table;
+  for (const auto& row : j["rows"]) {
+    table[{row["vlm"], row["corrections"], row["scenario_set"]}][row["cause"]] +=
+        std::stoi(row["steps"].get<std::string>());
+  }
+  int cells = 0;
+  for (const std::string vlm : {"synthetic:o4-mini", "synthetic:5.4-mini-none"}) {
+    for (const std::string mode : {"none", "internal", "external", "full"}) {
+      // recomputed from the database: failed = counted steps - successes
+      const auto [ok, n] = SqlTaskSuccess(s, vlm, mode);
+      const auto& causes = table[{vlm.substr(10) + " [synthetic]", mode, "table3"}];
+      int failed = 0, infrastructure = 0;
+      for (const auto& [cause, steps] : causes) {
+        (cause == "infrastructure" ? infrastructure : failed) += steps;
+      }
+      EXPECT_EQ(failed, n - ok) << vlm << " " << mode;
+      ++cells;
+      if (vlm == "synthetic:o4-mini" && mode == "full") {
+        // "SSE..": the ExecutionFailure of correct executions, then two unreached steps;
+        // "SS(X)": the infrastructure error and its three unreached steps
+        EXPECT_EQ(causes.at("external_false_negative"), 1);
+        EXPECT_EQ(causes.at("not_reached"), 2);
+        EXPECT_EQ(infrastructure, 3);
+      }
+      if (vlm == "synthetic:o4-mini" && mode == "none") {
+        // "SSWSS", "SSSSW": a wrong selection executed, no check to catch it
+        EXPECT_EQ(causes.at("wrong_selection_executed"), 2);
+        EXPECT_EQ(causes.size(), 1u);
+      }
+      if (vlm == "synthetic:5.4-mini-none" && mode == "external") {
+        // "SSWSS", "SSSSW" with the external checker's YES on the wrong executions
+        EXPECT_EQ(causes.at("external_false_positive"), 2);
+      }
+      if (vlm == "synthetic:5.4-mini-none" && mode == "internal") {
+        // "SRSI": three rejections of invalid selections, then the unreached step 5
+        EXPECT_EQ(causes.at("selection_failure_invalid_rejected"), 1);
+        EXPECT_EQ(causes.at("not_reached"), 1);
+      }
+    }
+  }
+  EXPECT_EQ(cells, 8);
+  // Table 1's cell: the one wrong corrective selection
+  EXPECT_EQ((table[{"o4-mini [synthetic]", "full", "table1"}]),
+            (std::map<std::string, int>{{"external_false_positive", 1}}));
 }
 
 const PaperValue* FindPaperValue(const std::vector<PaperValue>& values, const std::string& table,
@@ -612,7 +665,7 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_GE(total, 24);
   EXPECT_EQ(rendered, total) << "some images did not decode";
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
-  EXPECT_EQ(std::stoi(m[1]), 10);
+  EXPECT_EQ(std::stoi(m[1]), 11);
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
   // with RB_KEEP_TEST_OUTPUT set, a screenshot for people to look at (not compared)

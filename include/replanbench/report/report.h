@@ -49,6 +49,7 @@ struct ReportTables {
   Table adversarial;      // detection rates of the isolated checker tests
   Table comparison;       // the paper's values beside ours, with the difference
   Table metrics;          // every cell: success, outcomes, attempts per step
+  Table failure_causes;   // the root cause of every failed step per cell (causes.h)
   Table confusion;        // checker confusion matrices against ground truth
   Table confusion_turns;  // FN / FP per turn 1..5
   Table latency;          // per role, measured vs modelled

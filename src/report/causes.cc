@@ -1,0 +1,161 @@
+#include "replanbench/report/causes.h"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+
+#include "replanbench/common/enum_names.h"
+
+namespace replanbench::report {
+
+namespace {
+
+using store::ExternalVerdict;
+using store::InternalVerdict;
+using store::Outcome;
+
+constexpr auto kCauseNames = std::to_array<EnumName<FailureCause>>({
+    {FailureCause::kInfrastructure, "infrastructure"},
+    {FailureCause::kNotReached, "not_reached"},
+    {FailureCause::kInfeasibleStep, "infeasible_step"},
+    {FailureCause::kUnexecutableSelection, "unexecutable_selection"},
+    {FailureCause::kSelectionFailureValidRejected, "selection_failure_valid_rejected"},
+    {FailureCause::kSelectionFailureInvalidRejected, "selection_failure_invalid_rejected"},
+    {FailureCause::kExternalFalseNegative, "external_false_negative"},
+    {FailureCause::kExternalFalsePositive, "external_false_positive"},
+    {FailureCause::kWrongSelectionExecuted, "wrong_selection_executed"},
+    {FailureCause::kExecutionFailed, "execution_failed"},
+    {FailureCause::kUnjudged, "unjudged"},
+});
+static_assert(CoversEnum(kCauseNames));
+
+constexpr auto kFaultNames = std::to_array<EnumName<ExecutionFault>>({
+    {ExecutionFault::kNone, ""},
+    {ExecutionFault::kNoHold, "no_hold"},
+    {ExecutionFault::kDrop, "drop"},
+    {ExecutionFault::kCollision, "collision"},
+    {ExecutionFault::kIk, "ik"},
+    {ExecutionFault::kNoPlan, "no_plan"},
+    {ExecutionFault::kWrongCandidate, "wrong_candidate"},
+    {ExecutionFault::kOffTarget, "off_target"},
+    {ExecutionFault::kOther, "other"},
+});
+static_assert(CoversEnum(kFaultNames));
+
+// The selection size of the grasp task: a step whose candidate set is smaller cannot succeed.
+constexpr int kGraspSelectionSize = 3;
+
+bool Contains(const std::string& text, const char* needle) {
+  return text.find(needle) != std::string::npos;
+}
+
+// The skill's account of an execution ("regrasp stopped: no IK solution ...", "fault
+// grasp_slip injected"), lower-cased; "" when the attempt recorded none.
+std::string ExecutionText(const AttemptRow& a) {
+  const auto detail = nlohmann::json::parse(a.judge_detail_json, nullptr, false);
+  std::string text;
+  if (detail.is_object() && detail.contains("execution") && detail["execution"].is_string()) {
+    text = detail["execution"].get<std::string>();
+  }
+  for (char& c : text) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return text;
+}
+
+bool RejectedByInternal(const AttemptRow& a) {
+  return a.internal_verdict == InternalVerdict::kRejectConsistency ||
+         a.internal_verdict == InternalVerdict::kRejectFormat;
+}
+
+// The last attempt that executed something, or null.
+const AttemptRow* LastExecuted(const StepRow& s) {
+  for (auto it = s.attempts.rbegin(); it != s.attempts.rend(); ++it) {
+    if (it->executed) return &*it;
+  }
+  return nullptr;
+}
+
+// Rule 8: the last executed attempt decides between a wrong selection and a failed execution.
+StepCause ByExecution(const StepRow& s) {
+  const AttemptRow* a = LastExecuted(s);
+  if (!a) return {FailureCause::kUnjudged};
+  const std::optional<bool> valid =
+      a->judge_selection_valid ? a->judge_selection_valid : a->truth_selection_consistent;
+  if (!valid) return {FailureCause::kUnjudged};
+  if (!*valid) return {FailureCause::kWrongSelectionExecuted};
+  return {FailureCause::kExecutionFailed, AttemptFault(*a)};
+}
+
+}  // namespace
+
+const char* FailureCauseName(FailureCause c) { return NameOf(kCauseNames, c); }
+const char* ExecutionFaultName(ExecutionFault f) { return NameOf(kFaultNames, f); }
+
+std::string StepCauseName(const StepCause& c) {
+  std::string name = FailureCauseName(c.cause);
+  if (c.cause == FailureCause::kExecutionFailed)
+    name += ":" + std::string(ExecutionFaultName(c.fault));
+  return name;
+}
+
+ExecutionFault AttemptFault(const AttemptRow& a) {
+  const std::string text = ExecutionText(a);
+  // the reason the skill stopped comes first, then the fault it reports, then contacts
+  if (Contains(text, "no ik")) return ExecutionFault::kIk;
+  if (Contains(text, "planning failed")) return ExecutionFault::kNoPlan;
+  if (Contains(text, "grasp_slip") || Contains(text, "dropped")) return ExecutionFault::kDrop;
+  if (Contains(text, "missed_pick") || Contains(text, "holds no") ||
+      Contains(text, "no driver in the gripper") || Contains(text, "nothing picked")) {
+    return ExecutionFault::kNoHold;
+  }
+  if (Contains(text, "wrong_candidate")) return ExecutionFault::kWrongCandidate;
+  if (Contains(text, "unexpected contact") || Contains(text, "blocked") ||
+      Contains(text, "knocked") || Contains(text, "collision")) {
+    return ExecutionFault::kCollision;
+  }
+  if (a.execution_ok.value_or(false)) return ExecutionFault::kOffTarget;
+  return ExecutionFault::kOther;
+}
+
+std::optional<StepCause> RootCause(const EpisodeRow& e, const StepRow& s) {
+  if (e.InfraStep(s)) return StepCause{FailureCause::kInfrastructure};
+  if (StepTaskSuccess(s)) return std::nullopt;
+  if (s.outcome == Outcome::kNotReached) return StepCause{FailureCause::kNotReached};
+  if (s.funnel.plannable && *s.funnel.plannable < kGraspSelectionSize) {
+    return StepCause{FailureCause::kInfeasibleStep};
+  }
+  switch (s.outcome) {
+    case Outcome::kUnexecutable:
+      return StepCause{FailureCause::kUnexecutableSelection};
+    case Outcome::kSelectionFailure: {
+      const bool valid_rejected =
+          std::any_of(s.attempts.begin(), s.attempts.end(), [](const AttemptRow& a) {
+            return RejectedByInternal(a) && a.truth_selection_consistent.value_or(false);
+          });
+      return StepCause{valid_rejected ? FailureCause::kSelectionFailureValidRejected
+                                      : FailureCause::kSelectionFailureInvalidRejected};
+    }
+    case Outcome::kExecutionFailure: {
+      const bool valid_rejected =
+          std::any_of(s.attempts.begin(), s.attempts.end(), [](const AttemptRow& a) {
+            return a.external_verdict == ExternalVerdict::kNo &&
+                   a.truth_execution_succeeded.value_or(false);
+          });
+      if (valid_rejected) return StepCause{FailureCause::kExternalFalseNegative};
+      return ByExecution(s);
+    }
+    case Outcome::kSuccess: {
+      // the loop accepted the step, the judge does not confirm it
+      const AttemptRow* a = s.attempts.empty() ? nullptr : &s.attempts.back();
+      if (a && a->external_verdict == ExternalVerdict::kYes &&
+          !a->truth_execution_succeeded.value_or(true)) {
+        return StepCause{FailureCause::kExternalFalsePositive};
+      }
+      if (!s.judge_task_success) return StepCause{FailureCause::kUnjudged};
+      return ByExecution(s);
+    }
+    default:
+      return StepCause{FailureCause::kUnjudged};
+  }
+}
+
+}  // namespace replanbench::report

@@ -1,0 +1,135 @@
+// RootCause on hand-made steps: one case per rule of causes.h.
+#include "replanbench/report/causes.h"
+
+#include <gtest/gtest.h>
+
+namespace replanbench::report {
+namespace {
+
+using store::ExternalVerdict;
+using store::InternalVerdict;
+using store::Outcome;
+
+AttemptRow Executed(bool selection_valid, bool execution_succeeded, ExternalVerdict external,
+                    const std::string& execution = "regrasp completed") {
+  AttemptRow a;
+  a.format_valid = true;
+  a.executed = true;
+  a.execution_ok = execution.find("completed") != std::string::npos;
+  a.judge_selection_valid = a.truth_selection_consistent = selection_valid;
+  a.truth_execution_succeeded = execution_succeeded;
+  a.judge_task_success = execution_succeeded && selection_valid;
+  a.external_verdict = external;
+  a.judge_detail_json = nlohmann::json{{"execution", execution}}.dump();
+  return a;
+}
+
+AttemptRow Rejected(bool selection_valid) {
+  AttemptRow a;
+  a.format_valid = true;
+  a.internal_verdict = InternalVerdict::kRejectConsistency;
+  a.truth_selection_consistent = selection_valid;
+  return a;
+}
+
+StepRow Step(Outcome outcome, std::vector<AttemptRow> attempts, std::optional<bool> task) {
+  store::StepRecord r;
+  r.outcome = outcome;
+  r.attempts = std::move(attempts);
+  r.judge_task_success = task;
+  r.funnel.plannable = 12;
+  return StepRow(std::move(r));
+}
+
+std::string CauseOf(const StepRow& s, Outcome episode = Outcome::kSelectionFailure) {
+  EpisodeRow e;
+  e.outcome = episode;
+  const auto c = RootCause(e, s);
+  return c ? StepCauseName(*c) : "success";
+}
+
+TEST(CausesTest, SuccessHasNoCause) {
+  EXPECT_EQ(CauseOf(Step(Outcome::kSuccess, {Executed(true, true, ExternalVerdict::kYes)}, true)),
+            "success");
+}
+
+TEST(CausesTest, InfrastructureAndUnreachedSteps) {
+  EXPECT_EQ(CauseOf(Step(Outcome::kInfraError, {}, std::nullopt)), "infrastructure");
+  EXPECT_EQ(CauseOf(StepRow(), Outcome::kInfraError), "infrastructure");
+  EXPECT_EQ(CauseOf(StepRow(), Outcome::kExecutionFailure), "not_reached");
+}
+
+TEST(CausesTest, TooFewCandidatesIsInfeasible) {
+  StepRow s = Step(Outcome::kSelectionFailure, {Rejected(false)}, false);
+  s.funnel.plannable = 2;
+  EXPECT_EQ(CauseOf(s), "infeasible_step");
+}
+
+TEST(CausesTest, SelectionFailures) {
+  EXPECT_EQ(CauseOf(Step(Outcome::kSelectionFailure,
+                         {Rejected(false), Rejected(true), Rejected(false)}, false)),
+            "selection_failure_valid_rejected");
+  EXPECT_EQ(CauseOf(Step(Outcome::kSelectionFailure,
+                         {Rejected(false), Rejected(false), Rejected(false)}, false)),
+            "selection_failure_invalid_rejected");
+  EXPECT_EQ(CauseOf(Step(Outcome::kUnexecutable, {}, false)), "unexecutable_selection");
+}
+
+TEST(CausesTest, ExecutionFailures) {
+  // one successful execution rejected is enough: accepting it would have passed the step
+  EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure,
+                         {Executed(true, false, ExternalVerdict::kNo,
+                                   "regrasp stopped: motion "
+                                   "blocked"),
+                          Executed(true, true, ExternalVerdict::kNo),
+                          Executed(true, false, ExternalVerdict::kNo)},
+                         false)),
+            "external_false_negative");
+  // every rejection was right: the last execution decides
+  EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure,
+                         {Executed(true, false, ExternalVerdict::kNo,
+                                   "regrasp stopped: no IK solution for the candidate")},
+                         false)),
+            "execution_failed:ik");
+  EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure, {Executed(false, false, ExternalVerdict::kNo)},
+                         false)),
+            "wrong_selection_executed");
+}
+
+TEST(CausesTest, AcceptedButWrong) {
+  EXPECT_EQ(CauseOf(Step(Outcome::kSuccess, {Executed(true, false, ExternalVerdict::kYes)}, false)),
+            "external_false_positive");
+  // without the external check: the selection or the execution
+  EXPECT_EQ(
+      CauseOf(Step(Outcome::kSuccess, {Executed(false, false, ExternalVerdict::kNotRun)}, false)),
+      "wrong_selection_executed");
+  EXPECT_EQ(CauseOf(Step(Outcome::kSuccess,
+                         {Executed(true, false, ExternalVerdict::kNotRun,
+                                   "regrasp completed (fault grasp_slip)")},
+                         false)),
+            "execution_failed:drop");
+  EXPECT_EQ(
+      CauseOf(Step(Outcome::kSuccess, {Executed(true, true, ExternalVerdict::kYes)}, std::nullopt)),
+      "unjudged");
+}
+
+TEST(CausesTest, FaultsFromTheSkillReport) {
+  const std::pair<const char*, ExecutionFault> cases[] = {
+      {"regrasp stopped: planning failed: timeout", ExecutionFault::kNoPlan},
+      {"pick_tool stopped: no IK solution for the pick", ExecutionFault::kIk},
+      {"fault missed_pick injected: nothing picked", ExecutionFault::kNoHold},
+      {"regrasp stopped: the arm holds no piece", ExecutionFault::kNoHold},
+      {"fault grasp_slip injected", ExecutionFault::kDrop},
+      {"regrasp completed (unexpected contact)", ExecutionFault::kCollision},
+      {"fault blocked_motion injected", ExecutionFault::kCollision},
+      {"fault wrong_candidate injected", ExecutionFault::kWrongCandidate},
+      {"regrasp completed", ExecutionFault::kOffTarget},
+      {"regrasp stopped: no such slot", ExecutionFault::kOther},
+  };
+  for (const auto& [text, fault] : cases) {
+    EXPECT_EQ(AttemptFault(Executed(true, false, ExternalVerdict::kNotRun, text)), fault) << text;
+  }
+}
+
+}  // namespace
+}  // namespace replanbench::report
