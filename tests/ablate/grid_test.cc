@@ -18,13 +18,14 @@ std::string ErrorOf(const std::string& text) {
 
 TEST(GridTest, PaperGridExpandsToThePaperEvaluation) {
   const Grid g = LoadGrid(std::string(RB_SOURCE_DIR) + "/grids/paper.json");
-  EXPECT_EQ(g.vlms.size(), 3u);
+  EXPECT_EQ(g.vlms.size(), 4u);  // the three synthetic profiles and the oracle (the ceiling)
+  EXPECT_EQ(g.vlms.back(), "oracle");
   const ScenarioLibrary lib = LoadScenarioLibrary(g);
   ASSERT_EQ(lib.size(), 3u);
   EXPECT_EQ(lib[0].size(), 20u);  // table3: 20 trials of 5 adjustments
   const auto units = ExpandGrid(g, lib);
-  // 3 VLMs x (4 x table3 + table1 + adversarial)
-  EXPECT_EQ(units.size(), 3 * (4 * lib[0].size() + lib[1].size() + lib[2].size()));
+  // 4 VLMs x (4 x table3 + table1 + adversarial)
+  EXPECT_EQ(units.size(), 4 * (4 * lib[0].size() + lib[1].size() + lib[2].size()));
   int table3_steps = 0;
   for (const auto& u : units) {
     if (u.experiment->scenario_set == "table3" && u.vlm == "synthetic:o4-mini" &&
