@@ -499,10 +499,11 @@ TEST_F(ReportTest, FailureCausesSumToEachCellsFailedSteps) {
       ++cells;
       if (vlm == "synthetic:o4-mini" && mode == "full") {
         // "SSE..": the ExecutionFailure of correct executions, then two unreached steps;
-        // "SS(X)": the infrastructure error and its three unreached steps
+        // "SS(X)": the episode that ended in an infrastructure error is missing, not a result
+        // (it stays incomplete and --resume plays it again), so no cause counts its steps
         EXPECT_EQ(causes.at("external_false_negative"), 1);
         EXPECT_EQ(causes.at("not_reached"), 2);
-        EXPECT_EQ(infrastructure, 3);
+        EXPECT_EQ(infrastructure, 0);
       }
       if (vlm == "synthetic:o4-mini" && mode == "none") {
         // "SSWSS", "SSSSW": a wrong selection executed, no check to catch it
@@ -589,10 +590,11 @@ TEST_F(ReportTest, PairedTestsAndCost) {
   EXPECT_EQ(paired["rows"].size(), 12u);
   for (const auto& row : paired["rows"]) {
     if (row["VLM"] == "o4-mini [synthetic]" && row["A"] == "none" && row["B"] == "full") {
-      // none "SSWSS SSSSS SSSSW SSSSS" vs full "SSE.. SSSSS SSRSS SS(X)": the infra steps 3-5
-      // of trial 4 drop out (17 pairs); none only: trial 1 steps 4, 5 (full stopped at E);
+      // none "SSWSS SSSSS SSSSW SSSSS" vs full "SSE.. SSSSS SSRSS SS(X)": trial 4 of full ended
+      // in an infrastructure error, so it is missing and its five steps drop out (15 pairs);
+      // none only: trial 1 steps 4, 5 (full stopped at E);
       // full only: trial 3 step 5. Exact p = 2 * (1 + 3) / 8, capped at 1.
-      EXPECT_EQ(row["Pairs"], "17");
+      EXPECT_EQ(row["Pairs"], "15");
       EXPECT_EQ(row["A only"], "2");
       EXPECT_EQ(row["B only"], "1");
       EXPECT_EQ(row["Exact p"], "1");
