@@ -87,10 +87,10 @@ OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord&
                      "), found another one (" + wanted.config_json + ")");
   }
   Result<int> discarded = r.db.DiscardIncompleteEpisodes();
-  if (!discarded) throw InputError(out.string() + ": " + discarded.error().ToString());
+  if (!discarded) throw StoreError(out.string() + ": " + discarded.error().ToString());
   r.discarded = *discarded;
   Result<std::set<std::string>> keys = r.db.CompletedEpisodeKeys();
-  if (!keys) throw InputError(out.string() + ": " + keys.error().ToString());
+  if (!keys) throw StoreError(out.string() + ": " + keys.error().ToString());
   r.completed = *keys;
   return r;
 }

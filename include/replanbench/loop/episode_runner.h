@@ -131,8 +131,13 @@ class EpisodeRunner {
   }
 
   // Plays one scenario (Algorithm 1, or an isolated adversarial check) and records it. An
-  // InputError from the environment (the scenario cannot be played) propagates; a SimError or a
-  // failed store write ends the episode as InfraError.
+  // InputError (the scenario cannot be played, a bad configuration) propagates before anything
+  // is written. A SimError anywhere in the episode (making the world, the grasp funnel,
+  // execution, forged inputs, judges, captures) or a failed store write ends this episode as
+  // InfraError, with "simulator: ..." or "results database: ..." in `error`, and Run returns
+  // normally, so the other episodes keep running: a world that could not be made records every
+  // step as InfraError; an episode whose FinishEpisode write failed stays incomplete in the
+  // database (a resumed run replays it); one whose BeginEpisode write failed is not touched.
   EpisodeResult Run(const Scenario& scenario);
 
   store::ConfigRecord ConfigRow() const;
@@ -143,15 +148,17 @@ class EpisodeRunner {
 
  private:
   // What both episode kinds set up the same way: the environment, O in prompt order, the call
-  // log, the models and the episode row in the store. Heap-held: the models point into it.
+  // log and the models. Heap-held: the models point into it.
   struct Episode;
-  std::unique_ptr<Episode> Prepare(const Scenario& scenario, std::uint64_t seed,
-                                   const store::EpisodeRecord& row);
+  // Makes the environment, O in prompt order and the models into `episode`.
+  void Prepare(const Scenario& scenario, std::uint64_t seed, Episode* episode);
   // Algorithm 1 over the episode, reported to `listener`; returns its steps.
   std::vector<StepRecord> PlayAlgorithm(const Scenario& scenario, Episode& episode,
                                         EpisodeListener& listener);
-  // The one tail of every episode: the wall time and the store's FinishEpisode.
-  EpisodeResult FinishEpisode(EpisodeResult result, std::chrono::steady_clock::time_point start);
+  // The one tail of every episode: the wall time and, for an episode this runner began, the
+  // store's FinishEpisode (a failed write makes the result an InfraError).
+  EpisodeResult FinishEpisode(EpisodeResult result, std::chrono::steady_clock::time_point start,
+                              bool begun);
 
   RunConfig config_;
   const EnvironmentFactory& environments_;

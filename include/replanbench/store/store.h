@@ -11,6 +11,12 @@
 //   - Image files are written once (temporary file + atomic rename) before the step that
 //     references them commits; a file without a row is harmless and is reused.
 //
+// Errors (common/error.h): a wrong run directory (a database where none is expected, none where
+// one is, another schema version) is an InputError; SQLite or the file system failing while a
+// run is created, opened or read (Create, Open, Runs) is a StoreError. The writes return a
+// Result (kInvalid for a write the rows refuse, kIo for SQLite and the file system): the caller
+// decides; the episode runner ends the episode with it as InfraError.
+//
 // Thread safety: a Store may be shared by the episode threads of one process; every public
 // method locks an internal mutex. One process per run directory.
 #pragma once
