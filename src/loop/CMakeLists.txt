@@ -3,8 +3,8 @@ rb_module(loop
     adversarial.cc
     algorithm.cc
     context.cc
-    environment.cc
     episode_runner.cc
+    judge_rules.cc
     kinematic_environment.cc
     mujoco_environment.cc
     options.cc
