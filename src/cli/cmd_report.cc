@@ -37,9 +37,9 @@ void AddReportCommand(CLI::App& app) {
       "report",
       "Rebuild the paper's tables (Table 1, Table 3, adversarial detection), the comparison "
       "with the paper's published values, metrics with clustered Wilson intervals, checker "
-      "confusion matrices, latency, tokens, McNemar tests and a self-contained report.html "
-      "from a results database. Reads only the database; reruns nothing. Results of synthetic "
-      "models are labelled [synthetic].");
+      "confusion matrices, latency, tokens, clustered paired tests, failure causes and a "
+      "self-contained report.html from a results database. Reads only the database; reruns "
+      "nothing. Results of synthetic models are labelled [synthetic].");
   sub->add_option("--db", opts->db, "run directory or its run.sqlite")->required();
   sub->add_option("--out", opts->out,
                   "folder for the tables (.md .csv .tex .json) and "

@@ -165,7 +165,8 @@ std::string VlmLabel(const std::string& vlm, bool synthetic) {
   return synthetic ? name + " [synthetic]" : name;
 }
 
-std::string Charts(const RunData& run) {
+std::string Charts(const RunData& raw) {
+  const RunData run = Rescore(raw, Scoring::kEpisodeEnds);
   std::ostringstream out;
   const auto cells = ComputeCellMetrics(run);
   // Table 3: groups = correction rows, series = VLM configurations

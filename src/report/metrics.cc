@@ -6,6 +6,8 @@
 #include <set>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
+#include "replanbench/common/rng.h"
 
 namespace replanbench::report {
 
@@ -13,6 +15,9 @@ namespace {
 
 using store::CorrectionMode;
 using store::Outcome;
+
+// The report's own seed: the Monte Carlo paired tests draw from streams derived from it.
+constexpr std::uint64_t kPairedTestSeed = 0x7265706f7274ull;  // "report"
 
 CellKey KeyOf(const ConfigRow& c) {
   return CellKey{c.vlm_config, c.scenario_set, c.variant, c.corrections};
@@ -108,6 +113,9 @@ RunData LoadRun(store::Store& s) {
     c.seed = static_cast<std::int64_t>(r.seed);
     c.variant = r.variant;
     c.synthetic = r.synthetic;
+    const auto options = nlohmann::json::parse(r.options_json, nullptr, false);
+    c.continues_after_failure = options.is_object() && options.contains("after_failure") &&
+                                options["after_failure"] == "continue";
     run.configs[c.key] = c;
   }
   std::map<std::string, std::vector<StepRow>> by_episode;
@@ -304,20 +312,66 @@ std::vector<TokenRow> ComputeTokens(const RunData& run) {
   return out;
 }
 
+const char* ScoringName(Scoring s) {
+  static constexpr auto kNames = std::to_array<EnumName<Scoring>>(
+      {{Scoring::kEpisodeEnds, "episode_ends"}, {Scoring::kEpisodeContinues, "episode_continues"}});
+  static_assert(CoversEnum(kNames));
+  return NameOf(kNames, s);
+}
+
+RunData Rescore(const RunData& run, Scoring scoring) {
+  RunData out;
+  out.dir = run.dir;
+  out.runs = run.runs;
+  out.configs = run.configs;
+  out.incomplete_episodes = run.incomplete_episodes;
+  out.pricing = run.pricing;
+  for (const EpisodeRow& e : run.episodes) {
+    const bool continued = run.configs.at(e.config_key).continues_after_failure;
+    if (scoring == Scoring::kEpisodeContinues) {
+      if (continued) out.episodes.push_back(e);
+      continue;
+    }
+    if (!continued) {
+      out.episodes.push_back(e);
+      continue;
+    }
+    // cut after the first step that did not end in Success, as Algorithm 1 would have
+    EpisodeRow cut = e;
+    bool ended = false;
+    for (StepRow& s : cut.steps) {
+      if (ended) {
+        StepRow unreached;
+        unreached.step_index = s.step_index;
+        unreached.category = s.category;
+        unreached.instruction = s.instruction;
+        s = std::move(unreached);
+      } else if (s.outcome != Outcome::kSuccess) {
+        ended = true;
+        cut.outcome = s.outcome;
+      }
+    }
+    if (!ended) cut.outcome = Outcome::kSuccess;
+    out.episodes.push_back(std::move(cut));
+  }
+  return out;
+}
+
 std::vector<PairedTest> ComputePairedTests(const RunData& run) {
-  // (vlm, set, variant) -> corrections -> (scenario, trial, seed, step) -> task success
-  using PairKey = std::tuple<std::string, int, std::int64_t, int>;
+  // (vlm, set, variant) -> corrections -> (scenario, trial, seed) -> step -> task success
+  using TrialKey = std::tuple<std::string, int, std::int64_t>;
   std::map<std::tuple<std::string, std::string, std::string>,
-           std::map<CorrectionMode, std::map<PairKey, bool>>>
+           std::map<CorrectionMode, std::map<TrialKey, std::map<int, bool>>>>
       groups;
   std::map<std::string, bool> synthetic;
   for (const EpisodeRow& e : run.episodes) {
     const ConfigRow& c = run.configs.at(e.config_key);
     synthetic[c.vlm_config] = synthetic[c.vlm_config] || c.synthetic;
-    auto& outcomes = groups[{c.vlm_config, c.scenario_set, c.variant}][c.corrections];
+    auto& trial = groups[{c.vlm_config, c.scenario_set, c.variant}][c.corrections]
+                        [{e.scenario_id, e.trial, c.seed}];
     for (const StepRow& s : e.steps) {
       if (e.InfraStep(s)) continue;
-      outcomes[{e.scenario_id, e.trial, c.seed, s.step_index}] = StepTaskSuccess(s);
+      trial[s.step_index] = StepTaskSuccess(s);
     }
   }
   std::vector<PairedTest> out;
@@ -329,23 +383,42 @@ std::vector<PairedTest> ComputePairedTests(const RunData& run) {
         t.a = ia->first;
         t.b = ib->first;
         t.synthetic = synthetic[t.vlm_config];
-        int b = 0, c = 0;
-        for (const auto& [pk, ok_a] : ia->second) {
-          auto it = ib->second.find(pk);
+        std::vector<int> differences;  // per trial: A's successes minus B's
+        for (const auto& [trial, steps_a] : ia->second) {
+          auto it = ib->second.find(trial);
           if (it == ib->second.end()) continue;
-          ++t.pairs;
-          const bool ok_b = it->second;
-          if (ok_a && ok_b) ++t.both;
-          if (!ok_a && !ok_b) ++t.neither;
-          if (ok_a && !ok_b) ++b;
-          if (!ok_a && ok_b) ++c;
+          int d = 0, paired = 0;
+          for (const auto& [step, ok_a] : steps_a) {
+            auto jt = it->second.find(step);
+            if (jt == it->second.end()) continue;
+            const bool ok_b = jt->second;
+            ++paired;
+            if (ok_a && ok_b) ++t.both;
+            if (!ok_a && !ok_b) ++t.neither;
+            if (ok_a && !ok_b) ++t.a_only;
+            if (!ok_a && ok_b) ++t.b_only;
+            d += int(ok_a) - int(ok_b);
+          }
+          if (paired == 0) continue;
+          t.pairs += paired;
+          differences.push_back(d);
         }
         if (t.pairs == 0) continue;
-        t.test = McNemar(b, c);
+        t.trials = static_cast<int>(differences.size());
+        t.difference = double(t.a_only - t.b_only) / t.pairs;
+        // the Monte Carlo stream (many trials only) is named by the comparison
+        const std::string name = t.vlm_config + "|" + t.scenario_set + "|" + t.variant + "|" +
+                                 store::CorrectionModeName(t.a) + "|" +
+                                 store::CorrectionModeName(t.b);
+        t.test = SignFlipTest(differences, DeriveSeed(kPairedTestSeed, 0, name));
         out.push_back(t);
       }
     }
   }
+  std::vector<double> p;
+  for (const PairedTest& t : out) p.push_back(t.test.p);
+  const std::vector<double> holm = HolmAdjust(p);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].p_holm = holm[i];
   return out;
 }
 

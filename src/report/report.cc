@@ -65,6 +65,7 @@ nlohmann::json SummaryJson(const RunData& run) {
   j["cells"] = cells;
   j["interval_method"] =
       "Wilson 95% at n/deff, deff = 1 + (m-1) ICC, ICC by one-way ANOVA within trials";
+  j["scoring"] = ScoringName(Scoring::kEpisodeEnds);
   return j;
 }
 
@@ -87,7 +88,8 @@ std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
     all_md += ToMarkdown(*t) + "\n";
   }
   WriteText(out_dir / "report.md", all_md, &written);
-  WriteText(out_dir / "summary.json", SummaryJson(run).dump(2) + "\n", &written);
+  WriteText(out_dir / "summary.json",
+            SummaryJson(Rescore(run, Scoring::kEpisodeEnds)).dump(2) + "\n", &written);
   WriteText(out_dir / "report.html", RenderHtml(run, tables, options), &written);
   return written;
 }

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <numeric>
+
+#include "replanbench/common/rng.h"
 
 namespace replanbench::report {
 
@@ -81,6 +85,67 @@ McNemarResult McNemar(int b, int c) {
   r.p_exact = std::min(1.0, 2 * tail);
   r.p_mid = std::min(1.0, 2 * tail - at_k);
   return r;
+}
+
+SignFlipResult SignFlipTest(const std::vector<int>& d, std::uint64_t seed, int max_exact,
+                            int draws) {
+  SignFlipResult r;
+  r.clusters = static_cast<int>(d.size());
+  std::vector<int> nz;
+  for (int x : d) {
+    if (x != 0) nz.push_back(std::abs(x));
+    r.statistic += x;
+  }
+  r.nonzero = static_cast<int>(nz.size());
+  const int observed = std::abs(r.statistic);
+  if (nz.empty()) return r;  // every pattern gives 0: p = 1
+  if (r.nonzero <= max_exact) {
+    // every sign pattern once: bit i of the mask negates nz[i]
+    const std::uint64_t patterns = std::uint64_t{1} << r.nonzero;
+    const int total = std::accumulate(nz.begin(), nz.end(), 0);
+    std::uint64_t hits = 0;
+    for (std::uint64_t mask = 0; mask < patterns; ++mask) {
+      int negated = 0;
+      for (int i = 0; i < r.nonzero; ++i) {
+        if (mask >> i & 1) negated += nz[i];
+      }
+      hits += std::abs(total - 2 * negated) >= observed;
+    }
+    r.p = double(hits) / double(patterns);
+    return r;
+  }
+  r.exact = false;
+  r.draws = draws;
+  Rng rng(seed);
+  int hits = 0;
+  for (int k = 0; k < draws; ++k) {
+    int sum = 0;
+    for (int x : nz) sum += (rng.NextU64() >> 63) ? -x : x;
+    hits += std::abs(sum) >= observed;
+  }
+  r.p = (1.0 + hits) / (1.0 + draws);
+  return r;
+}
+
+std::vector<double> HolmAdjust(const std::vector<double>& p) {
+  const std::size_t m = p.size();
+  std::vector<std::size_t> order(m);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return p[a] < p[b]; });
+  std::vector<double> adjusted(m);
+  double running = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    running = std::max(running, std::min(1.0, double(m - i) * p[order[i]]));
+    adjusted[order[i]] = running;
+  }
+  return adjusted;
+}
+
+Interval NewcombeDifference(double p1, const Interval& ci1, double p2, const Interval& ci2) {
+  const double d = p1 - p2;
+  return {d - std::sqrt((p1 - ci1.lo) * (p1 - ci1.lo) + (ci2.hi - p2) * (ci2.hi - p2)),
+          d + std::sqrt((ci1.hi - p1) * (ci1.hi - p1) + (p2 - ci2.lo) * (p2 - ci2.lo))};
 }
 
 }  // namespace replanbench::report

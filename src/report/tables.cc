@@ -33,7 +33,13 @@ const char* kSyntheticNote =
     "simulated model behaviour calibrated to the paper, not measurements of a real model.";
 const char* kIntervalNote =
     "Intervals: Wilson 95 % at the effective sample size n / deff, deff = 1 + (m - 1) ICC with "
-    "the intra-trial correlation of the steps of one trial (episode); see docs/ARCHITECTURE.md.";
+    "the intra-trial correlation of the steps of one trial (episode), over every trial of every "
+    "seed of the cell; see docs/ARCHITECTURE.md.";
+const char* kScoringNote =
+    "Scoring: an episode ends at its first failed step (SelectionFailure, ExecutionFailure, "
+    "Unexecutable; Algorithm 1 returns) and its unreached steps count as failed. The paper does "
+    "not say; this is the paper layout's default, and table3_scoring sets it beside the other "
+    "reading (the episode continues with the next instruction), with NotReached counts.";
 
 std::string Fmt(const char* fmt, double v) {
   char buf[64];
@@ -50,6 +56,12 @@ std::string CiText(const Interval& ci) {
 std::string PropCell(const ClusteredProportion& cp) {
   if (cp.n == 0) return "n/a";
   return Pct(cp.p) + " " + CiText(cp.ci);
+}
+
+// A percentage with its interval and its counts: "88% [80, 93] (53/60)".
+std::string PropCountCell(const ClusteredProportion& cp) {
+  if (cp.n == 0) return "n/a";
+  return PropCell(cp) + " (" + std::to_string(cp.successes) + "/" + std::to_string(cp.n) + ")";
 }
 
 std::string CountCell(const ClusteredProportion& cp) {
@@ -261,7 +273,7 @@ Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells) {
       steps_max = std::max(steps_max, m->task.n);
       r.push_back({PropCell(m->task)});
       // the paper prints "-" for Sel. Succ. without internal correction
-      r.push_back({mode == CorrectionMode::kExternal ? "-" : PropCell(m->selection)});
+      r.push_back({mode == CorrectionMode::kExternal ? "-" : PropCountCell(m->selection)});
     }
     t.rows.push_back(r);
   }
@@ -273,11 +285,84 @@ Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells) {
   const std::string steps = steps_min == steps_max
                                 ? std::to_string(steps_max)
                                 : std::to_string(steps_min) + "-" + std::to_string(steps_max);
-  t.notes.push_back("Cells: percentage of the " + steps +
-                    " action steps per cell, 95 % interval in brackets. Sel. Succ. is \"-\" "
-                    "where the paper prints \"-\" (w/o Internal); the metrics table has it.");
+  t.notes.push_back(
+      "Task Succ.: percentage of the " + steps +
+      " action steps per cell (infrastructure errors left out), 95 % interval in brackets. "
+      "Sel. Succ.: percentage of the steps the episode reached, since an unreached step "
+      "selected nothing; successes / reached steps in parentheses. Sel. Succ. is \"-\" where "
+      "the paper prints \"-\" (w/o Internal); the metrics table has it.");
+  t.notes.push_back(kScoringNote);
   t.notes.push_back(kIntervalNote);
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
+// Table 3's cells under both scoring conventions, side by side.
+Table BuildTable3Scoring(const RunData& ends_run, const std::vector<CellMetrics>& ends,
+                         const std::vector<CellMetrics>& continues) {
+  const std::string variant = PaperVariant(ends_run, "table3");
+  std::set<std::string> vlm_set;
+  std::map<std::string, bool> synthetic;
+  for (const CellMetrics& m : ends) {
+    if (m.key.scenario_set != "table3" || m.key.variant != variant) continue;
+    vlm_set.insert(m.key.vlm_config);
+    synthetic[m.key.vlm_config] = synthetic[m.key.vlm_config] || m.synthetic;
+  }
+  const std::string title = "Table 3 under both scoring conventions (variant " + variant + ").";
+  if (vlm_set.empty()) return EmptyTable("table3_scoring", title, "no table3 episodes in this run");
+  Table t;
+  t.id = "table3_scoring";
+  t.title = title;
+  t.header = {{{"VLM"}, {"Corrections"}, {"Episode ends (default)", 4}, {"Episode continues", 4}},
+              {{""},
+               {""},
+               {"Steps"},
+               {"Task Succ."},
+               {"NotReached"},
+               {"Sel. Succ."},
+               {"Steps"},
+               {"Task Succ."},
+               {"NotReached"},
+               {"Sel. Succ."}}};
+  t.align = "ll" + std::string(8, 'c');
+  bool missing = false;
+  for (const std::string& vlm : OrderedVlms(vlm_set)) {
+    for (CorrectionMode mode : kTable3Rows) {
+      std::vector<Cell> r = {{VlmName(vlm, synthetic[vlm])}, {Table3RowLabel(mode)}};
+      for (const auto* cells : {&ends, &continues}) {
+        const CellMetrics* m = FindCell(*cells, vlm, "table3", variant, mode);
+        if (!m) {
+          missing = missing || cells == &continues;
+          for (int k = 0; k < 4; ++k) r.push_back({"n/a"});
+          continue;
+        }
+        auto it = m->outcomes.find(Outcome::kNotReached);
+        r.push_back({std::to_string(m->task.n)});
+        r.push_back({PropCountCell(m->task)});
+        r.push_back({std::to_string(it == m->outcomes.end() ? 0 : it->second)});
+        r.push_back({PropCountCell(m->selection)});
+      }
+      t.rows.push_back(r);
+    }
+  }
+  t.notes.push_back(
+      "Episode ends (the paper layout's default, Table 3): an episode ends at its first failed "
+      "step and its unreached steps (NotReached) count as failed. Episode continues: the loop "
+      "goes on with the next instruction after a failure, so every step is played and scored. "
+      "A cell run with loop.after_failure = \"continue\" gives both readings (its episodes are "
+      "cut at the first failed step for the first); a cell run with \"end_episode\" gives the "
+      "first only.");
+  if (missing) {
+    t.notes.push_back(
+        "n/a under Episode continues: the cell ran with loop.after_failure = \"end_episode\", "
+        "so its steps after a failure were never played. Run the grid again with \"loop\": "
+        "{\"after_failure\": \"continue\"} to fill them.");
+  }
+  t.notes.push_back(
+      "Task Succ. over the counted steps, Sel. Succ. over the reached steps (successes / n in "
+      "parentheses); infrastructure errors are left out of both.");
+  t.notes.push_back(kIntervalNote);
+  if (AnySynthetic(ends_run)) t.notes.push_back(kSyntheticNote);
   return t;
 }
 
@@ -316,9 +401,10 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
                {"This run"},
                {"95% CI"},
                {"Difference"},
-               {"Paper in CI"},
+               {"Difference 95% CI"},
+               {"Consistent"},
                {"Data"}}};
-  t.align = "llcccccl";
+  t.align = "llccccccl";
   const std::string variant = PaperVariant(run, "table3");
   const auto latency = ComputeLatency(run, "table3");
   const auto detection = ComputeDetection(run);
@@ -333,12 +419,14 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
   auto data_label = [](bool synthetic) { return synthetic ? "synthetic" : "measured"; };
   for (const PaperValue& pv : PaperValues()) {
     std::vector<Cell> row;
-    std::string quantity, paper_text, ours = "n/a", ci = "", diff = "", inside = "", data = "";
+    std::string quantity, paper_text, ours = "n/a", ci = "", diff = "", diff_ci = "",
+                                      consistent = "", data = "";
     const bool is_latency = pv.metric == "latency";
     paper_text = is_latency ? Fmt("%.3g s", pv.value)
-                            : (pv.n > 0 ? std::to_string(pv.successes) + "/" +
-                                              std::to_string(pv.n) + " (" + Pct(pv.value) + ")"
-                                        : Pct(pv.value));
+                 : pv.n > 0 ? std::to_string(pv.successes) + "/" + std::to_string(pv.n) + " (" +
+                                  Pct(pv.value) + ")"
+                 : pv.sample_n > 0 ? Pct(pv.value) + " of " + std::to_string(pv.sample_n)
+                                   : Pct(pv.value);
     std::optional<ClusteredProportion> cp;
     if (pv.table == "Table 3") {
       quantity = pv.vlm_column + ", " + Table3RowLabel(pv.corrections) + ", " +
@@ -353,7 +441,10 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
             const double half = r->calls > 1 ? kZ95 * r->sd_s / std::sqrt(double(r->calls)) : 0;
             ci = "[" + Fmt("%.3g", r->mean_s - half) + ", " + Fmt("%.3g", r->mean_s + half) + "]";
             diff = Fmt("%+.3g s", r->mean_s - pv.value);
-            inside = (pv.value >= r->mean_s - half && pv.value <= r->mean_s + half) ? "yes" : "no";
+            // the paper gives no spread for its latency: its value is taken as exact
+            const double lo = r->mean_s - half - pv.value, hi = r->mean_s + half - pv.value;
+            diff_ci = "[" + Fmt("%+.3g", lo) + ", " + Fmt("%+.3g", hi) + "] s";
+            consistent = lo <= 0 && hi >= 0 ? "yes" : "no";
           }
         } else if (const CellMetrics* m =
                        FindCell(cells, vlm->first, "table3", variant, pv.corrections)) {
@@ -392,15 +483,38 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
       ours = std::to_string(cp->successes) + "/" + std::to_string(cp->n) + " (" + Pct(cp->p) + ")";
       ci = CiText(cp->ci);
       diff = Fmt("%+.0f pp", 100 * (cp->p - pv.value));
-      inside = (pv.value >= cp->ci.lo - 1e-12 && pv.value <= cp->ci.hi + 1e-12) ? "yes" : "no";
+      // the paper's own sampling error: Wilson at its n over our design effect
+      const int paper_n = pv.n > 0 ? pv.n : pv.sample_n;
+      if (paper_n > 0) {
+        const double n_eff = paper_n / cp->design_effect;
+        const Interval paper_ci = Wilson(pv.value * n_eff, n_eff);
+        const Interval d = NewcombeDifference(cp->p, cp->ci, pv.value, paper_ci);
+        diff_ci = "[" + Fmt("%+.0f", 100 * d.lo) + ", " + Fmt("%+.0f", 100 * d.hi) + "] pp";
+        consistent = d.lo <= 1e-12 && d.hi >= -1e-12 ? "yes" : "no";
+      }
     }
-    t.rows.push_back(
-        {{pv.table}, {quantity}, {paper_text}, {ours}, {ci}, {diff}, {inside}, {data}});
+    t.rows.push_back({{pv.table},
+                      {quantity},
+                      {paper_text},
+                      {ours},
+                      {ci},
+                      {diff},
+                      {diff_ci},
+                      {consistent},
+                      {data}});
   }
   t.notes.push_back(
-      "Difference = this run minus the paper (percentage points, or seconds). "
-      "\"Paper in CI\": the paper's value lies inside this run's 95 % interval "
-      "(for latency, a normal interval of the mean over calls).");
+      "Difference = this run minus the paper (percentage points, or seconds). Difference 95% "
+      "CI: Newcombe's hybrid score interval (method 10) for the difference of two independent "
+      "proportions, from this run's clustered Wilson interval and the paper's Wilson interval "
+      "at the paper's n divided by this run's design effect, so that the paper's own sampling "
+      "error counts. Consistent: that interval contains 0.");
+  t.notes.push_back(
+      "The paper's n: Table 3, the 100 action steps of a cell (20 trials x 5 steps); its Sel. "
+      "Succ. denominator (the reached steps) is not printed, so 100 is used, which understates "
+      "the paper's error where fewer steps were reached. Table 1 and the adversarial checks: "
+      "the printed k/n. Latency: the paper gives no spread, so its value is taken as exact and "
+      "the interval is this run's normal interval of the mean over calls minus it.");
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -598,39 +712,55 @@ Table BuildTokens(const RunData& run, bool any_synthetic) {
 Table BuildPaired(const RunData& run, bool any_synthetic) {
   Table t;
   t.id = "paired_tests";
-  t.title = "McNemar tests of Task Success between correction configurations (same steps).";
+  t.title =
+      "Paired tests of Task Success between correction configurations: trial-level sign-flip "
+      "permutation test, Holm-adjusted.";
   t.header = {{{"VLM"},
                {"Set"},
                {"Variant"},
                {"A"},
                {"B"},
-               {"Pairs"},
+               {"Trials"},
+               {"Steps"},
                {"A only"},
                {"B only"},
                {"Both"},
                {"Neither"},
-               {"Exact p"},
-               {"Mid-p"}}};
-  t.align = "lllll" + std::string(7, 'c');
-  for (const PairedTest& p : ComputePairedTests(run)) {
-    t.rows.push_back({{VlmName(p.vlm_config, p.synthetic)},
-                      {p.scenario_set},
-                      {p.variant},
-                      {store::CorrectionModeName(p.a)},
-                      {store::CorrectionModeName(p.b)},
-                      {std::to_string(p.pairs)},
-                      {std::to_string(p.test.b)},
-                      {std::to_string(p.test.c)},
-                      {std::to_string(p.both)},
-                      {std::to_string(p.neither)},
-                      {Fmt("%.4g", p.test.p_exact)},
-                      {Fmt("%.4g", p.test.p_mid)}});
+               {"A - B (pp)"},
+               {"Sign-flip p"},
+               {"Holm p"},
+               {"Test"}}};
+  t.align = "lllll" + std::string(9, 'c') + "l";
+  const std::vector<PairedTest> tests = ComputePairedTests(run);
+  for (const PairedTest& p : tests) {
+    t.rows.push_back(
+        {{VlmName(p.vlm_config, p.synthetic)},
+         {p.scenario_set},
+         {p.variant},
+         {store::CorrectionModeName(p.a)},
+         {store::CorrectionModeName(p.b)},
+         {std::to_string(p.trials)},
+         {std::to_string(p.pairs)},
+         {std::to_string(p.a_only)},
+         {std::to_string(p.b_only)},
+         {std::to_string(p.both)},
+         {std::to_string(p.neither)},
+         {Fmt("%+.1f", 100 * p.difference)},
+         {Fmt("%.4g", p.test.p)},
+         {Fmt("%.4g", p.p_holm)},
+         {p.test.exact ? "exact" : "Monte Carlo, " + std::to_string(p.test.draws) + " draws"}});
   }
-  if (t.rows.empty()) t.rows.push_back({{"no paired correction configurations", 12}});
+  if (t.rows.empty()) t.rows.push_back({{"no paired correction configurations", 15}});
   t.notes.push_back(
-      "Pairs: the same scenario, trial, seed and step under A and B. Exact: "
-      "two-sided binomial test on the discordant pairs; mid-p: Fagerland et al. "
-      "(2013). No correction for multiple comparisons.");
+      "Trials: the same scenario, trial and seed played under A and B; Steps: the steps counted "
+      "under "
+      "both (infrastructure errors left out). The test keeps the steps of a trial together: "
+      "its statistic is the sum over trials of A's task successes minus B's, and under H0 each "
+      "trial's difference is as likely negated (a clustered sign-flip permutation test, "
+      "two-sided). Exact over all 2^m sign patterns of the m trials with a nonzero difference "
+      "when m <= 20; else 100000 seeded draws, p = (1 + hits) / (1 + draws).");
+  t.notes.push_back("Holm p: Holm's step-down adjustment over the " + std::to_string(tests.size()) +
+                    " tests of this table (the family).");
   if (any_synthetic) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -735,6 +865,10 @@ std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file) {
       if (p.metric != "latency" && (p.value < 0 || p.value > 1)) {
         v.Fail("value", "a fraction in [0, 1]", std::to_string(p.value));
       }
+      p.sample_n = static_cast<int>(v.Int("steps", -1));
+      if (v.Has("steps") && p.sample_n < 1) {
+        v.Fail("steps", "a positive number of steps", std::to_string(p.sample_n));
+      }
     }
     v.Finish();
     out.push_back(p);
@@ -749,16 +883,20 @@ const std::vector<PaperValue>& PaperValues() {
 }
 
 std::vector<const Table*> ReportTables::All() const {
-  return {&table3,    &table1,          &adversarial, &comparison, &metrics, &failure_causes,
-          &confusion, &confusion_turns, &latency,     &tokens,     &paired};
+  return {&table3,         &table3_scoring, &table1,          &adversarial, &comparison, &metrics,
+          &failure_causes, &confusion,      &confusion_turns, &latency,     &tokens,     &paired};
 }
 
-ReportTables BuildTables(const RunData& run) {
+ReportTables BuildTables(const RunData& recorded) {
+  // every table scores the episodes as ending at a failure, except table3_scoring's second half
+  const RunData run = Rescore(recorded, Scoring::kEpisodeEnds);
+  const RunData continued = Rescore(recorded, Scoring::kEpisodeContinues);
   const auto cells = ComputeCellMetrics(run);
   const bool synthetic = AnySynthetic(run);
   ReportTables t;
   t.table1 = BuildTable1(run);
   t.table3 = BuildTable3(run, cells);
+  t.table3_scoring = BuildTable3Scoring(run, cells, ComputeCellMetrics(continued));
   t.adversarial = BuildAdversarial(run);
   t.comparison = BuildComparison(run, cells);
   t.metrics = BuildMetrics(cells, synthetic);

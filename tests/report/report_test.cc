@@ -85,13 +85,15 @@ class Fixture {
 
   store::EpisodeRecord Episode(const std::string& vlm, CorrectionMode mode, const std::string& set,
                                const std::string& scenario, int steps,
-                               const std::string& task = "fixation") {
+                               const std::string& task = "fixation",
+                               const std::string& options_json = "{}") {
     store::EpisodeRecord e;
     e.config.vlm_config = vlm;
     e.config.corrections = mode;
     e.config.scenario_set = set;
     e.config.seed = 7;
     e.config.synthetic = true;
+    e.config.options_json = options_json;
     e.scenario_id = set + "/" + scenario;
     e.scenario_file = "scenarios/" + e.scenario_id + ".json";
     e.task = task;
@@ -348,8 +350,8 @@ std::vector<fs::path>* ReportTest::files_ = nullptr;
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
   for (const char* id :
-       {"table1", "table3", "adversarial", "paper_comparison", "metrics", "failure_causes",
-        "confusion", "confusion_by_turn", "latency", "tokens", "paired_tests"}) {
+       {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison", "metrics",
+        "failure_causes", "confusion", "confusion_by_turn", "latency", "tokens", "paired_tests"}) {
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
       const fs::path f = *out_ / (std::string(id) + ext);
       EXPECT_TRUE(fs::exists(f)) << f;
@@ -395,12 +397,92 @@ TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
   const std::string latency = j["rows"][4]["o4-mini [synthetic] / Task Succ."];
   EXPECT_EQ(latency, "17 s (modelled)");
   EXPECT_EQ(j["rows"][4]["5.4-mini-none [synthetic] / Task Succ."], "3.5 s (modelled)");
-  bool synthetic_note = false;
+  bool synthetic_note = false, scoring_note = false, reached_note = false;
   for (const auto& note : j["notes"]) {
-    synthetic_note =
-        synthetic_note || note.get<std::string>().find("synthetic") != std::string::npos;
+    const std::string n = note.get<std::string>();
+    synthetic_note = synthetic_note || n.find("synthetic") != std::string::npos;
+    scoring_note = scoring_note || n.find("paper layout's default") != std::string::npos;
+    reached_note = reached_note || n.find("the steps the episode reached") != std::string::npos;
   }
   EXPECT_TRUE(synthetic_note);
+  EXPECT_TRUE(scoring_note);
+  EXPECT_TRUE(reached_note);
+  // Sel. Succ. shows its denominator: o4-mini full reached 15 of its 17 counted steps
+  const std::string sel = j["rows"][3]["o4-mini [synthetic] / Sel. Succ."];
+  EXPECT_NE(sel.find("(15/15)"), std::string::npos) << sel;
+}
+
+TEST_F(ReportTest, ScoringTableSaysWhatAnEndEpisodeRunCannotGive) {
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "table3_scoring.json"));
+  ASSERT_EQ(j["rows"].size(), 8u);  // two VLMs x four correction configurations
+  for (const auto& row : j["rows"]) {
+    EXPECT_EQ(row["Episode continues / Task Succ."], "n/a");
+    if (row["VLM"] == "o4-mini [synthetic]" && row["Corrections"] == "Full (Internal + External)") {
+      EXPECT_EQ(row["Episode ends (default) / Steps"], "17");
+      EXPECT_EQ(row["Episode ends (default) / NotReached"], "4");
+    }
+  }
+}
+
+TEST(ScoringTest, BothReadingsFromARunThatContinued) {
+  const fs::path dir =
+      fs::temp_directory_path() / "rb_report_tests" / ("scoring." + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  {
+    Fixture f(dir / "run");
+    const std::string continued = R"({"after_failure":"continue"})";
+    const std::string vlm = "synthetic:o4-mini";
+    const std::string patterns[] = {"SESSS", "SSSSS"};
+    for (int t = 0; t < 2; ++t) {
+      const auto e = f.Episode(vlm, CorrectionMode::kFull, "table3",
+                               "trial_0" + std::to_string(t + 1), 5, "fixation", continued);
+      for (int i = 0; i < 5; ++i) f.Step(e, i + 1, patterns[t][i]);
+      f.Finish(e, t == 0 ? Outcome::kExecutionFailure : Outcome::kSuccess);
+    }
+  }
+  store::Store s = store::Store::OpenReadOnly(dir / "run");
+  const RunData run = LoadRun(s);
+  ASSERT_EQ(run.configs.size(), 1u);
+  EXPECT_TRUE(run.configs.begin()->second.continues_after_failure);
+  // episode ends: "SE..." + "SSSSS" = 6/10 with 3 unreached; continues: 9/10, none unreached
+  const auto ends = ComputeCellMetrics(Rescore(run, Scoring::kEpisodeEnds));
+  const auto continues = ComputeCellMetrics(Rescore(run, Scoring::kEpisodeContinues));
+  ASSERT_EQ(ends.size(), 1u);
+  ASSERT_EQ(continues.size(), 1u);
+  EXPECT_EQ(ends[0].task.successes, 6);
+  EXPECT_EQ(ends[0].task.n, 10);
+  EXPECT_EQ(ends[0].outcomes.at(Outcome::kNotReached), 3);
+  EXPECT_EQ(ends[0].selection.n, 7);
+  EXPECT_EQ(continues[0].task.successes, 9);
+  EXPECT_EQ(continues[0].task.n, 10);
+  EXPECT_EQ(continues[0].outcomes.count(Outcome::kNotReached), 0u);
+  // the tables: Table 3 takes the default reading, table3_scoring shows both
+  const ReportTables tables = BuildTables(run);
+  const auto t3 = ToJson(tables.table3);
+  EXPECT_EQ(t3["rows"][3]["o4-mini [synthetic] / Task Succ."].get<std::string>().rfind("60% [", 0),
+            0u);
+  const auto scoring = ToJson(tables.table3_scoring);
+  bool found = false;
+  for (const auto& row : scoring["rows"]) {
+    if (row["Corrections"] != "Full (Internal + External)") continue;
+    found = true;
+    EXPECT_EQ(row["Episode ends (default) / NotReached"], "3");
+    EXPECT_EQ(row["Episode continues / NotReached"], "0");
+    EXPECT_EQ(row["Episode continues / Task Succ."].get<std::string>().rfind("90% [", 0), 0u);
+    EXPECT_NE(row["Episode continues / Task Succ."].get<std::string>().find("(9/10)"),
+              std::string::npos);
+  }
+  EXPECT_TRUE(found);
+  // the steps after the cut are unreached, not failures of their own
+  const auto causes = ToJson(tables.failure_causes);
+  std::map<std::string, int> by_cause;
+  for (const auto& row : causes["rows"]) {
+    by_cause[row["cause"]] += std::stoi(row["steps"].get<std::string>());
+  }
+  EXPECT_EQ(by_cause["external_false_negative"], 1);
+  EXPECT_EQ(by_cause["not_reached"], 3);
+  fs::remove_all(dir, ec);
 }
 
 TEST_F(ReportTest, MetricsSeparateInfrastructureErrorsAndCountUnreachedSteps) {
@@ -460,10 +542,13 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
   for (const auto& row : j["rows"]) {
     if (row["This run"] != "n/a") ++with_ours;
     if (row["Quantity"] == "o4-mini, w/o Both (Baseline), Task Succ.") {
-      EXPECT_EQ(row["Paper"], "94%");
+      EXPECT_EQ(row["Paper"], "94% of 100");
       EXPECT_EQ(row["Data"], "synthetic");
-      EXPECT_TRUE(row["Paper in CI"] == "yes" || row["Paper in CI"] == "no");
+      // 18/20 vs the paper's 94 of 100: Newcombe's interval of the difference covers 0
+      EXPECT_EQ(row["This run"], "18/20 (90%)");
+      EXPECT_EQ(row["Consistent"], "yes");
       EXPECT_NE(row["Difference"].get<std::string>().find(" pp"), std::string::npos);
+      EXPECT_EQ(row["Difference 95% CI"].get<std::string>().rfind("[-", 0), 0u);
     }
     if (row["Quantity"] == "o4-mini, Full (Internal + External), selection time") {
       EXPECT_EQ(row["Paper"], "17.7 s");
@@ -591,16 +676,36 @@ TEST_F(ReportTest, PairedTestsAndCost) {
   for (const auto& row : paired["rows"]) {
     if (row["VLM"] == "o4-mini [synthetic]" && row["A"] == "none" && row["B"] == "full") {
       // none "SSWSS SSSSS SSSSW SSSSS" vs full "SSE.. SSSSS SSRSS SS(X)": trial 4 of full ended
-      // in an infrastructure error, so it is missing and its five steps drop out (15 pairs);
-      // none only: trial 1 steps 4, 5 (full stopped at E);
-      // full only: trial 3 step 5. Exact p = 2 * (1 + 3) / 8, capped at 1.
-      EXPECT_EQ(row["Pairs"], "15");
+      // in an infrastructure error, so it is missing and its five steps drop out (3 trials, 15
+      // steps); none only: trial 1 steps 4, 5 (full stopped at E); full only: trial 3 step 5.
+      // Per trial: +2, 0, -1; the four sign patterns of {2, 1} give |sums| 3 1 1 3, all >= 1:
+      // p = 1.
+      EXPECT_EQ(row["Trials"], "3");
+      EXPECT_EQ(row["Steps"], "15");
       EXPECT_EQ(row["A only"], "2");
       EXPECT_EQ(row["B only"], "1");
-      EXPECT_EQ(row["Exact p"], "1");
-      EXPECT_EQ(row["Mid-p"], "0.625");
+      EXPECT_EQ(row["A - B (pp)"], "+6.7");
+      EXPECT_EQ(row["Sign-flip p"], "1");
+      EXPECT_EQ(row["Test"], "exact");
+    }
+    if (row["VLM"] == "5.4-mini-none [synthetic]" && row["A"] == "none" && row["B"] == "internal") {
+      // none "SSWSS SWSWS SSSSW SSSSS" vs internal "SSRSS SRSI. SSSSR SSSSS": per trial
+      // -1, 0, -1, 0; of the patterns of {1, 1}, two reach |2|: p = 0.5
+      EXPECT_EQ(row["Steps"], "20");
+      EXPECT_EQ(row["A only"], "1");
+      EXPECT_EQ(row["B only"], "3");
+      EXPECT_EQ(row["A - B (pp)"], "-10.0");
+      EXPECT_EQ(row["Sign-flip p"], "0.5");
+      EXPECT_GE(std::stod(row["Holm p"].get<std::string>()), 0.5);
     }
   }
+  bool holm_note = false;
+  for (const auto& note : paired["notes"]) {
+    holm_note = holm_note || note.get<std::string>().find(
+                                 "Holm's step-down adjustment over "
+                                 "the 12 tests") != std::string::npos;
+  }
+  EXPECT_TRUE(holm_note);
   const std::string tokens = ReadFile(*out_ / "tokens.md");
   EXPECT_NE(tokens.find("Cost (USD)"), std::string::npos);
   const std::string latency = ReadFile(*out_ / "latency.md");
@@ -670,7 +775,7 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_GE(total, 24);
   EXPECT_EQ(rendered, total) << "some images did not decode";
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
-  EXPECT_EQ(std::stoi(m[1]), 11);
+  EXPECT_EQ(std::stoi(m[1]), 12);
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
   // with RB_KEEP_TEST_OUTPUT set, a screenshot for people to look at (not compared)

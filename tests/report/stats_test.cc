@@ -102,5 +102,56 @@ TEST(McNemarTest, ExactAndMidPAgainstKnownValues) {
   EXPECT_DOUBLE_EQ(McNemar(2, 9).p_exact, McNemar(9, 2).p_exact);
 }
 
+TEST(SignFlipTest, ExactByHand) {
+  // d = {1, 2, -1}: sum 2; of the 8 sign patterns, sums 4 2 0 -2 2 0 -2 -4: six reach |2|
+  const SignFlipResult r = SignFlipTest({1, 2, -1}, 1);
+  EXPECT_TRUE(r.exact);
+  EXPECT_EQ(r.clusters, 3);
+  EXPECT_EQ(r.nonzero, 3);
+  EXPECT_EQ(r.statistic, 2);
+  EXPECT_DOUBLE_EQ(r.p, 0.75);
+  // five trials all one step better: only the two uniform patterns reach |5|: 2 / 32
+  EXPECT_DOUBLE_EQ(SignFlipTest({1, 1, 1, 1, 1}, 1).p, 0.0625);
+  // zero differences carry no sign: {0, 3, 0} is one pattern pair, p = 1
+  const SignFlipResult z = SignFlipTest({0, 3, 0}, 1);
+  EXPECT_EQ(z.nonzero, 1);
+  EXPECT_DOUBLE_EQ(z.p, 1.0);
+  EXPECT_DOUBLE_EQ(SignFlipTest({0, 0}, 1).p, 1.0);
+  EXPECT_DOUBLE_EQ(SignFlipTest({}, 1).p, 1.0);
+}
+
+TEST(SignFlipTest, MonteCarloIsSeededAndClose) {
+  const SignFlipResult a = SignFlipTest({1, 1, 1, 1, 1}, 42, /*max_exact=*/2, 20000);
+  const SignFlipResult b = SignFlipTest({1, 1, 1, 1, 1}, 42, 2, 20000);
+  EXPECT_FALSE(a.exact);
+  EXPECT_EQ(a.draws, 20000);
+  EXPECT_EQ(a.p, b.p);  // same seed, same p
+  EXPECT_NEAR(a.p, 0.0625, 0.01);
+  EXPECT_GT(a.p, 0.0);  // (1 + hits) / (1 + draws) is never 0
+}
+
+TEST(HolmTest, ByHand) {
+  // sorted 0.005 0.01 0.03 0.04 times 4 3 2 1: 0.02 0.03 0.06 0.04, then monotone: 0.06
+  const std::vector<double> adj = HolmAdjust({0.01, 0.04, 0.03, 0.005});
+  ASSERT_EQ(adj.size(), 4u);
+  EXPECT_NEAR(adj[0], 0.03, 1e-12);
+  EXPECT_NEAR(adj[1], 0.06, 1e-12);
+  EXPECT_NEAR(adj[2], 0.06, 1e-12);
+  EXPECT_NEAR(adj[3], 0.02, 1e-12);
+  EXPECT_DOUBLE_EQ(HolmAdjust({0.6, 0.9})[1], 1.0);  // capped at 1
+  EXPECT_TRUE(HolmAdjust({}).empty());
+}
+
+TEST(NewcombeTest, NewcombesOwnExample) {
+  // Newcombe (1998), Stat Med 17:873, Table II: 56/70 vs 48/80, method 10: 0.0524 to 0.3339
+  const Interval d = NewcombeDifference(56.0 / 70, Wilson(56, 70), 48.0 / 80, Wilson(48, 80));
+  EXPECT_NEAR(d.lo, 0.0524, 5e-5);
+  EXPECT_NEAR(d.hi, 0.3339, 5e-5);
+  // 9/10 vs 3/10, by hand from the two Wilson intervals
+  const Interval e = NewcombeDifference(0.9, Wilson(9, 10), 0.3, Wilson(3, 10));
+  EXPECT_NEAR(e.lo, 0.170523, 1e-6);
+  EXPECT_NEAR(e.hi, 0.809018, 1e-6);
+}
+
 }  // namespace
 }  // namespace replanbench::report

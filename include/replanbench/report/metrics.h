@@ -15,8 +15,12 @@
 //     negatives); a false positive is a faulty action let through. Only attempts where the
 //     checker ran and the truth is known count.
 //   - Intervals: ClusteredWilson (stats.h), clusters = episodes (trials).
-//   - Paired tests: McNemar on Task Success between two correction configurations of the same
-//     VLM configuration, scenario set and variant, paired on (scenario, trial, seed, step).
+//   - Paired tests: Task Success between two correction configurations of the same VLM
+//     configuration, scenario set and variant, steps paired on (scenario, trial, seed, step);
+//     a trial-level sign-flip permutation test (stats.h) on the per-trial differences, so the
+//     steps of one trial stay together, with Holm's adjustment over the family of tests.
+//   - Scoring: every metric takes the run as Rescore(run, Scoring::kEpisodeEnds) gives it
+//     unless a table says otherwise.
 #pragma once
 
 #include <filesystem>
@@ -53,6 +57,7 @@ struct ConfigRow {
   store::CorrectionMode corrections = store::CorrectionMode::kFull;
   std::int64_t seed = 0;
   bool synthetic = false;
+  bool continues_after_failure = false;  // its loop options say after_failure = "continue"
 };
 
 struct EpisodeRow {
@@ -78,6 +83,23 @@ struct RunData {
 
 // Reads the run through store::ReadRun (complete episodes only) and fills the unreached steps.
 RunData LoadRun(store::Store& store);
+
+// How the steps after a failed step are scored: the paper does not say.
+enum class Scoring {
+  // The paper layout's default: the episode ends at its first step that did not end in Success
+  // (Algorithm 1 returns); the later steps are NotReached and count as failed.
+  kEpisodeEnds,
+  // The episode goes on with the next instruction. Only cells run with loop.after_failure =
+  // "continue" can be scored so: an end_episode cell never played its later steps.
+  kEpisodeContinues,
+};
+const char* ScoringName(Scoring s);  // "episode_ends", "episode_continues"
+
+// The run under `scoring`. kEpisodeEnds cuts the episodes of continue cells after their first
+// step that did not end in Success (the later steps become NotReached placeholders, and the
+// episode takes that step's outcome); end_episode cells are unchanged. kEpisodeContinues keeps
+// the episodes of continue cells only.
+RunData Rescore(const RunData& run, Scoring scoring);
 
 bool StepTaskSuccess(const StepRow& s);
 bool StepSelectionSuccess(const StepRow& s);
@@ -142,9 +164,17 @@ struct PairedTest {
   std::string vlm_config, scenario_set, variant;
   store::CorrectionMode a = store::CorrectionMode::kNone, b = store::CorrectionMode::kFull;
   bool synthetic = false;
-  int pairs = 0, both = 0, neither = 0;
-  McNemarResult test;  // test.b = A succeeded and B failed; test.c = the reverse
+  int trials = 0;                        // trials played under both A and B (the clusters)
+  int pairs = 0, both = 0, neither = 0;  // steps counted under both
+  int a_only = 0, b_only = 0;            // steps only A / only B succeeded at
+  double difference = 0;                 // Task Success of A minus B over the paired steps
+  SignFlipResult test;                   // trial-level sign-flip test of A - B
+  double p_holm = 1;                     // test.p adjusted by Holm over every returned test
 };
+// Task Success between every two correction configurations of the same VLM configuration,
+// scenario set and variant: steps paired on (scenario, trial, seed, step), the test on the
+// per-trial differences (the clusters), seeded by the names of the pair; Holm's adjustment
+// runs over the whole returned family.
 std::vector<PairedTest> ComputePairedTests(const RunData& run);
 
 // Adversarial detection: per VLM configuration, for each checker, the cases (steps of category

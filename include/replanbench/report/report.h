@@ -26,11 +26,13 @@ struct PaperValue {
   double value = 0;    // a fraction in [0, 1], or seconds for "latency"
   int successes = -1;  // k of k/n where the paper gives counts, else -1
   int n = -1;
+  int sample_n = -1;  // the paper's denominator where it gives no counts (Table 3: 100 steps)
 };
 // The data file of the paper's published values, relative to the source root (DataPath).
 inline constexpr const char* kPaperValuesFile = "configs/paper_values.json";
 // Reads a paper-values file strictly: {"description": "...", "values": [{"table", "vlm_column"
-// (Table 3), "corrections", "metric", and either "value" or "successes" and "n"}]}. An unknown
+// (Table 3), "corrections", "metric", and either "value" (with "steps", the paper's
+// denominator, where it states one) or "successes" and "n"}]}. An unknown
 // key, table, column, metric or correction name, or a fraction outside [0, 1], is an
 // InputError naming the file and the path inside it. Values keep the file's order.
 std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file);
@@ -46,6 +48,7 @@ const char* Table3RowLabel(store::CorrectionMode mode);
 struct ReportTables {
   Table table1;           // success by task and instruction category
   Table table3;           // correction modules x VLM configurations
+  Table table3_scoring;   // Table 3's cells under both scoring conventions
   Table adversarial;      // detection rates of the isolated checker tests
   Table comparison;       // the paper's values beside ours, with the difference
   Table metrics;          // every cell: success, outcomes, attempts per step
@@ -54,7 +57,7 @@ struct ReportTables {
   Table confusion_turns;  // FN / FP per turn 1..5
   Table latency;          // per role, measured vs modelled
   Table tokens;           // tokens and cost
-  Table paired;           // McNemar tests between correction configurations
+  Table paired;           // clustered paired tests between correction configurations
   std::vector<const Table*> All() const;
 };
 

@@ -58,4 +58,31 @@ struct McNemarResult {
 };
 McNemarResult McNemar(int b, int c);
 
+// Paired sign-flip permutation test on cluster-level differences: d[i] is, for the i-th pair of
+// clusters (the same trial under configurations A and B), A's successes minus B's over the
+// steps both count. Under H0 (A and B exchangeable within a trial) each d[i] is as likely
+// negated; the statistic is |sum d|, two-sided. With at most `max_exact` nonzero differences
+// the p-value is exact (all 2^m sign patterns of the m nonzero ones); above, it is estimated
+// from `draws` patterns of Rng(seed) as (1 + hits) / (1 + draws), so the same inputs and seed
+// give the same p. Steps of a trial are never permuted apart, which respects the clustering.
+struct SignFlipResult {
+  int clusters = 0;   // pairs of trials
+  int nonzero = 0;    // pairs whose difference is not 0
+  int statistic = 0;  // sum of d (A - B, in steps)
+  double p = 1;       // two-sided
+  bool exact = true;  // false: Monte Carlo
+  int draws = 0;      // Monte Carlo patterns drawn (0 when exact)
+};
+SignFlipResult SignFlipTest(const std::vector<int>& d, std::uint64_t seed, int max_exact = 20,
+                            int draws = 100000);
+
+// Holm's step-down adjustment of a family of p-values, returned in the input order:
+// p_(i) * (m - i + 1) for the i-th smallest, made monotone and capped at 1.
+std::vector<double> HolmAdjust(const std::vector<double>& p);
+
+// Newcombe's hybrid score interval (his method 10) for p1 - p2 of two independent proportions,
+// from each one's own interval (Wilson's, possibly at an effective sample size):
+// [d - sqrt((p1 - l1)^2 + (u2 - p2)^2), d + sqrt((u1 - p1)^2 + (p2 - l2)^2)], d = p1 - p2.
+Interval NewcombeDifference(double p1, const Interval& ci1, double p2, const Interval& ci2);
+
 }  // namespace replanbench::report
