@@ -77,7 +77,13 @@ const AttemptRow* LastExecuted(const StepRow& s) {
 // Rule 8: the last executed attempt decides between a wrong selection and a failed execution.
 StepCause ByExecution(const StepRow& s) {
   const AttemptRow* a = LastExecuted(s);
-  if (!a) return {FailureCause::kUnjudged};
+  if (!a) {
+    // nothing moved: an unexecutable selection under the no_op option (internal correction off)
+    if (!s.attempts.empty() && !s.attempts.back().format_valid) {
+      return {FailureCause::kUnexecutableSelection};
+    }
+    return {FailureCause::kUnjudged};
+  }
   const std::optional<bool> valid =
       a->judge_selection_valid ? a->judge_selection_valid : a->truth_selection_consistent;
   if (!valid) return {FailureCause::kUnjudged};

@@ -73,6 +73,11 @@ TEST(CausesTest, SelectionFailures) {
                          {Rejected(false), Rejected(false), Rejected(false)}, false)),
             "selection_failure_invalid_rejected");
   EXPECT_EQ(CauseOf(Step(Outcome::kUnexecutable, {}, false)), "unexecutable_selection");
+  // the no_op option: an id outside O is stored, nothing moves, the step "succeeds"
+  AttemptRow outside;
+  outside.format_valid = false;
+  outside.judge_selection_valid = false;
+  EXPECT_EQ(CauseOf(Step(Outcome::kSuccess, {outside}, false)), "unexecutable_selection");
 }
 
 TEST(CausesTest, ExecutionFailures) {

@@ -10,7 +10,8 @@
 //      < 3; grasp task only). The validity of the offered candidates is not recorded, so a step
 //      whose O held three or more candidates of which fewer than three were valid is not
 //      caught here: it falls to the rules below.
-//   4. unexecutable_selection: the step ended Unexecutable (fail_step option).
+//   4. unexecutable_selection: the step ended Unexecutable (fail_step option), or, in rule 8,
+//      nothing was executed because the last selection's format was invalid (no_op option).
 //   5. SelectionFailure: selection_failure_valid_rejected when at least one rejected selection
 //      was valid (truth_selection_consistent: an internal false negative), else
 //      selection_failure_invalid_rejected (every rejected selection was invalid).
