@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Faults a new user meets, driven through the CLI, each asserting the exact outcome: nothing
 # lost, nothing replayed that was finished, a clear error naming the file and field.
-#   two writers on one run directory          an unwritable images/ folder
+#   two writers on one run directory          an unwritable images/ folder (infrastructure)
 #   an edited scenario on --resume            duplicate grid cells, unknown synthetic profiles
 #   inconsistent axes (both environments)     a finished run in a read-only directory
 #   a closed model port (infrastructure)      a missing API key, bad option ranges, symlink loops
@@ -100,13 +100,15 @@ expect "edited scenario: --replay-changed replays exactly that episode" 0 \
   "1 episode(s) played, 1 skipped (complete)" "1 replayed (inputs changed)" -- \
   "${run[@]}" --scenario "$tmp/edited_set" --out "$tmp/edited" --resume --replay-changed
 
-# --- an unwritable images/ folder stops the run with a message; a resume completes it
+# --- an unwritable images/ folder is a results-database failure of each episode: they end as
+# infrastructure errors naming the folder (exit 3), none is a result; a resume completes them
 mkdir -p "$tmp/noimg"
 ln -s /proc/1 "$tmp/noimg/images"
-expect "unwritable images/: the run stops with a message" 2 "cannot write" "images" -- \
+expect "unwritable images/: each episode ends in an infrastructure error" 3 \
+  "ended in infrastructure errors" "images" -- \
   "${run[@]}" --scenario "$set_dir" --out "$tmp/noimg"
-check "unwritable images/: no empty finished episode" \
-  "$(sql "$tmp/noimg" "SELECT count(*) FROM episodes WHERE status <> 'running'")" 0
+check "unwritable images/: no episode is a result" \
+  "$(sql "$tmp/noimg" "SELECT count(*) FROM episodes WHERE status = 'complete'")" 0
 rm "$tmp/noimg/images"
 mkdir "$tmp/noimg/images"
 expect "unwritable images/: --resume completes the run" 0 "2 episode(s) played" -- \

@@ -57,6 +57,9 @@ int main(int argc, char** argv) {
   } catch (const SimError& e) {
     std::fprintf(stderr, "simulation error: %s\n", e.what());
     return 3;
+  } catch (const StoreError& e) {
+    std::fprintf(stderr, "results database error: %s\n", e.what());
+    return 4;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -118,18 +118,14 @@ store::EpisodeRecord EpisodeRunner::EpisodeRow(const Scenario& scenario) const {
 }
 
 struct EpisodeRunner::Episode {
-  std::unique_ptr<Environment> env;
+  std::unique_ptr<Environment> env;   // null when the world could not be made
   std::vector<Candidate> candidates;  // O in prompt order
   CallLog calls;
   EpisodeModelContext model_context;
   EpisodeModels models;
 };
 
-std::unique_ptr<EpisodeRunner::Episode> EpisodeRunner::Prepare(const Scenario& scenario,
-                                                               std::uint64_t seed,
-                                                               const store::EpisodeRecord& row,
-                                                               bool begin) {
-  auto e = std::make_unique<Episode>();
+void EpisodeRunner::Prepare(const Scenario& scenario, std::uint64_t seed, Episode* e) {
   const ImageOptions image_options{config_.loop.annotate_images,
                                    config_.loop.occlusion_free_render};
   e->env = environments_.Make(scenario, seed, image_options);
@@ -142,15 +138,8 @@ std::unique_ptr<EpisodeRunner::Episode> EpisodeRunner::Prepare(const Scenario& s
   e->model_context =
       EpisodeModelContext{&scenario, e->env.get(), &e->calls, &config_.loop, seed, {}};
   for (const Candidate& c : e->candidates) e->model_context.prompt_order.push_back(c.id);
-  {
-    std::lock_guard<std::mutex> lock(models_mutex_);
-    e->models = models_.Make(e->model_context);
-  }
-  if (store_ && begin) {
-    Result<void> begun = store_->BeginEpisode(row);
-    if (!begun) throw InputError("results database: " + begun.error().ToString());
-  }
-  return e;
+  std::lock_guard<std::mutex> lock(models_mutex_);
+  e->models = models_.Make(e->model_context);
 }
 
 std::vector<StepRecord> EpisodeRunner::PlayAlgorithm(
@@ -192,7 +181,7 @@ EpisodeResult EpisodeRunner::Run(const Scenario& scenario,
       std::fprintf(stderr, "resume: %s: %s; playing it again from step %d\n", key.c_str(), d.what(),
                    d.step_index());
       Result<void> cut = store_->TruncateSteps(key, d.step_index() - 1);
-      if (!cut) throw InputError("results database: " + cut.error().ToString());
+      if (!cut) throw StoreError(store_->dir().string() + ": " + cut.error().ToString());
       recorded.resize(static_cast<std::size_t>(d.step_index() - 1));
     }
   }
@@ -206,6 +195,10 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
   EpisodeResult result;
   result.episode_key = row.Key();
   result.scenario_id = scenario.id;
+  auto fail = [&result](const char* what, const std::exception& e) {
+    result.outcome = store::Outcome::kInfraError;
+    result.error = std::string(what) + ": " + e.what();
+  };
 
   // an isolated check whose one step was recorded before the run stopped: finish it as recorded
   if (scenario.adversarial && !recorded.empty()) {
@@ -216,18 +209,39 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
     ++result.step_outcomes[store::OutcomeName(done.outcome)];
     result.steps_success =
         done.outcome == store::Outcome::kSuccess && done.judge_task_success.value_or(false);
-    return FinishEpisode(std::move(result), start);
+    return FinishEpisode(std::move(result), start, /*begun=*/true);
   }
-  // the world first: a scenario it cannot play is an InputError before anything is written
-  const std::unique_ptr<Episode> episode = Prepare(scenario, seed, row, !continued);
+  auto fail = [&result](const char* what, const std::exception& e) {
+    result.outcome = store::Outcome::kInfraError;
+    result.error = std::string(what) + ": " + e.what();
+  };
+  // the world first: a scenario it cannot play is an InputError before anything is written; a
+  // simulator failure making it is this episode's InfraError
+  const auto episode = std::make_unique<Episode>();
+  try {
+    Prepare(scenario, seed, episode.get());
+  } catch (const SimError& e) {
+    fail("simulator", e);
+    episode->env.reset();
+  }
   // an adversarial check is recorded under the correction it checks
   const LoopOptions options = scenario.adversarial
                                   ? AdversarialRecordOptions(config_.loop, *scenario.adversarial)
                                   : config_.loop;
   Recorder recorder(scenario, options, episode->env.get(), episode->calls, store_,
                     result.episode_key, printer_, &result, &recorded);
+  // a continued episode's row exists: this runner finishes it
+  bool begun = continued;
   try {
-    if (episode->candidates.empty()) {
+    if (store_ && !continued) {
+      Result<void> ok = store_->BeginEpisode(row);
+      if (!ok) throw StoreError(ok.error().ToString());
+    }
+    begun = true;
+    if (!episode->env) {
+      // the world could not be made: nothing was played
+      recorder.RecordUnplayedSteps(Funnel{}, result.error);
+    } else if (episode->candidates.empty()) {
       // an empty O (every candidate filtered out) is the cell's failure, not the models'
       result.outcome = store::Outcome::kInfraError;
       result.error = EmptySetError(episode->env->CandidateFunnel());
@@ -250,22 +264,25 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
       }
     }
   } catch (const SimError& e) {
-    result.outcome = store::Outcome::kInfraError;
-    result.error = std::string("simulator: ") + e.what();
-  } catch (const Recorder::StoreFailure& e) {
-    // storage is gone: stop the run rather than record an empty episode (it stays running)
-    throw InputError("results database " + store_->dir().string() + ": " + e.what() +
-                     "; the run stops (finished steps are kept: fix it and --resume)");
+    fail("simulator", e);
+  } catch (const StoreError& e) {
+    fail("results database", e);
   }
-  return FinishEpisode(std::move(result), start);
+  return FinishEpisode(std::move(result), start, begun);
 }
 
-EpisodeResult EpisodeRunner::FinishEpisode(EpisodeResult result, Clock::time_point start) {
+EpisodeResult EpisodeRunner::FinishEpisode(EpisodeResult result, Clock::time_point start,
+                                           bool begun) {
   result.wall_s = Seconds(start, Clock::now());
-  if (store_) {
-    Result<void> done = store_->FinishEpisode(result.episode_key, result.outcome,
-                                              store::NowUtcIso(), result.wall_s, result.error);
-    if (!done) throw InputError("results database: " + done.error().ToString());
+  // an episode this runner did not begin is not its to finish
+  if (!store_ || !begun) return result;
+  Result<void> done = store_->FinishEpisode(result.episode_key, result.outcome, store::NowUtcIso(),
+                                            result.wall_s, result.error);
+  if (!done) {
+    // the episode stays incomplete in the database: a resumed run replays it
+    result.outcome = store::Outcome::kInfraError;
+    result.error = (result.error.empty() ? "" : result.error + "; ") +
+                   "results database: " + done.error().ToString();
   }
   return result;
 }

@@ -89,11 +89,12 @@ class MujocoEnvironment : public Environment {
                        ": the occlusion-free render is not available with the "
                        "mujoco backend (use --env kinematic, or drop --occlusion-free)");
     }
-    try {
-      sim_.ResetToKeyframe(scenario.start_keyframe);
-    } catch (const InputError& e) {
-      throw InputError(scenario.file + ": at $.start_keyframe: " + e.what());
+    // checked here, not caught from ResetToKeyframe: the message names the scenario file
+    if (mj_name2id(world_->model(), mjOBJ_KEY, scenario.start_keyframe.c_str()) < 0) {
+      throw InputError(scenario.file + ": at $.start_keyframe: " + world_->path() +
+                       ": no keyframe named '" + scenario.start_keyframe + "'");
     }
+    sim_.ResetToKeyframe(scenario.start_keyframe);
     if (scenario.task == TaskKind::kFixation) {
       grasp::FunnelOptions fo;
       fo.num_samples = o.num_samples;

@@ -256,7 +256,7 @@ void Recorder::Commit(const store::StepRecord& r, bool task_success) {
   }
   if (store_) {
     Result<void> ok = store_->CommitStep(r);
-    if (!ok) throw StoreFailure(ok.error().ToString());
+    if (!ok) throw StoreError(ok.error().ToString());
   }
 }
 
@@ -265,7 +265,7 @@ std::optional<store::ImageRef> Recorder::Put(const Frame& f, const char* kind) {
   auto it = images_.find(f.index);
   if (it != images_.end()) return it->second;
   Result<store::ImageRef> ref = store_->PutImage(*f.image, f.index == 0 ? "initial" : kind);
-  if (!ref) throw StoreFailure(ref.error().ToString());
+  if (!ref) throw StoreError(ref.error().ToString());
   images_.emplace(f.index, *ref);
   return *ref;
 }

@@ -4,17 +4,17 @@
 //
 // Every store::StepRecord of an episode is built by StepRow, whether the step was played
 // (OnStep) or not (RecordUnplayedSteps: the episode ended before anything could be played). A
-// failed store write throws StoreFailure, which stops the run. Steps rebuilt from the database
-// (a step-level resume, `recorded`) are compared with their record instead of written:
-// ReplayDiverged when they differ. One Recorder per episode, on the episode's thread; the
-// Store locks itself.
+// failed store write throws StoreError (common/error.h), which the runner turns into the
+// episode's InfraError; a SimError from the environment's judge propagates the same way. Steps
+// rebuilt from the database (a step-level resume, `recorded`) are compared with their record
+// instead of written: ReplayDiverged when they differ. One Recorder per episode, on the
+// episode's thread; the Store locks itself.
 #pragma once
 
 #include <chrono>
 #include <functional>
 #include <map>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -49,11 +49,6 @@ class Recorder : public EpisodeListener {
   // Records every judged step of the scenario as InfraError with `error` (nothing was played:
   // an empty candidate set, or a world that could not be made) and `funnel`.
   void RecordUnplayedSteps(const Funnel& funnel, const std::string& error);
-
-  // A failed store write; the runner stops the run with it.
-  struct StoreFailure : std::runtime_error {
-    using std::runtime_error::runtime_error;
-  };
 
  private:
   using Clock = std::chrono::steady_clock;

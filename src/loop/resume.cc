@@ -174,7 +174,7 @@ std::vector<std::string> ChangedInputs(const InputHashes& stored, const InputHas
 
 ResumePlan PlanResume(store::Store& db, const std::vector<store::EpisodeRecord>& episodes,
                       bool replay_changed, const fs::path& dir) {
-  auto fail = [&](const Error& e) { throw InputError(dir.string() + ": " + e.ToString()); };
+  auto fail = [&](const Error& e) { throw StoreError(dir.string() + ": " + e.ToString()); };
   Result<std::vector<store::Store::StoredEpisode>> stored = db.Episodes();
   if (!stored) fail(stored.error());
   std::map<std::string, const store::Store::StoredEpisode*> by_key;
@@ -238,7 +238,7 @@ std::optional<std::vector<store::StepRecord>> ContinuationOf(
     store::Store& db, const std::map<std::string, int>& continued, const std::string& key) {
   if (!continued.count(key)) return std::nullopt;
   Result<std::vector<store::StepRecord>> steps = db.ReadSteps(key);
-  if (!steps) throw InputError(db.dir().string() + ": " + steps.error().ToString());
+  if (!steps) throw StoreError(db.dir().string() + ": " + steps.error().ToString());
   return std::move(*steps);
 }
 

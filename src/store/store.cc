@@ -83,7 +83,7 @@ Result<void> CheckSchemaVersion(Database& db) {
 
 template <class T>
 T OrThrow(Result<T> r, const std::string& what) {
-  if (!r) throw InputError(what + ": " + r.error().message);
+  if (!r) throw StoreError(what + ": " + r.error().message);
   if constexpr (!std::is_void_v<T>) return std::move(*r);
 }
 

@@ -1,5 +1,6 @@
 // The episode runner end to end: synthetic models, the kinematic environment and a real results
-// database; cassette replay; resume after an interruption (in-process and SIGKILL).
+// database; cassette replay; resume after an interruption (in-process and SIGKILL); injected
+// simulator and store failures, each ending only its own episode.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -8,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -444,9 +446,10 @@ TEST(EpisodeRunnerTest, InfraErrorIsRetriedOnResumeFromTheFailedStep) {
   EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
 }
 
-// an unwritable images/ folder stops the run (an InputError naming it) instead of recording
-// empty episodes; after the folder is fixed a resume equals an uninterrupted run
-TEST(EpisodeRunnerTest, UnwritableImagesStopTheRunAndNothingIsRecordedAsAResult) {
+// an unwritable images/ folder is a store failure: the episode ends as InfraError naming the
+// folder and is not a result (status 'failed'); after the folder is fixed a resume plays it
+// again and equals an uninterrupted run
+TEST(EpisodeRunnerTest, UnwritableImagesEndTheEpisodeAsInfraErrorAndResumeReplaysIt) {
   const fs::path set = SmallSet("noimg");
   const fs::path root = Scratch("noimg_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
@@ -459,16 +462,15 @@ TEST(EpisodeRunnerTest, UnwritableImagesStopTheRunAndNothingIsRecordedAsAResult)
   fs::create_directory_symlink("/proc/1", root / "cut" / "images");  // a folder nobody writes
   {
     auto models = Models();
-    try {
-      RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", false);
-      FAIL() << "expected InputError";
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("images"), std::string::npos) << e.what();
-    }
+    const RunSummary s = RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", false);
+    ASSERT_EQ(s.episodes.size(), 1u);
+    EXPECT_EQ(s.episodes[0].outcome, store::Outcome::kInfraError);
+    EXPECT_EQ(s.episodes[0].error.rfind("results database: ", 0), 0u) << s.episodes[0].error;
+    EXPECT_NE(s.episodes[0].error.find("images"), std::string::npos) << s.episodes[0].error;
   }
   {
     store::Store s = store::Store::OpenReadOnly(root / "cut");
-    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status <> 'running'"), 0);
+    EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'complete'"), 0);
   }
   fs::remove(root / "cut" / "images");
   fs::create_directory(root / "cut" / "images");
@@ -514,6 +516,226 @@ TEST(EpisodeRunnerTest, EditedScenarioIsNoticedOnResume) {
                                     /*replay_changed=*/true);
   EXPECT_EQ(r.replayed_changed, 1);
   EXPECT_EQ(r.skipped, 1);
+}
+
+// --- injected simulator and store failures: each ends its own episode as InfraError ---
+
+// Where a FaultyEnvironment throws SimError.
+enum class SimFault { kNone, kMake, kExecute, kCapture, kJudge, kForgeExecution };
+
+// the kinematic environment, throwing SimError at one place (after `after` calls there)
+class FaultyEnvironment : public Environment {
+ public:
+  FaultyEnvironment(std::unique_ptr<Environment> inner, SimFault fault, int after)
+      : inner_(std::move(inner)), fault_(fault), left_(after) {}
+
+  const std::vector<Candidate>& Candidates() const override { return inner_->Candidates(); }
+  const std::vector<GraspInfo>& Grasps() const override { return inner_->Grasps(); }
+  const std::vector<ToolInfo>& Tools() const override { return inner_->Tools(); }
+  Funnel CandidateFunnel() const override { return inner_->CandidateFunnel(); }
+  std::optional<GraspInfo> FirstGrasp() const override { return inner_->FirstGrasp(); }
+  std::optional<GraspInfo> CurrentGrasp() const override { return inner_->CurrentGrasp(); }
+  std::string CurrentTool() const override { return inner_->CurrentTool(); }
+  void BeginStep(int step, const ScenarioStep& e) override { inner_->BeginStep(step, e); }
+  std::vector<CandidateFact> CandidateFacts() const override { return inner_->CandidateFacts(); }
+  std::string ExpectedTool() const override { return inner_->ExpectedTool(); }
+  JudgeResult JudgeSelection(const Selection& s) const override {
+    return inner_->JudgeSelection(s);
+  }
+  TransitionJudgement JudgeTransition(int from, int to) const override {
+    Hit(SimFault::kJudge);
+    return inner_->JudgeTransition(from, to);
+  }
+  int StepStartFrame() const override { return inner_->StepStartFrame(); }
+  int LastFrame() const override { return inner_->LastFrame(); }
+  double VisibleFraction(int frame) const override { return inner_->VisibleFraction(frame); }
+  double LightingScale() const override { return inner_->LightingScale(); }
+  Selection ForgeSelection(const std::string& inject) override {
+    return inner_->ForgeSelection(inject);
+  }
+  ExecutionResult ForgeExecution(const std::string& inject) override {
+    Hit(SimFault::kForgeExecution);
+    return inner_->ForgeExecution(inject);
+  }
+  std::string Backend() const override { return inner_->Backend(); }
+  ExecutionResult Execute(const ExecuteRequest& request) override {
+    Hit(SimFault::kExecute);
+    return inner_->Execute(request);
+  }
+  Frame Capture(int index, const std::string& label) override {
+    Hit(SimFault::kCapture);
+    return inner_->Capture(index, label);
+  }
+
+ private:
+  void Hit(SimFault where) const {
+    if (where == fault_ && left_-- <= 0) {
+      throw SimError(std::string("injected simulator failure (") + Name(where) + ")");
+    }
+  }
+  static const char* Name(SimFault f) {
+    switch (f) {
+      case SimFault::kMake:
+        return "make";
+      case SimFault::kExecute:
+        return "execute";
+      case SimFault::kCapture:
+        return "capture";
+      case SimFault::kJudge:
+        return "judge";
+      case SimFault::kForgeExecution:
+        return "forge execution";
+      case SimFault::kNone:
+        break;
+    }
+    return "none";
+  }
+  std::unique_ptr<Environment> inner_;
+  SimFault fault_;
+  mutable int left_;
+};
+
+// the kinematic factory, with a fault per scenario id
+class FaultyEnvironmentFactory : public EnvironmentFactory {
+ public:
+  void Inject(const std::string& scenario_id, SimFault fault, int after = 0) {
+    faults_[scenario_id] = {fault, after};
+  }
+  std::unique_ptr<Environment> Make(const Scenario& scenario, std::uint64_t seed,
+                                    const ImageOptions& images) const override {
+    auto it = faults_.find(scenario.id);
+    const auto [fault, after] = it == faults_.end() ? std::pair{SimFault::kNone, 0} : it->second;
+    if (fault == SimFault::kMake) {
+      throw SimError("grasp funnel: the planner hit its wall-clock safety net (injected)");
+    }
+    return std::make_unique<FaultyEnvironment>(inner_.Make(scenario, seed, images), fault, after);
+  }
+  std::string Backend() const override { return inner_.Backend(); }
+
+ private:
+  KinematicEnvironmentFactory inner_;
+  std::map<std::string, std::pair<SimFault, int>> faults_;
+};
+
+const EpisodeResult& ResultOf(const RunSummary& s, const std::string& scenario_id) {
+  for (const EpisodeResult& e : s.episodes) {
+    if (e.scenario_id == scenario_id) return e;
+  }
+  throw std::runtime_error("no episode of " + scenario_id);
+}
+
+TEST(EpisodeRunnerTest, InjectedSimulatorFailuresEndOnlyTheirOwnEpisode) {
+  const fs::path set = SmallSet("simfault");
+  const fs::path root = Scratch("simfault_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set);
+  KinematicEnvironmentFactory clean_env;
+  FaultyEnvironmentFactory env;
+  env.Inject("table3_trial_02", SimFault::kMake);
+  env.Inject("table3_trial_11", SimFault::kExecute, 1);  // the second execution
+  env.Inject("table1_tools_01", SimFault::kJudge);
+  env.Inject("adversarial_external_05", SimFault::kForgeExecution);
+  env.Inject("adversarial_internal_01", SimFault::kCapture);
+  RunSummary clean, faulty;
+  {
+    auto models = Models();
+    clean = RunScenarios(scenarios, Config("smallset"), clean_env, *models, root / "clean", false);
+  }
+  {
+    auto models = Models();
+    faulty = RunScenarios(scenarios, Config("smallset"), env, *models, root / "faulty", false);
+  }
+  ASSERT_EQ(faulty.episodes.size(), 6u);
+  const std::map<std::string, std::string> expected = {
+      {"table3_trial_02", "simulator: grasp funnel: the planner hit its wall-clock safety net"},
+      {"table3_trial_11", "simulator: injected simulator failure (execute)"},
+      {"table1_tools_01", "simulator: injected simulator failure (judge)"},
+      {"adversarial_external_05", "simulator: injected simulator failure (forge execution)"},
+      {"adversarial_internal_01", "simulator: injected simulator failure (capture)"}};
+  for (const auto& [id, text] : expected) {
+    const EpisodeResult& r = ResultOf(faulty, id);
+    EXPECT_EQ(r.outcome, store::Outcome::kInfraError) << id;
+    EXPECT_EQ(r.error.rfind(text, 0), 0u) << id << ": " << r.error;
+  }
+  // the episode without a fault played as in the clean run
+  const EpisodeResult& ok = ResultOf(faulty, "table3_trial_01");
+  EXPECT_EQ(ok.outcome, ResultOf(clean, "table3_trial_01").outcome);
+  EXPECT_EQ(ok.steps_success, ResultOf(clean, "table3_trial_01").steps_success);
+  EXPECT_NE(ok.outcome, store::Outcome::kInfraError);
+
+  // every episode is finished in the database, the failed ones with their error (status
+  // 'failed': not a result, a resume plays them again)
+  store::Store s = store::Store::OpenReadOnly(root / "faulty");
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'complete'"), 1);
+  EXPECT_EQ(Count(s, "SELECT COUNT(*) FROM episodes WHERE status = 'failed'"), 5);
+  EXPECT_EQ(Count(s,
+                  "SELECT COUNT(*) FROM episodes WHERE outcome = 'InfraError' AND error LIKE "
+                  "'simulator: %'"),
+            5);
+  // the world that could not be made: every step recorded as InfraError with the error
+  EXPECT_EQ(Count(s,
+                  "SELECT COUNT(*) FROM steps WHERE episode_key LIKE '%table3_trial_02%' AND "
+                  "outcome = 'InfraError' AND error LIKE 'simulator: grasp funnel%'"),
+            5);
+  // the interrupted episode kept only the steps it finished before the failure
+  EXPECT_LT(Count(s, "SELECT COUNT(*) FROM steps WHERE episode_key LIKE '%table3_trial_11%'"), 5);
+}
+
+TEST(EpisodeRunnerTest, InjectedStoreFailuresEndOnlyTheirOwnEpisode) {
+  const fs::path set = SmallSet("storefault");
+  const fs::path out = Scratch("storefault_run") / "run";
+  const std::vector<Scenario> scenarios = LoadScenarios(set);
+  KinematicEnvironmentFactory env;
+  auto models = Models();
+  const RunConfig config = Config("smallset");
+  store::Store db = store::Store::Create(out, MakeRunRecord(config, *models, env));
+  // injected through the database itself: a step write of trial_02 and the finishing write of
+  // tools_01 fail as a full disk would (a test-only write through db())
+  ASSERT_TRUE(db.db().Exec(
+      "CREATE TRIGGER fail_steps BEFORE INSERT ON steps WHEN NEW.episode_key LIKE "
+      "'%table3_trial_02%' AND NEW.step_index = 2 BEGIN SELECT RAISE(ABORT, 'injected write "
+      "failure'); END;"));
+  ASSERT_TRUE(db.db().Exec(
+      "CREATE TRIGGER fail_finish BEFORE UPDATE ON episodes WHEN NEW.episode_key LIKE "
+      "'%table1_tools_01%' BEGIN SELECT RAISE(ABORT, 'injected finish failure'); END;"));
+  EpisodeRunner runner(config, env, *models, &db);
+  std::map<std::string, EpisodeResult> results;
+  for (const Scenario& sc : scenarios) results[sc.id] = runner.Run(sc);
+  // a second episode under an existing key: the store refuses it, the first stays as it was
+  const EpisodeResult again = runner.Run(scenarios.front());
+
+  const EpisodeResult& step_failed = results.at("table3_trial_02");
+  EXPECT_EQ(step_failed.outcome, store::Outcome::kInfraError);
+  EXPECT_NE(step_failed.error.find("results database: "), std::string::npos) << step_failed.error;
+  EXPECT_NE(step_failed.error.find("injected write failure"), std::string::npos);
+  const EpisodeResult& finish_failed = results.at("table1_tools_01");
+  EXPECT_EQ(finish_failed.outcome, store::Outcome::kInfraError);
+  EXPECT_NE(finish_failed.error.find("injected finish failure"), std::string::npos);
+  EXPECT_EQ(again.outcome, store::Outcome::kInfraError);
+  EXPECT_EQ(again.error.rfind("results database: ", 0), 0u) << again.error;
+  for (const char* id : {"table3_trial_01", "table3_trial_11", "adversarial_internal_01",
+                         "adversarial_external_05"}) {
+    EXPECT_NE(results.at(id).outcome, store::Outcome::kInfraError) << id;
+  }
+
+  // trial_02 failed with its first step only; tools_01 was left running (resume replays it);
+  // the refused duplicate changed nothing
+  EXPECT_EQ(Count(db, "SELECT COUNT(*) FROM episodes WHERE status = 'complete'"), 4);
+  EXPECT_EQ(Count(db,
+                  "SELECT COUNT(*) FROM episodes WHERE episode_key LIKE '%table3_trial_02%' AND "
+                  "status = 'failed'"),
+            1);
+  EXPECT_EQ(Count(db,
+                  "SELECT COUNT(*) FROM episodes WHERE episode_key LIKE '%table1_tools_01%' AND "
+                  "status = 'running'"),
+            1);
+  EXPECT_EQ(Count(db,
+                  "SELECT COUNT(*) FROM episodes WHERE episode_key LIKE '%table3_trial_02%' AND "
+                  "outcome = 'InfraError' AND error LIKE 'results database: %'"),
+            1);
+  EXPECT_EQ(Count(db, "SELECT COUNT(*) FROM steps WHERE episode_key LIKE '%table3_trial_02%'"), 1);
+  EXPECT_EQ(Count(db, "SELECT COUNT(*) FROM episodes WHERE scenario_id = '" + scenarios.front().id +
+                          "' AND outcome != 'InfraError'"),
+            1);
 }
 
 }  // namespace

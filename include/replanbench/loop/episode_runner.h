@@ -137,10 +137,13 @@ class EpisodeRunner {
   }
 
   // Plays one scenario (Algorithm 1, or an isolated adversarial check) and records it. An
-  // InputError from the environment (the scenario cannot be played) propagates; a SimError or a
-  // failed model call ends the episode as InfraError (the store marks it failed: not a
-  // result); a failed store write (an unwritable images/ folder) is an InputError that stops
-  // the run, the episode left running for a resume.
+  // InputError (the scenario cannot be played, a bad configuration) propagates before anything
+  // is written. A SimError anywhere in the episode (making the world, the grasp funnel,
+  // execution, forged inputs, judges, captures) or a failed store write (StoreError) ends this
+  // episode as InfraError, with "simulator: ..." or "results database: ..." in `error`, and Run
+  // returns normally, so the other episodes keep running: a world that could not be made records
+  // every step as InfraError; an episode whose FinishEpisode write failed stays incomplete in
+  // the database (a resumed run replays it); one whose BeginEpisode write failed is not touched.
   //
   // `continued`: the episode's row exists (running) and holds these finished steps
   // (store::Store::ReadSteps after ReopenEpisode). They are rebuilt, not paid again: Algorithm 1
@@ -160,11 +163,10 @@ class EpisodeRunner {
 
  private:
   // What both episode kinds set up the same way: the environment, O in prompt order, the call
-  // log, the models and the episode row in the store. Heap-held: the models point into it.
+  // log and the models. Heap-held: the models point into it.
   struct Episode;
-  // `begin`: write the episode row (false when a resume continues it).
-  std::unique_ptr<Episode> Prepare(const Scenario& scenario, std::uint64_t seed,
-                                   const store::EpisodeRecord& row, bool begin);
+  // Makes the environment, O in prompt order and the models into `episode`.
+  void Prepare(const Scenario& scenario, std::uint64_t seed, Episode* episode);
   // One try of Run: ReplayDiverged when a recorded step is not reproduced.
   EpisodeResult Play(const Scenario& scenario, bool continued,
                      const std::vector<store::StepRecord>& recorded);
@@ -173,8 +175,10 @@ class EpisodeRunner {
   std::vector<StepRecord> PlayAlgorithm(const Scenario& scenario, Episode& episode,
                                         EpisodeListener& listener,
                                         const std::vector<store::StepRecord>& recorded);
-  // The one tail of every episode: the wall time and the store's FinishEpisode.
-  EpisodeResult FinishEpisode(EpisodeResult result, std::chrono::steady_clock::time_point start);
+  // The one tail of every episode: the wall time and, for an episode this runner began (or
+  // continues), the store's FinishEpisode (a failed write makes the result an InfraError).
+  EpisodeResult FinishEpisode(EpisodeResult result, std::chrono::steady_clock::time_point start,
+                              bool begun);
 
   RunConfig config_;
   const EnvironmentFactory& environments_;

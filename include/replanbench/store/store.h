@@ -22,6 +22,12 @@
 // holder. The kernel releases the lock when the holder exits or is killed, so a killed run can
 // be resumed at once. OpenReadOnly takes no lock.
 //
+// Errors (common/error.h): a wrong run directory (a database where none is expected, none where
+// one is, another schema version) is an InputError; SQLite or the file system failing while a
+// run is created, opened or read (Create, Open, Runs) is a StoreError. The writes return a
+// Result (kInvalid for a write the rows refuse, kIo for SQLite and the file system): the caller
+// decides; the episode runner ends the episode with it as InfraError.
+//
 // Thread safety: a Store may be shared by the episode threads of one process; every public
 // method locks an internal mutex.
 #pragma once
