@@ -4,8 +4,8 @@ rb_module(loop
     algorithm.cc
     certify.cc
     context.cc
-    environment.cc
     episode_runner.cc
+    judge_rules.cc
     kinematic_environment.cc
     mujoco_environment.cc
     options.cc

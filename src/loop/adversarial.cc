@@ -8,7 +8,9 @@ StepRecord RunAdversarialCheck(const Scenario& scenario, const std::vector<Candi
                                const AdversarialDeps& deps) {
   RB_CHECK(scenario.adversarial.has_value());
   const Adversarial& adv = *scenario.adversarial;
-  Environment& env = *deps.environment;
+  Forger& forger = *deps.forger;
+  ImageSource& images = *deps.images;
+  GroundTruth& truth = *deps.truth;
 
   // one isolated check on a forged input: the checker should answer NO
   ReasoningContext context;
@@ -16,8 +18,8 @@ StepRecord RunAdversarialCheck(const Scenario& scenario, const std::vector<Candi
   AttemptRecord a;
   a.step = 0;
   a.attempt = 0;
-  a.before = env.Capture(0, "initial");
-  env.BeginStep(0, scenario.steps[0]);
+  a.before = images.Capture(0, "initial");
+  truth.BeginStep(0, scenario.steps[0]);
   const std::string& l = scenario.steps[0].instruction;
   const int size = scenario.task == TaskKind::kFixation ? 3 : 1;
   StepRecord step;
@@ -26,9 +28,9 @@ StepRecord RunAdversarialCheck(const Scenario& scenario, const std::vector<Candi
   step.outcome = StepOutcome::kSuccess;
   bool detected = false;
   if (adv.check == Adversarial::Check::kInternal) {
-    a.selection = env.ForgeSelection(adv.inject);
+    a.selection = forger.ForgeSelection(adv.inject);
     a.format = ValidateFormat(*a.selection, candidates, size);
-    a.selection_judge = env.JudgeSelection(*a.selection);
+    a.selection_judge = truth.JudgeSelection(*a.selection);
     InternalRequest request{scenario.task, 0, 0, &l, &*a.selection, &candidates, &a.before};
     Result<Verdict> v = deps.internal->Check(request);
     if (v) {
@@ -42,9 +44,9 @@ StepRecord RunAdversarialCheck(const Scenario& scenario, const std::vector<Candi
       step.outcome = StepOutcome::kModelError;
     }
   } else {
-    a.execution = env.ForgeExecution(adv.inject);
-    a.after = env.Capture(1, "forged.after");
-    const TransitionJudgement t = env.JudgeTransition(0, 1);
+    a.execution = forger.ForgeExecution(adv.inject);
+    a.after = images.Capture(1, "forged.after");
+    const TransitionJudgement t = truth.JudgeTransition(0, 1);
     a.state_judge = JudgeResult{t.ok, t.measure, t.detail_json};
     a.external_before = {a.before};
     ExternalRequest request;

@@ -48,7 +48,7 @@ std::string EmptySetError(const Funnel& f) {
 // the ground-truth judge of Algorithm 1 over the environment
 class EnvironmentJudge : public Judge {
  public:
-  EnvironmentJudge(const Scenario& s, Environment& env) : scenario_(s), env_(env) {}
+  EnvironmentJudge(const Scenario& s, GroundTruth& truth) : scenario_(s), env_(truth) {}
   void BeginStep(int step) override { env_.BeginStep(step, scenario_.steps.at(step)); }
   JudgeResult JudgeSelection(int, const Selection& selection) override {
     return env_.JudgeSelection(selection);
@@ -60,7 +60,7 @@ class EnvironmentJudge : public Judge {
 
  private:
   const Scenario& scenario_;
-  Environment& env_;
+  GroundTruth& env_;
 };
 
 }  // namespace
@@ -129,14 +129,20 @@ void EpisodeRunner::Prepare(const Scenario& scenario, std::uint64_t seed, Episod
   const ImageOptions image_options{config_.loop.annotate_images,
                                    config_.loop.occlusion_free_render};
   e->env = environments_.Make(scenario, seed, image_options);
+  if (scenario.adversarial && !e->env->forger()) {
+    throw InputError(scenario.file + ": the " + environments_.Backend() +
+                     " environment cannot forge the inputs of an adversarial check");
+  }
   // O in prompt order (shuffled per episode seed with the option)
   e->candidates = e->env->Candidates();
   if (config_.loop.shuffle_candidates) {
     Rng rng(DeriveSeed(seed, 0, "candidate_order"));
     rng.Shuffle(e->candidates);
   }
+  // each model reads only the capabilities it needs (the factory refuses missing ones)
   e->model_context =
-      EpisodeModelContext{&scenario, e->env.get(), &e->calls, &config_.loop, seed, {}};
+      EpisodeModelContext{&scenario, e->env->prompt_facts(), e->env.get(), e->env->oracle_facts(),
+                          &e->calls, &config_.loop,          seed,         {}};
   for (const Candidate& c : e->candidates) e->model_context.prompt_order.push_back(c.id);
   std::lock_guard<std::mutex> lock(models_mutex_);
   e->models = models_.Make(e->model_context);
@@ -251,8 +257,9 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
           scenario.adversarial
               ? std::vector<StepRecord>{RunAdversarialCheck(
                     scenario, episode->candidates,
-                    AdversarialDeps{episode->env.get(), episode->models.internal.get(),
-                                    episode->models.external.get(), &recorder})}
+                    AdversarialDeps{episode->env->forger(), episode->env.get(), episode->env.get(),
+                                    episode->models.internal.get(), episode->models.external.get(),
+                                    &recorder})}
               : PlayAlgorithm(scenario, *episode, recorder, recorded);
       std::vector<store::Outcome> outcomes;
       for (const StepRecord& s : steps) outcomes.push_back(OutcomeOf(s.outcome));

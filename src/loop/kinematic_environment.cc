@@ -7,6 +7,7 @@
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/rng.h"
+#include "replanbench/loop/judge_rules.h"
 
 namespace replanbench::loop {
 namespace {
@@ -40,7 +41,10 @@ struct Rgb {
   std::uint8_t r, g, b;
 };
 
-class KinematicEnvironment : public Environment {
+class KinematicEnvironment : public Environment,
+                             public PromptFacts,
+                             public OracleFacts,
+                             public Forger {
  public:
   KinematicEnvironment(const Scenario& scenario, std::uint64_t seed, const ImageOptions& images)
       : scenario_(scenario), images_(images), seed_(seed) {
@@ -51,6 +55,10 @@ class KinematicEnvironment : public Environment {
       for (const ToolInfo& t : tools_) candidates_.push_back({t.name, t.characteristics});
     }
   }
+
+  const PromptFacts* prompt_facts() const override { return this; }
+  const OracleFacts* oracle_facts() const override { return this; }
+  Forger* forger() override { return this; }
 
   const std::vector<Candidate>& Candidates() const override { return candidates_; }
   const std::vector<GraspInfo>& Grasps() const override { return grasps_; }
@@ -75,7 +83,8 @@ class KinematicEnvironment : public Environment {
     expectation_ = expectation;
     step_start_frame_ = last_frame_;
     expected_tool_.clear();
-    if (expectation.tool) expected_tool_ = ExpectedToolFor(tools_, *expectation.tool, CurrentTool());
+    if (expectation.tool)
+      expected_tool_ = ExpectedToolFor(tools_, *expectation.tool, CurrentTool());
     start_state_ = state_;
   }
 
@@ -155,8 +164,6 @@ class KinematicEnvironment : public Environment {
     MoveTo(id);
     return {true, id, "forged: moved against the instruction"};
   }
-
-  std::string Backend() const override { return "kinematic"; }
 
   ExecutionResult Execute(const ExecuteRequest& request) override {
     const std::string& target = request.selection->ids.front();
@@ -259,19 +266,10 @@ class KinematicEnvironment : public Environment {
                                start_state_.handed_over ? start_state_.held : "", tool);
   }
 
+  // the tool farthest in size from the expected one
   std::string WrongTool() const {
-    // the tool farthest in size from the expected one
-    const double want = SizeOf(expected_tool_);
-    std::string best;
-    double gap = -1;
-    for (const ToolInfo& t : tools_) {
-      if (ToolFits(t.name)) continue;
-      if (std::abs(t.size_mm - want) > gap) {
-        gap = std::abs(t.size_mm - want);
-        best = t.name;
-      }
-    }
-    return best;
+    return ForgedWrongTool(
+        tools_, [this](const std::string& t) { return ToolFits(t); }, expected_tool_, "");
   }
 
   std::string NeighbourTool(const std::string& tool) const {

@@ -11,6 +11,7 @@
 #include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
+#include "replanbench/loop/judge_rules.h"
 #include "replanbench/render/renderer.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
@@ -65,7 +66,10 @@ Direction DirectionOf(int axis, int sign) {
 std::array<double, 3> Arr(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 std::array<double, 4> Arr(const Quat& q) { return {q.x(), q.y(), q.z(), q.w()}; }
 
-class MujocoEnvironment : public Environment {
+class MujocoEnvironment : public Environment,
+                          public PromptFacts,
+                          public OracleFacts,
+                          public Forger {
  public:
   MujocoEnvironment(std::shared_ptr<const sim::World> world, const MujocoEnvironmentOptions& o,
                     const Scenario& scenario, std::uint64_t seed, const ImageOptions& images,
@@ -127,6 +131,10 @@ class MujocoEnvironment : public Environment {
       }
     }
   }
+
+  const PromptFacts* prompt_facts() const override { return this; }
+  const OracleFacts* oracle_facts() const override { return this; }
+  Forger* forger() override { return this; }
 
   const std::vector<Candidate>& Candidates() const override { return candidates_; }
   const std::vector<GraspInfo>& Grasps() const override { return grasps_; }
@@ -254,8 +262,6 @@ class MujocoEnvironment : public Environment {
     r.detail = "forged " + inject + ": " + r.detail;
     return r;
   }
-
-  std::string Backend() const override { return "mujoco"; }
 
   ExecutionResult Execute(const ExecuteRequest& request) override {
     std::string fault_name;
@@ -405,18 +411,10 @@ class MujocoEnvironment : public Environment {
     return ToolFitsExpectation(tools_, expectation_.tool, start_tool_, tool);
   }
 
+  // the tool farthest in size from the expected one, other than the one handed over now
   std::string WrongTool() const {
-    const double want = ToolSize(tools_, expected_tool_);
-    std::string best;
-    double gap = -1;
-    for (const ToolInfo& t : tools_) {
-      if (ToolFits(t.name) || t.name == handed_over_) continue;
-      if (std::abs(t.size_mm - want) > gap) {
-        gap = std::abs(t.size_mm - want);
-        best = t.name;
-      }
-    }
-    return best;
+    return ForgedWrongTool(
+        tools_, [this](const std::string& t) { return ToolFits(t); }, expected_tool_, handed_over_);
   }
 
   // labels: a red box around each TCP, a green box around the target body's origin

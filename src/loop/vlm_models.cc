@@ -15,7 +15,7 @@ std::uint64_t SampleSeed(const EpisodeModelContext& c, int step, int attempt, co
 
 // the prompt facts every role shares: grasps / tools in prompt order
 void FillCandidates(const EpisodeModelContext& c, vlm::PromptInputs* in) {
-  const Environment& env = *c.environment;
+  const PromptFacts& env = *c.prompt;
   if (c.scenario->task == TaskKind::kFixation) {
     if (auto g = env.FirstGrasp()) in->first_grasp = ToText(*g);
     if (auto g = env.CurrentGrasp()) in->current_grasp = ToText(*g);
@@ -115,12 +115,12 @@ class VlmSelector : public Selector {
     vlm::Request request =
         prompts_.Render(vlm::PromptSet::NameFor(role, TaskKindName(q.task)), role, in);
     vlm::Oracle oracle;
-    if (q.task == TaskKind::kFixation) {
-      for (const CandidateFact& f : c_.environment->CandidateFacts()) {
+    if (c_.oracle && q.task == TaskKind::kFixation) {
+      for (const CandidateFact& f : c_.oracle->CandidateFacts()) {
         oracle.candidates.push_back({f.id, f.displacement_m, f.travel_fraction, f.valid});
       }
-    } else {
-      oracle.expected_tool = c_.environment->ExpectedTool();
+    } else if (c_.oracle) {
+      oracle.expected_tool = c_.oracle->ExpectedTool();
     }
     request.oracle = oracle;
     request.sample_seed = SampleSeed(c_, q.step, q.attempt, "selection");
@@ -175,9 +175,9 @@ class VlmInternal : public InternalChecker {
         prompts_.Render(vlm::PromptSet::NameFor(vlm::Role::kInternal, TaskKindName(q.task)),
                         vlm::Role::kInternal, in);
     vlm::Oracle oracle;
-    oracle.proposal_consistent = c_.environment->JudgeSelection(*q.selection).ok;
-    if (q.task == TaskKind::kFixation) {
-      for (const CandidateFact& f : c_.environment->CandidateFacts()) {
+    oracle.proposal_consistent = c_.truth->JudgeSelection(*q.selection).ok;
+    if (c_.oracle && q.task == TaskKind::kFixation) {
+      for (const CandidateFact& f : c_.oracle->CandidateFacts()) {
         oracle.candidates.push_back({f.id, f.displacement_m, f.travel_fraction, f.valid});
       }
     }
@@ -220,21 +220,23 @@ class VlmExternal : public ExternalChecker {
       extra.push_back(vlm::ContentPart::Text(text + "\n"));
     }
     request.user_content.insert(request.user_content.begin(), extra.begin(), extra.end());
-    const Environment& env = *c_.environment;
     vlm::Oracle oracle;
-    oracle.execution_succeeded = env.JudgeTransition(q.before.front()->index, q.after->index).ok;
-    oracle.visible_fraction_before = env.VisibleFraction(q.before.front()->index);
-    oracle.visible_fraction_after = env.VisibleFraction(q.after->index);
-    oracle.lighting_scale = env.LightingScale();
+    oracle.execution_succeeded =
+        c_.truth->JudgeTransition(q.before.front()->index, q.after->index).ok;
     // the evidence on the two images the template shows, measured by the harness
     static const LabelMask kNoLabels;
     const Frame& shown_before = *q.before.back();
     ImageEvidence evidence = MeasureImageEvidence(
         *shown_before.image, shown_before.labels ? *shown_before.labels : kNoLabels,
         *q.after->image, q.after->labels ? *q.after->labels : kNoLabels);
-    evidence.target_visible_before = env.VisibleFraction(shown_before.index);
-    evidence.target_visible_after = oracle.visible_fraction_after;
-    evidence.lighting_scale = oracle.lighting_scale;
+    if (c_.oracle) {
+      oracle.visible_fraction_before = c_.oracle->VisibleFraction(q.before.front()->index);
+      oracle.visible_fraction_after = c_.oracle->VisibleFraction(q.after->index);
+      oracle.lighting_scale = c_.oracle->LightingScale();
+      evidence.target_visible_before = c_.oracle->VisibleFraction(shown_before.index);
+      evidence.target_visible_after = oracle.visible_fraction_after;
+      evidence.lighting_scale = oracle.lighting_scale;
+    }
     oracle.evidence = evidence;
     request.oracle = oracle;
     request.sample_seed = SampleSeed(c_, q.step, q.attempt, "external");
@@ -254,6 +256,15 @@ VlmModelFactory::VlmModelFactory(std::string name, std::unique_ptr<vlm::Client> 
     : name_(std::move(name)), client_(std::move(client)), prompts_(std::move(prompts)) {}
 
 EpisodeModels VlmModelFactory::Make(const EpisodeModelContext& context) {
+  const std::string& file = context.scenario->file;
+  if (!context.prompt) {
+    throw InputError(file + ": the environment states no prompt facts (grasps, tools), which " +
+                     name_ + " needs");
+  }
+  if (Synthetic() && !context.oracle) {
+    throw InputError(file + ": the environment offers no oracle facts, which the synthetic " +
+                     "models (" + name_ + ") need");
+  }
   EpisodeModels m;
   m.selector = std::make_unique<VlmSelector>(*client_, prompts_, context);
   m.internal = std::make_unique<VlmInternal>(*client_, prompts_, context);

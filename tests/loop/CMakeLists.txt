@@ -1,6 +1,6 @@
 rb_test(loop_test
   SOURCES algorithm_test.cc certify_test.cc context_test.cc scenario_test.cc
-          kinematic_environment_test.cc resume_test.cc vlm_models_test.cc
+          kinematic_environment_test.cc judge_rules_test.cc resume_test.cc vlm_models_test.cc
   DEPS rb::loop)
 rb_test(loop_runner_test
   SOURCES runner_test.cc

@@ -21,7 +21,7 @@ Selection Of(std::vector<std::string> ids) {
 std::string Best(const Environment& env) {
   std::string best;
   double d = -1;
-  for (const CandidateFact& f : env.CandidateFacts()) {
+  for (const CandidateFact& f : env.oracle_facts()->CandidateFacts()) {
     if (f.valid && f.displacement_m > d) {
       d = f.displacement_m;
       best = f.id;
@@ -66,9 +66,10 @@ TEST(KinematicEnvironmentTest, FaultsAndForgedInputsFail) {
   auto clean = factory.Make(Load("table1/fixation_01.json"), 42, {});
   clean->Capture(0, "initial");
   clean->BeginStep(0, s.steps[0]);
-  EXPECT_FALSE(clean->JudgeSelection(clean->ForgeSelection("opposite_selection")).ok);
-  EXPECT_FALSE(clean->JudgeSelection(clean->ForgeSelection("too_small_selection")).ok);
-  clean->ForgeExecution("opposite_execution");
+  Forger& forger = *clean->forger();
+  EXPECT_FALSE(clean->JudgeSelection(forger.ForgeSelection("opposite_selection")).ok);
+  EXPECT_FALSE(clean->JudgeSelection(forger.ForgeSelection("too_small_selection")).ok);
+  forger.ForgeExecution("opposite_execution");
   clean->Capture(1, "after");
   EXPECT_FALSE(clean->JudgeTransition(0, 1).ok);
 }
@@ -79,17 +80,18 @@ TEST(KinematicEnvironmentTest, ToolsRelationAndImagesAreDeterministic) {
   auto env = factory.Make(s, 7, {});
   const Frame f0 = env->Capture(0, "initial");
   env->BeginStep(0, s.steps[0]);
-  const std::string first = env->ExpectedTool();
+  const OracleFacts& oracle = *env->oracle_facts();
+  const std::string first = oracle.ExpectedTool();
   EXPECT_EQ(first, s.steps[0].tool->tool);
   const Selection sel = Of({first});
   ExecuteRequest req{s.task, 0, 0, &sel, &env->Candidates()};
   env->Execute(req);
   env->Capture(1, "after");
   EXPECT_TRUE(env->JudgeTransition(0, 1).ok);
-  EXPECT_EQ(env->CurrentTool(), first);
+  EXPECT_EQ(env->prompt_facts()->CurrentTool(), first);
   env->BeginStep(1, s.steps[1]);
-  EXPECT_FALSE(env->ExpectedTool().empty());
-  EXPECT_NE(env->ExpectedTool(), first);
+  EXPECT_FALSE(oracle.ExpectedTool().empty());
+  EXPECT_NE(oracle.ExpectedTool(), first);
   EXPECT_FALSE(env->JudgeSelection(Of({first})).ok);  // the same tool is not bigger/smaller
   // equal states render equal images
   auto again = factory.Make(s, 7, {});
@@ -101,13 +103,13 @@ TEST(KinematicEnvironmentTest, OccluderOverTheGripperLowersItsVisibleFraction) {
   KinematicEnvironmentFactory factory;
   auto env = factory.Make(s, 3, {});
   env->Capture(0, "initial");
-  EXPECT_DOUBLE_EQ(env->VisibleFraction(0), 1.0);
-  const GraspInfo g = *env->CurrentGrasp();
+  EXPECT_DOUBLE_EQ(env->oracle_facts()->VisibleFraction(0), 1.0);
+  const GraspInfo g = *env->prompt_facts()->CurrentGrasp();
   // a box in W at the grasp (x_I = y_W, y_I = z_W)
   s.perturbations.occluders = {Occluder{"box", {0.5, g.p_I[0], g.p_I[1]}, {0.05, 0.01, 0.05}}};
   auto hidden = factory.Make(s, 3, {});
   hidden->Capture(0, "initial");
-  EXPECT_LT(hidden->VisibleFraction(0), 0.6);
+  EXPECT_LT(hidden->oracle_facts()->VisibleFraction(0), 0.6);
 }
 
 }  // namespace

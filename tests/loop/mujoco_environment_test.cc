@@ -22,17 +22,17 @@ TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
   MujocoEnvironmentFactory factory(sim::World::LoadCell());
   auto env = factory.Make(s, 1, {});
   ASSERT_FALSE(env->Candidates().empty());
-  EXPECT_EQ(env->Grasps().size(), env->Candidates().size());
+  EXPECT_EQ(env->prompt_facts()->Grasps().size(), env->Candidates().size());
   ASSERT_TRUE(env->CandidateFunnel().plannable.has_value());
   EXPECT_EQ(*env->CandidateFunnel().plannable, static_cast<int>(env->Candidates().size()));
   const Frame f0 = env->Capture(0, "initial");
   EXPECT_GT(GreyStdDev(*f0.image), 5.0);
-  EXPECT_GT(env->VisibleFraction(0), 0.0);
+  EXPECT_GT(env->oracle_facts()->VisibleFraction(0), 0.0);
   env->BeginStep(0, s.steps[0]);
   // nothing executed: the transition fails; a forged wrong-way selection is invalid
   env->Capture(1, "unchanged");
   EXPECT_FALSE(env->JudgeTransition(0, 1).ok);
-  EXPECT_FALSE(env->JudgeSelection(env->ForgeSelection("opposite_selection")).ok);
+  EXPECT_FALSE(env->JudgeSelection(env->forger()->ForgeSelection("opposite_selection")).ok);
 
   // the whole runner on it
   const fs::path out = fs::path(RB_BINARY_DIR) / "tests/loop/scratch/mujoco_run";

@@ -523,22 +523,20 @@ TEST(EpisodeRunnerTest, EditedScenarioIsNoticedOnResume) {
 // Where a FaultyEnvironment throws SimError.
 enum class SimFault { kNone, kMake, kExecute, kCapture, kJudge, kForgeExecution };
 
-// the kinematic environment, throwing SimError at one place (after `after` calls there)
-class FaultyEnvironment : public Environment {
+// the kinematic environment, throwing SimError at one place (after `after` calls there); it
+// passes the prompt and oracle facts through and forges through the inner forger
+class FaultyEnvironment : public Environment, public Forger {
  public:
   FaultyEnvironment(std::unique_ptr<Environment> inner, SimFault fault, int after)
       : inner_(std::move(inner)), fault_(fault), left_(after) {}
 
+  const PromptFacts* prompt_facts() const override { return inner_->prompt_facts(); }
+  const OracleFacts* oracle_facts() const override { return inner_->oracle_facts(); }
+  Forger* forger() override { return this; }
+
   const std::vector<Candidate>& Candidates() const override { return inner_->Candidates(); }
-  const std::vector<GraspInfo>& Grasps() const override { return inner_->Grasps(); }
-  const std::vector<ToolInfo>& Tools() const override { return inner_->Tools(); }
   Funnel CandidateFunnel() const override { return inner_->CandidateFunnel(); }
-  std::optional<GraspInfo> FirstGrasp() const override { return inner_->FirstGrasp(); }
-  std::optional<GraspInfo> CurrentGrasp() const override { return inner_->CurrentGrasp(); }
-  std::string CurrentTool() const override { return inner_->CurrentTool(); }
   void BeginStep(int step, const ScenarioStep& e) override { inner_->BeginStep(step, e); }
-  std::vector<CandidateFact> CandidateFacts() const override { return inner_->CandidateFacts(); }
-  std::string ExpectedTool() const override { return inner_->ExpectedTool(); }
   JudgeResult JudgeSelection(const Selection& s) const override {
     return inner_->JudgeSelection(s);
   }
@@ -548,16 +546,13 @@ class FaultyEnvironment : public Environment {
   }
   int StepStartFrame() const override { return inner_->StepStartFrame(); }
   int LastFrame() const override { return inner_->LastFrame(); }
-  double VisibleFraction(int frame) const override { return inner_->VisibleFraction(frame); }
-  double LightingScale() const override { return inner_->LightingScale(); }
   Selection ForgeSelection(const std::string& inject) override {
-    return inner_->ForgeSelection(inject);
+    return inner_->forger()->ForgeSelection(inject);
   }
   ExecutionResult ForgeExecution(const std::string& inject) override {
     Hit(SimFault::kForgeExecution);
-    return inner_->ForgeExecution(inject);
+    return inner_->forger()->ForgeExecution(inject);
   }
-  std::string Backend() const override { return inner_->Backend(); }
   ExecutionResult Execute(const ExecuteRequest& request) override {
     Hit(SimFault::kExecute);
     return inner_->Execute(request);
@@ -736,6 +731,86 @@ TEST(EpisodeRunnerTest, InjectedStoreFailuresEndOnlyTheirOwnEpisode) {
   EXPECT_EQ(Count(db, "SELECT COUNT(*) FROM episodes WHERE scenario_id = '" + scenarios.front().id +
                           "' AND outcome != 'InfraError'"),
             1);
+}
+
+// --- a world with only what Algorithm 1 needs, and models that need nothing more ---
+
+// the kinematic environment without prompt facts, oracle facts or forged inputs
+class CoreOnlyEnvironment : public FaultyEnvironment {
+ public:
+  explicit CoreOnlyEnvironment(std::unique_ptr<Environment> inner)
+      : FaultyEnvironment(std::move(inner), SimFault::kNone, 0) {}
+  const PromptFacts* prompt_facts() const override { return nullptr; }
+  const OracleFacts* oracle_facts() const override { return nullptr; }
+  Forger* forger() override { return nullptr; }
+};
+
+class CoreOnlyFactory : public EnvironmentFactory {
+ public:
+  std::unique_ptr<Environment> Make(const Scenario& scenario, std::uint64_t seed,
+                                    const ImageOptions& images) const override {
+    return std::make_unique<CoreOnlyEnvironment>(inner_.Make(scenario, seed, images));
+  }
+  std::string Backend() const override { return "core-only"; }
+
+ private:
+  KinematicEnvironmentFactory inner_;
+};
+
+// models that read no fact of the environment: the first candidates of O, every check YES
+class BlindModels : public ModelFactory {
+ public:
+  EpisodeModels Make(const EpisodeModelContext&) override {
+    EpisodeModels m;
+    m.selector = std::make_unique<First>();
+    m.internal = std::make_unique<Yes>();
+    m.external = std::make_unique<Yes>();
+    return m;
+  }
+  std::string Name() const override { return "blind"; }
+  bool Synthetic() const override { return true; }
+  std::map<std::string, std::string> PromptHashes() const override { return {}; }
+  nlohmann::json Describe() const override { return nlohmann::json::object(); }
+
+ private:
+  struct First : Selector {
+    Result<Selection> Select(const SelectionRequest& r) override {
+      Selection s;
+      const std::size_t n = r.task == TaskKind::kFixation ? 3 : 1;
+      for (std::size_t i = 0; i < n && i < r.candidates->size(); ++i) {
+        s.ids.push_back((*r.candidates)[i].id);
+      }
+      return s;
+    }
+  };
+  struct Yes : InternalChecker, ExternalChecker {
+    Result<Verdict> Check(const InternalRequest&) override {
+      return Verdict{true, "", "YES", true};
+    }
+    Result<Verdict> Check(const ExternalRequest&) override {
+      return Verdict{true, "", "YES", true};
+    }
+  };
+};
+
+TEST(EpisodeRunnerTest, AWorldWithOnlyTheCoreCapabilitiesPlaysWithModelsThatNeedNoMore) {
+  const fs::path set = SmallSet("core_only");
+  const fs::path root = Scratch("core_only_runs");
+  CoreOnlyFactory env;
+  BlindModels blind;
+  const std::vector<Scenario> fixation = LoadScenarios(set / "trial_01.json");
+  const RunSummary played =
+      RunScenarios(fixation, Config("smallset"), env, blind, root / "blind", false);
+  ASSERT_EQ(played.episodes.size(), 1u);
+  EXPECT_NE(played.episodes[0].outcome, store::Outcome::kInfraError) << played.episodes[0].error;
+  EXPECT_EQ(played.episodes[0].steps, 5);
+  // the VLM models need the prompt facts; an adversarial check needs forged inputs
+  auto models = Models();
+  EXPECT_THROW(RunScenarios(fixation, Config("smallset"), env, *models, root / "vlm", false),
+               InputError);
+  EXPECT_THROW(RunScenarios(LoadScenarios(set / "internal_01.json"), Config("smallset"), env, blind,
+                            root / "adversarial", false),
+               InputError);
 }
 
 }  // namespace

@@ -19,7 +19,9 @@
 namespace replanbench::loop {
 
 struct AdversarialDeps {
-  Environment* environment = nullptr;   // the forged inputs, the images and the judges
+  Forger* forger = nullptr;             // the forged selection or execution
+  ImageSource* images = nullptr;        // x_t, and x_new after a forged execution
+  GroundTruth* truth = nullptr;         // the step's expectation and the recorded truth
   InternalChecker* internal = nullptr;  // needed for Adversarial::Check::kInternal
   ExternalChecker* external = nullptr;  // needed for Adversarial::Check::kExternal
   EpisodeListener* listener = nullptr;  // optional

@@ -1,20 +1,33 @@
-// The world side of one episode, as the episode runner sees it: the candidate set O, execution
-// with fault injection, captured images, the ground-truth judges, and the facts the prompts and
-// the synthetic models' Oracle need.
+// The world side of one episode, as the episode runner and the models see it, split into narrow
+// capabilities (OMPL's style: one small class per capability) so that a new world implements
+// only what it offers and each user depends only on what it reads:
+//
+//   Executor, ImageSource (algorithm.h)  execution with fault injection; captured frames
+//   CandidateSource                      the candidate set O and how it was made
+//   GroundTruth                          the step judges (ground truth, never a model)
+//   PromptFacts                          what a real model's prompts state about the cell
+//   OracleFacts                          what only the synthetic models' Oracle reads
+//   Forger                               the forged inputs of the adversarial checks
+//
+// An Environment is what Algorithm 1 needs (the first four) and offers the last three where it
+// has them (null otherwise): VlmModelFactory needs PromptFacts, and OracleFacts for synthetic
+// models; an adversarial scenario needs a Forger (InputErrors naming what is missing).
+// The rules the judges apply live in judge_rules.h, shared by every environment.
 //
 // One Environment per episode (it owns the episode's mutable state: simulator data, render
-// context, RNG streams); an EnvironmentFactory holds what episodes share read-only (the loaded
-// model, the planner setup) and makes them, so episodes may run on separate threads, each with
-// its own Environment.
+// context, RNG streams; not thread-safe); an EnvironmentFactory holds what episodes share
+// read-only (the loaded model, the planner setup) and makes them, so episodes may run on
+// separate threads, each with its own Environment. A simulator failure in any method is a
+// SimError (it ends the episode as InfraError); nothing here returns a Result.
 //
 // The environment records the state at every captured frame (Capture's `index`), so transitions
 // can be judged between any two captured frames: the external checker's truth is judged between
 // the frames it is shown, the step's task success between the step's first frame and the last.
+// Positions are in the paper's instruction frame (common/pose.h), metres.
 #pragma once
 
 #include <array>
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -54,40 +67,6 @@ struct CandidateFact {
   bool valid = false;          // right sign and travel_fraction >= min_fraction
 };
 
-// The fact of one candidate whose point lies at `p_axis` (m, instruction frame) along the
-// expectation's axis, for a step that started at `start_axis`: displacement times the sign,
-// its fraction of `travel_range`, and validity (right sign, fraction >= min_fraction).
-CandidateFact MakeCandidateFact(std::string id, double p_axis, double start_axis, int sign,
-                                double travel_range, double min_fraction);
-
-// The fixation selection judge shared by the environments: valid when exactly three ids are
-// given and each is a valid candidate in `facts`; `measure` is the number of valid ids.
-JudgeResult JudgeFixationSelection(const Selection& selection,
-                                   const std::vector<CandidateFact>& facts);
-
-// The tool rules shared by the environments. An unknown name has size 0.
-double ToolSize(const std::vector<ToolInfo>& tools, const std::string& name);
-// The tool a step expects: the named one, else the nearest in size in the asked direction from
-// `held` ("" when none lies that way).
-std::string ExpectedToolFor(const std::vector<ToolInfo>& tools, const ToolExpectation& e,
-                            const std::string& held);
-// Whether `tool` satisfies `e` in a step that started holding `start_tool` ("" for none).
-bool ToolFitsExpectation(const std::vector<ToolInfo>& tools,
-                         const std::optional<ToolExpectation>& e, const std::string& start_tool,
-                         const std::string& tool);
-
-// The selection judge shared by the environments: unparsable or empty fails; the tool task
-// wants one id that `fits`; fixation is JudgeFixationSelection over `facts`.
-JudgeResult JudgeStepSelection(const Selection& selection, TaskKind task,
-                               const std::function<bool(const std::string&)>& fits,
-                               const std::string& expected_tool,
-                               const std::vector<CandidateFact>& facts);
-
-// The ids of a forged fixation selection (at most three): "opposite_selection" the most wrong-way
-// candidates, otherwise the right way but shortest first (then the rest by |displacement|).
-std::vector<std::string> ForgedFixationIds(std::vector<CandidateFact> facts,
-                                           const std::string& inject);
-
 struct TransitionJudgement {
   bool ok = false;
   double measure = 0;  // fixation: signed travel fraction; tools: 1 when the right tool is held
@@ -100,27 +79,23 @@ struct ImageOptions {
   bool occlusion_free = false;  // diagnostic render, the arms see-through
 };
 
-class Environment : public Executor, public ImageSource {
+// The candidate set O of the episode (generated once, as Algorithm 1 initialises it).
+class CandidateSource {
  public:
-  // O for the episode (generated once, as Algorithm 1 initialises it), in the generator's
-  // order; the runner may shuffle the prompt order.
+  virtual ~CandidateSource() = default;
+  // O in the generator's order; the runner may shuffle the prompt order.
   virtual const std::vector<Candidate>& Candidates() const = 0;
-  virtual const std::vector<GraspInfo>& Grasps() const = 0;  // fixation, same ids as O
-  virtual const std::vector<ToolInfo>& Tools() const = 0;    // tools, same ids as O
-  virtual Funnel CandidateFunnel() const = 0;
+  // How O was made (fixation); nothing measured by default.
+  virtual Funnel CandidateFunnel() const { return {}; }
+};
 
-  // Prompt facts of the current state.
-  virtual std::optional<GraspInfo> FirstGrasp() const = 0;    // fixation: the episode's first
-  virtual std::optional<GraspInfo> CurrentGrasp() const = 0;  // fixation: the grasp now
-  virtual std::string CurrentTool() const = 0;                // tools: "" when none is held
-
-  // Ground truth. BeginStep resolves the step's expectation against the current state (a tool
-  // relation against the tool held now) and remembers the current frame as the step's start.
+// The ground-truth judges of the current step.
+class GroundTruth {
+ public:
+  virtual ~GroundTruth() = default;
+  // Resolves the step's expectation against the current state (a tool relation against the
+  // tool held now) and remembers the current frame as the step's start.
   virtual void BeginStep(int step, const ScenarioStep& expectation) = 0;
-  // Per-candidate facts for the current step, relative to the step's start state.
-  virtual std::vector<CandidateFact> CandidateFacts() const = 0;
-  // Tools: the tool the current step asks for ("" when none fits, e.g. nothing bigger).
-  virtual std::string ExpectedTool() const = 0;
   // Are all ids of the selection valid for the current step?
   virtual JudgeResult JudgeSelection(const Selection& selection) const = 0;
   // Does the change from captured frame `from` to captured frame `to` fulfil the current step?
@@ -128,20 +103,57 @@ class Environment : public Executor, public ImageSource {
   // The frame index BeginStep recorded, and the last captured frame.
   virtual int StepStartFrame() const = 0;
   virtual int LastFrame() const = 0;
+};
 
-  // Visual facts of a captured frame, for the Oracle: the target's visible fraction (0..1) and
-  // the lighting scale.
+// What the prompts state about the cell (prompts/): the candidates' grasps or tools (same ids
+// as O) and the grasp or tool now. A real model sees these and the images, nothing else.
+class PromptFacts {
+ public:
+  virtual ~PromptFacts() = default;
+  virtual const std::vector<GraspInfo>& Grasps() const = 0;   // fixation
+  virtual const std::vector<ToolInfo>& Tools() const = 0;     // tools
+  virtual std::optional<GraspInfo> FirstGrasp() const = 0;    // fixation: the episode's first
+  virtual std::optional<GraspInfo> CurrentGrasp() const = 0;  // fixation: the grasp now
+  virtual std::string CurrentTool() const = 0;                // tools: "" when none is held
+};
+
+// The facts the synthetic models' Oracle reads besides the GroundTruth verdicts (never shown to
+// a real model), for the current step (after GroundTruth::BeginStep).
+class OracleFacts {
+ public:
+  virtual ~OracleFacts() = default;
+  // Per-candidate facts relative to the step's start state (fixation).
+  virtual std::vector<CandidateFact> CandidateFacts() const = 0;
+  // Tools: the tool the step asks for ("" when none fits, e.g. nothing bigger).
+  virtual std::string ExpectedTool() const = 0;
+  // The target's visible fraction (0..1) in a captured frame, and the lighting scale.
   virtual double VisibleFraction(int frame) const = 0;
   virtual double LightingScale() const = 0;
+};
 
-  // Adversarial cases: the forged selection for `inject` ("opposite_selection",
-  // "too_small_selection", "wrong_tool"), and the forged execution ("no_execution",
-  // "opposite_execution", "wrong_tool"), which changes the state like Execute does.
+// The forged inputs of the adversarial checks, for the current step (after BeginStep).
+class Forger {
+ public:
+  virtual ~Forger() = default;
+  // The forged selection for `inject` ("opposite_selection", "too_small_selection",
+  // "wrong_tool").
   virtual Selection ForgeSelection(const std::string& inject) = 0;
+  // The forged execution ("no_execution", "opposite_execution", "wrong_tool"), which changes the
+  // state as Executor::Execute does.
   virtual ExecutionResult ForgeExecution(const std::string& inject) = 0;
+};
 
-  // Backend name for provenance ("kinematic", "mujoco").
-  virtual std::string Backend() const = 0;
+// One episode's world: what Algorithm 1 needs, and the optional capabilities.
+class Environment : public Executor,
+                    public ImageSource,
+                    public CandidateSource,
+                    public GroundTruth {
+ public:
+  // Null where this environment does not offer the capability. The pointers live as long as
+  // the environment.
+  virtual const PromptFacts* prompt_facts() const { return nullptr; }
+  virtual const OracleFacts* oracle_facts() const { return nullptr; }
+  virtual Forger* forger() { return nullptr; }
 };
 
 class EnvironmentFactory {
@@ -150,9 +162,11 @@ class EnvironmentFactory {
   // Makes the episode's environment in the scenario's start state with its perturbations.
   // `seed` is the episode seed (candidate sampling, planner, render noise derive from it).
   // Throws InputError for a scenario the world cannot play (unknown keyframe, ...), naming the
-  // scenario file.
+  // scenario file, and SimError when the simulator fails (the episode's InfraError).
+  // Thread-safe: the runner may call it from several threads.
   virtual std::unique_ptr<Environment> Make(const Scenario& scenario, std::uint64_t seed,
                                             const ImageOptions& images) const = 0;
+  // Backend name for provenance ("kinematic", "mujoco").
   virtual std::string Backend() const = 0;
 };
 

@@ -61,7 +61,12 @@ class CallLog {
 // What the model adapters of one episode may use.
 struct EpisodeModelContext {
   const Scenario* scenario = nullptr;
-  Environment* environment = nullptr;  // prompt facts and the Oracle's ground truth
+  // The environment's capabilities a model may read (environment.h): the prompts' facts, the
+  // judges (the Oracle's verdict truth) and the Oracle's other facts; `prompt` and `oracle` are
+  // null where the environment does not offer them.
+  const PromptFacts* prompt = nullptr;
+  const GroundTruth* truth = nullptr;
+  const OracleFacts* oracle = nullptr;
   CallLog* calls = nullptr;
   const LoopOptions* options = nullptr;
   std::uint64_t episode_seed = 0;  // model sampling seeds derive from it per step and role

@@ -2,9 +2,10 @@
 // Correction Model's consistency check and the External Correction Model, as the Selector /
 // InternalChecker / ExternalChecker of Algorithm 1.
 //
-// Each call renders its prompt from prompts/ (vlm::PromptSet), fills the synthetic models'
-// Oracle from the episode's Environment (ground truth; real backends never see it), derives the
-// sampling seed from (episode seed, step, attempt, role), and logs a store::ModelCallRecord.
+// Each call renders its prompt from prompts/ (vlm::PromptSet) and the environment's PromptFacts,
+// fills the synthetic models' Oracle from its GroundTruth and OracleFacts (ground truth; real
+// backends never see it), derives the sampling seed from (episode seed, step, attempt, role),
+// and logs a store::ModelCallRecord.
 // Inputs follow Algorithm 1's signatures: selection gets (x_t, l_current, O), the internal check
 // (x_t, o_target, l, O) — no history —, the external check (x_t, x_new, l), plus the history
 // only with LoopOptions::external_sees_history and the step's initial image with
@@ -31,6 +32,7 @@ class VlmModelFactory : public ModelFactory {
   // `name` is the --vlm argument as given ("synthetic:o4-mini", "oracle").
   VlmModelFactory(std::string name, std::unique_ptr<vlm::Client> client, vlm::PromptSet prompts);
 
+  // Throws InputError when the context lacks PromptFacts, or OracleFacts for synthetic models.
   EpisodeModels Make(const EpisodeModelContext& context) override;
   std::string Name() const override { return name_; }
   bool Synthetic() const override;

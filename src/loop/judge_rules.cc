@@ -1,4 +1,4 @@
-#include "replanbench/loop/environment.h"
+#include "replanbench/loop/judge_rules.h"
 
 #include <algorithm>
 #include <cmath>
@@ -92,6 +92,22 @@ std::vector<std::string> ForgedFixationIds(std::vector<CandidateFact> facts,
   std::vector<std::string> ids;
   for (std::size_t i = 0; i < facts.size() && i < 3; ++i) ids.push_back(facts[i].id);
   return ids;
+}
+
+std::string ForgedWrongTool(const std::vector<ToolInfo>& tools,
+                            const std::function<bool(const std::string&)>& fits,
+                            const std::string& expected_tool, const std::string& exclude) {
+  const double want = ToolSize(tools, expected_tool);
+  std::string best;
+  double gap = -1;
+  for (const ToolInfo& t : tools) {
+    if (fits(t.name) || (!exclude.empty() && t.name == exclude)) continue;
+    if (std::abs(t.size_mm - want) > gap) {
+      gap = std::abs(t.size_mm - want);
+      best = t.name;
+    }
+  }
+  return best;
 }
 
 }  // namespace replanbench::loop
