@@ -1,4 +1,7 @@
 // Invariant checks: a broken invariant is a bug, so it aborts with file and line.
+//
+// Thread-safe; no units. RB_CHECK is for bugs only: bad user input is an InputError and an
+// expected run-time outcome a Result (error.h).
 #pragma once
 
 #include <cstdio>

@@ -1,4 +1,7 @@
 // SHA-256 (OpenSSL) and base64, for cassette keys, prompt hashes and content-addressed images.
+//
+// Pure functions, thread-safe. Errors: none thrown; OpenSSL failing to digest is a broken
+// invariant (RB_CHECK); Base64Decode returns an empty vector for text that is not base64.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,9 @@
 // An 8-bit image in row-major order, top row first, channels interleaved (RGB or grey).
+//
+// Pixels are 8-bit, (x, y) = (column, row), (0, 0) the top-left pixel. Functions are pure and
+// thread-safe; an Image is a plain value (not synchronised). Errors: decoding and reading a PNG
+// return a Result; WritePng throws InputError naming the file it cannot write; encoding failure
+// or an unsupported channel count is a broken invariant (RB_CHECK).
 #pragma once
 
 #include <cstdint>

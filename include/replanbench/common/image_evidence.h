@@ -6,7 +6,8 @@
 // The measurement needs, per image, a label mask the environment derives from the renderer's
 // segmentation (MuJoCo) or from what it drew (the kinematic stand-in): which pixels show the
 // target (the held piece, or the tool) and which show the acting gripper. Pure functions of
-// their inputs; thread-safe.
+// their inputs; thread-safe. Units: pixels, fractions and grey levels, each field below says
+// which. Errors: none; a mask missing or of the wrong size leaves `measured` false.
 #pragma once
 
 #include <cstdint>

@@ -4,6 +4,9 @@
 // position of point O in W. The world frame W is the robot's WAIST frame: x forward towards the
 // worker, y to the robot's left, z up. Quaternions are stored as Eigen::Quaterniond; JSON and
 // prompts write them as (qx, qy, qz, qw), MuJoCo as (w, x, y, z).
+//
+// Units: m, rad. Plain value types and pure functions: thread-safe. A frame that is not a
+// rotation (InstructionFrame::FromRows) is a broken invariant (RB_CHECK).
 #pragma once
 
 #include <array>

@@ -1,4 +1,9 @@
 // Provenance recorded with every result (house style, practice 5).
+//
+// Owns: the project's source root (SourceRoot, DataPath) and the facts every run records: git
+// revision (with "-dirty"), compiler, host, build type and library versions. Thread-safe:
+// library versions are registered and read under a lock. Errors: none; a fact that cannot be
+// found is recorded as "unknown".
 #pragma once
 
 #include <filesystem>

@@ -4,6 +4,9 @@
 // below are written here from the engine's bits, so golden numbers match across toolchains
 // (the standard library's distributions are implementation-defined). Not thread-safe: one Rng
 // per thread or stream.
+//
+// Errors: none. DeriveSeed(run, episode, stream) makes independent streams, so adding a stream
+// changes no other.
 #pragma once
 
 #include <cstdint>

@@ -20,6 +20,12 @@
 //              best-first (closest pre-grasp in joint space first) with a small budget each.
 // Candidate ids are the sampling indices (0..N-1): stable whatever the filters remove.
 // Frames: X_WT is the TCP pose in W; p_I/q_I the same grasp in the instruction frame.
+//
+// Units: m, rad. Threads: GenerateCandidates builds its own collision world, planner and IK data
+// for the call and only reads the model and the mjData: calls on different threads are
+// independent. Errors: an arm that holds no piece, a body without a box geom and a bad candidate
+// file (strict JSON) are InputErrors; a feasibility plan that hits the wall-clock safety net is a
+// SimError; IK and planning failures are each candidate's recorded rejection, never an error.
 #pragma once
 
 #include <mujoco/mujoco.h>

@@ -1,4 +1,7 @@
 // Tool-preparation Action Targets: the six hex drivers in the tool stand.
+//
+// Units: hex size in mm. Pure functions of the model (read only): thread-safe. Errors: a missing
+// driver body or stand slot is an InputError naming the model.
 #pragma once
 
 #include <string>

@@ -13,6 +13,9 @@
 // does not support, so tests/plan checks every pair type created here with a colliding case.
 //
 // Not thread-safe: one CollisionWorld per thread. The model is only read.
+//
+// Units: m (padding, distances). Errors: none thrown; misuse (a geom index without a shape) is a
+// broken invariant (RB_CHECK).
 #pragma once
 
 #include <functional>

@@ -12,6 +12,11 @@
 // wall-clock limit ends the search (the default budgets are set so).
 //
 // Not thread-safe: one JointPlanner per thread (it uses its CollisionWorld).
+//
+// Units: rad, rad/s, rad/s^2, s. Errors: Plan returns a Result: kNoSolution (invalid start or
+// goal, approximate solution, no path within the iteration budget), kTimeout when the wall-clock
+// safety net ended it (callers turn that into a SimError); trajectory helpers RB_CHECK their
+// inputs (at least one waypoint, a blend fraction in (0, 1]).
 #pragma once
 
 #include <cstdint>

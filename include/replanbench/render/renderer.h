@@ -7,6 +7,11 @@
 //
 // Images are top row first. Every call takes an mjData whose kinematics are current (after
 // Sim::Forward, Sim::Step or Sim::ResetToKeyframe); the data is read, never modified.
+//
+// Units: depth in metres along the camera's viewing axis; segmentation holds body ids (-1 where
+// nothing is drawn). Errors: an OSMesa context or framebuffer that cannot be made, or MuJoCo
+// failing to make its render context, is a SimError; a frame size outside (0, max] or an unknown
+// quality name is an InputError.
 #pragma once
 
 #include <mujoco/mujoco.h>

@@ -4,6 +4,11 @@
 // Kinematics owns a private mjData (one per thread) and never touches the simulator's data.
 // Frames: W is the model's world frame (the cell's WAIST frame); X_WT is the pose of the arm's
 // TCP site in W. Units: m, rad.
+//
+// Threads: an ArmModel is read-only and may be shared; a Kinematics belongs to one thread.
+// Errors: a missing joint or site, or a joint that is not a hinge or slide, is an InputError
+// naming the model; IK without a converged seed is a Result with ErrorCode::kNoSolution; a size
+// mismatch (q of the wrong length) is a broken invariant.
 #pragma once
 
 #include <memory>

@@ -5,6 +5,11 @@
 // GuardedCall on the calling thread (never throwing a C++ exception through MuJoCo's C frames)
 // and a warning hook that records the text in a per-thread buffer. Every call into MuJoCo that
 // can raise an error goes through GuardedCall; World and Sim do this for their own calls.
+//
+// Threads: the landing pad, the message and the warning buffer are per thread, so episodes on
+// different threads are isolated. Errors: GuardedCall returns MuJoCo's message ("" on success);
+// GuardedCallOrThrow throws SimError; a MuJoCo error outside any guard aborts (a bug). After an
+// error the mjData involved must be reset or discarded.
 #pragma once
 
 #include <string>

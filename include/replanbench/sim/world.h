@@ -6,6 +6,11 @@
 //
 // Frames: the world frame is the robot's WAIST frame (x towards the worker, y to the robot's
 // left, z up); the floor is at z = -0.97 m. Units: m, rad, kg, s, N.
+//
+// Errors: a missing file, a model MuJoCo cannot compile and a name lookup that finds nothing
+// are InputErrors naming the file (and the name); a MuJoCo error while making, resetting,
+// stepping or restoring the data is a SimError (Step resets the data before it throws, so a broken
+// mjData is never reused). Physics warnings are not errors: Sim::TakeWarnings collects them.
 #pragma once
 
 #include <mujoco/mujoco.h>

@@ -2,15 +2,19 @@
 // configurable fault injection.
 //
 // Every skill plans with plan::JointPlanner (RRT-Connect + FCL against the current simulator
-// state), time-parameterises the path (<= 1.0 rad/s, 1.5 rad/s^2, stopping at each waypoint) and
-// tracks it with the arm's position actuators, one setpoint per physics step (the model's
-// timestep, 2 ms in the cell; sim::Sim::Step gravity-compensates the joints). Gripper phases
-// have fixed durations (ExecutorOptions). Every step is monitored with MuJoCo's own contacts:
-// a contact of the moving arm against anything but the part it is meant to touch, and a
-// bystander object moved by more than 1 cm, are execution faults. MuJoCo's physics warnings
-// go into the report (recorded with the attempt, never judged).
+// state), time-parameterises the path (<= 1.0 rad/s, 1.5 rad/s^2; planned motions blend through
+// their waypoints where the blends are collision-free, else stop at each) and tracks it with
+// the arm's position actuators, one setpoint per physics step (the model's timestep, 2 ms in
+// the cell; sim::Sim::Step gravity-compensates the joints). Gripper phases and settles end once
+// the joints are still, at most the times in ExecutorOptions. Every step is monitored with
+// MuJoCo's own contacts: a contact of the moving arm against anything but the part it is meant
+// to touch, and a bystander object moved by more than 1 cm, are execution faults. MuJoCo's
+// physics warnings go into the report (recorded with the attempt, never judged).
 //
-// Not thread-safe: one Executor per thread; the model is only read.
+// Units: m, rad, s (ExecutorOptions says each). Not thread-safe: one Executor per thread; the
+// model is only read. Errors: a skill that fails (no IK, no plan, a lost hold, a contact)
+// returns a report saying why, never throws; a MuJoCo error or the planner's wall-clock safety
+// net is a SimError (the episode's InfraError).
 #pragma once
 
 #include <cstdint>

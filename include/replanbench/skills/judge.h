@@ -7,6 +7,10 @@
 // Travel range: the extent along that axis (instruction frame) of the grasp points of the
 // feasible set O and the current grasp, on that piece; floored at kMinTravelRange (50 mm) so an
 // axis along which the piece offers no travel (up/down on a lying piece) still needs 5 mm.
+//
+// Units: m, instruction frame (common/pose.h). The judges read the simulators passed in (which
+// belong to the caller's thread) and keep no state. Errors: none thrown for a failed step (the
+// verdict says why); a simulator failure while computing kinematics is a SimError.
 #pragma once
 
 #include <string>
