@@ -12,6 +12,8 @@
 // Units: seconds for durations, tokens as the API reports them, times as ISO 8601 UTC text
 // ("2026-12-15T01:34:00.123Z", see NowUtcIso()). An unknown tri-state value is std::nullopt and
 // is stored as NULL.
+//
+// Plain values: not synchronised; no errors.
 #pragma once
 
 #include <cstdint>

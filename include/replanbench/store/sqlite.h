@@ -1,6 +1,8 @@
 // Thin RAII wrappers over SQLite's C API: one move-only owner per handle (house style,
 // practice 2). Database owns a sqlite3*, Statement owns a sqlite3_stmt*. Neither is
 // thread-safe; Store serialises access with its own mutex.
+//
+// Errors: every statement returns a Result (kIo with SQLite's message); nothing throws.
 #pragma once
 
 #include <cstdint>

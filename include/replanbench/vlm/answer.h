@@ -6,6 +6,9 @@
 //   internal/external: {"verdict": "YES" | "NO", "reason": "..."}
 // Fallback: the paper's plain-text format ("New grasp 1: 4 ... Reason: ...", "New tool: ...",
 // "YES"/"NO" + reason) is accepted when no JSON object is found, and recorded as such.
+//
+// Pure functions: thread-safe. ParseAnswer never throws: every failure is an Outcome
+// (parse_error, schema_error, invalid_ids) with the raw text kept.
 #pragma once
 
 #include <string>

@@ -7,6 +7,10 @@
 // ignore base_url, headers and PNG encoding. Identical requests replay in recorded order. Only
 // final non-transient responses are recorded: transport failures, 408/409/429 and 5xx never are,
 // so they are never replayed as answers. Headers (and so the Authorization key) never are.
+//
+// Threads: a Cassette belongs to one client (record with one writer, --jobs 1). Errors: a bad
+// header or line, or a file that cannot be read or written, is an InputError naming the file (and
+// the line); a miss in `none` mode is the client's InputError with a diff to the nearest request.
 #pragma once
 
 #include <cstddef>

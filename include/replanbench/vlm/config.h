@@ -9,6 +9,9 @@
 // (chat | responses), model, reasoning_effort, temperature, max_output_tokens, api_key_env,
 // timeout_s, connect_timeout_s, max_retries, image_detail, and for synthetic models profile and
 // profiles_file. Throughput limits (throttle.h), optional: max_concurrent, rpm, tpm.
+//
+// Units: seconds (timeout_s, connect_timeout_s). Configurations are plain values (thread-safe to
+// read). Errors: InputError naming the file and JSON path for a bad file, an unknown name or key.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,9 @@
 // A loopback OpenAI-compatible HTTP server (cpp-httplib) for tests and local replay: it binds
 // 127.0.0.1 on a free port, runs a handler per request on its own thread, and can serve a
 // cassette, so the libcurl path is exercised without a network.
+//
+// Threads: the server runs its own thread; the handler may be called concurrently (keep it
+// thread-safe). Errors: a port that cannot be bound is a std::runtime_error (tests only).
 #pragma once
 
 #include <functional>

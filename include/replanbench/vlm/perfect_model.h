@@ -23,6 +23,8 @@
 // Answers are written in the wire format a real model must use (a chat-completions body with
 // the strict JSON object), so they travel through the same decoder and parser. Latency is
 // modelled as 0 s. Results of the oracle are labelled `oracle`, never mixed with models.
+//
+// Pure functions of the request: thread-safe; nothing throws.
 #pragma once
 
 #include <optional>

@@ -6,6 +6,10 @@
 // selection_tools, internal_fixation, internal_tools, external. The structure follows the
 // paper's Figures 3-5 (Task, Background information, Input description, Chain of thought,
 // Output format); prompts/README.md describes the variables.
+//
+// Threads: a loaded PromptSet is read-only and may be shared. Errors: a missing prompt directory
+// or required template, an invalid mustache template and a missing image for a marker are
+// InputErrors naming the file.
 #pragma once
 
 #include <array>

@@ -35,6 +35,10 @@
 //
 // Without an Oracle a synthetic model cannot be right: selection then picks uniformly among the
 // allowed ids and verdicts are coin flips at the profile's base rates (documented, not hidden).
+//
+// Units: seconds of modelled latency, tokens. Threads: the profile is read-only; a synthetic
+// backend belongs to one client (one per episode thread). Errors: the profiles file is loaded
+// strictly (InputError naming file and path); calls never throw, their failures are outcomes.
 #pragma once
 
 #include <cstdint>

@@ -14,6 +14,9 @@
 // configuration does not hold slots others could use. A 429 that still arrives is retried by the
 // HTTP backend (retry-after); one that outlasts the retries is an http_error outcome, which the
 // loop records as the step's infrastructure error (no step is lost or silently retried).
+//
+// Threads: the limits are process-wide and thread-safe (locked); the decorated Client itself
+// stays one per thread. Units: requests, tokens, seconds. Errors: none of its own.
 #pragma once
 
 #include <cstdint>

@@ -3,6 +3,9 @@
 // The vlm module sees text and images only, never the world. Ground truth reaches the synthetic
 // models solely through the Oracle record below, which the caller (the loop module) fills; real
 // backends ignore it, and it is never part of a cassette key or a request body.
+//
+// Units: seconds (latency), tokens as the API reports them. Plain value types (not
+// synchronised); no errors: a failed call is a Response with its Outcome.
 #pragma once
 
 #include <cstdint>

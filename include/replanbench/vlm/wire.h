@@ -1,5 +1,8 @@
 // The wire layer: request bodies per provider and API, response decoding, canonical cassette
 // keys. Public so that tests, dumps and the spec validator see exactly what is sent.
+//
+// Pure functions: thread-safe. Errors: BuildWireRequest throws InputError for settings the
+// provider cannot take; DecodeWireResponse never throws (failures are outcomes).
 #pragma once
 
 #include <map>
