@@ -8,6 +8,11 @@
 // Threads: each worker has its own model clients (one VlmModelFactory per VLM per thread) and
 // its own Environment per episode (own mjData, renderer and planner); the Store serialises the
 // writes. A cassette being recorded needs --jobs 1 (one writer).
+//
+// Errors: bad options (--jobs, --env) and a wrong run directory are InputErrors before anything
+// runs; a simulator or database failure of one episode is that episode's InfraError (the run
+// goes on and reports them); an exception a worker cannot contain stops the others after their
+// episodes and is rethrown.
 #pragma once
 
 #include <atomic>

@@ -1,6 +1,10 @@
 // An ablation grid: VLM configurations × correction configurations × scenario sets × seeds,
 // loaded strictly from JSON (grids/README.md documents the format), expanded into episodes
 // (work units) in one deterministic order, and split into shards.
+//
+// Errors: every malformed grid, a cell listed twice, an unknown VLM and a bad --shard are
+// InputErrors naming the grid file and the JSON path. A loaded Grid is a plain value (thread-safe
+// to read).
 #pragma once
 
 #include <cstdint>

@@ -4,6 +4,8 @@
 // Episode seeds derive from the run seed and the scenario, never from the thread, so the database
 // is the same for any `jobs` (CanonicalDump without the runs row, whose provenance records the
 // thread count).
+//
+// Errors: as loop::RunScenarios; --jobs < 1 is an InputError.
 #pragma once
 
 #include <filesystem>

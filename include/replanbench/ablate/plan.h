@@ -5,6 +5,9 @@
 // grid's `pricing`, and the expected wall time at the given --jobs / --max-in-flight from the
 // per-role latency (the profile's modelled latency, else the paper's 17.7 s selection, 13 s
 // internal, 10 s external for o4-mini). Estimates, labelled so; nothing is run.
+//
+// Units: tokens, US dollars, seconds. Pure function of the grid and options: thread-safe; the
+// grid's errors are its loader's (grid.h).
 #pragma once
 
 #include <string>

@@ -27,6 +27,10 @@
 //
 // Thread safety: RunAlgorithm1 keeps all its state in locals and the EpisodeRecord it returns;
 // the interfaces passed in belong to that one episode.
+//
+// Errors: the model interfaces return a Result; a failed call ends the attempt as kModelError
+// (the step's InfraError). A SimError or StoreError from the interfaces propagates to the episode
+// runner, which ends the episode as InfraError. Nothing here catches.
 #pragma once
 
 #include <memory>

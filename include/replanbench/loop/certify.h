@@ -21,6 +21,10 @@
 //  - adversarial cases additionally need the forged selection (internal checks) to be judged
 //    inconsistent, so the checker has something to detect.
 // The funnel is the only costly part (about 70 ms per MuJoCo episode; nothing is rendered).
+//
+// Threads: one call per episode, each with its own environment (the factory's Make is
+// thread-safe). Errors: a scenario the environment cannot play is an InputError; a simulator
+// failure is a SimError; an infeasible step is a result (EpisodeCertificate), not an error.
 #pragma once
 
 #include <cstdint>

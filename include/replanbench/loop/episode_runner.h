@@ -12,11 +12,15 @@
 //   EpisodeRunner runner(config, env, models, &store);
 //   EpisodeResult r = runner.Run(scenario);          // one episode, committed step by step
 //
-// RunScenarios adds resume: incomplete episodes are discarded, completed ones skipped.
+// RunScenarios adds resume: completed episodes are skipped, incomplete ones continued from
+// their first unfinished step (resume.h).
 //
 // Sources: episode_runner.cc plays an episode, recorder.cc turns its records into store rows,
 // adversarial.cc plays the adversarial check, run_record.cc builds the run record and opens or
 // resumes a run directory.
+//
+// Errors: an InputError (a scenario that cannot be played) propagates before anything is
+// written; a SimError or StoreError in an episode ends that episode as InfraError (Run).
 //
 // Thread safety: EpisodeRunner::Run keeps all per-episode state in per-episode objects (the
 // Environment, the models, the context, the call log), so an ablation driver may call Run from

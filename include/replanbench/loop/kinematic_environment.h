@@ -14,6 +14,10 @@
 // wrong_candidate (the next candidate of O / the neighbouring tool). Images are 160x120 RGB
 // drawings of the
 // frame, the grippers, the arm, the tool stand and the occluders, scaled by the lighting.
+//
+// Units: m in the instruction frame. Threads: the factory is stateless (Make is thread-safe); an
+// environment belongs to one episode. Errors: none of its own (no simulator, so never a
+// SimError).
 #pragma once
 
 #include "replanbench/loop/environment.h"

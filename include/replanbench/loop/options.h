@@ -1,6 +1,9 @@
 // Options of Algorithm 1: the correction configuration, the choices where the paper is loose
 // (item 2 of the issue) and the ablatable options beyond the paper (item 3). Every run records
 // them all in its provenance (ToJson).
+//
+// Plain values: thread-safe to read. Errors: the Parse* functions return false for a name that
+// does not exist (the CLI and the grid loader report it as an InputError).
 #pragma once
 
 #include <nlohmann/json.hpp>

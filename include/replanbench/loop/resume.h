@@ -19,6 +19,9 @@
 //
 // Thread safety: PlanResume writes the store (which locks itself); ReplayModels belong to one
 // episode.
+//
+// Errors: changed inputs or a database that does not match the run are InputErrors; a database
+// that cannot be read while planning the resume is a StoreError.
 #pragma once
 
 #include <filesystem>

@@ -6,6 +6,9 @@
 // correction model instead of running Algorithm 1. Loading is strict: a missing or unknown key,
 // a wrong type, an unknown arm, tool, keyframe or fault is an InputError naming the file, the
 // JSON path, what was expected and what was found.
+//
+// Lighting is a scale of the light intensities (1 = nominal). A Scenario is a plain value, only
+// read once loaded (thread-safe to share); loading keeps no state.
 #pragma once
 
 #include <array>

@@ -16,6 +16,10 @@
 // ignored), its checkers are ground-truth verifiers answering from the Oracle filled here.
 //
 // A factory owns one client shared by the episodes it makes: use one factory per thread.
+//
+// Errors: a world without the PromptFacts (or, for a synthetic model, the OracleFacts) it needs
+// is an InputError naming the scenario; a failed call is a Result for Algorithm 1 (the step's
+// InfraError), never an exception.
 #pragma once
 
 #include <memory>

@@ -23,6 +23,8 @@
 //   8. Otherwise, by the last executed attempt: wrong_selection_executed when its selection was
 //      invalid (judge_selection_valid false), else execution_failed with the skill's fault
 //      (ExecutionFault). A step with no verdict to go by is unjudged.
+//
+// Pure functions of the recorded rows: thread-safe; no errors.
 #pragma once
 
 #include <optional>

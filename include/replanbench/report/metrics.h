@@ -21,6 +21,9 @@
 //     steps of one trial stay together, with Holm's adjustment over the family of tests.
 //   - Scoring: every metric takes the run as Rescore(run, Scoring::kEpisodeEnds) gives it
 //     unless a table says otherwise.
+//
+// Threads: pure functions of a RunData (thread-safe); LoadRun reads through store::ReadRun.
+// Errors: a database whose rows do not parse is an InputError naming the file, table and column.
 #pragma once
 
 #include <filesystem>

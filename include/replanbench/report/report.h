@@ -4,6 +4,10 @@
 // DIR/<id>.md, .csv, .tex (booktabs) and .json, plus DIR/report.md (every table), and
 // DIR/report.html (one self-contained file: tables, PLplot bar charts with interval whiskers,
 // and a per-episode timeline with before/after images inlined as data URLs).
+//
+// Threads: BuildTables is pure; PLplot is process-global, so plotting is serialised by a lock.
+// Errors: a report folder or file that cannot be written, and a bad paper-values file, are
+// InputErrors naming the file.
 #pragma once
 
 #include <filesystem>

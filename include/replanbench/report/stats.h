@@ -7,6 +7,9 @@
 // m~ = sum(m_i^2) / N the size-weighted mean cluster size; the interval is Wilson's at the
 // effective sample size N / deff with the observed proportion. ICC is clipped to [0, 1]; with
 // one cluster, or one step per cluster, deff = 1 (plain Wilson).
+//
+// Pure functions: thread-safe; seeded draws (SignFlipTest) take their seed explicitly. Units:
+// proportions in [0, 1]. Errors: none (an empty sample gives the interval [0, 1]).
 #pragma once
 
 #include <cstdint>

@@ -5,6 +5,8 @@
 // CSV and JSON flatten the header into one name per column ("o4-mini / Task Succ.") and repeat
 // a spanned body cell in every column it covers; Markdown writes a spanned cell once and leaves
 // the covered columns empty; LaTeX and HTML keep the spans.
+//
+// Plain values and pure writers: thread-safe; no errors.
 #pragma once
 
 #include <nlohmann/json.hpp>
