@@ -4,7 +4,9 @@
 #include <cmath>
 #include <memory>
 
+#include "replanbench/common/error.h"
 #include "replanbench/loop/episode_runner.h"
+#include "replanbench/loop/judge_rules.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
@@ -61,13 +63,15 @@ int EpisodeCertificate::Infeasible() const {
                                         [](const StepCertificate& s) { return !s.feasible; }));
 }
 
-int CountValidCandidates(const Environment& env, TaskKind task) {
+std::optional<int> CountValidCandidates(const Environment& env, TaskKind task) {
   int n = 0;
   if (task == TaskKind::kFixation) {
-    for (const CandidateFact& f : env.CandidateFacts()) n += f.valid ? 1 : 0;
+    if (!env.oracle_facts()) return std::nullopt;
+    for (const CandidateFact& f : env.oracle_facts()->CandidateFacts()) n += f.valid ? 1 : 0;
     return n;
   }
-  for (const ToolInfo& t : env.Tools()) {
+  if (!env.prompt_facts()) return std::nullopt;
+  for (const ToolInfo& t : env.prompt_facts()->Tools()) {
     Selection s;
     s.ids = {t.name};
     n += env.JudgeSelection(s).ok ? 1 : 0;
@@ -94,11 +98,20 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
   out.episode_seed = runner.EpisodeSeed(scenario);
   out.backend = environments.Backend();
   std::unique_ptr<Environment> env = environments.Make(scenario, out.episode_seed, {});
+  // the prompts' facts (what the oracle reads) and the candidates' ground truth are needed
+  const PromptFacts* prompt = env->prompt_facts();
+  const OracleFacts* truth = env->oracle_facts();
+  Forger* forger = env->forger();
+  if (!prompt || !truth || (scenario.adversarial && !forger)) {
+    throw InputError(scenario.file + ": the " + environments.Backend() +
+                     " environment offers no prompt facts, candidate facts or forger to certify "
+                     "with");
+  }
   const std::shared_ptr<const Image> image = BlankImage();
 
   // the path's state: the grasp point (fixation) or the tool held (tools)
-  std::optional<GraspInfo> grasp = env->CurrentGrasp();
-  std::string held = env->CurrentTool();
+  std::optional<GraspInfo> grasp = prompt->CurrentGrasp();
+  std::string held = prompt->CurrentTool();
   const int judged = scenario.adversarial ? 1 : scenario.JudgedSteps();
   for (int k = 0; k < judged; ++k) {
     const ScenarioStep& step = scenario.steps.at(k);
@@ -111,10 +124,10 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
     in.current_image = image;
     if (scenario.task == TaskKind::kFixation && step.displacement) {
       const DisplacementExpectation& e = *step.displacement;
-      const std::vector<CandidateFact> at_start = env->CandidateFacts();
+      const std::vector<CandidateFact> at_start = truth->CandidateFacts();
       const double range = TravelRangeOf(at_start);
       std::vector<CandidateFact> facts;
-      for (const GraspInfo& g : env->Grasps()) {
+      for (const GraspInfo& g : prompt->Grasps()) {
         facts.push_back(MakeCandidateFact(g.id, g.p_I[e.axis], grasp->p_I[e.axis], e.sign, range,
                                           e.min_fraction));
       }
@@ -125,15 +138,15 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
       c.detail = "grasp at " + Number(1000 * grasp->p_I[e.axis]) + " mm on " +
                  std::string(1, static_cast<char>('x' + e.axis)) + ", travel range " +
                  Number(1000 * range) + " mm";
-      if (auto first = env->FirstGrasp()) in.first_grasp = ToText(*first);
+      if (auto first = prompt->FirstGrasp()) in.first_grasp = ToText(*first);
       in.current_grasp = ToText(*grasp);
-      for (const GraspInfo& g : env->Grasps()) in.candidates.push_back(ToText(g));
+      for (const GraspInfo& g : prompt->Grasps()) in.candidates.push_back(ToText(g));
       c.oracle_choice = AskOracle(*oracle, prompts, scenario.task, in);
       Selection s;
       s.ids = c.oracle_choice;
       c.oracle_valid = JudgeFixationSelection(s, facts).ok;
       // the kinematic successor: the grasp moves to the first choice's point
-      for (const GraspInfo& g : env->Grasps()) {
+      for (const GraspInfo& g : prompt->Grasps()) {
         if (!c.oracle_choice.empty() && g.id == c.oracle_choice.front()) {
           grasp->p_I = g.p_I;
           grasp->q_I = g.q_I;
@@ -142,7 +155,7 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
       if (scenario.adversarial) {
         const std::string& inject = scenario.adversarial->inject;
         if (inject == "opposite_selection" || inject == "too_small_selection") {
-          const bool caught = !env->JudgeSelection(env->ForgeSelection(inject)).ok;
+          const bool caught = !env->JudgeSelection(forger->ForgeSelection(inject)).ok;
           c.feasible = c.feasible && caught;
           if (!caught) c.detail += "; the forged " + inject + " is consistent";
         } else if (inject == "opposite_execution") {
@@ -157,7 +170,7 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
                     std::to_string(c.offered) + " candidates satisfy the instruction";
       }
     } else if (scenario.task == TaskKind::kTools && step.tool) {
-      const std::vector<ToolInfo>& tools = env->Tools();
+      const std::vector<ToolInfo>& tools = prompt->Tools();
       const std::string expected = ExpectedToolFor(tools, *step.tool, held);
       c.offered = static_cast<int>(tools.size());
       for (const ToolInfo& t : tools) {
@@ -174,7 +187,7 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
       c.oracle_valid = c.oracle_choice.size() == 1 &&
                        ToolFitsExpectation(tools, step.tool, held, c.oracle_choice.front());
       if (scenario.adversarial && scenario.adversarial->inject == "wrong_tool") {
-        const bool caught = !env->JudgeSelection(env->ForgeSelection("wrong_tool")).ok;
+        const bool caught = !env->JudgeSelection(forger->ForgeSelection("wrong_tool")).ok;
         c.feasible = c.feasible && caught;
         if (!caught) c.detail += "; the forged wrong tool is the right one";
       }

@@ -217,10 +217,6 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
         done.outcome == store::Outcome::kSuccess && done.judge_task_success.value_or(false);
     return FinishEpisode(std::move(result), start, /*begun=*/true);
   }
-  auto fail = [&result](const char* what, const std::exception& e) {
-    result.outcome = store::Outcome::kInfraError;
-    result.error = std::string(what) + ": " + e.what();
-  };
   // the world first: a scenario it cannot play is an InputError before anything is written; a
   // simulator failure making it is this episode's InfraError
   const auto episode = std::make_unique<Episode>();

@@ -28,6 +28,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,8 +66,9 @@ struct EpisodeCertificate {
 
 // The candidates of O (fixation: facts of the current step that are valid) or the tools (the
 // selection judge accepts them alone) that satisfy the current step of `env` from its start
-// state, as recorded in steps.valid_candidates.
-int CountValidCandidates(const Environment& env, TaskKind task);
+// state, as recorded in steps.valid_candidates; nullopt where the environment states no
+// candidate facts (fixation) or no tools (tool preparation).
+std::optional<int> CountValidCandidates(const Environment& env, TaskKind task);
 
 // Certifies one scenario for one run seed in `environments`. Throws InputError for a scenario
 // the environment cannot play (as a run would).
