@@ -5,6 +5,7 @@
 #include <string>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 
 namespace replanbench {
 
@@ -43,39 +44,31 @@ InstructionFrame InstructionFrame::FromRows(const std::array<Vec3, 3>& rows_in_w
   return f;
 }
 
-const char* DirectionName(Direction d) {
-  switch (d) {
-    case Direction::kLeft: return "left";
-    case Direction::kRight: return "right";
-    case Direction::kUp: return "up";
-    case Direction::kDown: return "down";
-    case Direction::kFront: return "front";
-    case Direction::kBack: return "back";
-  }
-  return "?";
-}
+constexpr auto kDirectionNames = std::to_array<EnumName<Direction>>({{Direction::kLeft, "left"},
+                                                                     {Direction::kRight, "right"},
+                                                                     {Direction::kUp, "up"},
+                                                                     {Direction::kDown, "down"},
+                                                                     {Direction::kFront, "front"},
+                                                                     {Direction::kBack, "back"}});
+static_assert(CoversEnum(kDirectionNames));
+
+const char* DirectionName(Direction d) { return NameOf(kDirectionNames, d); }
 
 bool ParseDirection(const std::string& s, Direction* out) {
-  static const std::pair<const char*, Direction> kNames[] = {
-      {"left", Direction::kLeft}, {"right", Direction::kRight}, {"up", Direction::kUp},
-      {"down", Direction::kDown}, {"front", Direction::kFront}, {"back", Direction::kBack}};
-  for (const auto& [name, d] : kNames) {
-    if (s == name) {
-      *out = d;
-      return true;
-    }
-  }
-  return false;
+  return ParseNameInto(kDirectionNames, s, out);
 }
 
 int DirectionAxis(Direction d) {
   switch (d) {
     case Direction::kLeft:
-    case Direction::kRight: return 0;
+    case Direction::kRight:
+      return 0;
     case Direction::kUp:
-    case Direction::kDown: return 1;
+    case Direction::kDown:
+      return 1;
     case Direction::kFront:
-    case Direction::kBack: return 2;
+    case Direction::kBack:
+      return 2;
   }
   return 0;
 }

@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/plan/collision_world.h"
@@ -59,19 +60,14 @@ void OpenGripper(const mjModel* m, const robot::ArmModel& arm, double* qpos) {
 
 }  // namespace
 
-const char* StageName(Stage s) {
-  switch (s) {
-    case Stage::kSampled:
-      return "sampled";
-    case Stage::kCollisionFree:
-      return "collision_free";
-    case Stage::kReachable:
-      return "reachable";
-    case Stage::kPlannable:
-      return "plannable";
-  }
-  return "sampled";
-}
+constexpr auto kStageNames =
+    std::to_array<EnumName<Stage>>({{Stage::kSampled, "sampled"},
+                                    {Stage::kCollisionFree, "collision_free"},
+                                    {Stage::kReachable, "reachable"},
+                                    {Stage::kPlannable, "plannable"}});
+static_assert(CoversEnum(kStageNames));
+
+const char* StageName(Stage s) { return NameOf(kStageNames, s, "sampled"); }
 
 Vec3 ToInstructionPoint(const InstructionFrame& frame, const Vec3& p_W) {
   return frame.ToInstruction(p_W);

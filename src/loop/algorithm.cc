@@ -5,6 +5,7 @@
 #include <set>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 
 namespace replanbench::loop {
 namespace {
@@ -42,57 +43,42 @@ EpisodeEnd EndOf(StepOutcome o) {
 
 }  // namespace
 
-const char* TaskKindName(TaskKind t) { return t == TaskKind::kFixation ? "fixation" : "tools"; }
+constexpr auto kTaskKindNames = std::to_array<EnumName<TaskKind>>(
+    {{TaskKind::kFixation, "fixation"}, {TaskKind::kTools, "tools"}});
+static_assert(CoversEnum(kTaskKindNames));
 
-const char* AttemptEndName(AttemptEnd e) {
-  switch (e) {
-    case AttemptEnd::kAccepted:
-      return "accepted";
-    case AttemptEnd::kInternalRejected:
-      return "internal_rejected";
-    case AttemptEnd::kExternalRejected:
-      return "external_rejected";
-    case AttemptEnd::kUnexecutable:
-      return "unexecutable";
-    case AttemptEnd::kModelError:
-      return "model_error";
-  }
-  return "?";
-}
+const char* TaskKindName(TaskKind t) { return NameOf(kTaskKindNames, t); }
 
-const char* StepOutcomeName(StepOutcome o) {
-  switch (o) {
-    case StepOutcome::kSuccess:
-      return "success";
-    case StepOutcome::kSelectionFailure:
-      return "selection_failure";
-    case StepOutcome::kExecutionFailure:
-      return "execution_failure";
-    case StepOutcome::kUnexecutable:
-      return "unexecutable";
-    case StepOutcome::kModelError:
-      return "model_error";
-    case StepOutcome::kNotRun:
-      return "not_run";
-  }
-  return "?";
-}
+constexpr auto kAttemptEndNames =
+    std::to_array<EnumName<AttemptEnd>>({{AttemptEnd::kAccepted, "accepted"},
+                                         {AttemptEnd::kInternalRejected, "internal_rejected"},
+                                         {AttemptEnd::kExternalRejected, "external_rejected"},
+                                         {AttemptEnd::kUnexecutable, "unexecutable"},
+                                         {AttemptEnd::kModelError, "model_error"}});
+static_assert(CoversEnum(kAttemptEndNames));
 
-const char* EpisodeEndName(EpisodeEnd e) {
-  switch (e) {
-    case EpisodeEnd::kTaskDone:
-      return "task_done";
-    case EpisodeEnd::kSelectionFailure:
-      return "selection_failure";
-    case EpisodeEnd::kExecutionFailure:
-      return "execution_failure";
-    case EpisodeEnd::kUnexecutable:
-      return "unexecutable";
-    case EpisodeEnd::kModelError:
-      return "model_error";
-  }
-  return "?";
-}
+const char* AttemptEndName(AttemptEnd e) { return NameOf(kAttemptEndNames, e); }
+
+constexpr auto kStepOutcomeNames =
+    std::to_array<EnumName<StepOutcome>>({{StepOutcome::kSuccess, "success"},
+                                          {StepOutcome::kSelectionFailure, "selection_failure"},
+                                          {StepOutcome::kExecutionFailure, "execution_failure"},
+                                          {StepOutcome::kUnexecutable, "unexecutable"},
+                                          {StepOutcome::kModelError, "model_error"},
+                                          {StepOutcome::kNotRun, "not_run"}});
+static_assert(CoversEnum(kStepOutcomeNames));
+
+const char* StepOutcomeName(StepOutcome o) { return NameOf(kStepOutcomeNames, o); }
+
+constexpr auto kEpisodeEndNames =
+    std::to_array<EnumName<EpisodeEnd>>({{EpisodeEnd::kTaskDone, "task_done"},
+                                         {EpisodeEnd::kSelectionFailure, "selection_failure"},
+                                         {EpisodeEnd::kExecutionFailure, "execution_failure"},
+                                         {EpisodeEnd::kUnexecutable, "unexecutable"},
+                                         {EpisodeEnd::kModelError, "model_error"}});
+static_assert(CoversEnum(kEpisodeEndNames));
+
+const char* EpisodeEndName(EpisodeEnd e) { return NameOf(kEpisodeEndNames, e); }
 
 FormatCheck ValidateFormat(const Selection& selection, const std::vector<Candidate>& candidates,
                            int count) {

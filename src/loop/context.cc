@@ -1,24 +1,19 @@
 #include "replanbench/loop/context.h"
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 
 namespace replanbench::loop {
 
-const char* EntryKindName(EntryKind kind) {
-  switch (kind) {
-    case EntryKind::kInstruction:
-      return "instruction";
-    case EntryKind::kLogicFeedback:
-      return "logic";
-    case EntryKind::kTarget:
-      return "target";
-    case EntryKind::kPhysicalFeedback:
-      return "physical";
-    case EntryKind::kSuccess:
-      return "success";
-  }
-  return "?";
-}
+constexpr auto kEntryKindNames =
+    std::to_array<EnumName<EntryKind>>({{EntryKind::kInstruction, "instruction"},
+                                        {EntryKind::kLogicFeedback, "logic"},
+                                        {EntryKind::kTarget, "target"},
+                                        {EntryKind::kPhysicalFeedback, "physical"},
+                                        {EntryKind::kSuccess, "success"}});
+static_assert(CoversEnum(kEntryKindNames));
+
+const char* EntryKindName(EntryKind kind) { return NameOf(kEntryKindNames, kind); }
 
 void ReasoningContext::AddInstruction(std::string text) {
   ++step_;

@@ -1,75 +1,51 @@
 #include "replanbench/loop/options.h"
 
+#include "replanbench/common/enum_names.h"
+
 namespace replanbench::loop {
-namespace {
+constexpr auto kCorrectionsNames =
+    std::to_array<EnumName<Corrections>>({{Corrections::kNone, "none"},
+                                          {Corrections::kInternal, "internal"},
+                                          {Corrections::kExternal, "external"},
+                                          {Corrections::kFull, "full"}});
+static_assert(CoversEnum(kCorrectionsNames));
 
-template <class E, std::size_t N>
-bool ParseByName(std::string_view s, const E (&values)[N], const char* (*name)(E), E* out) {
-  for (E v : values) {
-    if (s == name(v)) {
-      *out = v;
-      return true;
-    }
-  }
-  return false;
-}
-
-}  // namespace
-
-const char* CorrectionsName(Corrections c) {
-  switch (c) {
-    case Corrections::kNone:
-      return "none";
-    case Corrections::kInternal:
-      return "internal";
-    case Corrections::kExternal:
-      return "external";
-    case Corrections::kFull:
-      return "full";
-  }
-  return "?";
-}
+const char* CorrectionsName(Corrections c) { return NameOf(kCorrectionsNames, c); }
 
 bool ParseCorrections(std::string_view s, Corrections* out) {
-  const Corrections all[] = {Corrections::kNone, Corrections::kInternal, Corrections::kExternal,
-                             Corrections::kFull};
-  return ParseByName(s, all, CorrectionsName, out);
+  return ParseNameInto(kCorrectionsNames, s, out);
 }
 
-const char* AfterFailureName(AfterFailure a) {
-  return a == AfterFailure::kEndEpisode ? "end_episode" : "continue";
-}
+constexpr auto kAfterFailureNames = std::to_array<EnumName<AfterFailure>>(
+    {{AfterFailure::kEndEpisode, "end_episode"}, {AfterFailure::kContinue, "continue"}});
+static_assert(CoversEnum(kAfterFailureNames));
+
+const char* AfterFailureName(AfterFailure a) { return NameOf(kAfterFailureNames, a); }
 
 bool ParseAfterFailure(std::string_view s, AfterFailure* out) {
-  const AfterFailure all[] = {AfterFailure::kEndEpisode, AfterFailure::kContinue};
-  return ParseByName(s, all, AfterFailureName, out);
+  return ParseNameInto(kAfterFailureNames, s, out);
 }
 
-const char* UnexecutableName(Unexecutable u) {
-  return u == Unexecutable::kNoOp ? "no_op" : "fail_step";
-}
+constexpr auto kUnexecutableNames = std::to_array<EnumName<Unexecutable>>(
+    {{Unexecutable::kNoOp, "no_op"}, {Unexecutable::kFailStep, "fail_step"}});
+static_assert(CoversEnum(kUnexecutableNames));
+
+const char* UnexecutableName(Unexecutable u) { return NameOf(kUnexecutableNames, u); }
 
 bool ParseUnexecutable(std::string_view s, Unexecutable* out) {
-  const Unexecutable all[] = {Unexecutable::kNoOp, Unexecutable::kFailStep};
-  return ParseByName(s, all, UnexecutableName, out);
+  return ParseNameInto(kUnexecutableNames, s, out);
 }
 
-const char* BeforeImageName(BeforeImage b) {
-  switch (b) {
-    case BeforeImage::kReplace:
-      return "replace";
-    case BeforeImage::kKeepInitial:
-      return "keep_initial";
-    case BeforeImage::kInitialOnly:
-      return "initial_only";
-  }
-  return "?";
-}
+constexpr auto kBeforeImageNames =
+    std::to_array<EnumName<BeforeImage>>({{BeforeImage::kReplace, "replace"},
+                                          {BeforeImage::kKeepInitial, "keep_initial"},
+                                          {BeforeImage::kInitialOnly, "initial_only"}});
+static_assert(CoversEnum(kBeforeImageNames));
+
+const char* BeforeImageName(BeforeImage b) { return NameOf(kBeforeImageNames, b); }
 
 bool ParseBeforeImage(std::string_view s, BeforeImage* out) {
-  const BeforeImage all[] = {BeforeImage::kReplace, BeforeImage::kKeepInitial,
-                             BeforeImage::kInitialOnly};
-  return ParseByName(s, all, BeforeImageName, out);
+  return ParseNameInto(kBeforeImageNames, s, out);
 }
 
 nlohmann::json ToJson(const LoopOptions& o) {

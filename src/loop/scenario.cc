@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <map>
 
+#include "replanbench/common/enum_names.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/json_strict.h"
 
@@ -75,11 +76,16 @@ ToolExpectation ParseTool(JsonReader& e, const ScenarioVocabulary& vocabulary) {
 
 }  // namespace
 
-const char* ArmName(Arm a) { return a == Arm::kLeft ? "left" : "right"; }
+constexpr auto kArmNames =
+    std::to_array<EnumName<Arm>>({{Arm::kLeft, "left"}, {Arm::kRight, "right"}});
+static_assert(CoversEnum(kArmNames));
+constexpr auto kToolRelationNames = std::to_array<EnumName<ToolRelation>>(
+    {{ToolRelation::kBigger, "bigger"}, {ToolRelation::kSmaller, "smaller"}});
+static_assert(CoversEnum(kToolRelationNames));
 
-const char* ToolRelationName(ToolRelation r) {
-  return r == ToolRelation::kBigger ? "bigger" : "smaller";
-}
+const char* ArmName(Arm a) { return NameOf(kArmNames, a); }
+
+const char* ToolRelationName(ToolRelation r) { return NameOf(kToolRelationNames, r); }
 
 std::vector<std::string> Scenario::Instructions() const {
   std::vector<std::string> out;

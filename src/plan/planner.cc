@@ -1,11 +1,5 @@
 #include "replanbench/plan/planner.h"
 
-#include <algorithm>
-#include <chrono>
-#include <limits>
-#include <cmath>
-#include <mutex>
-
 #include <ompl/base/PlannerTerminationCondition.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
@@ -18,7 +12,14 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 #include "replanbench/common/rng.h"
 
 namespace ob = ompl::base;
@@ -71,32 +72,40 @@ void InitOmpl() {
   });
 }
 
-const char* PlanStatusName(PlanStatus s) {
-  switch (s) {
-    case PlanStatus::kExact: return "exact_solution";
-    case PlanStatus::kApproximate: return "approximate_solution";
-    case PlanStatus::kTimeout: return "timeout";
-    case PlanStatus::kInvalidStart: return "invalid_start";
-    case PlanStatus::kInvalidGoal: return "invalid_goal";
-    case PlanStatus::kUnrecognizedGoal: return "unrecognized_goal_type";
-    case PlanStatus::kCrash: return "crash";
-    case PlanStatus::kAbort: return "abort";
-    case PlanStatus::kUnknown: return "unknown";
-  }
-  return "unknown";
-}
+constexpr auto kPlanStatusNames =
+    std::to_array<EnumName<PlanStatus>>({{PlanStatus::kExact, "exact_solution"},
+                                         {PlanStatus::kApproximate, "approximate_solution"},
+                                         {PlanStatus::kTimeout, "timeout"},
+                                         {PlanStatus::kInvalidStart, "invalid_start"},
+                                         {PlanStatus::kInvalidGoal, "invalid_goal"},
+                                         {PlanStatus::kUnrecognizedGoal, "unrecognized_goal_type"},
+                                         {PlanStatus::kCrash, "crash"},
+                                         {PlanStatus::kAbort, "abort"},
+                                         {PlanStatus::kUnknown, "unknown"}});
+static_assert(CoversEnum(kPlanStatusNames));
+
+const char* PlanStatusName(PlanStatus s) { return NameOf(kPlanStatusNames, s, "unknown"); }
 
 PlanStatus MapOmplStatus(int t) {
   switch (static_cast<ob::PlannerStatus::StatusType>(t)) {
-    case ob::PlannerStatus::EXACT_SOLUTION: return PlanStatus::kExact;
-    case ob::PlannerStatus::APPROXIMATE_SOLUTION: return PlanStatus::kApproximate;
-    case ob::PlannerStatus::TIMEOUT: return PlanStatus::kTimeout;
-    case ob::PlannerStatus::INVALID_START: return PlanStatus::kInvalidStart;
-    case ob::PlannerStatus::INVALID_GOAL: return PlanStatus::kInvalidGoal;
-    case ob::PlannerStatus::UNRECOGNIZED_GOAL_TYPE: return PlanStatus::kUnrecognizedGoal;
-    case ob::PlannerStatus::CRASH: return PlanStatus::kCrash;
-    case ob::PlannerStatus::ABORT: return PlanStatus::kAbort;
-    default: return PlanStatus::kUnknown;
+    case ob::PlannerStatus::EXACT_SOLUTION:
+      return PlanStatus::kExact;
+    case ob::PlannerStatus::APPROXIMATE_SOLUTION:
+      return PlanStatus::kApproximate;
+    case ob::PlannerStatus::TIMEOUT:
+      return PlanStatus::kTimeout;
+    case ob::PlannerStatus::INVALID_START:
+      return PlanStatus::kInvalidStart;
+    case ob::PlannerStatus::INVALID_GOAL:
+      return PlanStatus::kInvalidGoal;
+    case ob::PlannerStatus::UNRECOGNIZED_GOAL_TYPE:
+      return PlanStatus::kUnrecognizedGoal;
+    case ob::PlannerStatus::CRASH:
+      return PlanStatus::kCrash;
+    case ob::PlannerStatus::ABORT:
+      return PlanStatus::kAbort;
+    default:
+      return PlanStatus::kUnknown;
   }
 }
 
@@ -236,7 +245,8 @@ Result<JointPath> JointPlanner::Plan(const VecX& start, const VecX& goal,
   const auto ptc = ob::plannerOrTerminationCondition(
       ob::timedPlannerTerminationCondition(options.time_limit), iterations);
   const ob::PlannerStatus result = planner->solve(ptc);
-  const PlanStatus status = MapOmplStatus(static_cast<int>(result.operator ob::PlannerStatus::StatusType()));
+  const PlanStatus status =
+      MapOmplStatus(static_cast<int>(result.operator ob::PlannerStatus::StatusType()));
   if (status != PlanStatus::kExact) {
     const bool wall = elapsed() >= options.time_limit;
     return fail(status, wall ? ErrorCode::kTimeout : ErrorCode::kNoSolution,
@@ -411,8 +421,8 @@ BlendedTrajectory BlendThrough(const std::vector<VecX>& waypoints, const VecX& v
     for (std::size_t i = 0; i < n; ++i) {
       const double b0 = 0.5 * tr.blend[i], b1 = 0.5 * tr.blend[i + 1];
       const bool overlap = b0 + b1 > T[i] * (1 + 1e-9);
-      const bool long_in = i > 0 && b0 > f * T[i] * (1 + 1e-9);           // interior blend i
-      const bool long_out = i + 1 < n && b1 > f * T[i] * (1 + 1e-9);      // interior blend i+1
+      const bool long_in = i > 0 && b0 > f * T[i] * (1 + 1e-9);       // interior blend i
+      const bool long_out = i + 1 < n && b1 > f * T[i] * (1 + 1e-9);  // interior blend i+1
       if (overlap || long_in || long_out) {
         T[i] *= 1.01;
         fits = false;
