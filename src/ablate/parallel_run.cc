@@ -40,10 +40,7 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
   }
   loop::OpenedRun opened = loop::OpenRunStore(out, wanted, resume, rows, replay_changed);
   store::Store& db = opened.db;
-  summary.discarded = opened.plan.discarded;
-  summary.continued = static_cast<int>(opened.plan.continued.size());
-  summary.retried = opened.plan.retried;
-  summary.replayed_changed = opened.plan.replayed_changed;
+  opened.CountInto(&summary);
   const std::set<std::string>& completed = opened.plan.completed;
   const std::map<std::string, int>& continued = opened.plan.continued;
 

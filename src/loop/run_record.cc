@@ -91,6 +91,13 @@ OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord&
   return r;
 }
 
+void OpenedRun::CountInto(RunSummary* summary) const {
+  summary->discarded = plan.discarded;
+  summary->continued = static_cast<int>(plan.continued.size());
+  summary->retried = plan.retried;
+  summary->replayed_changed = plan.replayed_changed;
+}
+
 RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig& config,
                         const EnvironmentFactory& environments, ModelFactory& models,
                         const std::filesystem::path& out, bool resume,
@@ -105,10 +112,7 @@ RunSummary RunScenarios(const std::vector<Scenario>& scenarios, const RunConfig&
   OpenedRun opened =
       OpenRunStore(out, MakeRunRecord(config, models, environments), resume, rows, replay_changed);
   store::Store& db = opened.db;
-  summary.discarded = opened.plan.discarded;
-  summary.continued = static_cast<int>(opened.plan.continued.size());
-  summary.retried = opened.plan.retried;
-  summary.replayed_changed = opened.plan.replayed_changed;
+  opened.CountInto(&summary);
   const std::set<std::string>& completed = opened.plan.completed;
   EpisodeRunner runner(config, environments, models, &db);
   runner.set_printer(std::move(printer));

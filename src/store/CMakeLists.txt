@@ -4,6 +4,7 @@ rb_module(store
     schema.cc
     sqlite.cc
     store.cc
+    store_resume.cc
     export.cc
     reader.cc
   PUBLIC_DEPS

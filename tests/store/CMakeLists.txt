@@ -4,5 +4,6 @@ target_include_directories(rb_store_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rb_store_fixture PUBLIC rb::store GTest::gtest)
 
 rb_test(store_test
-  SOURCES store_test.cc reader_test.cc records_test.cc
+  SOURCES store_test.cc export_test.cc reader_test.cc records_test.cc schema_test.cc
+          sqlite_test.cc store_resume_test.cc
   DEPS rb::store rb_store_fixture)

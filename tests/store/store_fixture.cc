@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
 namespace replanbench::store::testing {
@@ -143,6 +145,19 @@ void PlayEpisode(Store& store, const EpisodeRecord& e) {
   }
   auto r = store.FinishEpisode(e.Key(), Outcome::kSuccess, NowUtcIso(), 5.0);
   ASSERT_TRUE(r) << r.error().ToString();
+}
+
+std::int64_t Count(Store& s, const std::string& sql) {
+  auto n = s.db().QueryInt(sql);
+  EXPECT_TRUE(n) << sql;
+  return n ? *n : -1;
+}
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace replanbench::store::testing

@@ -1,6 +1,7 @@
 // Builders of small, deterministic records for the store and report tests.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -24,5 +25,11 @@ StepRecord MakeStep(const EpisodeRecord& e, int step_index, int attempts, bool s
 
 // Plays a whole episode (begin, steps 1..num_steps, finish).
 void PlayEpisode(Store& store, const EpisodeRecord& e);
+
+// The integer a query gives (a failed query is a test failure and -1).
+std::int64_t Count(Store& s, const std::string& sql);
+
+// The whole file, "" when it cannot be read.
+std::string ReadFile(const std::filesystem::path& p);
 
 }  // namespace replanbench::store::testing

@@ -20,24 +20,13 @@ namespace replanbench::store {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::Count;
 using testing::FreshDir;
 using testing::MakeEpisode;
 using testing::MakeRun;
 using testing::MakeStep;
 using testing::PlayEpisode;
-
-std::int64_t Count(Store& s, const std::string& sql) {
-  auto n = s.db().QueryInt(sql);
-  EXPECT_TRUE(n) << sql;
-  return n ? *n : -1;
-}
-
-std::string ReadFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::ReadFile;
 
 TEST(RecordsTest, NamesRoundTrip) {
   for (auto m : {CorrectionMode::kNone, CorrectionMode::kInternal, CorrectionMode::kExternal,
@@ -61,22 +50,6 @@ TEST(RecordsTest, KeysAreTextFromNaturalFields) {
       MakeEpisode("synthetic:o4-mini", CorrectionMode::kExternal, "table3", "trial_07", 2);
   EXPECT_EQ(e.config.Key(), "synthetic:o4-mini|external|table3|7|paper");
   EXPECT_EQ(e.Key(), "synthetic:o4-mini|external|table3|7|paper/table3/trial_07#2");
-}
-
-TEST(StoreTest, CreateWritesSchemaVersionAndWal) {
-  const fs::path dir = FreshDir("run");
-  Store s = Store::Create(dir, MakeRun());
-  EXPECT_EQ(Count(s, "PRAGMA user_version"), kSchemaVersion);
-  EXPECT_EQ(*s.db().QueryText("PRAGMA journal_mode"), "wal");
-  EXPECT_TRUE(fs::is_directory(dir / "images"));
-  auto tables = s.db().Tables();
-  ASSERT_TRUE(tables);
-  EXPECT_EQ(*tables, (std::vector<std::string>{"runs", "configs", "episodes", "steps", "images",
-                                               "attempts", "model_calls", "episode_inputs"}));
-  ASSERT_EQ(s.Runs().size(), 1u);
-  EXPECT_EQ(s.Runs()[0].run_id, "test-run");
-  // a second Create on the same directory is refused
-  EXPECT_THROW(Store::Create(dir, MakeRun()), InputError);
 }
 
 TEST(StoreTest, OpenRejectsMissingAndForeignDatabases) {
@@ -224,65 +197,6 @@ TEST(StoreTest, ReadOnlyDirectoryOpensReadOnly) {
 
 // an infrastructure error is not a result: the episode stays incomplete and reopens at the
 // failed step, keeping the finished ones
-TEST(StoreTest, InfraErrorEpisodesStayIncompleteAndReopenAtTheFailedStep) {
-  const fs::path dir = FreshDir("infra");
-  Store s = Store::Create(dir, MakeRun());
-  auto e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0, 5);
-  e.inputs = {{"scenario:scenarios/table3/t1.json", "aa"}, {"prompt:select", "bb"}};
-  ASSERT_TRUE(s.BeginEpisode(e));
-  for (int i = 1; i <= 3; ++i) ASSERT_TRUE(s.CommitStep(MakeStep(e, i, 2, true)));
-  StepRecord failed = MakeStep(e, 4, 1, false);
-  failed.outcome = Outcome::kInfraError;
-  failed.error = "selection model call failed (transport): connection refused";
-  ASSERT_TRUE(s.CommitStep(failed));
-  ASSERT_TRUE(s.FinishEpisode(e.Key(), Outcome::kInfraError, "", 1.0, failed.error));
-  EXPECT_TRUE(s.CompletedEpisodeKeys()->empty());
-  auto stored = s.Episodes();
-  ASSERT_TRUE(stored);
-  ASSERT_EQ(stored->size(), 1u);
-  EXPECT_EQ((*stored)[0].status, "failed");
-  EXPECT_EQ((*stored)[0].outcome, "InfraError");
-  EXPECT_EQ((*stored)[0].error, failed.error);
-  EXPECT_EQ((*stored)[0].steps, 4);
-  EXPECT_EQ((*stored)[0].inputs, e.inputs);
-  // the steps read back as they were written
-  auto steps = s.ReadSteps(e.Key());
-  ASSERT_TRUE(steps);
-  ASSERT_EQ(steps->size(), 4u);
-  const StepRecord want = MakeStep(e, 2, 2, true);
-  const StepRecord& got = (*steps)[1];
-  EXPECT_EQ(got.step_index, 2);
-  EXPECT_EQ(got.context_json, want.context_json);
-  EXPECT_EQ(got.final_selection, want.final_selection);
-  EXPECT_EQ(got.judge_task_success, want.judge_task_success);
-  ASSERT_EQ(got.attempts.size(), 2u);
-  EXPECT_EQ(got.attempts[1].selection, want.attempts[1].selection);
-  EXPECT_EQ(got.attempts[1].internal_verdict, want.attempts[1].internal_verdict);
-  ASSERT_EQ(got.attempts[1].calls.size(), want.attempts[1].calls.size());
-  EXPECT_EQ(got.attempts[1].calls[0].raw_answer, want.attempts[1].calls[0].raw_answer);
-  EXPECT_EQ(got.attempts[1].calls[0].prompt_tokens, want.attempts[1].calls[0].prompt_tokens);
-  // reopened: steps 1-3 stay, the failed step goes, the episode runs again
-  auto kept = s.ReopenEpisode(e.Key());
-  ASSERT_TRUE(kept) << kept.error().ToString();
-  EXPECT_EQ(*kept, 3);
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 3);
-  EXPECT_EQ(*s.db().QueryText("SELECT status FROM episodes"), "running");
-  EXPECT_FALSE(s.ReopenEpisode("no such episode"));
-  ASSERT_TRUE(s.TruncateSteps(e.Key(), 2));  // a replay that diverged at step 3
-  EXPECT_EQ(Count(s, "SELECT max(step_index) FROM steps"), 2);
-  ASSERT_TRUE(s.CommitStep(MakeStep(e, 3, 2, true)));
-  for (int i = 4; i <= 5; ++i) ASSERT_TRUE(s.CommitStep(MakeStep(e, i, 1, true)));
-  ASSERT_TRUE(s.FinishEpisode(e.Key(), Outcome::kSuccess, "", 1.0));
-  EXPECT_EQ(s.CompletedEpisodeKeys()->size(), 1u);
-  EXPECT_FALSE(s.ReopenEpisode(e.Key()));  // complete: nothing to reopen
-  // discarding one episode takes its inputs and steps with it
-  ASSERT_TRUE(s.DiscardEpisode(e.Key()));
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM episode_inputs"), 0);
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 0);
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM configs"), 0);
-  EXPECT_FALSE(s.DiscardEpisode(e.Key()));
-}
-
 TEST(StoreTest, CommitStepWritesTheWholeStep) {
   Store s = Store::Create(FreshDir("run"), MakeRun());
   const EpisodeRecord e =
@@ -336,63 +250,6 @@ TEST(StoreTest, FailedStepLeavesNoRows) {
   EXPECT_NE(o.error().message.find("found none"), std::string::npos) << o.error().message;
   // a duplicate episode
   EXPECT_FALSE(s.BeginEpisode(e));
-}
-
-TEST(StoreTest, InvalidJsonIsRefusedByTheSchema) {
-  Store s = Store::Create(FreshDir("run"), MakeRun());
-  const EpisodeRecord e =
-      MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "trial_01", 0);
-  ASSERT_TRUE(s.BeginEpisode(e));
-  StepRecord bad = MakeStep(e, 1, 1, true);
-  bad.expectation_json = "{axis: x}";
-  EXPECT_FALSE(s.CommitStep(bad));
-  EXPECT_EQ(Count(s, "SELECT count(*) FROM steps"), 0);
-}
-
-TEST(StoreTest, ResumeDiscardsPartialEpisodesAndEqualsAnUninterruptedRun) {
-  const auto a = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0);
-  const auto b = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t2", 0);
-  const auto c = MakeEpisode("synthetic:o4-mini", CorrectionMode::kNone, "table3", "t1", 0);
-  const fs::path interrupted = FreshDir("interrupted");
-  {
-    Store s = Store::Create(interrupted, MakeRun());
-    PlayEpisode(s, a);
-    PlayEpisode(s, b);
-    // c is cut off after two steps
-    ASSERT_TRUE(s.BeginEpisode(c));
-    ASSERT_TRUE(s.CommitStep(MakeStep(c, 1, 2, true)));
-    ASSERT_TRUE(s.CommitStep(MakeStep(c, 2, 1, true)));
-  }
-  {
-    Store s = Store::Open(interrupted);
-    auto discarded = s.DiscardIncompleteEpisodes();
-    ASSERT_TRUE(discarded);
-    EXPECT_EQ(*discarded, 1);
-    EXPECT_EQ(Count(s, "SELECT count(*) FROM steps WHERE episode_key LIKE '%|none|%'"), 0);
-    EXPECT_EQ(Count(s, "SELECT count(*) FROM configs"), 1);  // c's config went with it
-    auto done = s.CompletedEpisodeKeys();
-    ASSERT_TRUE(done);
-    EXPECT_EQ(*done, (std::set<std::string>{a.Key(), b.Key()}));
-    for (const auto& e : {a, b, c}) {
-      if (!done->count(e.Key())) PlayEpisode(s, e);
-    }
-  }
-  const fs::path straight = FreshDir("straight");
-  {
-    Store s = Store::Create(straight, MakeRun());
-    PlayEpisode(s, a);
-    PlayEpisode(s, b);
-    PlayEpisode(s, c);
-  }
-  Store r1 = Store::OpenReadOnly(interrupted);
-  Store r2 = Store::OpenReadOnly(straight);
-  auto d1 = CanonicalDump(r1.db(), true);
-  auto d2 = CanonicalDump(r2.db(), true);
-  ASSERT_TRUE(d1 && d2);
-  EXPECT_EQ(*d1, *d2);
-  EXPECT_NE(d1->find("## model_calls"), std::string::npos);
-  // without ignoring volatile columns the step times differ
-  EXPECT_NE(*CanonicalDump(r1.db(), false), *CanonicalDump(r2.db(), false));
 }
 
 TEST(StoreTest, KilledWriterLeavesOnlyWholeSteps) {
@@ -509,35 +366,6 @@ TEST(StoreTest, PutImageIsContentAddressedAndWrittenOnce) {
   EXPECT_EQ(back->width, 8);
 }
 
-TEST(StoreTest, ExportsCsvAndJsonLines) {
-  const fs::path dir = FreshDir("run");
-  Store s = Store::Create(dir, MakeRun());
-  PlayEpisode(s, MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0));
-  auto csv = ExportTables(s.db(), dir / "csv", ExportFormat::kCsv);
-  ASSERT_TRUE(csv);
-  EXPECT_EQ(csv->size(), 8u);  // one file per table
-  const std::string calls = ReadFile(dir / "csv" / "model_calls.csv");
-  EXPECT_EQ(calls.rfind("episode_key,step_index,attempt_index,call_index,role,", 0), 0u);
-  // the raw answer holds a newline, a comma and quotes: RFC 4180 quoting
-  EXPECT_NE(calls.find("\"{\"\"ids\"\": [12, 40, 7],\n \"\"reason\"\": \"\"left, then up\"\"}\""),
-            std::string::npos);
-  int lines = 0;
-  std::istringstream steps(ReadFile(dir / "csv" / "steps.csv"));
-  for (std::string line; std::getline(steps, line);) ++lines;
-  EXPECT_EQ(lines, 1 + 5);
-
-  auto jsonl = ExportTables(s.db(), dir / "jsonl", ExportFormat::kJsonl);
-  ASSERT_TRUE(jsonl);
-  std::istringstream in(ReadFile(dir / "jsonl" / "attempts.jsonl"));
-  int rows = 0;
-  for (std::string line; std::getline(in, line); ++rows) {
-    const auto j = nlohmann::json::parse(line);
-    EXPECT_TRUE(j.at("selection_json").is_array()) << line;  // JSON columns stay JSON
-    EXPECT_TRUE(j.at("execution_ok").is_null() || j.at("execution_ok").is_number_integer());
-  }
-  EXPECT_EQ(rows, Count(s, "SELECT count(*) FROM attempts"));
-}
-
 TEST(StoreTest, MergesShardsAndRefusesMismatches) {
   const fs::path s1 = FreshDir("shard1"), s2 = FreshDir("shard2"), bad = FreshDir("bad");
   {
@@ -582,27 +410,6 @@ TEST(StoreTest, MergesShardsAndRefusesMismatches) {
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("overlap"), std::string::npos) << e.what();
-  }
-}
-
-TEST(StoreTest, EveryColumnIsDocumented) {
-  const std::string doc = ReadFile(fs::path(RB_SOURCE_DIR) / "docs" / "results-schema.md");
-  ASSERT_FALSE(doc.empty()) << "docs/results-schema.md is missing";
-  Store s = Store::Create(FreshDir("run"), MakeRun());
-  auto tables = s.db().Tables();
-  ASSERT_TRUE(tables);
-  for (const std::string& table : *tables) {
-    const auto at = doc.find("### `" + table + "`");
-    ASSERT_NE(at, std::string::npos) << "table " << table << " has no section";
-    const auto end = doc.find("### ", at + 4);
-    const std::string section = doc.substr(at, end == std::string::npos ? end : end - at);
-    auto st = s.db().Prepare("SELECT name FROM pragma_table_info(?)");
-    ASSERT_TRUE(st);
-    st->Bind(1, table);
-    while (*st->Step()) {
-      EXPECT_NE(section.find("| `" + st->Text(0) + "` |"), std::string::npos)
-          << table << "." << st->Text(0) << " is not documented";
-    }
   }
 }
 

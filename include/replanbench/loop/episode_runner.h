@@ -229,6 +229,8 @@ struct RunSummary {
 struct OpenedRun {
   store::Store db;
   ResumePlan plan;
+  // The plan's counts (discarded, continued, retried, replayed_changed) into `summary`.
+  void CountInto(RunSummary* summary) const;
 };
 OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
                        bool resume, const std::vector<store::EpisodeRecord>& episodes = {},

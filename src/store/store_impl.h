@@ -1,0 +1,117 @@
+// The Store's private parts, shared by its source files (store.cc: creating, opening, the write
+// path, images; store_resume.cc: the queries and edits of a resume): the open database, the
+// writer lock, the prepared write statements and the mutex every public method takes.
+#pragma once
+
+#include <filesystem>
+#include <mutex>
+#include <optional>
+
+#include "replanbench/store/sqlite.h"
+#include "replanbench/store/store.h"
+
+namespace replanbench::store {
+
+// Unwraps a Result<T> inside a function returning Result<U>.
+#define RB_TRY(expr)                                                    \
+  do {                                                                  \
+    auto rb_try_result_ = (expr);                                       \
+    if (!rb_try_result_) return tl::unexpected(rb_try_result_.error()); \
+  } while (0)
+
+// BEGIN IMMEDIATE ... COMMIT, rolled back unless Commit() ran.
+class Transaction {
+ public:
+  explicit Transaction(Database& db) : db_(db) {}
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  ~Transaction() {
+    if (open_) (void)db_.Exec("ROLLBACK;");
+  }
+  Result<void> Begin() {
+    RB_TRY(db_.Exec("BEGIN IMMEDIATE;"));
+    open_ = true;
+    return {};
+  }
+  Result<void> Commit() {
+    RB_TRY(db_.Exec("COMMIT;"));
+    open_ = false;
+    return {};
+  }
+
+ private:
+  Database& db_;
+  bool open_ = false;
+};
+
+struct Store::Impl {
+  std::optional<WriterLock> lock;  // declared first: released after the database closes
+  Database db;
+  std::filesystem::path dir;
+  bool writable = false;
+  std::mutex mutex;
+  // prepared once for the write path
+  Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call, insert_image,
+      insert_input, finish_episode, episode_status, step_exists;
+
+  Result<void> PrepareWrites() {
+    auto prep = [&](Statement* st, const char* sql) -> Result<void> {
+      auto s = db.Prepare(sql);
+      if (!s) return tl::unexpected(s.error());
+      *st = std::move(*s);
+      return {};
+    };
+    RB_TRY(prep(&insert_config,
+                "INSERT OR IGNORE INTO configs (config_key, vlm_config, corrections, "
+                "scenario_set, seed, variant, synthetic, options_json) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"));
+    RB_TRY(prep(&insert_episode,
+                "INSERT INTO episodes (episode_key, run_id, config_key, scenario_id, "
+                "scenario_file, trial, task, arm, num_steps, seed, status, outcome, error, "
+                "started_utc, finished_utc, wall_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, "
+                "?10, 'running', NULL, '', ?11, NULL, NULL)"));
+    RB_TRY(prep(&insert_step,
+                "INSERT INTO steps (episode_key, step_index, instruction, category, "
+                "expectation_json, outcome, n_attempts, internal_rejections, "
+                "external_rejections, final_selection_json, judge_task_success, "
+                "judge_selection_valid, funnel_sampled, funnel_collision_free, "
+                "funnel_reachable, funnel_plannable, context_json, error, started_utc, "
+                "finished_utc, wall_s, valid_candidates) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+                "?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22)"));
+    RB_TRY(prep(&insert_attempt,
+                "INSERT INTO attempts (episode_key, step_index, attempt_index, selection_json, "
+                "selection_reason, format_valid, internal_verdict, internal_reason, executed, "
+                "execution_ok, external_verdict, external_reason, judge_task_success, "
+                "judge_selection_valid, judge_detail_json, truth_selection_consistent, "
+                "truth_execution_succeeded, before_image, after_image, initial_image, error, "
+                "physics_warnings_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
+                "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22)"));
+    RB_TRY(prep(&insert_call,
+                "INSERT INTO model_calls (episode_key, step_index, attempt_index, call_index, "
+                "role, backend, model_id, request_hash, prompt_template_hash, latency_s, "
+                "latency_modelled, prompt_tokens, completion_tokens, reasoning_tokens, "
+                "raw_answer, parsed_json, outcome_class, error, http_attempts, evidence_json) "
+                "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
+                "?17, ?18, ?19, ?20)"));
+    RB_TRY(prep(&insert_image,
+                "INSERT OR IGNORE INTO images (sha256, width, height, kind) "
+                "VALUES (?1, ?2, ?3, ?4)"));
+    RB_TRY(prep(&insert_input,
+                "INSERT INTO episode_inputs (episode_key, input, sha256) VALUES (?1, ?2, ?3)"));
+    // an infrastructure failure is not a result: the episode stays incomplete ("failed")
+    RB_TRY(prep(&finish_episode,
+                "UPDATE episodes SET status = CASE WHEN ?2 = 'InfraError' THEN 'failed' ELSE "
+                "'complete' END, outcome = ?2, finished_utc = ?3, wall_s = ?4, error = ?5 "
+                "WHERE episode_key = ?1 AND status = 'running'"));
+    RB_TRY(prep(&episode_status, "SELECT status FROM episodes WHERE episode_key = ?1"));
+    return {};
+  }
+
+  Result<void> InsertImage(const std::optional<ImageRef>& ref) {
+    if (!ref) return {};
+    insert_image.Bind(1, ref->sha256).Bind(2, ref->width).Bind(3, ref->height).Bind(4, ref->kind);
+    return insert_image.Run();
+  }
+};
+
+}  // namespace replanbench::store
