@@ -1,7 +1,7 @@
 # Debian's cpp-httplib is a compiled library whose header must see the same feature macros it
 # was built with (OpenSSL, zlib, brotli change the layout of httplib::Request): take them from
 # its pkg-config file.
-pkg_check_modules(RB_CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(RB_CPP_HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 
 rb_module(vlm
   SOURCES

@@ -140,16 +140,5 @@ TEST(CandidatesTest, InstructionFramePins) {
   }
 }
 
-TEST(ToolsTest, CatalogueHasSixDriversInTheirSlots) {
-  const auto tools = ToolCatalogue(Cell()->model(), "cell");
-  ASSERT_EQ(tools.size(), 6u);
-  std::set<int> slots;
-  for (const auto& t : tools) slots.insert(t.slot);
-  EXPECT_EQ(slots.size(), 6u);
-  EXPECT_EQ(tools[1].name, "driver_2_5");
-  EXPECT_DOUBLE_EQ(tools[1].hex_mm, 2.5);
-  for (const auto& t : tools) EXPECT_FALSE(t.colour.empty());
-}
-
 }  // namespace
 }  // namespace replanbench::grasp

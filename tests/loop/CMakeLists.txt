@@ -1,9 +1,10 @@
 rb_test(loop_test
-  SOURCES algorithm_test.cc certify_test.cc context_test.cc scenario_test.cc
-          kinematic_environment_test.cc judge_rules_test.cc resume_test.cc vlm_models_test.cc
+  SOURCES adversarial_test.cc algorithm_test.cc certify_test.cc context_test.cc scenario_test.cc
+          kinematic_environment_test.cc judge_rules_test.cc options_test.cc resume_test.cc
+          vlm_models_test.cc
   DEPS rb::loop)
 rb_test(loop_runner_test
-  SOURCES runner_test.cc
+  SOURCES episode_runner_test.cc
   DEPS rb::loop)
 # the SIGKILL test drives the CLI
 add_dependencies(loop_runner_test replanbench)

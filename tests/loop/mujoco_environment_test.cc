@@ -1,4 +1,4 @@
-// The runner on the simulated cell: one fixation step with synthetic models (slow: the grasp
+// The runner on the simulated cell: one fixation step with the built-in oracle (slow: the grasp
 // funnel plans ~100 candidates and the regrasp runs in MuJoCo).
 #include "replanbench/loop/mujoco_environment.h"
 
@@ -34,22 +34,29 @@ TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
   EXPECT_FALSE(env->JudgeTransition(0, 1).ok);
   EXPECT_FALSE(env->JudgeSelection(env->forger()->ForgeSelection("opposite_selection")).ok);
 
-  // the whole runner on it
+  // the whole runner on it, with the perfect model: the harness's ceiling is a success, judged
+  // by the cell's own judges (a loss here is a harness defect)
   const fs::path out = fs::path(RB_BINARY_DIR) / "tests/loop/scratch/mujoco_run";
   fs::remove_all(out);
-  VlmModelFactory models("synthetic:o4-mini",
-                         vlm::MakeClient(vlm::ParseVlmSpec("synthetic:o4-mini")),
+  VlmModelFactory models("oracle", vlm::MakeClient(vlm::ParseVlmSpec("oracle")),
                          vlm::PromptSet::Load());
   RunConfig config;
   config.scenario_set = "table1";
   config.loop.annotate_images = true;
   const RunSummary summary = RunScenarios({s}, config, factory, models, out, false);
   ASSERT_EQ(summary.episodes.size(), 1u);
-  EXPECT_NE(summary.episodes[0].outcome, store::Outcome::kInfraError) << summary.episodes[0].error;
+  const EpisodeResult& r = summary.episodes[0];
+  EXPECT_EQ(r.outcome, store::Outcome::kSuccess) << r.error;
+  EXPECT_EQ(r.steps, 1);
+  EXPECT_EQ(r.steps_success, 1);
   store::Store db = store::Store::OpenReadOnly(out);
   EXPECT_EQ(*db.db().QueryInt("SELECT COUNT(*) FROM steps"), 1);
-  EXPECT_GE(*db.db().QueryInt("SELECT COUNT(*) FROM attempts WHERE judge_detail_json LIKE "
-                              "'%travel_range_m%' OR executed = 0"),
+  EXPECT_EQ(*db.db().QueryInt("SELECT COUNT(*) FROM steps WHERE outcome = 'Success' AND "
+                              "judge_task_success = 1"),
+            1);
+  // one executed attempt, judged on the measured travel of the grasp
+  EXPECT_EQ(*db.db().QueryInt("SELECT COUNT(*) FROM attempts WHERE executed = 1 AND "
+                              "judge_detail_json LIKE '%travel_range_m%'"),
             1);
 }
 

@@ -2,17 +2,20 @@ rb_test(vlm_test
   SOURCES
     answer_test.cc
     cassette_test.cc
+    client_test.cc
     config_test.cc
-    http_test.cc
+    http_backend_test.cc
+    loopback_server_test.cc
     perfect_model_test.cc
     prompts_test.cc
-    scripted_test.cc
     synthetic_test.cc
     types_test.cc
     wire_test.cc
   DEPS rb::vlm
   LABELS vlm)
 target_compile_definitions(vlm_test PRIVATE RB_VLM_TEST=1)
+# loopback_server_test talks to the server with cpp-httplib's own client
+target_link_libraries(vlm_test PRIVATE PkgConfig::RB_CPP_HTTPLIB)
 
 # the OpenAPI validation shells out to python3; kept in its own binary so it can be run alone
 rb_test(vlm_spec_test SOURCES spec_test.cc DEPS rb::vlm LABELS vlm)
