@@ -18,3 +18,10 @@ if(TARGET replanbench)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:replanbench>
                    ${PROJECT_SOURCE_DIR})
 endif()
+
+# the subcommands of the CLI (src/cli/cmd_<name>.cc), each once through the binary
+if(TARGET replanbench)
+  add_test(NAME cli
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+endif()

@@ -12,44 +12,8 @@ src=$2
 tmp=$(mktemp -d)
 holder=
 trap 'if [[ -n $holder ]]; then kill $holder 2>/dev/null; wait $holder 2>/dev/null; fi; chmod -R u+w "$tmp"; rm -rf "$tmp"' EXIT
-failures=0
-pass() { echo "ok   $1"; }
-fail() {
-  echo "FAIL $1"
-  failures=$((failures + 1))
-}
-# expect NAME WANT_RC PATTERN... -- runs the command after "--", checks its exit code and that
-# each pattern (a fixed string) is in its stdout+stderr
-expect() {
-  local name=$1 want=$2
-  shift 2
-  local patterns=()
-  while [[ $1 != -- ]]; do
-    patterns+=("$1")
-    shift
-  done
-  shift
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [[ $rc -ne $want ]]; then
-    fail "$name: exit code $rc, expected $want"
-    echo "$out" | tail -5 | sed 's/^/     | /'
-    return
-  fi
-  for p in "${patterns[@]}"; do
-    if [[ $out != *"$p"* ]]; then
-      fail "$name: output lacks \"$p\""
-      echo "$out" | tail -5 | sed 's/^/     | /'
-      return
-    fi
-  done
-  pass "$name"
-}
-sql() { python3 -c 'import sqlite3,sys; print(sqlite3.connect("file:" + sys.argv[1] + "?mode=ro", uri=True).execute(sys.argv[2]).fetchone()[0])' "$1/run.sqlite" "$2"; }
-check() {  # check NAME GOT WANT
-  if [[ "$2" == "$3" ]]; then pass "$1"; else fail "$1: got $2, expected $3"; fi
-}
+# shellcheck source=lib.sh
+source "$(dirname "$0")/lib.sh"
 
 set_dir=$tmp/set
 mkdir -p "$set_dir"

@@ -46,7 +46,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are CLI11's "errors" with code 0; every other parse error (an unknown
+    // subcommand or option, a missing value, a path that does not exist) is bad input: exit 2
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
