@@ -407,9 +407,10 @@ TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
   EXPECT_TRUE(synthetic_note);
   EXPECT_TRUE(scoring_note);
   EXPECT_TRUE(reached_note);
-  // Sel. Succ. shows its denominator: o4-mini full reached 15 of its 17 counted steps
+  // Sel. Succ. shows its denominator: o4-mini full "SSE.. SSSSS SSRSS" (the episode that ended
+  // in an infrastructure error is missing) reached 13 of its 15 counted steps, all valid
   const std::string sel = j["rows"][3]["o4-mini [synthetic] / Sel. Succ."];
-  EXPECT_NE(sel.find("(15/15)"), std::string::npos) << sel;
+  EXPECT_NE(sel.find("(13/13)"), std::string::npos) << sel;
 }
 
 TEST_F(ReportTest, ScoringTableSaysWhatAnEndEpisodeRunCannotGive) {
