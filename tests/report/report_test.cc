@@ -419,8 +419,10 @@ TEST_F(ReportTest, ScoringTableSaysWhatAnEndEpisodeRunCannotGive) {
   for (const auto& row : j["rows"]) {
     EXPECT_EQ(row["Episode continues / Task Succ."], "n/a");
     if (row["VLM"] == "o4-mini [synthetic]" && row["Corrections"] == "Full (Internal + External)") {
-      EXPECT_EQ(row["Episode ends (default) / Steps"], "17");
-      EXPECT_EQ(row["Episode ends (default) / NotReached"], "4");
+      // "SSE.. SSSSS SSRSS": 15 steps (the episode that ended in an infrastructure error is
+      // missing), the two after the ExecutionFailure not reached
+      EXPECT_EQ(row["Episode ends (default) / Steps"], "15");
+      EXPECT_EQ(row["Episode ends (default) / NotReached"], "2");
     }
   }
 }
