@@ -91,15 +91,76 @@ StepCause ByExecution(const StepRow& s) {
   return {FailureCause::kExecutionFailed, AttemptFault(*a)};
 }
 
+constexpr auto kInfeasibilityNames = std::to_array<EnumName<Infeasibility>>({
+    {Infeasibility::kFeasible, ""},
+    {Infeasibility::kTooFewCandidates, "too_few_candidates"},
+    {Infeasibility::kTooFewValid, "too_few_valid"},
+    {Infeasibility::kNoSuchTool, "no_such_tool"},
+    {Infeasibility::kToolHeld, "tool_held"},
+});
+static_assert(CoversEnum(kInfeasibilityNames));
+
+// A string field of a JSON object text, or "" when the text or the field is missing.
+std::string JsonString(const std::string& text, const char* key) {
+  const auto j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_object() || !j.contains(key) || !j[key].is_string()) return "";
+  return j[key].get<std::string>();
+}
+
+// The tool handed over when the step ended: its last execution's judge detail ("handed_over"
+// in the MuJoCo cell, "held" in the kinematic stand-in); nullopt when nothing executed.
+std::optional<std::string> HandedOverAfter(const StepRow& s) {
+  const AttemptRow* a = LastExecuted(s);
+  if (!a) return std::nullopt;
+  const auto j = nlohmann::json::parse(a->judge_detail_json, nullptr, false);
+  if (!j.is_object()) return std::nullopt;
+  for (const char* key : {"handed_over", "held"}) {
+    if (j.contains(key) && j[key].is_string()) return j[key].get<std::string>();
+  }
+  return std::nullopt;
+}
+
+// The tool held at the start of step `s`: the last hand-over of the steps before it ("" at the
+// episode's start, where the scenarios hold no tool).
+std::string HeldAtStart(const EpisodeRow& e, const StepRow& s) {
+  std::string held;
+  for (const StepRow& before : e.steps) {
+    if (before.step_index >= s.step_index) break;
+    if (auto tool = HandedOverAfter(before)) held = *tool;
+  }
+  return held;
+}
+
 }  // namespace
+
+const char* InfeasibilityName(Infeasibility i) { return NameOf(kInfeasibilityNames, i); }
+
+Infeasibility StepInfeasibility(const EpisodeRow& e, const StepRow& s) {
+  if (e.task == "tools") {
+    if (!s.recorded || !s.valid_candidates) return Infeasibility::kFeasible;
+    if (*s.valid_candidates == 0) return Infeasibility::kNoSuchTool;
+    const std::string named = JsonString(s.expectation_json, "tool");
+    if (!named.empty() && named == HeldAtStart(e, s)) return Infeasibility::kToolHeld;
+    return Infeasibility::kFeasible;
+  }
+  if (s.funnel.plannable && *s.funnel.plannable < kGraspSelectionSize) {
+    return Infeasibility::kTooFewCandidates;
+  }
+  if (s.recorded && s.valid_candidates && *s.valid_candidates < kGraspSelectionSize) {
+    return Infeasibility::kTooFewValid;
+  }
+  return Infeasibility::kFeasible;
+}
 
 const char* FailureCauseName(FailureCause c) { return NameOf(kCauseNames, c); }
 const char* ExecutionFaultName(ExecutionFault f) { return NameOf(kFaultNames, f); }
 
 std::string StepCauseName(const StepCause& c) {
   std::string name = FailureCauseName(c.cause);
-  if (c.cause == FailureCause::kExecutionFailed)
-    name += ":" + std::string(ExecutionFaultName(c.fault));
+  if (c.cause == FailureCause::kExecutionFailed) {
+    name += ':';  // appended in two steps: GCC 12 warns (-Wrestrict) on ":" + std::string
+    name += ExecutionFaultName(c.fault);
+  }
   return name;
 }
 
@@ -126,7 +187,7 @@ std::optional<StepCause> RootCause(const EpisodeRow& e, const StepRow& s) {
   if (e.InfraStep(s)) return StepCause{FailureCause::kInfrastructure};
   if (StepTaskSuccess(s)) return std::nullopt;
   if (s.outcome == Outcome::kNotReached) return StepCause{FailureCause::kNotReached};
-  if (s.funnel.plannable && *s.funnel.plannable < kGraspSelectionSize) {
+  if (StepInfeasibility(e, s) != Infeasibility::kFeasible) {
     return StepCause{FailureCause::kInfeasibleStep};
   }
   switch (s.outcome) {

@@ -9,6 +9,7 @@
 
 #include "replanbench/common/hash.h"
 #include "replanbench/common/image.h"
+#include "replanbench/report/checks.h"
 #include "replanbench/report/report.h"
 
 namespace replanbench::report {
@@ -339,12 +340,35 @@ std::string Timeline(const RunData& run, const ReportOptions& options) {
               << "</p>\n";
         }
         if (!a.error.empty()) out << "<p class=\"infra\">" << Esc(a.error) << "</p>\n";
+        if (!a.physics_warnings.empty()) {
+          out << "<p class=\"infra\">physics warnings: "
+              << Esc(nlohmann::json(a.physics_warnings).dump()) << "</p>\n";
+        }
         out << "</div></div>\n";
       }
       out << "</div>\n";
     }
     out << "</article>\n";
   }
+  return out.str();
+}
+
+// A banner when MuJoCo's physics warned in any attempt, naming the cells (checks.h).
+std::string PhysicsBanner(const RunData& run) {
+  const std::vector<CellChecks> cells = ComputeCellChecks(run);
+  const int warned = WarnedAttempts(cells);
+  if (warned == 0) return "";
+  std::ostringstream out;
+  out << "<div class=\"banner\" id=\"physics-banner\"><b>Physics warnings.</b> MuJoCo warned "
+         "in "
+      << warned << " attempt" << (warned == 1 ? "" : "s") << " of this run:";
+  for (const CellChecks& c : cells) {
+    if (!c.warned_attempts) continue;
+    out << " " << Esc(VlmLabel(c.key.vlm_config, c.synthetic)) << " " << Esc(c.key.scenario_set)
+        << " " << store::CorrectionModeName(c.key.corrections) << " " << c.warned_attempts << ";";
+  }
+  out << " the harness_checks table counts them by kind, and the timeline shows them with their "
+         "attempts.</div>\n";
   return out.str();
 }
 
@@ -367,6 +391,7 @@ std::string RenderHtml(const RunData& run, const ReportTables& tables,
            "the harness's ceiling (a perfect selector reading only the prompt, ground-truth "
            "verifiers as checkers), not a model.</div>\n";
   }
+  out << PhysicsBanner(run);
   out << "<section id=\"provenance\"><h2>Run</h2><dl class=\"prov\">\n";
   for (const store::RunRecord& r : run.runs) {
     out << "<dt>run</dt><dd>" << Esc(r.run_id) << " (shard " << r.shard_index + 1 << "/"

@@ -3,6 +3,8 @@
 #include <fstream>
 #include <system_error>
 
+#include "replanbench/report/checks.h"
+
 namespace replanbench::report {
 
 namespace fs = std::filesystem;
@@ -88,8 +90,9 @@ std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
     all_md += ToMarkdown(*t) + "\n";
   }
   WriteText(out_dir / "report.md", all_md, &written);
-  WriteText(out_dir / "summary.json",
-            SummaryJson(Rescore(run, Scoring::kEpisodeEnds)).dump(2) + "\n", &written);
+  nlohmann::json summary = SummaryJson(Rescore(run, Scoring::kEpisodeEnds));
+  summary["harness_checks"] = HarnessChecksJson(ComputeCellChecks(run));  // every attempt played
+  WriteText(out_dir / "summary.json", summary.dump(2) + "\n", &written);
   WriteText(out_dir / "report.html", RenderHtml(run, tables, options), &written);
   return written;
 }

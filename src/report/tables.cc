@@ -8,6 +8,7 @@
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/report/causes.h"
+#include "replanbench/report/checks.h"
 #include "replanbench/report/report.h"
 
 namespace replanbench::report {
@@ -802,7 +803,9 @@ Table BuildFailureCauses(const RunData& run, bool any_synthetic) {
       "A failed step is one that is not a Task Success; each gets exactly one cause, by the "
       "first rule that applies (docs/ARCHITECTURE.md, report): infrastructure (left out of "
       "the denominators), not_reached (after an earlier failure ended the episode), "
-      "infeasible_step (fewer than three candidates in O), unexecutable_selection, "
+      "infeasible_step (fewer than three candidates satisfying the instruction, or the "
+      "asked-for tool missing or held: the harness_checks table counts them), "
+      "unexecutable_selection, "
       "selection_failure_valid_rejected / _invalid_rejected (SelectionFailure after rejections "
       "of which at least one / none was of a valid selection), external_false_negative (a "
       "successful execution rejected until ExecutionFailure), external_false_positive (a "
@@ -811,9 +814,7 @@ Table BuildFailureCauses(const RunData& run, bool any_synthetic) {
       "wrong_candidate, off_target, other).");
   t.notes.push_back(
       "Per cell, the counts without infrastructure sum to the cell's failed steps (Steps minus "
-      "Task successes in the metrics table); cells without failed steps have no rows. "
-      "infeasible_step is read from the candidate funnel only: the validity of the offered "
-      "candidates is not recorded.");
+      "Task successes in the metrics table); cells without failed steps have no rows.");
   if (any_synthetic) t.notes.push_back(kSyntheticNote);
   return t;
 }
@@ -883,8 +884,9 @@ const std::vector<PaperValue>& PaperValues() {
 }
 
 std::vector<const Table*> ReportTables::All() const {
-  return {&table3,         &table3_scoring, &table1,          &adversarial, &comparison, &metrics,
-          &failure_causes, &confusion,      &confusion_turns, &latency,     &tokens,     &paired};
+  return {&table3,  &table3_scoring, &table1,        &adversarial,     &comparison,
+          &metrics, &failure_causes, &confusion,     &confusion_turns, &latency,
+          &tokens,  &paired,         &harness_checks};
 }
 
 ReportTables BuildTables(const RunData& recorded) {
@@ -906,6 +908,16 @@ ReportTables BuildTables(const RunData& recorded) {
   t.latency = BuildLatency(run, synthetic);
   t.tokens = BuildTokens(run, synthetic);
   t.paired = BuildPaired(run, synthetic);
+  // the harness's own checks over every attempt played, under the paper tables too
+  t.harness_checks = BuildHarnessChecks(recorded);
+  auto has_set = [&](const std::string& set) {
+    return std::any_of(run.configs.begin(), run.configs.end(),
+                       [&](const auto& c) { return c.second.scenario_set == set; });
+  };
+  if (has_set("table1")) t.table1.notes.push_back(HarnessChecksNote(recorded, "table1", ""));
+  if (has_set("table3")) {
+    t.table3.notes.push_back(HarnessChecksNote(recorded, "table3", PaperVariant(run, "table3")));
+  }
   return t;
 }
 

@@ -65,6 +65,23 @@ TEST(CausesTest, TooFewCandidatesIsInfeasible) {
   EXPECT_EQ(CauseOf(s), "infeasible_step");
 }
 
+TEST(CausesTest, TooFewValidCandidatesOrNoToolIsInfeasible) {
+  // three or more in O, fewer than three satisfy the instruction: the strict metric is out of
+  // reach, whatever the model does
+  StepRow s = Step(Outcome::kSelectionFailure, {Rejected(true)}, false);
+  s.valid_candidates = 2;
+  EXPECT_EQ(CauseOf(s), "infeasible_step");
+  s.valid_candidates = 3;
+  EXPECT_EQ(CauseOf(s), "selection_failure_valid_rejected");
+  // a tool step that no tool satisfies
+  EpisodeRow tools;
+  tools.task = "tools";
+  tools.outcome = Outcome::kSelectionFailure;
+  s.valid_candidates = 0;
+  tools.steps = {s};
+  EXPECT_EQ(StepCauseName(*RootCause(tools, tools.steps[0])), "infeasible_step");
+}
+
 TEST(CausesTest, SelectionFailures) {
   EXPECT_EQ(CauseOf(Step(Outcome::kSelectionFailure,
                          {Rejected(false), Rejected(true), Rejected(false)}, false)),

@@ -145,6 +145,8 @@ class Fixture {
     s.instruction = "move a little more to the left";
     s.category = category;
     s.started_utc = s.finished_utc = store::NowUtcIso();
+    s.valid_candidates = next_valid_;
+    next_valid_ = 6;
     switch (kind) {
       case 'S':
       case 'W': {
@@ -201,6 +203,10 @@ class Fixture {
         s.error = "http_status: 503 after 4 attempts";
         break;
     }
+    for (auto& a : s.attempts) {
+      if (a.executed) a.physics_warnings = next_warnings_;
+    }
+    next_warnings_.clear();
     auto r = store_.CommitStep(s);
     ASSERT_TRUE(r) << r.error().ToString();
   }
@@ -226,9 +232,16 @@ class Fixture {
 
   store::Store& store() { return store_; }
 
+  // The next Step's valid_candidates (then back to 6), and its executed attempts' physics
+  // warnings (then none).
+  void NextValid(int n) { next_valid_ = n; }
+  void NextWarnings(std::vector<std::string> w) { next_warnings_ = std::move(w); }
+
  private:
   store::Store store_;
   int frame_ = 0;
+  int next_valid_ = 6;
+  std::vector<std::string> next_warnings_;
 };
 
 // The fixture run: Table 3 for two VLMs x four corrections x four trials, Table 1, adversarial.
@@ -257,6 +270,10 @@ void BuildFixture(Fixture& f) {
   const std::string vlm = "synthetic:o4-mini";
   for (int t = 0; t < 4; ++t) {
     auto e = f.Episode(vlm, CorrectionMode::kFull, "table1", "fix_" + std::to_string(t), 1);
+    if (t == 3) {  // the harness checks: a warned attempt on an infeasible (yet passed) step
+      f.NextWarnings({"mjWARN_BADQACC x3 (info 7)", "mjWARN_CONTACTFULL x1 (info 100)"});
+      f.NextValid(2);
+    }
     f.Step(e, 1, 'S', "position_adjustment");
     f.Finish(e, Outcome::kSuccess);
   }
@@ -264,6 +281,7 @@ void BuildFixture(Fixture& f) {
     auto e =
         f.Episode(vlm, CorrectionMode::kFull, "table1", "tool_" + std::to_string(t), 2, "tools");
     f.Step(e, 1, 'S', "initial_selection");
+    if (t == 1) f.NextValid(0);  // no tool satisfies the instruction
     f.Step(e, 2, t == 2 ? 'W' : 'S', "corrective_selection");
     f.Finish(e, Outcome::kSuccess);
   }
@@ -349,9 +367,9 @@ fs::path* ReportTest::out_ = nullptr;
 std::vector<fs::path>* ReportTest::files_ = nullptr;
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  for (const char* id :
-       {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison", "metrics",
-        "failure_causes", "confusion", "confusion_by_turn", "latency", "tokens", "paired_tests"}) {
+  for (const char* id : {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison",
+                         "metrics", "failure_causes", "confusion", "confusion_by_turn", "latency",
+                         "tokens", "paired_tests", "harness_checks"}) {
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
       const fs::path f = *out_ / (std::string(id) + ext);
       EXPECT_TRUE(fs::exists(f)) << f;
@@ -407,9 +425,10 @@ TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
   EXPECT_TRUE(synthetic_note);
   EXPECT_TRUE(scoring_note);
   EXPECT_TRUE(reached_note);
-  // Sel. Succ. shows its denominator: o4-mini full reached 15 of its 17 counted steps
+  // Sel. Succ. shows its denominator: o4-mini full reached 13 of its 15 counted steps (the
+  // episode that ended in an infrastructure error is not a result, so it is missing)
   const std::string sel = j["rows"][3]["o4-mini [synthetic] / Sel. Succ."];
-  EXPECT_NE(sel.find("(15/15)"), std::string::npos) << sel;
+  EXPECT_NE(sel.find("(13/13)"), std::string::npos) << sel;
 }
 
 TEST_F(ReportTest, ScoringTableSaysWhatAnEndEpisodeRunCannotGive) {
@@ -418,8 +437,8 @@ TEST_F(ReportTest, ScoringTableSaysWhatAnEndEpisodeRunCannotGive) {
   for (const auto& row : j["rows"]) {
     EXPECT_EQ(row["Episode continues / Task Succ."], "n/a");
     if (row["VLM"] == "o4-mini [synthetic]" && row["Corrections"] == "Full (Internal + External)") {
-      EXPECT_EQ(row["Episode ends (default) / Steps"], "17");
-      EXPECT_EQ(row["Episode ends (default) / NotReached"], "4");
+      EXPECT_EQ(row["Episode ends (default) / Steps"], "15");  // "SSX" is not a result
+      EXPECT_EQ(row["Episode ends (default) / NotReached"], "2");
     }
   }
 }
@@ -612,6 +631,63 @@ TEST_F(ReportTest, FailureCausesSumToEachCellsFailedSteps) {
             (std::map<std::string, int>{{"external_false_positive", 1}}));
 }
 
+// The harness checks: warned attempts and infeasible steps per cell, against SQL.
+TEST_F(ReportTest, HarnessChecksMatchAnIndependentSqlCount) {
+  store::Store s = Open();
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "harness_checks.json"));
+  const std::string complete =
+      " JOIN episodes e USING (episode_key) JOIN configs c USING (config_key) WHERE "
+      "e.status = 'complete' AND c.vlm_config = 'synthetic:o4-mini' AND c.corrections = ";
+  int checked = 0;
+  for (const auto& row : j["rows"]) {
+    if (row["VLM"] != "o4-mini [synthetic]") continue;
+    const std::string cell = complete + "'" + row["Corrections"].get<std::string>() +
+                             "' AND c.scenario_set = '" + row["Set"].get<std::string>() + "'";
+    const auto attempts = s.db().QueryInt("SELECT count(*) FROM attempts" + cell);
+    const auto warned = s.db().QueryInt("SELECT count(*) FROM attempts" + cell +
+                                        " AND physics_warnings_json <> '[]'");
+    const auto warnings = s.db().QueryInt(
+        "SELECT coalesce(sum(json_array_length(physics_warnings_json)), 0) FROM attempts" + cell);
+    const auto infeasible = s.db().QueryInt(
+        "SELECT count(*) FROM steps" + cell +
+        " AND ((e.task = 'fixation' AND valid_candidates < 3) OR (e.task = 'tools' AND "
+        "valid_candidates = 0))");
+    ASSERT_TRUE(attempts && warned && warnings && infeasible);
+    EXPECT_EQ(row["Attempts"], std::to_string(*attempts)) << cell;
+    EXPECT_EQ(row["Attempts with physics warnings"], std::to_string(*warned)) << cell;
+    EXPECT_EQ(row["Physics warnings"], std::to_string(*warnings)) << cell;
+    EXPECT_EQ(row["Infeasible steps"], std::to_string(*infeasible)) << cell;
+    if (row["Set"] == "table1") {
+      EXPECT_EQ(*warned, 1);
+      EXPECT_EQ(*infeasible, 2);
+      EXPECT_EQ(row["Warning kinds"], "mjWARN_BADQACC x1, mjWARN_CONTACTFULL x1");
+      EXPECT_EQ(row["Fixation: < 3 valid"], "1");
+      EXPECT_EQ(row["Tools: no such tool"], "1");
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4 + 1 + 1);  // Table 3's four cells, Table 1's, the adversarial one
+  // where a reader sees it: the paper tables' notes, the HTML banner and the summary
+  const std::string t1 = ReadFile(*out_ / "table1.md");
+  EXPECT_NE(t1.find("MuJoCo's physics warned in 1 of 10 attempts (o4-mini [synthetic] table1 "
+                    "full 1); 2 of 10 played steps were infeasible"),
+            std::string::npos)
+      << t1;
+  const auto t3 = nlohmann::json::parse(ReadFile(*out_ / "table3.json"));
+  bool t3_note = false;
+  for (const auto& note : t3["notes"]) {
+    t3_note =
+        t3_note || note.get<std::string>().find("physics warned in 0 of") != std::string::npos;
+  }
+  EXPECT_TRUE(t3_note);
+  EXPECT_NE(ReadFile(*out_ / "report.html").find("id=\"physics-banner\""), std::string::npos);
+  const auto summary = nlohmann::json::parse(ReadFile(*out_ / "summary.json"));
+  int warned_total = 0;
+  for (const auto& c : summary["harness_checks"]) warned_total += c["warned_attempts"].get<int>();
+  EXPECT_EQ(warned_total, 1);
+  // a passed infeasible step has no cause: the Table 1 causes are unchanged
+}
+
 const PaperValue* FindPaperValue(const std::vector<PaperValue>& values, const std::string& table,
                                  const std::string& column, CorrectionMode mode,
                                  const std::string& metric) {
@@ -775,7 +851,7 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_GE(total, 24);
   EXPECT_EQ(rendered, total) << "some images did not decode";
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
-  EXPECT_EQ(std::stoi(m[1]), 12);
+  EXPECT_EQ(std::stoi(m[1]), 13);
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
   // with RB_KEEP_TEST_OUTPUT set, a screenshot for people to look at (not compared)

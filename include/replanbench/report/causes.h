@@ -6,10 +6,8 @@
 // exactly one cause, by the first rule that applies:
 //   1. infrastructure: an InfraError step, or a step after one (left out of the denominators).
 //   2. not_reached: NotReached, after an earlier failure ended the episode.
-//   3. infeasible_step: the candidate set O held fewer than three candidates (funnel_plannable
-//      < 3; grasp task only). The validity of the offered candidates is not recorded, so a step
-//      whose O held three or more candidates of which fewer than three were valid is not
-//      caught here: it falls to the rules below.
+//   3. infeasible_step: no model could pass the step (StepInfeasibility below: fewer than three
+//      candidates satisfying the instruction, or the asked-for tool missing or held).
 //   4. unexecutable_selection: the step ended Unexecutable (fail_step option), or, in rule 8,
 //      nothing was executed because the last selection's format was invalid (no_op option).
 //   5. SelectionFailure: selection_failure_valid_rejected when at least one rejected selection
@@ -76,6 +74,29 @@ std::string StepCauseName(const StepCause& c);
 // The fault of an executed attempt, read from its judge_detail_json "execution" text and
 // execution_ok.
 ExecutionFault AttemptFault(const AttemptRow& a);
+
+// Why no model could pass a step, from what the store records (the one rule for rule 3 above
+// and for the report's infeasible-step counts, checks.h):
+//  - fixation: the candidate set O held fewer than three candidates (funnel_plannable < 3), or
+//    fewer than three of them satisfy the instruction from the step's start
+//    (steps.valid_candidates < 3; the paper's strict Selection Success needs three);
+//  - tools: no tool satisfies the instruction (valid_candidates 0: the asked-for tool does not
+//    exist, or no tool is bigger / smaller than the held one), or the asked-for tool is the one
+//    held at the step's start (the tool the previous step's last execution handed over, read
+//    from its judge_detail_json "handed_over" / "held").
+// A step that was not played (no row, or valid_candidates NULL: a database written before the
+// column) is judged by the funnel alone. kFeasible for steps of other tasks.
+enum class Infeasibility {
+  kFeasible,
+  kTooFewCandidates,  // fixation: O held fewer than three candidates
+  kTooFewValid,       // fixation: fewer than three candidates of O satisfy the instruction
+  kNoSuchTool,        // tools: no tool satisfies the instruction
+  kToolHeld,          // tools: the asked-for tool is already handed over
+};
+// "", "too_few_candidates", "too_few_valid", "no_such_tool", "tool_held".
+const char* InfeasibilityName(Infeasibility i);
+// The infeasibility of step `s` of episode `e` (s is one of e.steps).
+Infeasibility StepInfeasibility(const EpisodeRow& e, const StepRow& s);
 
 // The root cause of a failed step of episode `e`; std::nullopt for a Task Success.
 std::optional<StepCause> RootCause(const EpisodeRow& e, const StepRow& s);

@@ -58,6 +58,7 @@ struct ReportTables {
   Table latency;          // per role, measured vs modelled
   Table tokens;           // tokens and cost
   Table paired;           // clustered paired tests between correction configurations
+  Table harness_checks;   // physics warnings and infeasible steps per cell (checks.h)
   std::vector<const Table*> All() const;
 };
 
