@@ -18,3 +18,12 @@ if(TARGET replanbench)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:replanbench>
                    ${PROJECT_SOURCE_DIR})
 endif()
+
+# same seed, same database whatever the load and --jobs (issue 12, item 6): a small MuJoCo grid
+# idle, under competing CPU load and with one job, compared without the volatile columns
+if(TARGET replanbench)
+  add_test(NAME determinism_load
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/determinism_load.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(determinism_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+endif()

@@ -1,4 +1,6 @@
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include "commands.h"
 #include "replanbench/store/store.h"
@@ -15,6 +17,26 @@ struct ExportOptions {
 
 int RunExport(const ExportOptions& o) {
   store::Store s = store::Store::OpenReadOnly(o.db);
+  if (o.format == "canonical") {
+    // every table in key order without the volatile columns: what two equal runs share
+    auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
+    if (!dump) {
+      std::fprintf(stderr, "export: %s\n", dump.error().ToString().c_str());
+      return 1;
+    }
+    std::error_code ec;
+    std::filesystem::create_directories(o.out, ec);
+    const std::filesystem::path file = std::filesystem::path(o.out) / "canonical.txt";
+    std::ofstream out(file, std::ios::binary);
+    out << *dump;
+    out.flush();
+    if (ec || !out) {
+      std::fprintf(stderr, "export: cannot write %s\n", file.c_str());
+      return 1;
+    }
+    std::printf("%s\n", file.c_str());
+    return 0;
+  }
   const auto format = o.format == "csv" ? store::ExportFormat::kCsv : store::ExportFormat::kJsonl;
   auto files = store::ExportTables(s.db(), o.out, format);
   if (!files) {
@@ -32,11 +54,13 @@ void AddExportCommand(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "export",
       "Export every table of a results database, one file per table (CSV with a "
-      "header row, or JSON lines); docs/results-schema.md describes the columns.");
+      "header row, or JSON lines), or canonical.txt: every table in key order without the "
+      "volatile columns, for comparing two runs; docs/results-schema.md describes the "
+      "columns.");
   sub->add_option("--db", opts->db, "run directory or its run.sqlite")->required();
   sub->add_option("--out", opts->out, "output folder")->required();
-  sub->add_option("--format", opts->format, "csv or jsonl")
-      ->check(CLI::IsMember({"csv", "jsonl"}))
+  sub->add_option("--format", opts->format, "csv, jsonl or canonical")
+      ->check(CLI::IsMember({"csv", "jsonl", "canonical"}))
       ->capture_default_str();
   sub->callback([opts] { ExitCode() = RunExport(*opts); });
 }
