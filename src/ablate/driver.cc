@@ -76,6 +76,18 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
   nlohmann::json config;
   config["grid"] = grid.source;
   config["pricing"] = store::PricingJson(grid.pricing);
+  if (grid.sweep) {
+    // the sweep's points, each a VLM configuration of this run (grid.h, Sweep)
+    nlohmann::json points = nlohmann::json::array();
+    for (const std::string& v : grid.sweep->vlms) {
+      for (double value : grid.sweep->values) {
+        points.push_back({{"vlm", v},
+                          {"value", value},
+                          {"configuration", Sweep::Label(v, grid.sweep->parameter, value)}});
+      }
+    }
+    config["sweep"] = {{"parameter", grid.sweep->parameter}, {"points", points}};
+  }
   run.config_json = config.dump();
   return run;
 }

@@ -1,11 +1,13 @@
 #include "replanbench/ablate/grid.h"
 
+#include <algorithm>
 #include <map>
 #include <optional>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/hash.h"
 #include "replanbench/common/json_strict.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/synthetic.h"
@@ -70,15 +72,59 @@ void RequireUnique(const std::string& file, const std::string& path, const std::
 
 std::string Quoted(const std::string& s) { return "\"" + s + "\""; }
 
+// "sweep": {"vlms": [...], "parameter": NAME, "values": [...]}; the points' profiles are
+// checked by ValidateVlms with the grid's other VLMs
+Sweep ParseSweep(JsonReader& w) {
+  Sweep sweep;
+  sweep.vlms = w.Strings("vlms");
+  if (sweep.vlms.empty()) w.Fail("vlms", "at least one synthetic:PROFILE name", "an empty array");
+  for (std::size_t i = 0; i < sweep.vlms.size(); ++i) {
+    const std::string& v = sweep.vlms[i];
+    if (!v.starts_with("synthetic:") || v.find('{') != std::string::npos) {
+      w.Fail(Indexed("vlms", i), "a synthetic:PROFILE name without overrides", Quoted(v));
+    }
+  }
+  RequireUnique(w.file(), w.PathOf("vlms"), sweep.vlms, "VLM configuration", Quoted);
+  sweep.parameter = w.String("parameter");
+  const vlm::ProfileParameter* parameter = vlm::FindProfileParameter(sweep.parameter);
+  if (!parameter) {
+    w.Fail("parameter", "a synthetic-profile parameter (" + vlm::ProfileParameterNames() + ")",
+           Quoted(sweep.parameter));
+  }
+  sweep.values = w.Numbers("values");
+  if (sweep.values.empty()) w.Fail("values", "at least one number", "an empty array");
+  RequireUnique(w.file(), w.PathOf("values"), sweep.values, "value", FormatNumber);
+  for (std::size_t i = 0; i < sweep.values.size(); ++i) {
+    vlm::SyntheticProfile scratch;
+    try {
+      vlm::SetProfileParameter(&scratch, sweep.parameter, sweep.values[i], "");
+    } catch (const InputError&) {
+      w.Fail(Indexed("values", i), std::string(parameter->range) + " for " + sweep.parameter,
+             FormatNumber(sweep.values[i]));
+    }
+  }
+  w.Finish();
+  return sweep;
+}
+
 }  // namespace
+
+std::string Sweep::Label(const std::string& vlm, const std::string& parameter, double value) {
+  return FormatProfileLabel(ProfileLabel{vlm, {{parameter, value}}});
+}
 
 void ValidateVlms(const Grid& grid) {
   const std::string file = grid.file.string();
   const std::filesystem::path config_file =
       grid.vlm_config.empty() ? std::filesystem::path() : Resolve(grid.vlm_config);
   std::optional<std::map<std::string, vlm::SyntheticProfile>> profiles;
+  // the sweep's points come last in vlms: their place in the file is $.sweep.values[k]
+  const std::size_t points = grid.sweep ? grid.sweep->vlms.size() * grid.sweep->values.size() : 0;
+  const std::size_t first_point = grid.vlms.size() - std::min(points, grid.vlms.size());
   for (std::size_t i = 0; i < grid.vlms.size(); ++i) {
-    const std::string path = Indexed("$.vlms", i);
+    const std::string path =
+        i < first_point ? Indexed("$.vlms", i)
+                        : Indexed("$.sweep.values", (i - first_point) % grid.sweep->values.size());
     vlm::VlmConfig config;
     try {
       config = vlm::ParseVlmSpec(grid.vlms[i], config_file);
@@ -102,6 +148,11 @@ void ValidateVlms(const Grid& grid) {
       throw InputError::At(file, path, "a synthetic profile (" + names + ")",
                            Quoted(grid.vlms[i]) + " (no profile \"" + config.profile + "\")");
     }
+    // overridden parameters (a sweep point, or a label written in vlms) within their ranges
+    vlm::SyntheticProfile profile = known->at(config.profile);
+    for (const auto& [name, value] : config.profile_overrides) {
+      vlm::SetProfileParameter(&profile, name, value, file + ": at " + path);
+    }
   }
 }
 
@@ -112,9 +163,28 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
   g.source = j;
   g.name = r.String("name");
   g.description = r.String("description", "");
-  g.vlms = r.Strings("vlms");
-  if (g.vlms.empty()) r.Fail("vlms", "at least one VLM configuration name", "an empty array");
+  const bool sweeps = r.Has("sweep");
+  if (!sweeps || r.Has("vlms")) g.vlms = r.Strings("vlms");
+  if (g.vlms.empty() && !sweeps) {
+    r.Fail("vlms", "at least one VLM configuration name", "an empty array");
+  }
   RequireUnique(origin, r.PathOf("vlms"), g.vlms, "VLM configuration", Quoted);
+  if (sweeps) {
+    JsonReader w = r.Object("sweep");
+    g.sweep = ParseSweep(w);
+    for (const std::string& v : g.sweep->vlms) {
+      for (double value : g.sweep->values) {
+        const std::string label = Sweep::Label(v, g.sweep->parameter, value);
+        for (std::size_t i = 0; i < g.vlms.size(); ++i) {
+          if (g.vlms[i] == label) {
+            throw InputError::At(origin, Indexed("$.vlms", i), "each VLM configuration once",
+                                 Quoted(label) + " again (also a point of $.sweep)");
+          }
+        }
+        g.vlms.push_back(label);
+      }
+    }
+  }
   g.vlm_config = r.String("vlm_config", "");
   g.env = r.Enum("env", {"mujoco", "kinematic"}, "mujoco");
   g.variant = r.String("variant", "paper");

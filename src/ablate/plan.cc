@@ -62,7 +62,13 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
     if (v.synthetic) {
       profiles = vlm::LoadSyntheticProfiles(config.profiles_file);
       auto it = profiles.find(config.profile);
-      if (it != profiles.end()) profile = &it->second;
+      if (it != profiles.end()) {
+        // a sweep point plays the profile with its parameter set (checked by the grid loader)
+        for (const auto& [parameter, value] : config.profile_overrides) {
+          vlm::SetProfileParameter(&it->second, parameter, value, name);
+        }
+        profile = &it->second;
+      }
     }
     auto role = [&](vlm::Role r, double paper_latency, double text, int images) {
       RoleCost c;

@@ -6,6 +6,7 @@ rb_module(common
     image_evidence.cc
     json_strict.cc
     pose.cc
+    profile_label.cc
     provenance.cc
     rng.cc
   PUBLIC_DEPS

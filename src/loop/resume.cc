@@ -140,7 +140,9 @@ InputHashes ScenarioInputs(const Scenario& scenario) {
 
 InputHashes VlmInputs(const std::string& vlm, const fs::path& vlm_config) {
   if (vlm.rfind("synthetic:", 0) == 0) {
-    const std::string profile = vlm.substr(10);
+    // a sweep point, "synthetic:o4-mini{p=v}", depends on its base profile's entry
+    std::string profile = vlm.substr(10);
+    profile = profile.substr(0, profile.find('{'));
     const std::string sha = EntrySha256(DataPath("configs/synthetic_profiles.json"), profile);
     return sha.empty() ? InputHashes{} : InputHashes{{"profile:" + profile, sha}};
   }

@@ -7,6 +7,7 @@ rb_module(report
     metrics.cc
     causes.cc
     checks.cc
+    sweep.cc
     tables.cc
     plot.cc
     html.cc

@@ -11,6 +11,7 @@
 #include "replanbench/common/image.h"
 #include "replanbench/report/checks.h"
 #include "replanbench/report/report.h"
+#include "replanbench/report/sweep.h"
 
 namespace replanbench::report {
 
@@ -66,6 +67,8 @@ window.addEventListener('load', function () {
   var ok = imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; });
   document.body.setAttribute('data-images-total', String(imgs.length));
   document.body.setAttribute('data-images-rendered', String(ok.length));
+  var sweep = ok.filter(function (i) { return i.classList.contains('sweep-chart'); });
+  document.body.setAttribute('data-sweep-charts', String(sweep.length));
   var tables = document.querySelectorAll('table.rb-table');
   var rows = 0;
   tables.forEach(function (t) {
@@ -403,6 +406,7 @@ std::string RenderHtml(const RunData& run, const ReportTables& tables,
   out << "<dt>episodes</dt><dd>" << run.episodes.size() << " complete, " << run.incomplete_episodes
       << " incomplete (left out)</dd></dl></section>\n";
   out << "<section id=\"charts\"><h2>Charts</h2>\n" << Charts(run) << "</section>\n";
+  out << SweepSectionHtml(run);
   out << "<section id=\"tables\"><h2>Tables</h2>\n";
   for (const Table* t : tables.All()) out << ToHtml(*t) << "\n";
   out << "</section>\n<section id=\"timeline\"><h2>Episode timeline</h2>\n"

@@ -86,6 +86,8 @@ bool StepSelectionSuccess(const StepRow& s) {
 }
 
 std::string PaperColumn(const std::string& vlm_config) {
+  // a sweep point (sweep.h) sets a profile parameter: it is no column of the paper
+  if (vlm_config.find('{') != std::string::npos) return "";
   std::string n = Lower(vlm_config);
   if (n.rfind("synthetic:", 0) == 0) n = n.substr(10);
   if (n.find("o4-mini") != std::string::npos) return "o4-mini";

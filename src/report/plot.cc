@@ -1,16 +1,19 @@
-// Bar charts with interval whiskers, drawn by PLplot's svg device into a temporary file.
+// Bar and line charts with interval whiskers, drawn by PLplot's svg device into a temporary file.
 #include <plplot.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <system_error>
+#include <vector>
 
 #include "replanbench/common/check.h"
 #include "replanbench/report/report.h"
+#include "replanbench/report/sweep.h"
 
 namespace replanbench::report {
 
@@ -29,7 +32,112 @@ constexpr Rgb kPalette[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {2
                             {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127}};
 constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
 
+// the svg file PLplot wrote, without its XML prolog so it can be inlined or data-URL encoded
+std::string TakeSvg(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::error_code ec;
+  std::filesystem::remove(file, ec);
+  std::string svg = ss.str();
+  if (const auto at = svg.find("<svg"); at != std::string::npos) svg = svg.substr(at);
+  return svg;
+}
+
+std::filesystem::path ChartFile() {
+  static std::atomic<unsigned> counter{0};
+  return std::filesystem::temp_directory_path() /
+         ("rb_line_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".svg");
+}
+
 }  // namespace
+
+std::string RenderLineChartSvg(const LineChart& chart, int width_px, int height_px) {
+  std::lock_guard<std::mutex> lock(PlplotMutex());
+  const std::filesystem::path file = ChartFile();
+  // the x range over every finite point, padded by 5 % (a single value gets +-1)
+  double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+  for (const LineSeries& s : chart.series) {
+    for (double x : s.x) {
+      if (!std::isfinite(x)) continue;
+      x_min = std::min(x_min, x);
+      x_max = std::max(x_max, x);
+    }
+  }
+  if (!(x_min <= x_max)) x_min = 0, x_max = 1;
+  const double pad = x_max > x_min ? 0.05 * (x_max - x_min) : 1.0;
+  x_min -= pad;
+  x_max += pad;
+  const int series = static_cast<int>(chart.series.size());
+
+  PLINT stream = 0;
+  plmkstrm(&stream);
+  plsdev("svg");
+  plsfnam(file.c_str());
+  plspage(0, 0, width_px, height_px, 0, 0);
+  plscolbg(255, 255, 255);
+  plscol0a(1, 0, 0, 0, 1.0);         // axes and text
+  plscol0a(15, 200, 200, 200, 1.0);  // grid
+  for (int i = 0; i < kPaletteSize; ++i) {
+    plscol0a(2 + i, kPalette[i].r, kPalette[i].g, kPalette[i].b, 1.0);
+  }
+  plinit();
+  pladv(0);
+  plvpor(0.08, 0.98, 0.22, 0.86);
+  plwind(x_min, x_max, 0, 105);
+  // horizontal grid every 20 %
+  plcol0(15);
+  for (int y = 20; y <= 100; y += 20) {
+    const PLFLT xs[2] = {x_min, x_max};
+    const PLFLT ys[2] = {PLFLT(y), PLFLT(y)};
+    plline(2, xs, ys);
+  }
+  plcol0(1);
+  plschr(0, 0.8);
+  plbox("bcnst", 0, 0, "bcnstv", 20, 2);
+  plmtex("l", 3.2, 0.5, 0.5, chart.y_label.c_str());
+  plmtex("b", 2.6, 0.5, 0.5, chart.x_label.c_str());
+  plschr(0, 0.9);
+  plmtex("t", 2.0, 0.5, 0.5, chart.title.c_str());
+  // one line per series with its points and whiskers, offset a little so whiskers do not hide
+  // each other
+  for (int s = 0; s < series; ++s) {
+    const LineSeries& ls = chart.series[s];
+    const double shift = (s - 0.5 * (series - 1)) * 0.006 * (x_max - x_min);
+    std::vector<PLFLT> xs, ys;
+    for (std::size_t i = 0; i < ls.x.size() && i < ls.y.size(); ++i) {
+      if (std::isnan(ls.y[i])) continue;
+      xs.push_back(ls.x[i] + shift);
+      ys.push_back(ls.y[i]);
+    }
+    plcol0(2 + s % kPaletteSize);
+    plwidth(2.0);
+    if (xs.size() > 1) plline(static_cast<PLINT>(xs.size()), xs.data(), ys.data());
+    plwidth(1.0);
+    if (!xs.empty()) plpoin(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), 17);
+    for (std::size_t i = 0; i < ls.x.size() && i < ls.lo.size() && i < ls.hi.size(); ++i) {
+      if (std::isnan(ls.lo[i]) || std::isnan(ls.hi[i])) continue;
+      const PLFLT xm = ls.x[i] + shift, lo = ls.lo[i], hi = ls.hi[i];
+      plerry(1, &xm, &lo, &hi);
+    }
+  }
+  // legend: a strip below the axis, one coloured box and name per series (names up to ~26
+  // characters, Table 3's row labels)
+  plvpor(0.02, 0.99, 0.0, 0.07);
+  plwind(0, 1, 0, 1);
+  plschr(0, 0.75);
+  for (int s = 0; s < series; ++s) {
+    const double x = double(s) / std::max(1, series) + 0.03;
+    const PLFLT xs[4] = {x - 0.025, x - 0.005, x - 0.005, x - 0.025};
+    const PLFLT ys[4] = {0.3, 0.3, 0.7, 0.7};
+    plcol0(2 + s % kPaletteSize);
+    plfill(4, xs, ys);
+    plcol0(1);
+    plptex(x, 0.5, 1, 0, 0, chart.series[s].name.c_str());
+  }
+  plend1();
+  return TakeSvg(file);
+}
 
 std::string RenderBarChartSvg(const BarChart& chart, int width_px, int height_px) {
   std::lock_guard<std::mutex> lock(PlplotMutex());

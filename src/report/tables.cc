@@ -10,6 +10,7 @@
 #include "replanbench/report/causes.h"
 #include "replanbench/report/checks.h"
 #include "replanbench/report/report.h"
+#include "replanbench/report/sweep.h"
 
 namespace replanbench::report {
 
@@ -884,9 +885,9 @@ const std::vector<PaperValue>& PaperValues() {
 }
 
 std::vector<const Table*> ReportTables::All() const {
-  return {&table3,  &table3_scoring, &table1,        &adversarial,     &comparison,
-          &metrics, &failure_causes, &confusion,     &confusion_turns, &latency,
-          &tokens,  &paired,         &harness_checks};
+  return {&table3,         &table3_scoring, &table1,          &adversarial, &comparison, &metrics,
+          &failure_causes, &confusion,      &confusion_turns, &latency,     &tokens,     &paired,
+          &harness_checks, &sweep};
 }
 
 ReportTables BuildTables(const RunData& recorded) {
@@ -910,6 +911,7 @@ ReportTables BuildTables(const RunData& recorded) {
   t.paired = BuildPaired(run, synthetic);
   // the harness's own checks over every attempt played, under the paper tables too
   t.harness_checks = BuildHarnessChecks(recorded);
+  t.sweep = BuildSweepTable(recorded);
   auto has_set = [&](const std::string& set) {
     return std::any_of(run.configs.begin(), run.configs.end(),
                        [&](const auto& c) { return c.second.scenario_set == set; });

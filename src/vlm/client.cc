@@ -61,15 +61,10 @@ class PerfectBackend : public Backend {
 
 std::unique_ptr<Backend> MakeSyntheticBackend(const VlmConfig& config,
                                               const ClientOptions& options) {
-  const auto profiles = LoadSyntheticProfiles(config.profiles_file);
-  auto it = profiles.find(config.profile);
-  if (it == profiles.end()) {
-    std::string names;
-    for (const auto& [n, p] : profiles) names += (names.empty() ? "" : ", ") + n;
-    throw InputError(config.source + ": unknown synthetic profile \"" + config.profile +
-                     "\" (profiles: " + names + ")");
-  }
-  return std::make_unique<SyntheticBackend>(it->second, options.seed);
+  return std::make_unique<SyntheticBackend>(
+      ResolveSyntheticProfile(config.profiles_file, config.profile, config.profile_overrides,
+                              config.source),
+      options.seed);
 }
 
 }  // namespace internal

@@ -4,7 +4,9 @@
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/json_strict.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/common/provenance.h"
+#include "replanbench/vlm/synthetic.h"
 
 namespace replanbench::vlm {
 namespace {
@@ -118,9 +120,19 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
     VlmConfig c;
     c.name = spec;
     c.provider = Provider::kSynthetic;
-    c.profile = spec.substr(10);
-    c.model = "synthetic/" + c.profile;
     c.source = "--vlm " + spec;
+    c.profile = spec.substr(10);
+    if (auto label = ParseProfileLabel(spec, c.source)) {
+      c.profile = label->base.substr(10);
+      c.profile_overrides = label->overrides;
+      for (const auto& [name, value] : c.profile_overrides) {
+        if (!FindProfileParameter(name)) {
+          throw InputError(c.source + ": expected a synthetic-profile parameter (" +
+                           ProfileParameterNames() + "), found \"" + name + "\"");
+        }
+      }
+    }
+    c.model = "synthetic/" + c.profile;
     if (c.profile.empty()) {
       throw InputError("--vlm " + spec + ": expected synthetic:PROFILE, found no profile name");
     }

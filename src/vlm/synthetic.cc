@@ -9,6 +9,7 @@
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/json_strict.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/common/rng.h"
 
@@ -651,6 +652,109 @@ double SyntheticProfile::ExternalFalsePositive(const Oracle& o) const {
   const ImageEvidence e = EvidenceOf(o);
   if (!e.measured || fp_logit_motion == 0.0) return external_false_positive;
   return Sigmoid(Logit(external_false_positive) + fp_logit_motion * Saturate(e.motion, motion_ref));
+}
+
+const std::vector<ProfileParameter>& ProfileParameters() {
+  static const char* kProbability = "a probability in [0, 1]";
+  static const char* kPositive = "a positive number";
+  static const char* kReal = "a finite number";
+  using P = SyntheticProfile;
+  static const std::vector<ProfileParameter> kParameters = {
+      {"p_opposite", &P::p_opposite, kProbability},
+      {"p_too_small", &P::p_too_small, kProbability},
+      {"p_out_of_set", &P::p_out_of_set, kProbability},
+      {"p_fallback_invalid", &P::p_fallback_invalid, kProbability},
+      {"magnitude_scale", &P::magnitude_scale, kPositive},
+      {"p_repropose", &P::p_repropose, kProbability},
+      {"p_repair", &P::p_repair, kProbability},
+      {"p_wrong_tool", &P::p_wrong_tool, kProbability},
+      {"p_tool_out_of_set", &P::p_tool_out_of_set, kProbability},
+      {"p_comparative_reversed", &P::p_comparative_reversed, kProbability},
+      {"p_comparative_overshoot", &P::p_comparative_overshoot, kProbability},
+      {"internal_detection", &P::internal_detection, kProbability},
+      {"internal_detection_too_small", &P::internal_detection_too_small, kProbability},
+      {"internal_detection_fallback", &P::internal_detection_fallback, kProbability},
+      {"internal_detection_wrong_tool", &P::internal_detection_wrong_tool, kProbability},
+      {"internal_false_alarm", &P::internal_false_alarm, kProbability},
+      {"fn_logit_base", &P::fn_logit_base, kReal},
+      {"fn_logit_occlusion", &P::fn_logit_occlusion, kReal},
+      {"fn_logit_lighting", &P::fn_logit_lighting, kReal},
+      {"fn_logit_motion", &P::fn_logit_motion, kReal},
+      {"fn_logit_contrast", &P::fn_logit_contrast, kReal},
+      {"luminance_ref", &P::luminance_ref, kPositive},
+      {"motion_ref", &P::motion_ref, kPositive},
+      {"contrast_ref", &P::contrast_ref, kPositive},
+      {"external_false_positive", &P::external_false_positive, kProbability},
+      {"fp_logit_motion", &P::fp_logit_motion, kReal},
+  };
+  return kParameters;
+}
+
+const ProfileParameter* FindProfileParameter(const std::string& name) {
+  for (const ProfileParameter& p : ProfileParameters()) {
+    if (name == p.name) return &p;
+  }
+  return nullptr;
+}
+
+std::string ProfileParameterNames() {
+  std::string out;
+  for (const ProfileParameter& p : ProfileParameters())
+    out += (out.empty() ? "" : ", ") + std::string(p.name);
+  return out;
+}
+
+void SetProfileParameter(SyntheticProfile* profile, const std::string& name, double value,
+                         const std::string& where) {
+  const ProfileParameter* p = FindProfileParameter(name);
+  if (!p) {
+    throw InputError(where + ": expected a synthetic-profile parameter (" +
+                     ProfileParameterNames() + "), found \"" + name + "\"");
+  }
+  const std::string range = p->range;
+  const bool ok = !std::isfinite(value)                ? false
+                  : range == "a probability in [0, 1]" ? value >= 0.0 && value <= 1.0
+                  : range == "a positive number"       ? value > 0.0
+                                                       : true;
+  if (!ok) {
+    throw InputError(where + ": expected " + range + " for " + name + ", found " +
+                     FormatNumber(value));
+  }
+  profile->*(p->member) = value;
+  const SyntheticProfile& q = *profile;
+  const std::pair<const char*, double> sums[] = {
+      {"p_opposite + p_too_small + p_out_of_set", q.p_opposite + q.p_too_small + q.p_out_of_set},
+      {"p_wrong_tool + p_tool_out_of_set", q.p_wrong_tool + q.p_tool_out_of_set},
+      {"p_comparative_reversed + p_comparative_overshoot + p_tool_out_of_set",
+       q.p_comparative_reversed + q.p_comparative_overshoot + q.p_tool_out_of_set},
+  };
+  for (const auto& [what, sum] : sums) {
+    if (sum > 1.0 + 1e-12) {
+      throw InputError(where + ": expected exclusive rates (" + what +
+                       ") summing to at most 1 "
+                       "with " +
+                       name + " = " + FormatNumber(value) + ", found a sum of " +
+                       FormatNumber(sum));
+    }
+  }
+}
+
+SyntheticProfile ResolveSyntheticProfile(
+    const std::filesystem::path& file, const std::string& name,
+    const std::vector<std::pair<std::string, double>>& overrides, const std::string& where) {
+  const auto profiles = LoadSyntheticProfiles(file);
+  auto it = profiles.find(name);
+  if (it == profiles.end()) {
+    std::string names;
+    for (const auto& [n, p] : profiles) names += (names.empty() ? "" : ", ") + n;
+    throw InputError(where + ": unknown synthetic profile \"" + name + "\" (profiles: " + names +
+                     ")");
+  }
+  SyntheticProfile profile = it->second;
+  for (const auto& [parameter, value] : overrides) {
+    SetProfileParameter(&profile, parameter, value, where);
+  }
+  return profile;
 }
 
 std::map<std::string, SyntheticProfile> LoadSyntheticProfiles(const std::filesystem::path& file) {

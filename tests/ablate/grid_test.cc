@@ -137,5 +137,74 @@ TEST(GridTest, UnknownVlmsNameTheGridFileAndIndex) {
   EXPECT_NE(named.find("no configuration named \"o5-maxi\""), std::string::npos) << named;
 }
 
+TEST(GridTest, ASweepMakesOneVlmConfigurationPerValue) {
+  const Grid g = ParseGrid(ParseJson(R"({"name": "s", "seeds": [0], "env": "kinematic",
+      "vlms": ["synthetic:5.4-mini-none"],
+      "sweep": {"vlms": ["synthetic:o4-mini"], "parameter": "fn_logit_base",
+                "values": [-3, -1.5, 0.25]},
+      "experiments": [{"scenarios": "scenarios/table3/trial_01.json",
+                       "corrections": ["none", "full"]}]})",
+                                     "s.json"),
+                           "s.json");
+  ASSERT_TRUE(g.sweep.has_value());
+  EXPECT_EQ(g.sweep->parameter, "fn_logit_base");
+  const std::vector<std::string> vlms = {
+      "synthetic:5.4-mini-none", "synthetic:o4-mini{fn_logit_base=-3}",
+      "synthetic:o4-mini{fn_logit_base=-1.5}", "synthetic:o4-mini{fn_logit_base=0.25}"};
+  EXPECT_EQ(g.vlms, vlms);
+  EXPECT_EQ(ExpandGrid(g, LoadScenarioLibrary(g)).size(), 4u * 2u);
+  // "vlms" may be left out when the sweep names them
+  const Grid only = ParseGrid(ParseJson(R"({"name": "s", "seeds": [0],
+      "sweep": {"vlms": ["synthetic:o4-mini"], "parameter": "p_opposite", "values": [0, 0.1]},
+      "experiments": [{"scenarios": "scenarios/table3", "corrections": ["full"]}]})",
+                                        "s.json"),
+                              "s.json");
+  EXPECT_EQ(only.vlms.size(), 2u);
+  EXPECT_EQ(only.vlms[1], "synthetic:o4-mini{p_opposite=0.1}");
+}
+
+TEST(GridTest, BadSweepsNameTheFileTheFieldAndWhatWasFound) {
+  const std::string head = R"({"name": "s", "seeds": [0], "experiments": [
+      {"scenarios": "scenarios/table3", "corrections": ["full"]}], "sweep": )";
+  auto error = [&](const std::string& sweep) { return ErrorOf(head + sweep + "}"); };
+  const std::string unknown =
+      error(R"({"vlms": ["synthetic:o4-mini"], "parameter": "fn_logit_bass", "values": [1]})");
+  EXPECT_NE(unknown.find("g.json: at $.sweep.parameter: expected a synthetic-profile parameter ("),
+            std::string::npos)
+      << unknown;
+  EXPECT_NE(unknown.find("fn_logit_base"), std::string::npos) << unknown;  // the known ones
+  EXPECT_NE(unknown.find("found \"fn_logit_bass\""), std::string::npos) << unknown;
+  const std::string empty =
+      error(R"({"vlms": ["synthetic:o4-mini"], "parameter": "fn_logit_base", "values": []})");
+  EXPECT_NE(empty.find("g.json: at $.sweep.values: expected at least one number, found an empty "
+                       "array"),
+            std::string::npos)
+      << empty;
+  const std::string text = error(
+      R"({"vlms": ["synthetic:o4-mini"], "parameter": "fn_logit_base", "values": [1, "two"]})");
+  EXPECT_NE(text.find("g.json: at $.sweep.values[1]: expected a number, found a string \"two\""),
+            std::string::npos)
+      << text;
+  const std::string range =
+      error(R"({"vlms": ["synthetic:o4-mini"], "parameter": "p_opposite", "values": [0.1, 1.5]})");
+  EXPECT_NE(range.find("g.json: at $.sweep.values[1]: expected a probability in [0, 1] for "
+                       "p_opposite, found 1.5"),
+            std::string::npos)
+      << range;
+  const std::string twice =
+      error(R"({"vlms": ["synthetic:o4-mini"], "parameter": "fn_logit_base", "values": [1, 1]})");
+  EXPECT_NE(twice.find("$.sweep.values[1]"), std::string::npos) << twice;
+  const std::string real =
+      error(R"({"vlms": ["o4-mini"], "parameter": "fn_logit_base", "values": [1]})");
+  EXPECT_NE(real.find("g.json: at $.sweep.vlms[0]: expected a synthetic:PROFILE name"),
+            std::string::npos)
+      << real;
+  const std::string profile =
+      error(R"({"vlms": ["synthetic:gpt-17"], "parameter": "fn_logit_base", "values": [1]})");
+  EXPECT_NE(profile.find("no profile \"gpt-17\""), std::string::npos) << profile;
+  const std::string missing = error(R"({"vlms": ["synthetic:o4-mini"], "values": [1]})");
+  EXPECT_NE(missing.find("$.sweep.parameter"), std::string::npos) << missing;
+}
+
 }  // namespace
 }  // namespace replanbench::ablate

@@ -1,4 +1,4 @@
 rb_test(common_test
   SOURCES json_strict_test.cc rng_test.cc pose_test.cc image_test.cc image_evidence_test.cc
-          enum_names_test.cc
+          enum_names_test.cc profile_label_test.cc
   DEPS rb::common)

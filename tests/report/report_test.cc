@@ -11,6 +11,7 @@
 #include <regex>
 #include <sstream>
 
+#include "chromium.h"
 #include "replanbench/common/image.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/store/store.h"
@@ -369,7 +370,7 @@ std::vector<fs::path>* ReportTest::files_ = nullptr;
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
   for (const char* id : {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison",
                          "metrics", "failure_causes", "confusion", "confusion_by_turn", "latency",
-                         "tokens", "paired_tests", "harness_checks"}) {
+                         "tokens", "paired_tests", "harness_checks", "sweep"}) {
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
       const fs::path f = *out_ / (std::string(id) + ext);
       EXPECT_TRUE(fs::exists(f)) << f;
@@ -825,23 +826,16 @@ TEST_F(ReportTest, ChartIsPlplotSvg) {
 
 // Opens report.html in headless Chromium and checks that the tables and images render.
 TEST_F(ReportTest, RendersInHeadlessChromium) {
-  if (std::system("command -v chromium >/dev/null 2>&1") != 0) {
+  if (!testing::HaveChromium()) {
     GTEST_SKIP() << "chromium is not installed (apt-get install chromium); skipping the "
                     "browser rendering check";
   }
-  const fs::path profile = *dir_ / "chromium-profile";
-  const fs::path dom = *dir_ / "dom.html";
   const fs::path shot = *dir_ / "report.png";
-  const std::string flags =
-      "--headless --no-sandbox --disable-gpu "
-      "--disable-background-networking --disable-component-update "
-      "--disable-sync --no-first-run --user-data-dir=" +
-      profile.string();
+  const std::string flags = testing::ChromiumFlags(*dir_ / "chromium-profile");
   const std::string url = "file://" + fs::absolute(*out_ / "report.html").string();
-  const std::string dump =
-      "chromium " + flags + " --dump-dom '" + url + "' > '" + dom.string() + "' 2>/dev/null";
-  ASSERT_EQ(std::system(dump.c_str()), 0) << dump;
-  const std::string out = ReadFile(dom);
+  const auto dom = testing::DumpDom(*out_ / "report.html", *dir_);
+  ASSERT_TRUE(dom.has_value()) << "chromium --dump-dom failed on " << url;
+  const std::string& out = *dom;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-images-total=\"(\\d+)\"")))
       << out.substr(0, 500);
@@ -851,9 +845,12 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_GE(total, 24);
   EXPECT_EQ(rendered, total) << "some images did not decode";
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
-  EXPECT_EQ(std::stoi(m[1]), 13);
+  EXPECT_EQ(std::stoi(m[1]), 14);
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
+  // the fixture has no sweep: no sensitivity section
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("data-sweep-charts=\"(\\d+)\"")));
+  EXPECT_EQ(std::stoi(m[1]), 0);
   // with RB_KEEP_TEST_OUTPUT set, a screenshot for people to look at (not compared)
   if (std::getenv("RB_KEEP_TEST_OUTPUT")) {
     const std::string screenshot = "chromium " + flags + " --window-size=1400,2400 --screenshot='" +

@@ -1,10 +1,11 @@
 #include "replanbench/vlm/config.h"
 
-#include <fstream>
-
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "replanbench/common/error.h"
+#include "replanbench/vlm/client.h"
 #include "replanbench/vlm/synthetic.h"
 
 namespace replanbench::vlm {
@@ -90,6 +91,26 @@ TEST(VlmConfigTest, SyntheticSpecNeedsNoFile) {
   EXPECT_EQ(c.provider, Provider::kSynthetic);
   EXPECT_EQ(c.profile, "5.4-mini-none");
   EXPECT_NE(ErrorOf([] { ParseVlmSpec("synthetic:"); }), "");
+}
+
+TEST(VlmConfigTest, ASweepPointSetsProfileParameters) {
+  const VlmConfig c = ParseVlmSpec("synthetic:o4-mini{fn_logit_base=-1.5,p_repair=0.25}");
+  EXPECT_EQ(c.name, "synthetic:o4-mini{fn_logit_base=-1.5,p_repair=0.25}");
+  EXPECT_EQ(c.profile, "o4-mini");
+  EXPECT_EQ(c.model, "synthetic/o4-mini");
+  const std::vector<std::pair<std::string, double>> overrides = {{"fn_logit_base", -1.5},
+                                                                 {"p_repair", 0.25}};
+  EXPECT_EQ(c.profile_overrides, overrides);
+  const std::string unknown = ErrorOf([] { ParseVlmSpec("synthetic:o4-mini{fn_logit=1}"); });
+  EXPECT_NE(unknown.find("found \"fn_logit\""), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("fn_logit_base"), std::string::npos) << unknown;
+  const std::string text = ErrorOf([] { ParseVlmSpec("synthetic:o4-mini{fn_logit_base=low}"); });
+  EXPECT_NE(text.find("is not a number"), std::string::npos) << text;
+  // the synthetic client plays the profile with the parameter set; a bad value is refused
+  EXPECT_NE(ErrorOf([] {
+              MakeClient(ParseVlmSpec("synthetic:o4-mini{p_opposite=2}"));
+            }).find("expected a probability in [0, 1] for p_opposite, found 2"),
+            std::string::npos);
 }
 
 TEST(VlmConfigTest, UnknownNameListsTheKnownOnes) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <map>
 
+#include "replanbench/common/error.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/answer.h"
 #include "replanbench/vlm/client.h"
@@ -469,6 +470,47 @@ TEST(SyntheticExternalTest, FalseNegativesFollowTheImageEvidence) {
   still.evidence->motion = 0;
   EXPECT_GT(p.ExternalFalsePositive(moved), p.ExternalFalsePositive(still));
   EXPECT_NEAR(p.ExternalFalsePositive(still), p.external_false_positive, 1e-9);
+}
+
+// The parameters a sweep sets: each by its member name, within the loader's ranges and sums.
+TEST(ProfileParameterTest, SetsTheNamedMemberWithinItsRange) {
+  SyntheticProfile p = LoadSyntheticProfiles().at("o4-mini");
+  SetProfileParameter(&p, "fn_logit_base", -1.5, "here");
+  EXPECT_DOUBLE_EQ(p.fn_logit_base, -1.5);
+  SetProfileParameter(&p, "p_opposite", 0.3, "here");
+  EXPECT_DOUBLE_EQ(p.p_opposite, 0.3);
+  // every listed parameter names a distinct member that it sets
+  for (const ProfileParameter& param : ProfileParameters()) {
+    SyntheticProfile q;
+    SetProfileParameter(&q, param.name, 0.5, param.name);
+    EXPECT_DOUBLE_EQ(q.*(param.member), 0.5) << param.name;
+  }
+  auto error = [&](const std::string& name, double v) {
+    SyntheticProfile q = LoadSyntheticProfiles().at("o4-mini");
+    try {
+      SetProfileParameter(&q, name, v, "g.json: at $.sweep.values[2]");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("p_opposite", 1.5),
+            "g.json: at $.sweep.values[2]: expected a probability in [0, 1] for p_opposite, found "
+            "1.5");
+  EXPECT_EQ(
+      error("magnitude_scale", 0),
+      "g.json: at $.sweep.values[2]: expected a positive number for magnitude_scale, found 0");
+  EXPECT_NE(error("p_too_small", 0.99).find("summing to at most 1"), std::string::npos);
+  EXPECT_NE(error("nonsense", 1).find("expected a synthetic-profile parameter (p_opposite, "),
+            std::string::npos);
+  EXPECT_EQ(error("fn_logit_base", -40), "");
+  // the resolved profile of a sweep point differs from its base by the parameter only
+  const SyntheticProfile base = LoadSyntheticProfiles().at("o4-mini");
+  const SyntheticProfile point =
+      ResolveSyntheticProfile({}, "o4-mini", {{"fn_logit_base", 0.5}}, "--vlm");
+  EXPECT_DOUBLE_EQ(point.fn_logit_base, 0.5);
+  EXPECT_DOUBLE_EQ(point.p_opposite, base.p_opposite);
+  EXPECT_GT(point.ExternalFalseNegative(Oracle{}), base.ExternalFalseNegative(Oracle{}));
 }
 
 }  // namespace

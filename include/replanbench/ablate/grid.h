@@ -6,10 +6,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "replanbench/loop/options.h"
 #include "replanbench/loop/scenario.h"
@@ -28,6 +28,18 @@ struct Experiment {
 // the store's type, so that the run's echo is read back typed (store/reader.h).
 using Price = store::Price;
 
+// A sensitivity sweep (grids/README.md, "sweep"): one synthetic-profile parameter over a list
+// of values. Each (VLM, value) is its own VLM configuration, named by common/profile_label.h
+// ("synthetic:o4-mini{fn_logit_base=-1.5}") and appended to Grid::vlms in (vlm, value) order, so
+// it is a column of every table and a configuration of the run record like any other.
+struct Sweep {
+  std::vector<std::string> vlms;  // "synthetic:PROFILE" names without overrides
+  std::string parameter;          // a vlm::ProfileParameters() name, e.g. "fn_logit_base"
+  std::vector<double> values;     // distinct, each within the parameter's range
+  // The configuration name of one sweep point.
+  static std::string Label(const std::string& vlm, const std::string& parameter, double value);
+};
+
 struct Grid {
   std::string name;                   // "paper"
   std::string description;
@@ -40,10 +52,14 @@ struct Grid {
   loop::LoopOptions loop;             // the loop options of every cell (corrections per cell)
   std::string variant = "paper";      // name of this loop-option variant
   store::Pricing pricing;             // model id or VLM name -> price
+  std::optional<Sweep> sweep;         // its points are in vlms too
   nlohmann::json source;              // the file's JSON, for the configuration echo
 };
 
-// Loads a grid; every error names the file, the JSON path, what was expected and found.
+// Loads a grid; every error names the file, the JSON path, what was expected and found (a sweep:
+// an unknown parameter at $.sweep.parameter, an empty or non-numeric list or a value outside the
+// parameter's range at $.sweep.values[i], a VLM that is not a synthetic profile at
+// $.sweep.vlms[i]). "vlms" may be omitted when a sweep names the VLMs.
 // Scenario paths are resolved against the source root (common/provenance.h) when relative.
 // Every cell is played once: a seed, a VLM or a correction of an experiment listed twice, or an
 // experiment repeating another's scenarios under the same correction, is an InputError naming

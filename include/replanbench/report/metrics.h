@@ -188,7 +188,8 @@ struct DetectionRow {
 std::vector<DetectionRow> ComputeDetection(const RunData& run);
 
 // The paper's name of a VLM configuration's column ("o4-mini", "5.4-mini (medium)",
-// "5.4-mini (none)") or "" when it maps to none. Matches on the name without "synthetic:".
+// "5.4-mini (none)") or "" when it maps to none. Matches on the name without "synthetic:"; a
+// sweep point ("synthetic:o4-mini{fn_logit_base=-1.5}", sweep.h) maps to none.
 std::string PaperColumn(const std::string& vlm_config);
 
 }  // namespace replanbench::report

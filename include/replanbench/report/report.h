@@ -59,6 +59,7 @@ struct ReportTables {
   Table tokens;           // tokens and cost
   Table paired;           // clustered paired tests between correction configurations
   Table harness_checks;   // physics warnings and infeasible steps per cell (checks.h)
+  Table sweep;            // sensitivity sweeps of a synthetic-profile parameter (sweep.h)
   std::vector<const Table*> All() const;
 };
 

@@ -17,6 +17,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "replanbench/common/enum_names.h"
 
@@ -60,6 +62,9 @@ struct VlmConfig {
   std::string image_detail = "auto";      // auto | low | high
   std::string profile;                    // synthetic: profile name (synthetic.h)
   std::string profiles_file;              // synthetic: profile file; "" = the shipped one
+  // synthetic: parameters set over the profile's, in order (synthetic.h, SetProfileParameter),
+  // from a name "synthetic:PROFILE{name=value,...}" (common/profile_label.h)
+  std::vector<std::pair<std::string, double>> profile_overrides;
   std::string source;                     // file the configuration came from (for errors)
   // throughput limits shared by every client of this configuration in the process (throttle.h)
   int max_concurrent = 0;                 // requests in flight at once; 0 = no limit
@@ -76,8 +81,10 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
 
 // Resolves a --vlm argument: "synthetic:PROFILE" needs no file (the shipped profiles file,
 // configs/synthetic_profiles.json), nor does "oracle" (the perfect model, perfect_model.h: the
-// harness's ceiling); any other NAME is looked up in `config_file`. Throws
-// InputError when the name or file is unknown, listing the names that exist.
+// harness's ceiling); any other NAME is looked up in `config_file`. A synthetic name may set
+// profile parameters, "synthetic:o4-mini{fn_logit_base=-1.5}" (a sweep point; the name is kept
+// whole as the configuration's name). Throws InputError when the name or file is unknown,
+// listing the names that exist, or when a parameter is unknown or out of its range.
 VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file = {});
 
 }  // namespace replanbench::vlm

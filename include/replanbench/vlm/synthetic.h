@@ -41,6 +41,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "replanbench/vlm/types.h"
@@ -157,6 +158,35 @@ struct SyntheticProfile {
 // optional with the defaults above (detection by kind defaults to `detection`).
 std::map<std::string, SyntheticProfile> LoadSyntheticProfiles(
     const std::filesystem::path& file = {});
+
+// The numeric profile parameters a --vlm label (`synthetic:o4-mini{fn_logit_base=-1.5}`,
+// common/profile_label.h) or a grid's sweep can set, by their member names above:
+// p_opposite, p_too_small, ..., fn_logit_base, ..., fp_logit_motion. Format rates, latency and
+// tokens are not among them. Setting one changes that member only (internal_detection does not
+// move the by-kind detections that defaulted to it when the profile was loaded).
+struct ProfileParameter {
+  const char* name;                  // the member name, e.g. "fn_logit_base"
+  double SyntheticProfile::*member;  // the member it sets
+  const char* range;                 // "a probability in [0, 1]", "a positive number", ...
+};
+const std::vector<ProfileParameter>& ProfileParameters();
+// The parameter named `name`, or nullptr.
+const ProfileParameter* FindProfileParameter(const std::string& name);
+// "p_opposite, p_too_small, ...": the names, for error messages.
+std::string ProfileParameterNames();
+
+// Sets the parameter `name` of `profile` to `value`. An InputError "WHERE: expected ..., found
+// ..." for an unknown name, a value outside the parameter's range, or exclusive rates that then
+// sum above 1 (the loader's rules).
+void SetProfileParameter(SyntheticProfile* profile, const std::string& name, double value,
+                         const std::string& where);
+
+// The profile a synthetic configuration plays: `name` from `file` (the shipped file when
+// empty) with `overrides` applied in order. An InputError naming `where` for an unknown profile
+// or a bad override.
+SyntheticProfile ResolveSyntheticProfile(
+    const std::filesystem::path& file, const std::string& name,
+    const std::vector<std::pair<std::string, double>>& overrides, const std::string& where);
 
 // The wire-format body a synthetic model returns for `request`, drawn with `seed`: a
 // chat-completions response JSON text, plus the modelled latency. Exposed for tests and for the
