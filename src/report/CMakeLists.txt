@@ -6,6 +6,8 @@ rb_module(report
     table.cc
     metrics.cc
     causes.cc
+    checks.cc
+    sweep.cc
     tables.cc
     plot.cc
     html.cc

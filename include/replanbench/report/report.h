@@ -62,6 +62,8 @@ struct ReportTables {
   Table latency;          // per role, measured vs modelled
   Table tokens;           // tokens and cost
   Table paired;           // clustered paired tests between correction configurations
+  Table harness_checks;   // physics warnings and infeasible steps per cell (checks.h)
+  Table sweep;            // sensitivity sweeps of a synthetic-profile parameter (sweep.h)
   std::vector<const Table*> All() const;
 };
 
