@@ -11,7 +11,9 @@
 #include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
+#include "replanbench/render/annotate.h"
 #include "replanbench/render/renderer.h"
+#include "replanbench/sim/frames.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
 
@@ -141,10 +143,8 @@ class MujocoEnvironment : public Environment {
     GraspInfo g;
     g.id = "current";
     g.p_I = Arr(judge::GraspPointI(sim_, arm_, frame_));
-    const int site = executor_.arm(arm_).tcp_site();
-    Eigen::Matrix3d R;
-    for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = sim_.data()->site_xmat[9 * site + i];
-    g.q_I = Arr(frame_.ToInstruction(Quat(R)));
+    const Pose X_WT = sim::SitePose(sim_.data(), executor_.arm(arm_).tcp_site());
+    g.q_I = Arr(frame_.ToInstruction(Quat(X_WT.linear())));
     return g;
   }
   std::string CurrentTool() const override { return handed_over_; }
@@ -423,39 +423,18 @@ class MujocoEnvironment : public Environment {
     const mjModel* m = world_->model();
     const mjData* d = sim_.data();
     const int cam = world_->CameraId(options_.camera);
-    const double fovy = m->cam_fovy[cam] * M_PI / 180.0;
-    const double f = 0.5 * img->height / std::tan(0.5 * fovy);
-    auto project = [&](const double* p, int* u, int* v) {
-      const double* c = d->cam_xpos + 3 * cam;
-      const double* R = d->cam_xmat + 9 * cam;  // columns: camera x, y, z in W
-      const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
-      const double xc = R[0] * dx + R[3] * dy + R[6] * dz;
-      const double yc = R[1] * dx + R[4] * dy + R[7] * dz;
-      const double zc = R[2] * dx + R[5] * dy + R[8] * dz;
-      if (zc >= -1e-6) return false;  // behind the camera (it looks along -z)
-      *u = static_cast<int>(std::lround(0.5 * img->width + f * xc / -zc));
-      *v = static_cast<int>(std::lround(0.5 * img->height - f * yc / -zc));
-      return true;
-    };
-    auto box = [&](int u, int v, int half, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
-      for (int k = -half; k <= half; ++k) {
-        for (auto [x, y] : {std::pair{u + k, v - half}, std::pair{u + k, v + half},
-                            std::pair{u - half, v + k}, std::pair{u + half, v + k}}) {
-          if (x < 0 || y < 0 || x >= img->width || y >= img->height) continue;
-          std::uint8_t* p = img->At(x, y);
-          p[0] = r;
-          p[1] = g;
-          p[2] = b;
-        }
-      }
-    };
-    int u = 0, v = 0;
     for (robot::Arm a : {robot::Arm::kLeft, robot::Arm::kRight}) {
       const int site = executor_.arm(a).tcp_site();
-      if (project(d->site_xpos + 3 * site, &u, &v)) box(u, v, 12, 230, 30, 30);
+      if (auto p =
+              render::ProjectToPixel(m, d, cam, d->site_xpos + 3 * site, img->width, img->height)) {
+        render::DrawBoxOutline(img, *p, 12, {230, 30, 30});
+      }
     }
     const int body = target.empty() ? -1 : mj_name2id(m, mjOBJ_BODY, target.c_str());
-    if (body >= 0 && project(d->xpos + 3 * body, &u, &v)) box(u, v, 18, 30, 200, 60);
+    if (body < 0) return;
+    if (auto p = render::ProjectToPixel(m, d, cam, d->xpos + 3 * body, img->width, img->height)) {
+      render::DrawBoxOutline(img, *p, 18, {30, 200, 60});
+    }
   }
 
   std::shared_ptr<const sim::World> world_;

@@ -2,6 +2,7 @@
 # eglGetProcAddress before OSMesaGetProcAddress, so only libOSMesa may provide GL here.
 rb_module(render
   SOURCES
+    annotate.cc
     renderer.cc
   PUBLIC_DEPS
     rb::common

@@ -5,4 +5,6 @@ rb_module(robot
     rb::common
     mujoco::mujoco
     Eigen3::Eigen
+  PRIVATE_DEPS
+    rb::sim
 )

@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "replanbench/common/check.h"
+#include "replanbench/sim/frames.h"
 
 namespace replanbench::robot {
 
@@ -126,13 +127,7 @@ void Kinematics::Apply(const VecX& q, bool with_com) {
 
 Pose Kinematics::SiteFk(const VecX& q, int site_id) {
   Apply(q, false);
-  Pose X = Pose::Identity();
-  X.translation() = Vec3(d_->site_xpos + 3 * site_id);
-  Eigen::Matrix3d R;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R(r, c) = d_->site_xmat[9 * site_id + 3 * r + c];
-  X.linear() = R;
-  return X;
+  return sim::SitePose(d_.get(), site_id);
 }
 
 Pose Kinematics::Fk(const VecX& q) { return SiteFk(q, arm_.tcp_site()); }

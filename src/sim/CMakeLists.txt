@@ -1,5 +1,6 @@
 rb_module(sim
   SOURCES
+    frames.cc
     mujoco_guard.cc
     world.cc
   PUBLIC_DEPS

@@ -7,6 +7,7 @@
 
 #include "replanbench/common/check.h"
 #include "replanbench/plan/collision_world.h"
+#include "replanbench/sim/frames.h"
 
 namespace replanbench::skills {
 
@@ -162,17 +163,7 @@ struct Executor::Run {
   VecX vmax, amax, feedforward;  // rad/s, rad/s^2, s (velocity feed-forward gain)
 
   VecX Q() const { return arm.Get(sim.data()->qpos); }
-  Pose Tcp() const {
-    const mjData* d = sim.data();
-    const int s = arm.tcp_site();
-    Pose X = Pose::Identity();
-    X.translation() = Vec3(d->site_xpos + 3 * s);
-    Eigen::Matrix3d R;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) R(r, c) = d->site_xmat[9 * s + 3 * r + c];
-    X.linear() = R;
-    return X;
-  }
+  Pose Tcp() const { return sim::SitePose(sim.data(), arm.tcp_site()); }
 
   void CheckContacts() {
     const mjData* d = sim.data();
