@@ -19,6 +19,13 @@ target_compile_options(bench_ceiling PRIVATE ${RB_WARNINGS})
 target_link_libraries(bench_ceiling PRIVATE rb::skills rb::grasp rb::sim)
 set_target_properties(bench_ceiling PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
+# hybrid against full physics: the same regrasps and tool skills both ways, judged outcomes
+# compared (agreement), and the time each mode took (a plain program)
+add_executable(bench_physics bench_physics.cc)
+target_compile_options(bench_physics PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_physics PRIVATE rb::skills rb::grasp rb::sim)
+set_target_properties(bench_physics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
 # latency-bound throughput against a loopback server that answers after 1 s (--jobs 1, 4, 16)
 pkg_check_modules(RB_BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(bench_throughput bench_throughput.cc)

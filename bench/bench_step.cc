@@ -4,9 +4,12 @@
 // external check, the judges and the step's database transaction. Table 3 trials are played
 // through Algorithm 1 on one thread (what `replanbench run --jobs 1` does); the step times are
 // the store's own per-step wall times (steps.wall_s), NotReached steps left out. Reports the
-// median (target <= 0.3 s on the 2-core machine), p90 and mean, the median of the steps that
-// took one attempt (with corrections a step may execute up to three times), and the per-episode
-// set-up (the candidate funnel) beside them. Benchmarks are not tests (house style, practice 13).
+// median (target <= 0.08 s on the 2-core machine, issue 14), p90 and mean, the median of the steps
+// that took one attempt (with corrections a step may execute up to three times), and the
+// per-episode set-up (the candidate funnel) beside them, in both physics modes
+// (skills::PhysicsMode: full, the reference, and hybrid, the default), and the median divided by
+// 1,000 bare mj_steps of the cell from its fixation keyframe measured in the same run (target <=
+// 0.5). Benchmarks are not tests (house style, practice 13).
 //
 // Run: build/bench/bench_step [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
@@ -70,9 +73,30 @@ double Quantile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-// range(0): corrections (0 none, 1 full)
+// 1,000 bare mj_step calls of the cell from its fixation keyframe (no gravity feed-forward, no
+// wrapper), s: the yardstick the step is divided by, measured in the same run
+double BareMjSteps() {
+  const auto world = sim::World::LoadCell();
+  const mjModel* m = world->model();
+  mjData* d = mj_makeData(m);
+  const int key = world->KeyframeId("fixation");
+  double best = 1e30;
+  for (int repeat = 0; repeat < 3; ++repeat) {
+    mj_resetDataKeyframe(m, d, key);
+    mj_forward(m, d);
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < 1000; ++i) mj_step(m, d);
+    best = std::min(
+        best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  mj_deleteData(d);
+  return best;
+}
+
+// range(0): corrections (0 none, 1 full); range(1): physics (0 full, 1 hybrid)
 void BM_SyntheticActionStep(benchmark::State& state) {
   const bool full = state.range(0) != 0;
+  const bool hybrid = state.range(1) != 0;
   const std::vector<loop::Scenario> scenarios = bench::Table3Trials(kTrials);
   loop::RunConfig rc;
   rc.scenario_set = "table3";
@@ -80,6 +104,7 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   loop::MujocoEnvironmentOptions mo;
   mo.width = 640;
   mo.height = 480;
+  mo.physics = hybrid ? "hybrid" : "full";
   const loop::MujocoEnvironmentFactory env(sim::World::LoadCell(), mo);
   const vlm::VlmConfig config = vlm::ParseVlmSpec("synthetic:o4-mini", "");
   const vlm::PromptSet prompts = vlm::PromptSet::Load();
@@ -90,8 +115,9 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   StepTimes times;
   double run_s = 0;
   for (auto _ : state) {
-    const fs::path out = fs::temp_directory_path() /
-                         ("rb_bench_step_" + std::to_string(::getpid()) + (full ? "_f" : "_n"));
+    const fs::path out =
+        fs::temp_directory_path() / ("rb_bench_step_" + std::to_string(::getpid()) +
+                                     (full ? "_f" : "_n") + (hybrid ? "h" : "p"));
     fs::remove_all(out);
     const auto start = std::chrono::steady_clock::now();
     ablate::RunScenariosParallel(scenarios, rc, env, maker, out, false, 1);
@@ -108,14 +134,21 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   state.counters["p90_s"] = Quantile(times.steps, 0.9);
   state.counters["mean_s"] = n > 0 ? sum / n : 0;
   state.counters["median_one_attempt_s"] = Quantile(times.single, 0.5);
-  state.counters["target_s"] = 0.3;
+  state.counters["target_s"] = 0.08;
+  // the median step over 1,000 bare mj_steps of the cell, measured after the episodes
+  const double bare = BareMjSteps();
+  state.counters["bare_1000_mj_step_s"] = bare;
+  state.counters["ratio_to_1000_mj_steps"] = Quantile(times.steps, 0.5) / bare;
   // episode wall outside its steps: the funnel, the environment, the initial capture's context
   state.counters["setup_per_episode_s"] = (times.episodes_s - sum) / kTrials;
-  state.SetLabel(full ? "corrections full" : "corrections none");
+  state.SetLabel(std::string(full ? "corrections full" : "corrections none") + ", physics " +
+                 (hybrid ? "hybrid" : "full"));
 }
 BENCHMARK(BM_SyntheticActionStep)
-    ->Arg(0)
-    ->Arg(1)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({1, 1})
     ->Iterations(1)
     ->UseManualTime()
     ->Unit(benchmark::kSecond);

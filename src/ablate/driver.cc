@@ -66,6 +66,7 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
   prov["run_seeds"] = grid.seeds;
   prov["threads"] = o.jobs;
   prov["env_backend"] = backend;
+  if (backend == "mujoco") prov["physics"] = o.physics;
   prov["prompt_template_hashes"] = sample_models.PromptHashes();
   prov["loop_options"] = loop::ToJson(grid.loop);
   prov["loop_options_note"] =
@@ -82,10 +83,13 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
 
 }  // namespace
 
-std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend) {
+std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend,
+                                                                 const std::string& physics) {
   if (backend == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
   if (backend == "mujoco") {
-    return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell());
+    loop::MujocoEnvironmentOptions mo;
+    mo.physics = physics;
+    return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
   }
   throw InputError("env: expected \"mujoco\" or \"kinematic\", found \"" + backend + "\"");
 }
@@ -114,7 +118,7 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
                      "(--record-mode none) may use any number of jobs");
   }
   const std::string backend = o.env_override.empty() ? grid.env : o.env_override;
-  const std::unique_ptr<loop::EnvironmentFactory> env = MakeEnvironmentFactory(backend);
+  const std::unique_ptr<loop::EnvironmentFactory> env = MakeEnvironmentFactory(backend, o.physics);
 
   const std::vector<WorkUnit> all = ExpandGrid(grid, library);
   const std::vector<WorkUnit> units = SelectShard(all, o.shard);
@@ -138,6 +142,8 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
     in = loop::PromptInputs(checked[vlm]->PromptHashes());
     in.merge(loop::VlmInputs(vlm, VlmConfigFile(grid)));
     in.merge(loop::EnvironmentInputs(backend));
+    // the skills' physics mode changes executions: a resume in another mode is refused
+    if (backend == "mujoco") in["physics"] = o.physics;
   }
   const loop::VlmModelFactory& sample = *checked.at(grid.vlms.front());
   store::Store db = exists ? store::Store::Open(o.out)

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "replanbench/common/error.h"
+#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::ablate {
@@ -30,6 +31,8 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
   {
     nlohmann::json prov = nlohmann::json::parse(wanted.provenance_json);
     prov["threads"] = jobs;
+    const std::string physics = loop::PhysicsModeOf(environments);
+    if (!physics.empty()) prov["physics"] = physics;
     wanted.provenance_json = prov.dump();
   }
   loop::RunSummary summary;

@@ -21,6 +21,7 @@ struct AblateCliOptions {
   int jobs = 1;
   std::string shard = "0/1";
   std::string env;
+  std::string physics = "hybrid";
   std::string cassette;
   std::string record_mode = "none";
   std::string dump_requests;
@@ -75,6 +76,7 @@ int RunAblate(const AblateCliOptions& c) {
   o.jobs = c.jobs;
   o.shard = shard;
   o.env_override = c.env;
+  o.physics = c.physics;
   o.client.dump_requests_dir = c.dump_requests;
   if (!c.cassette.empty()) {
     o.client.cassette = c.cassette;
@@ -175,6 +177,11 @@ void AddAblateCommand(CLI::App& app) {
                   "'replanbench merge'")
       ->capture_default_str();
   sub->add_option("--env", o->env, "override the grid's world backend: mujoco | kinematic");
+  sub->add_option("--physics", o->physics,
+                  "mujoco: the skills' physics: hybrid (free-space transit kinematic, contact in "
+                  "dynamics, resting "
+                  "bystanders frozen) or full (dynamics throughout, for validation)")
+      ->capture_default_str();
   sub->add_option("--cassette", o->cassette, "record/replay cassette for every model call");
   sub->add_option("--record-mode", o->record_mode, "none | once | new_episodes | all")
       ->capture_default_str();

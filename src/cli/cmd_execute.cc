@@ -34,6 +34,7 @@ struct ExecuteOptions {
   std::string axis = "x";
   std::string sign = "+";
   std::string fault = "none";
+  std::string physics = "hybrid";
   std::string out;
   int width = 640, height = 360;
 };
@@ -54,6 +55,8 @@ nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
           {"rotation_error_rad", r.rotation_error},
           {"sim_time_s", r.sim_time},
           {"physics_steps", r.physics_steps},
+          {"kinematic_steps", r.kinematic_steps},
+          {"transit_handbacks", r.transit_handbacks},
           {"plan_time_s", r.plan_time},
           {"wall_time_s", r.wall_time}};
 }
@@ -94,9 +97,13 @@ int RunExecute(const ExecuteOptions& o) {
   before.Restore(sim.Save());
   skills::ExecutorOptions eo;
   eo.seed = o.seed;
+  if (!skills::ParsePhysicsMode(o.physics, &eo.physics)) {
+    throw InputError("--physics: expected \"full\" or \"hybrid\", found \"" + o.physics + "\"");
+  }
   skills::Executor exec(world->model(), eo);
   nlohmann::ordered_json out;
   out["synthetic"] = "simulated cell; judge = simulator ground truth";
+  out["physics"] = o.physics;
   WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "before.png", o);
   Rng rng(DeriveSeed(o.seed, 0, "cli.execute"));
 
@@ -186,6 +193,11 @@ void AddExecuteCommand(CLI::App& app) {
   sub->add_option("--sign", o->sign, "instruction sign: + or -")->capture_default_str();
   sub->add_option("--fault", o->fault,
                   "inject: none, grasp_slip, missed_pick, blocked_motion, wrong_candidate")
+      ->capture_default_str();
+  sub->add_option(
+         "--physics", o->physics,
+         "the skills' physics: hybrid (free-space transit kinematic, contact in dynamics, resting "
+         "bystanders frozen) or full (dynamics throughout, for validation)")
       ->capture_default_str();
   sub->add_option("--out", o->out, "output directory")->required();
   sub->callback([o] { ExitCode() = RunExecute(*o); });

@@ -34,6 +34,7 @@ struct RunOptions {
   bool replay_changed = false;
   std::string env = "mujoco";
   bool high_quality = false;
+  std::string physics = "hybrid";
   std::string after_failure = "end_episode";
   std::string unexecutable = "no_op";
   std::string before_image = "replace";
@@ -144,6 +145,7 @@ int Run(const RunOptions& o) {
   if (o.env == "mujoco") {
     loop::MujocoEnvironmentOptions mo;
     mo.high_quality = o.high_quality;
+    mo.physics = o.physics;
     environments_owner =
         std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
   } else if (o.env == "kinematic") {
@@ -155,6 +157,8 @@ int Run(const RunOptions& o) {
   // what every episode's results depend on besides its scenario and the prompts (resume.h)
   config.inputs = loop::VlmInputs(o.vlm, o.vlm_config);
   config.inputs.merge(loop::EnvironmentInputs(environments.Backend()));
+  // the skills' physics mode changes executions: a resume in another mode is refused
+  if (o.env == "mujoco") config.inputs["physics"] = o.physics;
 
   std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu, "
               "%d job(s) -> %s\n",
@@ -221,6 +225,11 @@ void AddRunCommand(CLI::App& app) {
       "--env kinematic is a physics-free stand-in for the cell (see docs/ARCHITECTURE.md#loop).");
   sub->add_flag("--high-quality", opts->high_quality,
                 "mujoco: render with shadows and MSAA (about 5x slower on llvmpipe)");
+  sub->add_option("--physics", opts->physics,
+                  "mujoco: the skills' physics: hybrid (free-space transit kinematic, contact in "
+                  "dynamics, resting "
+                  "bystanders frozen) or full (dynamics throughout, for validation)")
+      ->capture_default_str();
   sub->add_option("--scenario", opts->scenario, "scenario file or folder (every *.json below it)")
       ->required();
   sub->add_option("--vlm", opts->vlm, "VLM configuration name, or synthetic:PROFILE")->required();

@@ -77,7 +77,7 @@ class MujocoEnvironment : public Environment {
         scenario_(scenario),
         images_(images),
         sim_(world_),
-        executor_(world_->model(), ExecutorOptionsFor(seed)),
+        executor_(world_->model(), ExecutorOptionsFor(seed, o.physics)),
         arm_(scenario.arm == Arm::kLeft ? robot::Arm::kLeft : robot::Arm::kRight),
         rng_(DeriveSeed(seed, 0, "mujoco.faults")) {
     if (!scenario.perturbations.occluders.empty()) {
@@ -351,9 +351,11 @@ class MujocoEnvironment : public Environment {
   }
 
  private:
-  static skills::ExecutorOptions ExecutorOptionsFor(std::uint64_t seed) {
+  static skills::ExecutorOptions ExecutorOptionsFor(std::uint64_t seed,
+                                                    const std::string& physics) {
     skills::ExecutorOptions o;
     o.seed = seed;
+    RB_CHECK(skills::ParsePhysicsMode(physics, &o.physics));  // checked by the factory
     return o;
   }
 
@@ -477,7 +479,18 @@ MujocoEnvironmentFactory::MujocoEnvironmentFactory(std::shared_ptr<const sim::Wo
                                                    MujocoEnvironmentOptions options)
     : world_(std::move(world)),
       options_(std::move(options)),
-      funnels_(std::make_shared<FunnelCache>()) {}
+      funnels_(std::make_shared<FunnelCache>()) {
+  skills::PhysicsMode mode;
+  if (!skills::ParsePhysicsMode(options_.physics, &mode)) {
+    throw InputError("--physics: expected \"full\" or \"hybrid\", found \"" + options_.physics +
+                     "\"");
+  }
+}
+
+std::string PhysicsModeOf(const EnvironmentFactory& environments) {
+  const auto* mujoco = dynamic_cast<const MujocoEnvironmentFactory*>(&environments);
+  return mujoco ? mujoco->options().physics : "";
+}
 
 std::unique_ptr<Environment> MujocoEnvironmentFactory::Make(const Scenario& scenario,
                                                             std::uint64_t seed,

@@ -1,5 +1,6 @@
 #include "replanbench/sim/world.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -24,6 +25,58 @@ std::string Trim(const char* s) {
 
 World::~World() {
   if (model_) mj_deleteModel(model_);
+}
+
+void World::ModelDeleter::operator()(mjModel* m) const {
+  if (m) mj_deleteModel(m);
+}
+
+const mjModel* World::FrozenVariant(const std::vector<int>& bodies) const {
+  RB_CHECK_MSG(std::is_sorted(bodies.begin(), bodies.end()) &&
+                   std::adjacent_find(bodies.begin(), bodies.end()) == bodies.end(),
+               "FrozenVariant takes sorted, unique body ids");
+  std::lock_guard<std::mutex> lock(variants_mutex_);
+  auto it = variants_.find(bodies);
+  if (it != variants_.end()) return it->second.get();
+  const mjModel* m = model_;
+  std::vector<char> frozen(m->nbody, 0);
+  for (int b : bodies) {
+    RB_CHECK_MSG(b > 0 && b < m->nbody && m->body_weldid[b] != 0,
+                 "only bodies that can move can be frozen");
+    frozen[b] = 1;
+  }
+  // a collision bit no geom uses: frozen geoms answer only to it
+  unsigned used = 0;
+  for (int g = 0; g < m->ngeom; ++g) used |= unsigned(m->geom_contype[g] | m->geom_conaffinity[g]);
+  int bit = 0;
+  while (bit < 31 && (used >> bit & 1u)) ++bit;
+  RB_CHECK_MSG(bit < 31, "no free collision bit for frozen bodies");
+  const int frozen_bit = 1 << bit;
+  mjModel* v = nullptr;
+  GuardedCallOrThrow("World::FrozenVariant: mj_copyModel", [&] { v = mj_copyModel(nullptr, m); });
+  std::unique_ptr<mjModel, ModelDeleter> owned(v);
+  auto collidable = [m](int g) { return m->geom_contype[g] != 0 || m->geom_conaffinity[g] != 0; };
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int b = m->geom_bodyid[g];
+    if (frozen[b] || m->body_weldid[b] == 0 || !collidable(g)) continue;
+    // a moving geom that collided with some frozen geom keeps colliding with all of them
+    for (int f = 0; f < m->ngeom; ++f) {
+      if (!frozen[m->geom_bodyid[f]] || !collidable(f)) continue;
+      if ((m->geom_contype[g] & m->geom_conaffinity[f]) ||
+          (m->geom_contype[f] & m->geom_conaffinity[g])) {
+        v->geom_contype[g] |= frozen_bit;
+        break;
+      }
+    }
+  }
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (!frozen[m->geom_bodyid[g]] || !collidable(g)) continue;
+    v->geom_contype[g] = 0;
+    v->geom_conaffinity[g] = frozen_bit;
+  }
+  const mjModel* out = owned.get();
+  variants_.emplace(bodies, std::move(owned));
+  return out;
 }
 
 std::shared_ptr<const World> World::Load(const std::string& path) {
@@ -150,6 +203,7 @@ void Sim::ResetToKeyframe(std::string_view keyframe) {
   const int key = world_->KeyframeId(keyframe);
   const mjModel* m = world_->model();
   mjData* d = data_.get();
+  Wake();
   GuardedCallOrThrow("Sim::ResetToKeyframe", [&] {
     mj_resetDataKeyframe(m, d, key);
     mj_forward(m, d);
@@ -159,27 +213,116 @@ void Sim::ResetToKeyframe(std::string_view keyframe) {
 }
 
 void Sim::Step(int n) {
-  const mjModel* m = world_->model();
   mjData* d = data_.get();
   const std::vector<int>& dofs = world_->compensated_dofs();
   const int* dof = dofs.data();
   const int ndof = static_cast<int>(dofs.size());
-  const std::string error = GuardedCall([&] {
-    for (int i = 0; i < n; ++i) {
-      // split step: qfrc_bias of this state feeds forward into qfrc_applied
-      mj_step1(m, d);
-      for (int k = 0; k < ndof; ++k) d->qfrc_applied[dof[k]] = d->qfrc_bias[dof[k]];
-      mj_step2(m, d);
+  int done = 0;
+  while (done < n) {
+    const mjModel* m = StepModel();
+    const bool frozen = !frozen_.empty();
+    bool touched = false;
+    const std::string error = GuardedCall([&] {
+      for (; done < n && !touched; ++done) {
+        // split step: qfrc_bias of this state feeds forward into qfrc_applied
+        mj_step1(m, d);
+        for (int k = 0; k < ndof; ++k) d->qfrc_applied[dof[k]] = d->qfrc_bias[dof[k]];
+        mj_step2(m, d);
+        if (frozen) {
+          touched = FrozenTouched();
+          PinFrozen();
+        }
+      }
+    });
+    if (!error.empty()) {
+      // a data after an error is never reused
+      Wake();
+      GuardedCall([&] { mj_resetData(world_->model(), d); });
+      seen_warning_counts_.fill(0);
+      TakeThreadWarnings();
+      ThrowSimError("Sim::Step", error);
     }
-  });
-  if (!error.empty()) {
-    // a data after an error is never reused
-    GuardedCall([&] { mj_resetData(m, d); });
-    seen_warning_counts_.fill(0);
-    TakeThreadWarnings();
-    ThrowSimError("Sim::Step", error);
+    if (touched) {
+      ++wake_count_;
+      Wake();
+    }
   }
   CollectWarnings();
+}
+
+void Sim::AdvanceKinematic(double dt, const mjModel* collision_model) {
+  const mjModel* m = collision_model ? collision_model : StepModel();
+  RB_CHECK(m->ngeom == world_->model()->ngeom && m->nq == world_->model()->nq);
+  mjData* d = data_.get();
+  d->time += dt;
+  GuardedCallOrThrow("Sim::AdvanceKinematic", [&] {
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    mj_collision(m, d);
+  });
+  if (!frozen_.empty() && FrozenTouched()) {
+    ++wake_count_;
+    Wake();
+  }
+  CollectWarnings();
+}
+
+void Sim::Freeze(std::vector<int> bodies) {
+  Wake();
+  std::sort(bodies.begin(), bodies.end());
+  bodies.erase(std::unique(bodies.begin(), bodies.end()), bodies.end());
+  if (bodies.empty()) return;
+  const mjModel* m = world_->model();
+  const mjData* d = data_.get();
+  for (int b : bodies) {
+    RB_CHECK_MSG(m->body_jntnum[b] == 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE,
+                 "only free bodies can be frozen");
+    const int j = m->body_jntadr[b];
+    for (int k = 0; k < 7; ++k) frozen_qpos_.push_back(m->jnt_qposadr[j] + k);
+    for (int k = 0; k < 6; ++k) frozen_dofs_.push_back(m->jnt_dofadr[j] + k);
+  }
+  for (int a : frozen_qpos_) pinned_qpos_.push_back(d->qpos[a]);
+  for (int a : frozen_dofs_) {
+    pinned_qvel_.push_back(0.0);
+    pinned_warmstart_.push_back(d->qacc_warmstart[a]);
+  }
+  step_model_ = world_->FrozenVariant(bodies);
+  frozen_ = std::move(bodies);
+  frozen_body_.assign(m->nbody, 0);
+  for (int b : frozen_) frozen_body_[b] = 1;
+  PinFrozen();
+}
+
+void Sim::Wake() {
+  step_model_ = nullptr;
+  frozen_.clear();
+  frozen_body_.clear();
+  frozen_qpos_.clear();
+  frozen_dofs_.clear();
+  pinned_qpos_.clear();
+  pinned_qvel_.clear();
+  pinned_warmstart_.clear();
+}
+
+void Sim::PinFrozen() {
+  mjData* d = data_.get();
+  for (std::size_t i = 0; i < frozen_qpos_.size(); ++i) d->qpos[frozen_qpos_[i]] = pinned_qpos_[i];
+  for (std::size_t i = 0; i < frozen_dofs_.size(); ++i) {
+    d->qvel[frozen_dofs_[i]] = pinned_qvel_[i];
+    d->qacc_warmstart[frozen_dofs_[i]] = pinned_warmstart_[i];
+  }
+}
+
+bool Sim::FrozenTouched() const {
+  const mjModel* m = world_->model();
+  const mjData* d = data_.get();
+  for (int i = 0; i < d->ncon; ++i) {
+    const mjContact& c = d->contact[i];
+    if (frozen_body_[m->geom_bodyid[c.geom1]] || frozen_body_[m->geom_bodyid[c.geom2]]) {
+      return true;
+    }
+  }
+  return false;
 }
 
 void Sim::Forward() {
@@ -213,6 +356,7 @@ void Sim::Restore(const State& s) {
   RB_CHECK_MSG(s.qpos.size() == std::size_t(m->nq) && s.qvel.size() == std::size_t(m->nv) &&
                    s.ctrl.size() == std::size_t(m->nu),
                "State saved from a different World");
+  Wake();
   d->time = s.time;
   std::copy(s.qpos.begin(), s.qpos.end(), d->qpos);
   std::copy(s.qvel.begin(), s.qvel.end(), d->qvel);

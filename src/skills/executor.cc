@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "replanbench/common/check.h"
@@ -50,6 +51,15 @@ std::vector<int> FingerBodies(const mjModel* m, const robot::ArmModel& arm) {
 
 constexpr double kPadContactDistance = 0.001;  // m: a pad within this distance touches
 
+// Which part of a tracked motion may play kinematically (kHybrid): all of it, except within
+// ExecutorOptions::dynamic_distance (at the TCP) of its start where it leaves a part it released
+// and of its end where it meets the part it grasps.
+struct Transit {
+  bool enabled = false;
+  bool part_at_start = false;  // a regrasp's retreat from the released piece
+  bool part_at_end = false;    // the approach of a regrasp or a pick
+};
+
 int GripperBase(const mjModel* m, const robot::ArmModel& arm) {
   for (int b : arm.gripper_bodies()) {
     if (m->body_jntnum[b] == 0) return b;
@@ -73,6 +83,20 @@ const char* FaultKindName(FaultKind k) {
       return "wrong_candidate";
   }
   return "none";
+}
+
+const char* PhysicsModeName(PhysicsMode mode) {
+  return mode == PhysicsMode::kFull ? "full" : "hybrid";
+}
+
+bool ParsePhysicsMode(const std::string& s, PhysicsMode* out) {
+  for (PhysicsMode mode : {PhysicsMode::kFull, PhysicsMode::kHybrid}) {
+    if (s == PhysicsModeName(mode)) {
+      *out = mode;
+      return true;
+    }
+  }
+  return false;
 }
 
 bool ParseFaultKind(const std::string& s, FaultKind* out) {
@@ -109,12 +133,30 @@ bool PadsHold(const mjModel* m, const mjData* d, const robot::ArmModel& arm, int
   return !fingers.empty() && touching.size() == fingers.size();
 }
 
+struct Executor::Scratch {
+  using KinematicsByArm = std::map<int, std::unique_ptr<robot::Kinematics>>;  // by TCP site
+  KinematicsByArm ik, transit;
+  std::map<double, std::unique_ptr<plan::CollisionWorld>> worlds;  // by padding
+  robot::Kinematics& Kin(KinematicsByArm& k, const mjModel* m, const robot::ArmModel& arm) {
+    auto& slot = k[arm.tcp_site()];
+    if (!slot) slot = std::make_unique<robot::Kinematics>(m, arm);
+    return *slot;
+  }
+  plan::CollisionWorld& World(const mjModel* m, double padding) {
+    auto& w = worlds[padding];
+    if (!w) w = std::make_unique<plan::CollisionWorld>(m, padding);
+    w->DetachAll();
+    return *w;
+  }
+};
+
 // One skill execution: tracking, gripper phases, contact monitoring, planning.
 struct Executor::Run {
   const mjModel* m;
   sim::Sim& sim;
   const ExecutorOptions& opt;
   const robot::ArmModel& arm;
+  Scratch& scratch;
   ExecutionReport rep;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   std::vector<int> act;  // arm actuators, by joint order
@@ -126,10 +168,13 @@ struct Executor::Run {
   VecX commanded;               // last arm setpoint
 
   Run(const mjModel* model, sim::Sim& s, const ExecutorOptions& o, const robot::ArmModel& a,
-      const char* skill, const FaultSpec& fault)
-      : m(model), sim(s), opt(o), arm(a) {
+      Scratch& scratch_data, const char* skill, const FaultSpec& fault)
+      : m(model), sim(s), opt(o), arm(a), scratch(scratch_data) {
     rep.skill = skill;
     rep.fault_injected = FaultKindName(fault.kind);
+    // a blocked motion or a missed pick is a fault of the motion itself: all of it in dynamics
+    hybrid = opt.physics == PhysicsMode::kHybrid && fault.kind != FaultKind::kBlockedMotion &&
+             fault.kind != FaultKind::kMissedPick;
     for (int j : arm.joint_ids()) {
       const int id = mj_name2id(m, mjOBJ_ACTUATOR, mj_id2name(m, mjOBJ_JOINT, j));
       RB_CHECK_MSG(id >= 0, "every arm joint needs a position actuator of the same name");
@@ -161,6 +206,10 @@ struct Executor::Run {
     }
   }
   VecX vmax, amax, feedforward;  // rad/s, rad/s^2, s (velocity feed-forward gain)
+  bool hybrid = false;
+
+  // frozen bystanders are the skill's: the Sim leaves it unfrozen, also on an exception
+  ~Run() { sim.Wake(); }
 
   VecX Q() const { return arm.Get(sim.data()->qpos); }
   Pose Tcp() const { return sim::SitePose(sim.data(), arm.tcp_site()); }
@@ -211,33 +260,178 @@ struct Executor::Run {
     }
   }
 
-  // Tracks the trajectory; stop_time < 0 runs it to the end. Then settles.
-  void Track(const plan::Trajectory& tr, double stop_time = -1) {
+  // Tracks the trajectory; stop_time < 0 runs it to the end. Then settles. Within `transit`
+  // the hybrid mode follows it kinematically (see the header).
+  void Track(const plan::Trajectory& tr, double stop_time = -1, Transit transit = {}) {
     const double T = stop_time >= 0 ? std::min(stop_time, tr.Duration()) : tr.Duration();
     const int n = static_cast<int>(std::ceil(T / m->opt.timestep));
     mjData* d = sim.data();
+    bool handed_back = false;
+    Vec3 p_start = Vec3::Zero(), p_end = Vec3::Zero();
+    if (hybrid && transit.enabled) {
+      transit_kin_ = &scratch.Kin(scratch.transit, m, arm);
+      transit_kin_->SetBaseQpos(d->qpos);
+      p_start = Tcp().translation();
+      p_end = transit_kin_->Fk(tr.Position(T)).translation();
+    }
+    const double near = opt.dynamic_distance;
     for (int i = 1; i <= n; ++i) {
       const double t = std::min(T, i * m->opt.timestep);
+      const VecX setpoint_before = commanded;
       commanded = tr.Position(t);
       // the servo's velocity feed-forward cancels the joint damping at the desired velocity
       const VecX qd = tr.Velocity(t);
       for (int k = 0; k < arm.dof(); ++k) {
         d->ctrl[act[k]] = commanded[k] + feedforward[k] * qd[k];
       }
+      if (hybrid && transit.enabled && !handed_back) {
+        const Vec3 p = Tcp().translation();
+        const bool clear = (!transit.part_at_start || (p - p_start).norm() >= near) &&
+                           (!transit.part_at_end || (p - p_end).norm() >= near);
+        if (clear && (kinematic_ || EnterKinematic(setpoint_before))) {
+          if (KinematicStep(commanded, qd)) continue;
+          // a contact: this motion goes on in dynamics from the step before
+          handed_back = true;
+          ++rep.transit_handbacks;
+        }
+      }
+      kinematic_ = false;
       StepOnce();
     }
+    kinematic_ = false;
     HoldUntilStill(opt.settle_time, arm.dof_adr(), opt.arm_still_speed);
+  }
+
+  // kHybrid transit state
+  bool kinematic_ = false;
+  Pose X_TA_;                   // the carried part in the TCP frame, kept while kinematic
+  Vec3 p_prev_ = Vec3::Zero();  // the carried part's last pose, for its velocity
+  Quat q_prev_ = Quat::Identity();
+  robot::Kinematics* transit_kin_ = nullptr;
+  // every free body but the carried part held still: their resting contacts are not computed
+  const mjModel* still_model_ = nullptr;
+  std::vector<mjtNum> saved_qpos_, saved_qvel_;
+  std::vector<char> moving_;  // per body: the arm's subtree and the carried part
+
+  // A contact of a moving body (the arm, its gripper, the carried part) with anything, except
+  // the carried part against its gripper.
+  bool MovingContact() const {
+    const mjData* d = sim.data();
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      const int b1 = m->geom_bodyid[c.geom1], b2 = m->geom_bodyid[c.geom2];
+      if (!moving_[b1] && !moving_[b2]) continue;
+      if (attached >= 0 && ((b1 == attached && Contains(arm.gripper_bodies(), b2)) ||
+                            (b2 == attached && Contains(arm.gripper_bodies(), b1)))) {
+        continue;
+      }
+      return true;
+    }
+    return false;
+  }
+
+  // Whether the transit may go kinematic from the current (dynamic) state; if so, holds every
+  // other dof still and records the carried part's grip.
+  bool EnterKinematic(const VecX& setpoint) {
+    mjData* d = sim.data();
+    moving_.assign(m->nbody, 0);
+    for (int b : arm.subtree_bodies()) moving_[b] = 1;
+    if (attached >= 0) moving_[attached] = 1;
+    if (MovingContact()) return false;
+    if ((Q() - setpoint).cwiseAbs().maxCoeff() > opt.max_kinematic_entry_error) return false;
+    std::vector<char> driven(m->nv, 0);
+    for (int k : arm.dof_adr()) driven[k] = 1;
+    if (attached >= 0) {
+      const int j = m->body_jntadr[attached];
+      for (int k = 0; k < 6; ++k) driven[m->jnt_dofadr[j] + k] = 1;
+    }
+    for (int k = 0; k < m->nv; ++k) {
+      if (!driven[k] && std::abs(d->qvel[k]) > opt.rest_speed) return false;
+    }
+    for (int k = 0; k < m->nv; ++k) {
+      if (!driven[k]) d->qvel[k] = 0;
+    }
+    transit_kin_->SetBaseQpos(d->qpos);
+    std::vector<int> still;
+    for (int b = 1; b < m->nbody; ++b) {
+      if (b != attached && m->body_jntnum[b] == 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE) {
+        still.push_back(b);
+      }
+    }
+    still_model_ = sim.world().FrozenVariant(still);
+    if (attached >= 0) {
+      // the grip from one consistent frame (xpos lags qpos by the last step), the part's last
+      // pose from its qpos
+      X_TA_ = Tcp().inverse() * BodyPose(d, attached);
+      const double* qa = d->qpos + m->jnt_qposadr[m->body_jntadr[attached]];
+      p_prev_ = Vec3(qa[0], qa[1], qa[2]);
+      q_prev_ = Quat(qa[3], qa[4], qa[5], qa[6]).normalized();
+    }
+    kinematic_ = true;
+    return true;
+  }
+
+  // One kinematic step to (q, qd): false (and the state of the step before) when a moving body
+  // touches anything.
+  bool KinematicStep(const VecX& q, const VecX& qd) {
+    mjData* d = sim.data();
+    const double dt = m->opt.timestep;
+    saved_qpos_.assign(d->qpos, d->qpos + m->nq);
+    saved_qvel_.assign(d->qvel, d->qvel + m->nv);
+    arm.Set(q, d->qpos);
+    for (int k = 0; k < arm.dof(); ++k) d->qvel[arm.dof_adr()[k]] = qd[k];
+    Vec3 p_prev = p_prev_;
+    Quat q_prev = q_prev_;
+    if (attached >= 0) {
+      // the carried part moves rigidly with the hand; its velocity from the last step
+      const Pose X_WA = transit_kin_->Fk(q) * X_TA_;
+      const int j = m->body_jntadr[attached];
+      double* qa = d->qpos + m->jnt_qposadr[j];
+      double* va = d->qvel + m->jnt_dofadr[j];
+      const Quat qn(X_WA.linear());
+      const Vec3 p = X_WA.translation();
+      for (int k = 0; k < 3; ++k) qa[k] = p[k];
+      qa[3] = qn.w();
+      qa[4] = qn.x();
+      qa[5] = qn.y();
+      qa[6] = qn.z();
+      const Vec3 v = (p - p_prev) / dt;
+      // a free joint's angular velocity is in the body frame
+      const Eigen::AngleAxisd turn(q_prev.conjugate() * qn);
+      const Vec3 w = turn.axis() * turn.angle() / dt;
+      for (int k = 0; k < 3; ++k) {
+        va[k] = v[k];
+        va[3 + k] = w[k];
+      }
+      p_prev_ = p;
+      q_prev_ = qn;
+    }
+    const double time_before = d->time;
+    sim.AdvanceKinematic(dt, still_model_);
+    if (MovingContact()) {
+      std::copy(saved_qpos_.begin(), saved_qpos_.end(), d->qpos);
+      std::copy(saved_qvel_.begin(), saved_qvel_.end(), d->qvel);
+      d->time = time_before;
+      p_prev_ = p_prev;
+      q_prev_ = q_prev;
+      kinematic_ = false;
+      return false;
+    }
+    ++rep.kinematic_steps;
+    rep.sim_time += dt;
+    return true;
   }
 
   // Tracks `tr`; a blocked-motion fault stops it at its share of the duration and fails the
   // execution (false).
-  bool TrackUnlessBlocked(const plan::Trajectory& tr, const FaultSpec& fault) {
+  bool TrackUnlessBlocked(const plan::Trajectory& tr, const FaultSpec& fault,
+                          Transit transit = {}) {
     if (fault.kind == FaultKind::kBlockedMotion) {
       Track(tr, fault.blocked_fraction * tr.Duration());
       rep.failure = "motion blocked";
       return false;
     }
-    Track(tr);
+    Track(tr, -1, transit);
     return true;
   }
 
@@ -259,11 +453,10 @@ struct Executor::Run {
   std::vector<int> finger_dofs;
 
   Result<robot::IkSolution> Ik(const Pose& X, const VecX& seed, Rng& rng) {
-    if (!kin) kin.emplace(m, arm);  // one scratch mjData per skill, not per IK call
-    kin->SetBaseQpos(sim.data()->qpos);
-    return robot::SolveIk(*kin, X, seed, rng, opt.ik);
+    robot::Kinematics& kin = scratch.Kin(scratch.ik, m, arm);  // one scratch mjData per arm
+    kin.SetBaseQpos(sim.data()->qpos);
+    return robot::SolveIk(kin, X, seed, rng, opt.ik);
   }
-  std::optional<robot::Kinematics> kin;
 
   // A planned motion: the path, and the trajectory to track for it (and for the straight
   // segments joined to it): blended through the waypoints (plan::BlendThrough) when every 10 ms
@@ -325,9 +518,8 @@ struct Executor::Run {
     const auto t0 = std::chrono::steady_clock::now();
     // a carried tool swings with the tracking lag (about 0.05 rad at 1 rad/s): more clearance
     planner_.reset();
-    world_ = std::make_unique<plan::CollisionWorld>(
-        m, attached >= 0 ? opt.carry_padding : plan::kPlanningPadding);
-    plan::CollisionWorld& world = *world_;
+    plan::CollisionWorld& world =
+        scratch.World(m, attached >= 0 ? opt.carry_padding : plan::kPlanningPadding);
     std::vector<double> q(sim.data()->qpos, sim.data()->qpos + m->nq);
     arm.Set(start, q.data());
     world.SetQpos(q.data());
@@ -372,13 +564,50 @@ struct Executor::Run {
     }
     return path;
   }
-  // the planner points into the world: planner_ is destroyed first
-  std::unique_ptr<plan::CollisionWorld> world_;
+  // points into one of the scratch worlds
   std::unique_ptr<plan::JointPlanner> planner_;
+
+  // kHybrid: freezes the free bodies at rest that this skill does not handle, touch neither
+  // the robot nor (through a chain of contacts) a body the skill handles.
+  void FreezeBystanders() {
+    if (!hybrid || !opt.freeze_resting) return;
+    const mjData* d = sim.data();
+    auto free_body = [this](int b) {
+      return m->body_jntnum[b] == 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE;
+    };
+    std::vector<char> awake(m->nbody, 0);
+    if (touch_body >= 0) awake[touch_body] = 1;
+    if (attached >= 0) awake[attached] = 1;
+    // anything that is not static and not a free body is the robot
+    for (int b = 1; b < m->nbody; ++b) {
+      if (m->body_weldid[b] != 0 && !free_body(b)) awake[b] = 1;
+    }
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (int i = 0; i < d->ncon; ++i) {
+        const int b1 = m->geom_bodyid[d->contact[i].geom1];
+        const int b2 = m->geom_bodyid[d->contact[i].geom2];
+        if (awake[b1] != awake[b2] && m->body_weldid[b1] != 0 && m->body_weldid[b2] != 0) {
+          awake[b1] = awake[b2] = 1;
+          changed = true;
+        }
+      }
+    }
+    std::vector<int> frozen;
+    for (int b = 1; b < m->nbody; ++b) {
+      if (awake[b] || !free_body(b)) continue;
+      const double* v = d->qvel + m->jnt_dofadr[m->body_jntadr[b]];
+      bool rest = true;
+      for (int k = 0; k < 6; ++k) rest = rest && std::abs(v[k]) <= opt.rest_speed;
+      if (rest) frozen.push_back(b);
+    }
+    sim.Freeze(frozen);
+  }
 
   // The report of the skill as it stands: contacts, knocked bystanders, the hold, the physics
   // warnings, wall time.
   ExecutionReport Done() {
+    sim.Wake();
     rep.unexpected_contacts.assign(contacts.begin(), contacts.end());
     const mjData* d = sim.data();
     for (int b = 1; b < m->nbody; ++b) {
@@ -400,7 +629,12 @@ Executor::Executor(const mjModel* m, ExecutorOptions options)
       opt_(std::move(options)),
       left_(robot::ArmModel::Create(m, robot::NextageArmSpec(Arm::kLeft), "model")),
       right_(robot::ArmModel::Create(m, robot::NextageArmSpec(Arm::kRight), "model")),
-      tools_(grasp::ToolCatalogue(m, "model")) {}
+      tools_(grasp::ToolCatalogue(m, "model")),
+      scratch_(std::make_unique<Scratch>()) {}
+
+Executor::~Executor() = default;
+Executor::Executor(Executor&&) noexcept = default;
+Executor& Executor::operator=(Executor&&) noexcept = default;
 
 ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
                                          const grasp::GraspCandidate& selected,
@@ -408,7 +642,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
   const grasp::GraspCandidate& cand =
       fault.kind == FaultKind::kWrongCandidate && fault.substitute ? *fault.substitute : selected;
   const robot::ArmModel& a = arm(which);
-  Run run(m_, sim, opt_, a, "regrasp", fault);
+  Run run(m_, sim, opt_, a, *scratch_, "regrasp", fault);
   ExecutionReport& rep = run.rep;
   auto done = [&run] { return run.Done(); };
   rep.executed_candidate = cand.id;
@@ -419,6 +653,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     rep.failure = "the arm holds no piece";
     return done();
   }
+  run.FreezeBystanders();
   // goal configurations: from the candidate, else by IK
   VecX q_grasp = cand.q_grasp, q_pre = cand.q_pregrasp;
   if (q_grasp.size() != a.dof() || q_pre.size() != a.dof()) {
@@ -457,7 +692,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
       rep.failure = "planning failed: " + motion.error().message;
       return done();
     }
-    run.Track(*motion->trajectory);
+    run.Track(*motion->trajectory, -1, Transit{true, true, true});
   } else {
     run.MoveStraight(retreat->q);
     // transfer to the pre-grasp, stopping at each waypoint
@@ -506,7 +741,7 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
                            ? fault.substitute_slot
                            : slot;
   const robot::ArmModel& a = arm(kToolArm);
-  Run run(m_, sim, opt_, a, "pick_tool", fault);
+  Run run(m_, sim, opt_, a, *scratch_, "pick_tool", fault);
   ExecutionReport& rep = run.rep;
   auto done = [&run] { return run.Done(); };
   rep.executed_slot = use_slot;
@@ -524,6 +759,7 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     return done();
   }
   run.touch_body = tool->body;
+  run.FreezeBystanders();
   const Vec3 p_driver(sim.data()->xpos + 3 * tool->body);
   // top-down, then tilted about the closing axis (the hand leans towards the robot for the far
   // slots); per tilt both finger orientations; the first tilt with an IK solution wins, the
@@ -564,7 +800,7 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
       rep.failure = "planning failed: " + motion.error().message;
       return done();
     }
-    run.Track(*motion->trajectory);
+    run.Track(*motion->trajectory, -1, Transit{true, false, true});
   } else {
     auto motion =
         run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {}, /*blend=*/false);
@@ -602,7 +838,7 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
 
 ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
   const robot::ArmModel& a = arm(kToolArm);
-  Run run(m_, sim, opt_, a, "hand_over", fault);
+  Run run(m_, sim, opt_, a, *scratch_, "hand_over", fault);
   ExecutionReport& rep = run.rep;
   auto done = [&run] { return run.Done(); };
   Rng rng(DeriveSeed(opt_.seed, 0, "skills.handover"));
@@ -614,6 +850,7 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     return done();
   }
   run.attached = run.touch_body;
+  run.FreezeBystanders();
   const int site = mj_name2id(m_, mjOBJ_SITE, "handover");
   if (site < 0) {
     rep.failure = "the model has no handover site";
@@ -643,12 +880,14 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     return done();
   }
   const VecX goal_q = motion->path.waypoints.back();
-  if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
+  if (!run.TrackUnlessBlocked(*motion->trajectory, fault, Transit{true, false, false})) {
+    return done();
+  }
   if (fault.kind == FaultKind::kGraspSlip) {
     run.Gripper(opt_.open_ctrl, opt_.open_time + opt_.slip_extra_time, /*until_still=*/false);
   }
   {
-    robot::Kinematics kin(m_, a);
+    robot::Kinematics& kin = scratch_->Kin(scratch_->ik, m_, a);
     kin.SetBaseQpos(sim.data()->qpos);
     const Pose X_goal = kin.Fk(goal_q);
     rep.position_error = robot::PositionError(run.Tcp(), X_goal);
@@ -660,7 +899,7 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
 
 ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& fault) {
   const robot::ArmModel& a = arm(kToolArm);
-  Run run(m_, sim, opt_, a, "return_tool", fault);
+  Run run(m_, sim, opt_, a, *scratch_, "return_tool", fault);
   ExecutionReport& rep = run.rep;
   auto done = [&run] { return run.Done(); };
   rep.executed_slot = slot;
@@ -674,6 +913,7 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     return done();
   }
   run.attached = run.touch_body;
+  run.FreezeBystanders();
   // the grip on the driver as it is now; the driver goes back upright (the hand-over pitches it
   // towards the worker: the smallest rotation that brings its axis to +z_W), its origin
   // slot_release_height above its seat, the grip unchanged
@@ -707,7 +947,9 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     rep.failure = "planning failed: " + motion.error().message;
     return done();
   }
-  if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
+  if (!run.TrackUnlessBlocked(*motion->trajectory, fault, Transit{true, false, false})) {
+    return done();
+  }
   // descend along a vertical line (IK every descent_ik_step), so the bit stays above its hole
   std::vector<VecX> down{run.commanded};
   const int n_down = static_cast<int>(std::ceil(height / opt_.descent_ik_step));

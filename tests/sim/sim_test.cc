@@ -189,5 +189,85 @@ TEST_F(SimTest, SimsAreMovable) {
   EXPECT_GT(b.data()->time, 0.0);
 }
 
+// A box resting on the floor, a pusher on a slide joint (the "robot") and a second free box.
+constexpr const char* kFreezeXml = R"(
+  <mujoco><option timestep="0.002"/>
+    <worldbody>
+      <geom name="floor" type="plane" size="2 2 0.1"/>
+      <body name="rest" pos="0 0 0.1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+      <body name="other" pos="1 0 0.1"><freejoint/><geom type="box" size="0.1 0.1 0.1"/></body>
+      <body name="pusher" pos="-0.5 0 0.1">
+        <joint name="push" type="slide" axis="1 0 0" damping="50"/>
+        <geom type="box" size="0.05 0.05 0.05" mass="1"/>
+      </body>
+    </worldbody>
+    <actuator><position name="push" joint="push" kp="500"/></actuator>
+  </mujoco>)";
+
+int ContactsOf(const mjModel* m, const mjData* d, int body) {
+  int n = 0;
+  for (int i = 0; i < d->ncon; ++i) {
+    n += m->geom_bodyid[d->contact[i].geom1] == body || m->geom_bodyid[d->contact[i].geom2] == body;
+  }
+  return n;
+}
+
+// A frozen resting body makes no contacts with its support and stays exactly where it was; the
+// other bodies keep theirs; the first touch by the robot wakes it, and it is pushed.
+TEST_F(SimTest, FrozenBodyStaysWithoutSupportContactsAndWakesOnTouch) {
+  auto w = World::LoadXmlString(kFreezeXml, "freeze.xml");
+  Sim& sim = MakeSim(w);
+  const mjModel* m = w->model();
+  const int rest = w->BodyId("rest"), other = w->BodyId("other");
+  sim.Step(50);  // settle on the floor
+  EXPECT_GT(ContactsOf(m, sim.data(), rest), 0);
+  const std::vector<double> before(sim.data()->qpos, sim.data()->qpos + 7);
+  sim.Freeze({rest});
+  ASSERT_EQ(sim.frozen(), std::vector<int>{rest});
+  sim.Step(100);
+  EXPECT_EQ(ContactsOf(m, sim.data(), rest), 0);
+  EXPECT_GT(ContactsOf(m, sim.data(), other), 0);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(sim.data()->qpos[i], before[i]) << i;
+  EXPECT_EQ(sim.wake_count(), 0);
+  // the pusher (0.05 half-size, from x = -0.5) reaches the box's face at x = -0.1
+  sim.data()->ctrl[w->ActuatorId("push")] = 0.6;
+  for (int i = 0; i < 2000 && !sim.frozen().empty(); ++i) sim.Step(1);
+  EXPECT_TRUE(sim.frozen().empty());
+  EXPECT_EQ(sim.wake_count(), 1);
+  sim.Step(200);
+  EXPECT_GT(sim.data()->qpos[0] - before[0], 0.01);  // pushed along +x
+  EXPECT_GT(ContactsOf(m, sim.data(), rest), 0);
+}
+
+// A moving free body that meets a frozen one wakes it as well (the variant keeps that pair).
+TEST_F(SimTest, FrozenBodyWakesWhenAFreeBodyLandsOnIt) {
+  auto w = World::LoadXmlString(kFreezeXml, "freeze.xml");
+  Sim& sim = MakeSim(w);
+  const int rest = w->BodyId("rest"), other = w->BodyId("other");
+  sim.Step(50);
+  sim.Freeze({rest});
+  // drop the other box from above the frozen one
+  const int adr = w->model()->jnt_qposadr[w->model()->body_jntadr[other]];
+  sim.data()->qpos[adr] = 0.0;
+  sim.data()->qpos[adr + 2] = 0.4;
+  for (int i = 0; i < 500 && !sim.frozen().empty(); ++i) sim.Step(1);
+  EXPECT_TRUE(sim.frozen().empty());
+  sim.Step(200);
+  EXPECT_GT(sim.data()->qpos[adr + 2], 0.25);  // it rests on the box, not inside it
+}
+
+// Restore wakes frozen bodies, and the variant model for one set is made once.
+TEST_F(SimTest, RestoreWakesAndVariantsAreKept) {
+  auto w = World::LoadXmlString(kFreezeXml, "freeze.xml");
+  Sim& sim = MakeSim(w);
+  const State s = sim.Save();
+  const int rest = w->BodyId("rest");
+  sim.Freeze({rest});
+  EXPECT_EQ(w->FrozenVariant({rest}), w->FrozenVariant({rest}));
+  EXPECT_NE(w->FrozenVariant({rest}), w->model());
+  sim.Restore(s);
+  EXPECT_TRUE(sim.frozen().empty());
+}
+
 }  // namespace
 }  // namespace replanbench::sim

@@ -5,6 +5,7 @@
 
 #include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
+#include "replanbench/sim/frames.h"
 #include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
@@ -73,7 +74,7 @@ TEST(RegraspTest, EndsAtTheCandidateHoldingThePieceAndTheJudgeAgrees) {
 }
 
 // Retreat, transfer and approach as one blended motion end at the same grasp as stopping at each
-// waypoint, in less simulated time (fewer physics steps), and the blend is not refused.
+// waypoint, in less simulated time, and the blend is not refused.
 TEST(RegraspTest, BlendedMotionEndsAtTheSameGraspSooner) {
   Fixation blended_run, stopping_run;
   const GraspCandidate& c = blended_run.Far();
@@ -93,7 +94,7 @@ TEST(RegraspTest, BlendedMotionEndsAtTheSameGraspSooner) {
   EXPECT_TRUE(b.held);
   EXPECT_TRUE(a.unexpected_contacts.empty()) << a.unexpected_contacts.front();
   EXPECT_LE(a.position_error, 5e-3);
-  EXPECT_LT(a.physics_steps, b.physics_steps * 0.9);
+  EXPECT_LT(a.sim_time, b.sim_time * 0.9);
   const int tcp = blended.arm(Arm::kLeft).tcp_site();
   const Vec3 pa(blended_run.sim.data()->site_xpos + 3 * tcp);
   const Vec3 pb(stopping_run.sim.data()->site_xpos + 3 * tcp);
@@ -126,6 +127,116 @@ TEST(RegraspTest, PhysicsWarningsLandInTheReportOnce) {
       << warned.physics_warnings[0];
   const ExecutionReport after = exec.ExecuteRegrasp(f.sim, Arm::kLeft, f.Far());
   EXPECT_TRUE(after.physics_warnings.empty());
+}
+
+// The two physics modes (ExecutorOptions::physics) play the same candidates to the same judged
+// outcome: a few regrasps of either arm and a tool pick, hand-over and return, each pair from
+// the same state. Tolerance of the final TCP pose between the modes: 2 mm and 0.5 deg (measured
+// over 200 regrasps and 132 tool skills: at most 0.3 mm on a regrasp, 0.7 mm after a hand-over,
+// bench/RESULTS.md). Hybrid really ran kinematically, and with fewer dynamics steps.
+void ExpectStandFull(const sim::Sim& s, const Executor& exec, int except);
+
+struct ModePair {
+  ExecutorOptions full_options, hybrid_options;
+  ModePair(std::uint64_t seed = 1) {
+    full_options.physics = PhysicsMode::kFull;
+    full_options.seed = hybrid_options.seed = seed;
+  }
+};
+
+void ExpectSameOutcome(const ExecutionReport& full, const sim::Sim& full_sim,
+                       const ExecutionReport& hybrid, const sim::Sim& hybrid_sim, int tcp_site,
+                       const std::string& what) {
+  SCOPED_TRACE(what);
+  EXPECT_EQ(full.completed, hybrid.completed) << full.failure << " | " << hybrid.failure;
+  EXPECT_EQ(full.failure, hybrid.failure);
+  EXPECT_EQ(full.held, hybrid.held);
+  EXPECT_EQ(full.unexpected_contacts, hybrid.unexpected_contacts);
+  EXPECT_EQ(full.knocked, hybrid.knocked);
+  EXPECT_EQ(full.kinematic_steps, 0);
+  EXPECT_GT(hybrid.kinematic_steps, 0);
+  EXPECT_LT(hybrid.physics_steps, full.physics_steps);
+  const Pose a = sim::SitePose(full_sim.data(), tcp_site);
+  const Pose b = sim::SitePose(hybrid_sim.data(), tcp_site);
+  EXPECT_LE(robot::PositionError(a, b), 2e-3);
+  EXPECT_LE(robot::RotationError(a, b), 0.5 * M_PI / 180.0);
+}
+
+TEST(PhysicsModeTest, HybridAndFullRegraspsAgree) {
+  const mjModel* m = Cell()->model();
+  for (Arm arm : {Arm::kLeft, Arm::kRight}) {
+    sim::Sim full_sim(Cell()), hybrid_sim(Cell()), before(Cell());
+    full_sim.ResetToKeyframe("fixation");
+    const CandidateSet set = grasp::GenerateCandidates(m, full_sim.data(), arm, 5);
+    const auto feasible = set.Feasible();
+    ASSERT_FALSE(feasible.empty());
+    const ModePair modes(5);
+    Executor full(m, modes.full_options), hybrid(m, modes.hybrid_options);
+    Rng rng(DeriveSeed(5, 0, "test.physics_modes"));
+    for (int k = 0; k < 2; ++k) {
+      const GraspCandidate& c = *feasible[rng.UniformInt(feasible.size())];
+      const sim::State start = full_sim.Save();
+      hybrid_sim.Restore(start);
+      const ExecutionReport rf = full.ExecuteRegrasp(full_sim, arm, c);
+      const ExecutionReport rh = hybrid.ExecuteRegrasp(hybrid_sim, arm, c);
+      full_sim.Forward();
+      hybrid_sim.Forward();
+      const std::string what =
+          std::string(robot::ArmName(arm)) + " regrasp to candidate " + std::to_string(c.id);
+      ExpectSameOutcome(rf, full_sim, rh, hybrid_sim, full.arm(arm).tcp_site(), what);
+      // the judge's verdict for every instruction
+      for (Direction dir :
+           {Direction::kLeft, Direction::kRight, Direction::kUp, Direction::kDown}) {
+        const auto e = judge::MakeFixationExpectation(set, dir);
+        before.Restore(start);
+        const bool ok_full = judge::JudgeFixationStep(before, full_sim, e, &rf).success;
+        before.Restore(start);
+        const bool ok_hybrid = judge::JudgeFixationStep(before, hybrid_sim, e, &rh).success;
+        EXPECT_EQ(ok_full, ok_hybrid) << what << ", direction " << static_cast<int>(dir);
+      }
+    }
+  }
+}
+
+TEST(PhysicsModeTest, HybridAndFullToolPickHandOverAndReturnAgree) {
+  const mjModel* m = Cell()->model();
+  const ModePair modes;
+  Executor full(m, modes.full_options), hybrid(m, modes.hybrid_options);
+  const int tcp = full.arm(Executor::kToolArm).tcp_site();
+  sim::Sim full_sim(Cell()), hybrid_sim(Cell());
+  full_sim.ResetToKeyframe("tools");
+  const int slot = 4;
+  auto both = [&](const std::string& what, auto&& skill) {
+    hybrid_sim.Restore(full_sim.Save());
+    const ExecutionReport rf = skill(full, full_sim);
+    const ExecutionReport rh = skill(hybrid, hybrid_sim);
+    full_sim.Forward();
+    hybrid_sim.Forward();
+    ExpectSameOutcome(rf, full_sim, rh, hybrid_sim, tcp, what);
+    EXPECT_EQ(judge::JudgeToolStep(full_sim, slot).success,
+              judge::JudgeToolStep(hybrid_sim, slot).success)
+        << what;
+    return rf;
+  };
+  ASSERT_TRUE(both("pick", [&](Executor& e, sim::Sim& s) { return e.PickTool(s, slot); }).held);
+  ASSERT_TRUE(both("hand over", [](Executor& e, sim::Sim& s) { return e.HandOver(s); }).held);
+  ASSERT_TRUE(
+      both("return", [&](Executor& e, sim::Sim& s) { return e.ReturnTool(s, slot); }).completed);
+  ExpectStandFull(hybrid_sim, hybrid, -1);
+}
+
+// A blocked motion or a missed pick is a fault of the motion itself: the hybrid mode plays the
+// whole skill in dynamics, no kinematic step at all.
+TEST(PhysicsModeTest, MotionFaultsPlayInDynamics) {
+  for (FaultKind kind : {FaultKind::kBlockedMotion, FaultKind::kMissedPick}) {
+    Fixation f;
+    Executor exec(Cell()->model());
+    FaultSpec fault;
+    fault.kind = kind;
+    const ExecutionReport rep = exec.ExecuteRegrasp(f.sim, Arm::kLeft, f.Far(), fault);
+    EXPECT_EQ(rep.kinematic_steps, 0) << FaultKindName(kind);
+    EXPECT_GT(rep.physics_steps, 0) << FaultKindName(kind);
+  }
 }
 
 class FaultTest : public ::testing::TestWithParam<FaultKind> {};

@@ -24,8 +24,10 @@
 
 namespace replanbench::ablate {
 
-// The world backend by name: "kinematic" (the physics-free stand-in) or "mujoco" (the cell).
-std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend);
+// The world backend by name: "kinematic" (the physics-free stand-in) or "mujoco" (the cell, with
+// the skills' physics mode "hybrid" or "full", loop::MujocoEnvironmentOptions::physics).
+std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(
+    const std::string& backend, const std::string& physics = "hybrid");
 
 struct AblateOptions {
   std::filesystem::path out;       // run directory: run.sqlite + images/
@@ -34,6 +36,7 @@ struct AblateOptions {
   int jobs = 1;                    // worker threads
   Shard shard;                     // this process's shard of the grid
   std::string env_override;        // "" = the grid's env
+  std::string physics = "hybrid";  // mujoco: the skills' physics mode, "hybrid" or "full"
   vlm::ClientOptions client;       // cassette, record mode, request dumps
   // Set from another thread or a signal handler to stop after the episodes in progress.
   std::atomic<bool>* stop = nullptr;

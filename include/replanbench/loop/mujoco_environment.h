@@ -30,6 +30,9 @@ struct MujocoEnvironmentOptions {
   int height = 360;
   bool high_quality = false;  // shadows and MSAA (about 5x slower on llvmpipe)
   int num_samples = 100;      // grasps sampled per candidate generation (the paper's 100)
+  // the skills' physics (skills::PhysicsMode): "hybrid" (kinematic free-space transit, resting
+  // bystanders frozen) or "full" (dynamics throughout, the reference); InputError otherwise
+  std::string physics = "hybrid";
 };
 
 class FunnelCache;
@@ -41,11 +44,15 @@ class MujocoEnvironmentFactory : public EnvironmentFactory {
   std::unique_ptr<Environment> Make(const Scenario& scenario, std::uint64_t seed,
                                     const ImageOptions& images) const override;
   std::string Backend() const override { return "mujoco"; }
+  const MujocoEnvironmentOptions& options() const { return options_; }
 
  private:
   std::shared_ptr<const sim::World> world_;
   MujocoEnvironmentOptions options_;
   std::shared_ptr<FunnelCache> funnels_;
 };
+
+// The physics mode of a MuJoCo environment factory ("hybrid", "full"); "" for any other backend.
+std::string PhysicsModeOf(const EnvironmentFactory& environments);
 
 }  // namespace replanbench::loop

@@ -11,7 +11,9 @@
 #include <mujoco/mujoco.h>
 
 #include <array>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -59,7 +61,17 @@ class World {
   // robot and its grippers), never a free joint.
   const std::vector<int>& compensated_dofs() const { return compensated_dofs_; }
 
+  // A copy of the model in which the geoms of `bodies` (free bodies, sorted, unique) generate no
+  // contacts with the static cell (geoms welded to the world) nor with each other, and keep
+  // every contact with the rest (the robot and the other free bodies); everything else is the
+  // model's. Sim::Freeze steps with it. Made once per body set and kept for the World's life;
+  // thread-safe. The sizes equal model()'s, so any mjData of the World may be stepped with it.
+  const mjModel* FrozenVariant(const std::vector<int>& bodies) const;
+
  private:
+  struct ModelDeleter {
+    void operator()(mjModel* m) const;
+  };
   World() = default;
   int Lookup(mjtObj type, const char* kind, std::string_view name) const;
   void Finish();
@@ -69,6 +81,8 @@ class World {
   std::vector<std::string> load_warnings_;
   double load_seconds_ = 0;
   std::vector<int> compensated_dofs_;
+  mutable std::mutex variants_mutex_;
+  mutable std::map<std::vector<int>, std::unique_ptr<mjModel, ModelDeleter>> variants_;
 };
 
 // A snapshot of everything that determines the future of a Sim (house style: MuJoCo 2.2.2 has
@@ -89,7 +103,7 @@ class Sim {
   Sim& operator=(const Sim&) = delete;
 
   // Resets the data to a keyframe (qpos, qvel, act, ctrl, mocap, time) and runs mj_forward.
-  // Throws InputError when the keyframe does not exist.
+  // Throws InputError when the keyframe does not exist. Wakes frozen bodies.
   void ResetToKeyframe(std::string_view keyframe);
   // Advances n steps of model()->opt.timestep. Hinge and slide joints are gravity-compensated
   // (qfrc_applied on those dofs is set to qfrc_bias before each step, like the robot's own
@@ -99,6 +113,26 @@ class Sim {
   void Step(int n = 1);
   // mj_forward: positions, velocities, forces for the current state, no time advance.
   void Forward();
+  // Advances the time by `dt` without dynamics: the caller has set qpos and qvel; recomputes the
+  // kinematics (mj_kinematics, mj_comPos) and the contacts (mj_collision) of that state, with
+  // `collision_model` (the World's model or one of its FrozenVariants: a caller that holds
+  // bodies still may leave out their resting contacts) or, when null, the model Step uses.
+  // Nothing is integrated, no force is computed (kinematic motion).
+  void AdvanceKinematic(double dt, const mjModel* collision_model = nullptr);
+
+  // Resting bodies that a task does not touch. Freeze pins the free bodies `bodies` (at rest,
+  // resting on the static cell) where they are: Step then uses World::FrozenVariant, so they
+  // make no contacts with their supports, and puts their qpos, qvel and warm start back after
+  // each step. The first step or kinematic advance in which anything touches a frozen body
+  // (the robot, a moving object) wakes them all: from the next step on the World's model again,
+  // with every contact. Wake() does so explicitly; Restore and ResetToKeyframe wake too. A
+  // State saved while frozen restores unfrozen.
+  void Freeze(std::vector<int> bodies);
+  void Wake();
+  // The bodies frozen now (empty when none).
+  const std::vector<int>& frozen() const { return frozen_; }
+  // How many times a touch woke frozen bodies since this Sim was made.
+  int wake_count() const { return wake_count_; }
 
   State Save() const;
   // Restores a State saved from a Sim of the same World and runs mj_forward.
@@ -119,9 +153,18 @@ class Sim {
     void operator()(mjData* d) const;
   };
   void CollectWarnings();
+  const mjModel* StepModel() const { return step_model_ ? step_model_ : world_->model(); }
+  void PinFrozen();
+  bool FrozenTouched() const;
 
   std::shared_ptr<const World> world_;
   std::unique_ptr<mjData, DataDeleter> data_;
+  const mjModel* step_model_ = nullptr;  // FrozenVariant while bodies are frozen
+  std::vector<int> frozen_;
+  std::vector<char> frozen_body_;               // per body: 1 while frozen
+  std::vector<int> frozen_qpos_, frozen_dofs_;  // addresses of the frozen free joints
+  std::vector<mjtNum> pinned_qpos_, pinned_qvel_, pinned_warmstart_;
+  int wake_count_ = 0;
   std::vector<std::string> warnings_;
   std::array<int, mjNWARNING> seen_warning_counts_{};
 };

@@ -10,10 +10,30 @@
 // bystander object moved by more than 1 cm, are execution faults. MuJoCo's physics warnings
 // go into the report (recorded with the attempt, never judged).
 //
+// Physics modes (ExecutorOptions::physics). kFull steps MuJoCo's dynamics through every phase:
+// the reference, kept for validation. kHybrid (the default) follows the free-space part of each
+// planned motion (a regrasp's retreat-transfer-approach, a pick's transfer and approach, the
+// hand-over, the return's transfer) kinematically: the arm's qpos and qvel are set along the
+// time-parameterised path, a carried driver moves rigidly with the hand, and only kinematics
+// and contacts are computed (sim::Sim::AdvanceKinematic), the rest of the world held still.
+// A transit starts only while nothing the arm is made of or carries touches anything (but the
+// carried part its gripper), every other dof is at rest (rest_speed) and the arm tracks within
+// max_kinematic_entry_error; it stays in dynamics within dynamic_distance (at the TCP) of where
+// a regrasp leaves its released piece and of where a regrasp or a pick meets the part it
+// grasps; and the first contact of the arm or its load with anything hands the motion back to
+// dynamics from the step before, for the rest of that motion, where the contact plays out and
+// is judged as in kFull (transit_handbacks counts them). Opening, closing, the last approach,
+// lifting, the return's descent, releasing and every settle run in dynamics; so does the whole
+// skill under a blocked-motion or missed-pick fault. kHybrid also freezes (sim::Sim::Freeze) the
+// free bodies at rest that the skill does not handle and that touch neither the robot nor,
+// through a chain of contacts, a body the skill handles, for the duration of the skill; a touch
+// wakes them. bench/bench_physics measures the agreement of the two modes.
+//
 // Not thread-safe: one Executor per thread; the model is only read.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +59,11 @@ const char* FaultKindName(FaultKind k);
 // "none", "grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"; false if unknown.
 bool ParseFaultKind(const std::string& s, FaultKind* out);
 
+enum class PhysicsMode { kFull, kHybrid };
+// "full", "hybrid"; false if unknown.
+const char* PhysicsModeName(PhysicsMode mode);
+bool ParsePhysicsMode(const std::string& s, PhysicsMode* out);
+
 struct FaultSpec {
   FaultKind kind = FaultKind::kNone;
   double blocked_fraction = 0.5;  // kBlockedMotion: share of the transfer executed
@@ -53,6 +78,15 @@ std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSe
                                                         int selected_id, Rng& rng);
 
 struct ExecutorOptions {
+  PhysicsMode physics = PhysicsMode::kHybrid;  // see the header comment
+  bool freeze_resting = true;                  // kHybrid: freeze resting bystanders
+  // kHybrid: every dof other than the moving arm's (and a carried part's) slower than this
+  // (m/s, rad/s) counts as at rest; the arm within this of its setpoint (rad) may go kinematic
+  double rest_speed = 0.005;
+  double max_kinematic_entry_error = 0.005;
+  // kHybrid: dynamics within this distance (m, at the TCP) of where a motion leaves a released
+  // part or meets the part it grasps
+  double dynamic_distance = 0.01;
   double max_velocity = 1.0;       // rad/s (capped per joint by force_margin, see Run)
   double force_margin = 0.8;       // share of an actuator's force limit a cruise may use
   double max_acceleration = 1.5;   // rad/s^2
@@ -127,15 +161,20 @@ struct ExecutionReport {
   double position_error = -1;  // m, final TCP vs target (regrasp)
   double rotation_error = -1;  // rad
   double sim_time = 0;         // s simulated
-  int physics_steps = 0;
-  double plan_time = 0;  // s planning
-  double wall_time = 0;  // s
+  int physics_steps = 0;       // MuJoCo dynamics steps
+  int kinematic_steps = 0;     // kHybrid: steps of kinematic transit (sim_time counts both)
+  int transit_handbacks = 0;   // kHybrid: transits handed back to dynamics by a contact
+  double plan_time = 0;        // s planning
+  double wall_time = 0;        // s
   bool Faulted() const { return !unexpected_contacts.empty() || !knocked.empty(); }
 };
 
 class Executor {
  public:
   explicit Executor(const mjModel* m, ExecutorOptions options = {});
+  ~Executor();
+  Executor(Executor&&) noexcept;
+  Executor& operator=(Executor&&) noexcept;
 
   // Regrasp: open, retreat, plan to the pre-grasp, approach, close, verify the hold, while the
   // other arm keeps holding its piece (its setpoints are left alone).
@@ -154,10 +193,14 @@ class Executor {
 
  private:
   struct Run;
+  // the scratch data every skill reuses (IK and transit kinematics per arm, the planning
+  // worlds): an mjData costs more to make than a skill's IK
+  struct Scratch;
   const mjModel* m_;
   ExecutorOptions opt_;
   robot::ArmModel left_, right_;
   std::vector<grasp::ToolInfo> tools_;
+  std::unique_ptr<Scratch> scratch_;
 };
 
 // Both pads of `arm`'s gripper touch `body` (MuJoCo contacts of the current data, within 1 mm).
