@@ -130,8 +130,8 @@ std::unique_ptr<EpisodeRunner::Episode> EpisodeRunner::Prepare(const Scenario& s
                                                                const store::EpisodeRecord& row,
                                                                bool begin) {
   auto e = std::make_unique<Episode>();
-  const ImageOptions image_options{config_.loop.annotate_images,
-                                   config_.loop.occlusion_free_render};
+  const ImageOptions image_options{config_.loop.annotate_images, config_.loop.occlusion_free_render,
+                                   ExternalOn(config_.loop.corrections)};
   e->env = environments_.Make(scenario, seed, image_options);
   // O in prompt order (shuffled per episode seed with the option)
   e->candidates = e->env->Candidates();

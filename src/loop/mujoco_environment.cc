@@ -223,7 +223,26 @@ class MujocoEnvironment : public Environment {
 
   int StepStartFrame() const override { return step_start_frame_; }
   int LastFrame() const override { return last_frame_; }
-  double VisibleFraction(int frame) const override { return visible_.at(frame); }
+  double VisibleFraction(int frame) const override {
+    if (visible_.at(frame) != kNotMeasured) return visible_[frame];
+    // measured on demand from the frame's saved state (same renderer, same cache)
+    if (!judge_before_) {
+      judge_before_.emplace(world_);
+      judge_after_.emplace(world_);
+    }
+    sim::Sim& s = *judge_before_;
+    s.Restore(frames_.at(frame));
+    const std::string& target = targets_.at(frame);
+    double visible = 1.0;
+    if (!target.empty()) {
+      render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
+      const render::Segmentation seg =
+          renderer.Segment(s.data(), options_.camera, options_.width, options_.height);
+      visible = MeasureVisibleFraction(renderer, target, seg, s.data());
+    }
+    visible_[frame] = visible;
+    return visible;
+  }
   double LightingScale() const override { return scenario_.perturbations.lighting; }
 
   Selection ForgeSelection(const std::string& inject) override {
@@ -319,34 +338,26 @@ class MujocoEnvironment : public Environment {
     auto image = std::make_shared<Image>(
         renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
     const std::string target = TargetBody();
-    // one segmentation pass gives the visible pixels and the evidence labels
-    const render::Segmentation seg =
-        renderer.Segment(sim_.data(), options_.camera, options_.width, options_.height);
-    const double visible = target.empty() ? 1.0 : MeasureVisibleFraction(renderer, target, seg);
-    auto labels = std::make_shared<LabelMask>(seg.width, seg.height);
-    const int target_id = target.empty() ? -2 : world_->BodyId(target);
-    const std::string arm = scenario_.arm == Arm::kLeft ? "LARM" : "RARM";
-    std::vector<int> gripper_ids;
-    for (const char* part : {"_gripper_base", "_gripper_finger_a", "_gripper_finger_b"}) {
-      gripper_ids.push_back(world_->BodyId(arm + part));
-    }
-    for (std::size_t i = 0; i < seg.body.size(); ++i) {
-      const int b = seg.body[i];
-      if (b == target_id) labels->bits[i] |= LabelMask::kTarget;
-      if (std::find(gripper_ids.begin(), gripper_ids.end(), b) != gripper_ids.end()) {
-        labels->bits[i] |= LabelMask::kGripper;
-      }
-    }
-    if (images_.annotate) Annotate(image.get(), target);
     if (static_cast<int>(frames_.size()) <= index) {
       frames_.resize(index + 1);
-      visible_.resize(index + 1, 1.0);
+      visible_.resize(index + 1, kNotMeasured);
+      targets_.resize(index + 1);
     }
     frames_[index] = sim_.Save();
-    visible_[index] = visible;
+    targets_[index] = target;
+    visible_[index] = kNotMeasured;
     last_frame_ = index;
     Frame frame{index, label, image};
-    frame.labels = std::move(labels);
+    // the evidence (labels, the visible fraction) only where the external check reads it: one
+    // render pass per image otherwise (VisibleFraction still measures on demand)
+    if (images_.evidence) {
+      // one segmentation pass gives the visible pixels and the evidence labels
+      const render::Segmentation seg =
+          renderer.Segment(sim_.data(), options_.camera, options_.width, options_.height);
+      visible_[index] = target.empty() ? 1.0 : MeasureVisibleFraction(renderer, target, seg);
+      frame.labels = Labels(seg, target);
+    }
+    if (images_.annotate) Annotate(image.get(), target);
     return frame;
   }
 
@@ -374,8 +385,8 @@ class MujocoEnvironment : public Environment {
   // segmentation pass instead of two (`seg`, the capture's full-scene pass, which also gives the
   // evidence labels). Per episode, so results do not depend on --jobs.
   double MeasureVisibleFraction(render::Renderer& renderer, const std::string& body,
-                                const render::Segmentation& seg) {
-    const mjData* d = sim_.data();
+                                const render::Segmentation& seg, const mjData* d = nullptr) const {
+    if (!d) d = sim_.data();
     const int b = world_->BodyId(body);
     const int cam = world_->CameraId(options_.camera);
     std::vector<double> pose(d->xpos + 3 * b, d->xpos + 3 * b + 3);
@@ -394,6 +405,26 @@ class MujocoEnvironment : public Environment {
     if (covered_ == 0) return 0.0;
     const long visible = seg.Count(b);
     return std::min(1.0, static_cast<double>(visible) / static_cast<double>(covered_));
+  }
+
+  // what the pixels of `seg` show: the target body, the acting arm's gripper
+  std::shared_ptr<const LabelMask> Labels(const render::Segmentation& seg,
+                                          const std::string& target) const {
+    auto labels = std::make_shared<LabelMask>(seg.width, seg.height);
+    const int target_id = target.empty() ? -2 : world_->BodyId(target);
+    const std::string arm = scenario_.arm == Arm::kLeft ? "LARM" : "RARM";
+    std::vector<int> gripper_ids;
+    for (const char* part : {"_gripper_base", "_gripper_finger_a", "_gripper_finger_b"}) {
+      gripper_ids.push_back(world_->BodyId(arm + part));
+    }
+    for (std::size_t i = 0; i < seg.body.size(); ++i) {
+      const int b = seg.body[i];
+      if (b == target_id) labels->bits[i] |= LabelMask::kTarget;
+      if (std::find(gripper_ids.begin(), gripper_ids.end(), b) != gripper_ids.end()) {
+        labels->bits[i] |= LabelMask::kGripper;
+      }
+    }
+    return labels;
   }
 
   std::string TargetBody() const {
@@ -465,12 +496,14 @@ class MujocoEnvironment : public Environment {
   int step_ = -1;
   int step_start_frame_ = 0;
   int last_frame_ = 0;
+  static constexpr double kNotMeasured = -1.0;
   std::vector<sim::State> frames_;
-  std::vector<double> visible_;
+  std::vector<std::string> targets_;     // the target body of each frame
+  mutable std::vector<double> visible_;  // kNotMeasured until measured
   mutable std::optional<sim::Sim> judge_before_, judge_after_;
-  std::string covered_body_;  // VisibleFraction's kept body-alone count
-  std::vector<double> covered_pose_;
-  long covered_ = 0;
+  mutable std::string covered_body_;  // VisibleFraction's kept body-alone count
+  mutable std::vector<double> covered_pose_;
+  mutable long covered_ = 0;
 };
 
 }  // namespace

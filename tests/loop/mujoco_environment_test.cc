@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "replanbench/common/error.h"
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
@@ -51,6 +52,35 @@ TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
   EXPECT_GE(*db.db().QueryInt("SELECT COUNT(*) FROM attempts WHERE judge_detail_json LIKE "
                               "'%travel_range_m%' OR executed = 0"),
             1);
+}
+
+// Without evidence (no external check in the run) a capture is one render pass: no labels, and
+// the visible fraction, asked for anyway, is measured on demand from the frame's saved state,
+// equal to the one measured at capture. The images are the same.
+TEST(MujocoEnvironmentTest, EvidenceOnlyWhereTheExternalCheckReadsIt) {
+  const Scenario s = LoadScenario(fs::path(RB_SOURCE_DIR) / "scenarios/table1/fixation_01.json");
+  MujocoEnvironmentFactory factory(sim::World::LoadCell());
+  ImageOptions with, without;
+  without.evidence = false;
+  auto a = factory.Make(s, 1, with);
+  auto b = factory.Make(s, 1, without);
+  const Frame fa = a->Capture(0, "initial");
+  const Frame fb = b->Capture(0, "initial");
+  ASSERT_NE(fa.labels, nullptr);
+  EXPECT_EQ(fb.labels, nullptr);
+  EXPECT_EQ(fa.image->pixels, fb.image->pixels);
+  EXPECT_GT(a->VisibleFraction(0), 0.0);
+  EXPECT_DOUBLE_EQ(a->VisibleFraction(0), b->VisibleFraction(0));
+}
+
+// The factory checks the physics mode; hybrid is the default.
+TEST(MujocoEnvironmentTest, PhysicsModeIsCheckedAndNamed) {
+  MujocoEnvironmentOptions o;
+  EXPECT_EQ(PhysicsModeOf(MujocoEnvironmentFactory(sim::World::LoadCell(), o)), "hybrid");
+  o.physics = "full";
+  EXPECT_EQ(PhysicsModeOf(MujocoEnvironmentFactory(sim::World::LoadCell(), o)), "full");
+  o.physics = "fast";
+  EXPECT_THROW(MujocoEnvironmentFactory(sim::World::LoadCell(), o), InputError);
 }
 
 }  // namespace

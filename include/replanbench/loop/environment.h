@@ -98,6 +98,7 @@ struct TransitionJudgement {
 struct ImageOptions {
   bool annotate = false;        // labels on the end-effectors and the target
   bool occlusion_free = false;  // diagnostic render, the arms see-through
+  bool evidence = true;  // Frame::labels and VisibleFraction at capture (the external check's)
 };
 
 class Environment : public Executor, public ImageSource {
