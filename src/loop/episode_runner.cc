@@ -126,8 +126,8 @@ struct EpisodeRunner::Episode {
 };
 
 void EpisodeRunner::Prepare(const Scenario& scenario, std::uint64_t seed, Episode* e) {
-  const ImageOptions image_options{config_.loop.annotate_images,
-                                   config_.loop.occlusion_free_render};
+  const ImageOptions image_options{config_.loop.annotate_images, config_.loop.occlusion_free_render,
+                                   ExternalOn(config_.loop.corrections)};
   e->env = environments_.Make(scenario, seed, image_options);
   if (scenario.adversarial && !e->env->forger()) {
     throw InputError(scenario.file + ": the " + environments_.Backend() +
