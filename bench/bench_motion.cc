@@ -5,8 +5,8 @@
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/plan/collision_world.h"
 #include "replanbench/plan/planner.h"
-#include "replanbench/skills/executor.h"
 #include "replanbench/sim/world.h"
+#include "replanbench/skills/executor.h"
 
 namespace {
 
@@ -24,8 +24,8 @@ void BM_CandidateFunnel(benchmark::State& state) {
   std::uint64_t seed = 1;
   double t_col = 0, t_ik = 0, t_plan = 0, plannable = 0;
   for (auto _ : state) {
-    const auto set = grasp::GenerateCandidates(Cell()->model(), s.data(), robot::Arm::kLeft,
-                                               seed++);
+    const auto set =
+        grasp::GenerateCandidates(Cell()->model(), s.data(), robot::Arm::kLeft, seed++);
     t_col += set.funnel.t_collision;
     t_ik += set.funnel.t_ik;
     t_plan += set.funnel.t_plan;
@@ -54,8 +54,8 @@ void BM_PlanPerCandidate(benchmark::State& state) {
   plan::CollisionWorld world(m, plan::kPlanningPadding);
   world.SetQpos(s.data()->qpos);
   const int home = mj_name2id(m, mjOBJ_KEY, "home");
-  plan::JointPlanner planner(&world, arm,
-                             plan::ArmPlanningPairs(&world, arm, {}, {}, m->key_qpos + home * m->nq));
+  plan::JointPlanner planner(
+      &world, arm, plan::ArmPlanningPairs(&world, arm, {}, {}, m->key_qpos + home * m->nq));
   std::size_t k = 0;
   for (auto _ : state) {
     const auto* c = feasible[k++ % feasible.size()];

@@ -13,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "bench_util.h"
@@ -56,28 +55,28 @@ class SlowServer {
     server_.new_task_queue = [] { return new httplib::ThreadPool(64); };
     // like a real API server: no Nagle + delayed-ACK stall (about 25 ms) on every response
     server_.set_tcp_nodelay(true);
-    server_.Post(R"(/v1/chat/completions)", [this](const httplib::Request& req,
-                                                   httplib::Response& res) {
-      if (++count_ > kMaxRequests) {
-        res.status = 503;
-        return;
-      }
-      const nlohmann::json body = nlohmann::json::parse(req.body, nullptr, false);
-      std::string schema;
-      if (body.is_object() && body.contains("response_format")) {
-        schema = body["response_format"]["json_schema"].value("name", "");
-      }
-      std::this_thread::sleep_for(std::chrono::duration<double>(Latency()));
-      std::string content;
-      if (schema == "fixation_selection") {
-        content = R"({"new_grasp_1": 0, "new_grasp_2": 1, "new_grasp_3": 2, "reason": "b"})";
-      } else if (schema == "tool_selection") {
-        content = R"({"new_tool": "hex_4mm", "reason": "b"})";
-      } else {
-        content = R"({"verdict": "YES", "reason": "b"})";
-      }
-      res.set_content(Completion(content), "application/json");
-    });
+    server_.Post(
+        R"(/v1/chat/completions)", [this](const httplib::Request& req, httplib::Response& res) {
+          if (++count_ > kMaxRequests) {
+            res.status = 503;
+            return;
+          }
+          const nlohmann::json body = nlohmann::json::parse(req.body, nullptr, false);
+          std::string schema;
+          if (body.is_object() && body.contains("response_format")) {
+            schema = body["response_format"]["json_schema"].value("name", "");
+          }
+          std::this_thread::sleep_for(std::chrono::duration<double>(Latency()));
+          std::string content;
+          if (schema == "fixation_selection") {
+            content = R"({"new_grasp_1": 0, "new_grasp_2": 1, "new_grasp_3": 2, "reason": "b"})";
+          } else if (schema == "tool_selection") {
+            content = R"({"new_tool": "hex_4mm", "reason": "b"})";
+          } else {
+            content = R"({"verdict": "YES", "reason": "b"})";
+          }
+          res.set_content(Completion(content), "application/json");
+        });
     port_ = server_.bind_to_any_port("127.0.0.1");
     thread_ = std::thread([this] { server_.listen_after_bind(); });
     while (!server_.is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -124,8 +123,8 @@ void BM_LatencyBoundRun(benchmark::State& state) {
     const auto start = std::chrono::steady_clock::now();
     const loop::RunSummary s =
         ablate::RunScenariosParallel(scenarios, rc, env, maker, out, false, jobs);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                            .count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     state.SetIterationTime(wall);
     for (const auto& e : s.episodes) {
       ++episodes;
@@ -142,7 +141,12 @@ void BM_LatencyBoundRun(benchmark::State& state) {
     state.counters["speedup_target"] = 0.9 * jobs;
   }
 }
-BENCHMARK(BM_LatencyBoundRun)->Arg(1)->Arg(4)->Arg(16)->Iterations(1)->UseManualTime()
+BENCHMARK(BM_LatencyBoundRun)
+    ->Arg(1)
+    ->Arg(4)
+    ->Arg(16)
+    ->Iterations(1)
+    ->UseManualTime()
     ->Unit(benchmark::kSecond);
 
 long VmHwmKb() {
@@ -165,8 +169,8 @@ int main(int argc, char** argv) {
               kEpisodes, Latency());
   for (const auto& [jobs, epm] : g_episodes_per_min) {
     const double base = g_episodes_per_min.count(1) ? g_episodes_per_min[1] : 0;
-    std::printf("  --jobs %2d: %7.2f episodes/min, speed-up %5.2f (target >= %.1f)\n", jobs,
-                epm, base > 0 ? epm / base : 0.0, 0.9 * jobs);
+    std::printf("  --jobs %2d: %7.2f episodes/min, speed-up %5.2f (target >= %.1f)\n", jobs, epm,
+                base > 0 ? epm / base : 0.0, 0.9 * jobs);
   }
   std::printf("peak memory (VmHWM) of this process: %.1f MB\n", VmHwmKb() / 1024.0);
   return 0;

@@ -3,7 +3,6 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
-
 #include <nlohmann/json.hpp>
 
 #include "replanbench/vlm/answer.h"
@@ -37,23 +36,29 @@ Request FixationRequest(int w, int h) {
   in.current_grasp = GraspText{"current", {0.12, 0.05, 0.30}, {0, 0.7071068, 0, 0.7071068}};
   in.first_grasp = in.current_grasp;
   for (int i = 0; i < 15; ++i) {
-    in.candidates.push_back(GraspText{std::to_string(i), {0.1 + 0.01 * i, 0.05, 0.3},
-                                      {0, 0.7071068, 0, 0.7071068}});
+    in.candidates.push_back(
+        GraspText{std::to_string(i), {0.1 + 0.01 * i, 0.05, 0.3}, {0, 0.7071068, 0, 0.7071068}});
   }
   in.current_image = Render(w, h);
   return prompts.Render("selection_fixation", Role::kSelectFixation, in);
 }
 
-const std::string kAnswer = nlohmann::json{
-    {"id", "c"}, {"object", "chat.completion"}, {"created", 1}, {"model", "m"},
-    {"choices", {{{"index", 0}, {"logprobs", nullptr},
-                  {"message", {{"role", "assistant"},
-                               {"content", R"({"new_grasp_1": 10, "new_grasp_2": 11,
+const std::string kAnswer =
+    nlohmann::json{{"id", "c"},
+                   {"object", "chat.completion"},
+                   {"created", 1},
+                   {"model", "m"},
+                   {"choices",
+                    {{{"index", 0},
+                      {"logprobs", nullptr},
+                      {"message",
+                       {{"role", "assistant"},
+                        {"content", R"({"new_grasp_1": 10, "new_grasp_2": 11,
                                    "new_grasp_3": 12, "reason": "left"})"},
-                               {"refusal", nullptr}}},
-                  {"finish_reason", "stop"}}}},
-    {"usage", {{"prompt_tokens", 1}, {"completion_tokens", 1}, {"total_tokens", 2}}}}
-                                .dump();
+                        {"refusal", nullptr}}},
+                      {"finish_reason", "stop"}}}},
+                   {"usage", {{"prompt_tokens", 1}, {"completion_tokens", 1}, {"total_tokens", 2}}}}
+        .dump();
 
 void BM_LoopbackCall(benchmark::State& state) {
   LoopbackServer server([](const LoopbackServer::HttpRequest&) {
@@ -67,8 +72,8 @@ void BM_LoopbackCall(benchmark::State& state) {
   c.base_url = server.base_url();
   c.model = std::string("bench-model");
   auto client = MakeClient(c);
-  const Request req = FixationRequest(static_cast<int>(state.range(0)),
-                                      static_cast<int>(state.range(1)));
+  const Request req =
+      FixationRequest(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   for (auto _ : state) {
     Response r = client->Call(req);
     if (!r.ok()) state.SkipWithError(r.error.c_str());
@@ -85,8 +90,9 @@ void BM_SyntheticCall(benchmark::State& state) {
 BENCHMARK(BM_SyntheticCall)->Unit(benchmark::kMicrosecond);
 
 void BM_ParseAnswer(benchmark::State& state) {
-  const std::string text = "Here you go:\n```json\n{\"new_grasp_1\": 10, \"new_grasp_2\": 11, "
-                           "\"new_grasp_3\": 12, \"reason\": \"left\"}\n```";
+  const std::string text =
+      "Here you go:\n```json\n{\"new_grasp_1\": 10, \"new_grasp_2\": 11, "
+      "\"new_grasp_3\": 12, \"reason\": \"left\"}\n```";
   const std::vector<std::string> allowed = {"9", "10", "11", "12", "13"};
   for (auto _ : state) {
     benchmark::DoNotOptimize(ParseAnswer(Role::kSelectFixation, text, "stop", allowed));

@@ -50,60 +50,60 @@ int main(int argc, char** argv) {
   double best = 1e9, best_q[6] = {0};
   unsigned seed = 12345;
   for (int attempt = 0; attempt < 60; ++attempt) {
-  if (attempt > 0) {
-    // deterministic restarts spread over the joint ranges
-    for (int i = 0; i < 6; ++i) {
-      seed = seed * 1103515245u + 12345u;
-      const double u = ((seed >> 8) & 0xffff) / 65535.0;
-      const double lo = m->jnt_range[2 * jid[i]], hi = m->jnt_range[2 * jid[i] + 1];
-      d->qpos[qadr[i]] = lo + 0.1 * (hi - lo) + 0.8 * u * (hi - lo);
-    }
-  }
-  for (int it = 0; it < 2000; ++it) {
-    mj_kinematics(m, d);
-    mj_comPos(m, d);
-    double qs[4];
-    mju_mat2Quat(qs, d->site_xmat + 9 * site);
-    for (int i = 0; i < 3; ++i) e[i] = p[i] - d->site_xpos[3 * site + i];
-    double dq[3];
-    mju_subQuat(dq, qt, qs);  // rotation from current to target, in world? (body frame)
-    // mju_subQuat gives the velocity in the frame of qs; rotate into world
-    double dqw[3];
-    mju_rotVecMat(dqw, dq, d->site_xmat + 9 * site);
-    for (int i = 0; i < 3; ++i) e[3 + i] = dqw[i];
-    double n = 0;
-    for (double v : e) n += v * v;
-    if (std::sqrt(n) < 1e-12) break;
-    mj_jacSite(m, d, jacp.data(), jacr.data(), site);
-    // J (6x6) restricted to the arm dofs
-    double J[36], JJt[36], sol[6];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 6; ++c) {
-        J[r * 6 + c] = jacp[r * m->nv + dof[c]];
-        J[(r + 3) * 6 + c] = jacr[r * m->nv + dof[c]];
+    if (attempt > 0) {
+      // deterministic restarts spread over the joint ranges
+      for (int i = 0; i < 6; ++i) {
+        seed = seed * 1103515245u + 12345u;
+        const double u = ((seed >> 8) & 0xffff) / 65535.0;
+        const double lo = m->jnt_range[2 * jid[i]], hi = m->jnt_range[2 * jid[i] + 1];
+        d->qpos[qadr[i]] = lo + 0.1 * (hi - lo) + 0.8 * u * (hi - lo);
       }
     }
-    mju_mulMatMatT(JJt, J, J, 6, 6, 6);
-    for (int i = 0; i < 6; ++i) JJt[i * 6 + i] += 1e-6;
-    double L[36];
-    mju_copy(L, JJt, 36);
-    mju_cholFactor(L, 6, 0);
-    mju_cholSolve(sol, L, e, 6);
-    double step[6];
-    mju_mulMatTVec(step, J, sol, 6, 6);
-    for (int i = 0; i < 6; ++i) {
-      double q = d->qpos[qadr[i]] + 0.5 * step[i];
-      const double lo = m->jnt_range[2 * jid[i]], hi = m->jnt_range[2 * jid[i] + 1];
-      d->qpos[qadr[i]] = q < lo ? lo : (q > hi ? hi : q);
+    for (int it = 0; it < 2000; ++it) {
+      mj_kinematics(m, d);
+      mj_comPos(m, d);
+      double qs[4];
+      mju_mat2Quat(qs, d->site_xmat + 9 * site);
+      for (int i = 0; i < 3; ++i) e[i] = p[i] - d->site_xpos[3 * site + i];
+      double dq[3];
+      mju_subQuat(dq, qt, qs);  // rotation from current to target, in world? (body frame)
+      // mju_subQuat gives the velocity in the frame of qs; rotate into world
+      double dqw[3];
+      mju_rotVecMat(dqw, dq, d->site_xmat + 9 * site);
+      for (int i = 0; i < 3; ++i) e[3 + i] = dqw[i];
+      double n = 0;
+      for (double v : e) n += v * v;
+      if (std::sqrt(n) < 1e-12) break;
+      mj_jacSite(m, d, jacp.data(), jacr.data(), site);
+      // J (6x6) restricted to the arm dofs
+      double J[36], JJt[36], sol[6];
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 6; ++c) {
+          J[r * 6 + c] = jacp[r * m->nv + dof[c]];
+          J[(r + 3) * 6 + c] = jacr[r * m->nv + dof[c]];
+        }
+      }
+      mju_mulMatMatT(JJt, J, J, 6, 6, 6);
+      for (int i = 0; i < 6; ++i) JJt[i * 6 + i] += 1e-6;
+      double L[36];
+      mju_copy(L, JJt, 36);
+      mju_cholFactor(L, 6, 0);
+      mju_cholSolve(sol, L, e, 6);
+      double step[6];
+      mju_mulMatTVec(step, J, sol, 6, 6);
+      for (int i = 0; i < 6; ++i) {
+        double q = d->qpos[qadr[i]] + 0.5 * step[i];
+        const double lo = m->jnt_range[2 * jid[i]], hi = m->jnt_range[2 * jid[i] + 1];
+        d->qpos[qadr[i]] = q < lo ? lo : (q > hi ? hi : q);
+      }
     }
-  }
-  double n = 0;
-  for (double v : e) n += v * v;
-  if (std::sqrt(n) < best) {
-    best = std::sqrt(n);
-    for (int i = 0; i < 6; ++i) best_q[i] = d->qpos[qadr[i]];
-  }
-  if (best < 1e-9) break;
+    double n = 0;
+    for (double v : e) n += v * v;
+    if (std::sqrt(n) < best) {
+      best = std::sqrt(n);
+      for (int i = 0; i < 6; ++i) best_q[i] = d->qpos[qadr[i]];
+    }
+    if (best < 1e-9) break;
   }
   std::printf("residual %.3g\n[", best);
   for (int i = 0; i < 6; ++i) std::printf("%s%.12f", i ? ", " : "", best_q[i]);

@@ -35,9 +35,9 @@ loop::RunConfig CellConfig(const Grid& grid, const WorkUnit& u, const loop::Inpu
 }
 
 std::filesystem::path VlmConfigFile(const Grid& grid) {
-  return grid.vlm_config.empty() ? std::filesystem::path()
-                                 : (grid.vlm_config.is_absolute() ? grid.vlm_config
-                                                                  : DataPath(grid.vlm_config));
+  return grid.vlm_config.empty()
+             ? std::filesystem::path()
+             : (grid.vlm_config.is_absolute() ? grid.vlm_config : DataPath(grid.vlm_config));
 }
 
 std::unique_ptr<loop::VlmModelFactory> MakeModels(const Grid& grid, const std::string& vlm,
@@ -118,12 +118,11 @@ std::string FormatDuration(double seconds) {
   return buf;
 }
 
-AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
-                          const AblateOptions& o,
+AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, const AblateOptions& o,
                           const std::function<void(const Progress&)>& progress) {
   const auto start = Clock::now();
-  if (o.jobs < 1) throw InputError("--jobs: expected an integer >= 1, found " +
-                                   std::to_string(o.jobs));
+  if (o.jobs < 1)
+    throw InputError("--jobs: expected an integer >= 1, found " + std::to_string(o.jobs));
   if (o.jobs > 1 && !o.client.cassette.empty() && o.client.record_mode != vlm::RecordMode::kNone) {
     throw InputError("--jobs " + std::to_string(o.jobs) +
                      ": a cassette that is being recorded needs --jobs 1 (one writer); replay "
@@ -141,7 +140,8 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
   // the database: new, or resumed after checking it is this grid's
   const bool exists = std::filesystem::exists(o.out / store::kDatabaseFile);
   if (exists && !o.resume) {
-    throw InputError(o.out.string() + ": a run database exists already; pass --resume to "
+    throw InputError(o.out.string() +
+                     ": a run database exists already; pass --resume to "
                      "continue it or choose another --out");
   }
   // every VLM's client now (a missing API key, a missing cassette), before the database exists;
@@ -233,9 +233,7 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
       p.steps_done = steps_done;
       p.steps_total = steps_total;
       p.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
-      p.eta_s = steps_played > 0
-                    ? p.elapsed_s / steps_played * (steps_total - steps_done)
-                    : NAN;
+      p.eta_s = steps_played > 0 ? p.elapsed_s / steps_played * (steps_total - steps_done) : NAN;
       p.unit = &u;
       if (progress) progress(p);
     }

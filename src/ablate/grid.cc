@@ -31,8 +31,7 @@ loop::LoopOptions ParseLoopOptions(JsonReader& r) {
   o.max_internal_rejections = static_cast<int>(r.Int("max_internal_rejections", 3));
   o.max_external_failures = static_cast<int>(r.Int("max_external_failures", 3));
   if (o.max_internal_rejections < 1) {
-    r.Fail("max_internal_rejections", "an integer >= 1",
-           std::to_string(o.max_internal_rejections));
+    r.Fail("max_internal_rejections", "an integer >= 1", std::to_string(o.max_internal_rejections));
   }
   if (o.max_external_failures < 1) {
     r.Fail("max_external_failures", "an integer >= 1", std::to_string(o.max_external_failures));
@@ -223,7 +222,8 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
       found += ")";
       e.Fail("scenarios", "an existing scenario file or folder", found);
     }
-    const auto set_dir = std::filesystem::is_directory(resolved) ? resolved : resolved.parent_path();
+    const auto set_dir =
+        std::filesystem::is_directory(resolved) ? resolved : resolved.parent_path();
     x.scenario_set = std::filesystem::weakly_canonical(set_dir).filename().string();
     e.Finish();
     // the same scenarios under a correction already listed: the same cells twice

@@ -18,8 +18,8 @@ constexpr double kPaperLatencySelect = 17.7, kPaperLatencyInternal = 13.0,
 // Prompt text per role, in tokens (rendered prompts of the shipped templates are about this
 // size: instructions, 15 candidate poses or 6 tools, the history), plus images.
 constexpr double kTextSelect = 1200, kTextInternal = 1000, kTextExternal = 350;
-constexpr double kImageTokens = 765;   // a 640x480 image at detail auto (OpenAI's tiling)
-constexpr double kAnswerTokens = 60;   // the visible JSON answer
+constexpr double kImageTokens = 765;  // a 640x480 image at detail auto (OpenAI's tiling)
+constexpr double kAnswerTokens = 60;  // the visible JSON answer
 // Reasoning tokens per call when no profile says (o4-mini-like, medium effort).
 constexpr double kReasoningDefault = 1500;
 
@@ -48,9 +48,9 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
   plan.concurrency = plan.max_in_flight > 0 ? std::min(plan.jobs, plan.max_in_flight) : plan.jobs;
   const std::vector<WorkUnit> units = ExpandGrid(grid, library);
   const std::filesystem::path config_file =
-      grid.vlm_config.empty() ? std::filesystem::path()
-                              : (grid.vlm_config.is_absolute() ? grid.vlm_config
-                                                               : DataPath(grid.vlm_config));
+      grid.vlm_config.empty()
+          ? std::filesystem::path()
+          : (grid.vlm_config.is_absolute() ? grid.vlm_config : DataPath(grid.vlm_config));
   for (const std::string& name : grid.vlms) {
     const vlm::VlmConfig config = vlm::ParseVlmSpec(name, config_file);
     VlmPlan v;
@@ -118,9 +118,9 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
       // probability that an attempt is rejected by a check (and so retried)
       double attempts = 1;
       if (profile && (in || ex)) {
-        const double bad = fixation ? profile->p_opposite + profile->p_too_small +
-                                          profile->p_out_of_set
-                                    : profile->p_wrong_tool + profile->p_tool_out_of_set;
+        const double bad = fixation
+                               ? profile->p_opposite + profile->p_too_small + profile->p_out_of_set
+                               : profile->p_wrong_tool + profile->p_tool_out_of_set;
         double q = 0, pass_bad = bad;
         if (in) {
           q += bad * profile->internal_detection + (1 - bad) * profile->internal_false_alarm;
@@ -130,8 +130,7 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
           const double pass = 1 - q;
           const double fn = 1 / (1 + std::exp(-profile->fn_logit_base));
           const double bad_share = pass > 0 ? pass_bad / pass : 0;
-          q += pass * (bad_share * (1 - profile->external_false_positive) +
-                       (1 - bad_share) * fn);
+          q += pass * (bad_share * (1 - profile->external_false_positive) + (1 - bad_share) * fn);
         }
         const int max = std::max(in ? grid.loop.max_internal_rejections : 1,
                                  ex ? grid.loop.max_external_failures : 1);
@@ -152,7 +151,8 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
       v.priced = true;
       v.price_key = price->first;
       v.cost_usd = (v.prompt_tokens * price->second.input_usd_per_mtok +
-                    v.completion_tokens * price->second.output_usd_per_mtok) / 1e6;
+                    v.completion_tokens * price->second.output_usd_per_mtok) /
+                   1e6;
       plan.cost_usd += v.cost_usd;
     }
     v.wall_s = v.model_time_s / plan.concurrency;
@@ -169,10 +169,11 @@ std::string FormatPlan(const Plan& p) {
     std::snprintf(buf, sizeof buf, fmt, args...);
     out += buf;
   };
-  line("plan (ESTIMATES; nothing was run): %d job(s), max in flight %s -> %d concurrent "
-       "request(s)\n",
-       p.jobs, p.max_in_flight ? std::to_string(p.max_in_flight).c_str() : "unlimited",
-       p.concurrency);
+  line(
+      "plan (ESTIMATES; nothing was run): %d job(s), max in flight %s -> %d concurrent "
+      "request(s)\n",
+      p.jobs, p.max_in_flight ? std::to_string(p.max_in_flight).c_str() : "unlimited",
+      p.concurrency);
   for (const VlmPlan& v : p.vlms) {
     line("\n%s (model %s)%s\n", v.vlm.c_str(), v.model.c_str(),
          v.synthetic ? " [synthetic: the API time is modelled, a run takes only CPU time]" : "");
@@ -188,12 +189,13 @@ std::string FormatPlan(const Plan& p) {
       line("  cost: not priced (the grid's pricing has no \"%s\", \"%s\"%s)\n", v.vlm.c_str(),
            v.model.c_str(), v.synthetic ? " or the profile name" : "");
     }
-    line("  API time %.1f h; wall at %d concurrent: %.2f h (latency: %s)\n",
-         v.model_time_s / 3600, p.concurrency, v.wall_s / 3600, v.latency_basis.c_str());
+    line("  API time %.1f h; wall at %d concurrent: %.2f h (latency: %s)\n", v.model_time_s / 3600,
+         p.concurrency, v.wall_s / 3600, v.latency_basis.c_str());
   }
-  line("\ntotal: expected cost $%.2f; wall %.2f h (model latency only; the harness's own CPU "
-       "time and rate limits are not included)\n",
-       p.cost_usd, p.wall_s / 3600);
+  line(
+      "\ntotal: expected cost $%.2f; wall %.2f h (model latency only; the harness's own CPU "
+      "time and rate limits are not included)\n",
+      p.cost_usd, p.wall_s / 3600);
   return out;
 }
 

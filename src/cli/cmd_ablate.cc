@@ -92,14 +92,16 @@ int RunAblate(const AblateCliOptions& c) {
   const auto units = ablate::ExpandGrid(grid, library);
   bool synthetic = false;
   for (const auto& v : grid.vlms) synthetic |= v.rfind("synthetic:", 0) == 0;
-  std::printf("ablate: grid %s (%s): %zu VLM configuration(s) x %zu experiment(s) x %zu seed(s) "
-              "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
-              grid.name.c_str(), c.grid.c_str(), grid.vlms.size(), grid.experiments.size(),
-              grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
-              (c.env.empty() ? grid.env : c.env).c_str(), c.out.c_str());
+  std::printf(
+      "ablate: grid %s (%s): %zu VLM configuration(s) x %zu experiment(s) x %zu seed(s) "
+      "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
+      grid.name.c_str(), c.grid.c_str(), grid.vlms.size(), grid.experiments.size(),
+      grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
+      (c.env.empty() ? grid.env : c.env).c_str(), c.out.c_str());
   if (synthetic) {
-    std::printf("ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "
-                "so in the database and the report\n");
+    std::printf(
+        "ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "
+        "so in the database and the report\n");
   }
   std::fflush(stdout);
   auto progress = [&](const ablate::Progress& p) {
@@ -113,15 +115,17 @@ int RunAblate(const AblateCliOptions& c) {
     std::fflush(stdout);
   };
   const ablate::AblateSummary s = ablate::RunAblation(grid, library, o, progress);
-  std::printf("ablate: %d episode(s) played, %d skipped (complete), %d continued from their "
-              "first open step, %d replayed (inputs changed), %d infrastructure error(s); steps "
-              "%d, successful %d; wall %s\n",
-              s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
-              s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
+  std::printf(
+      "ablate: %d episode(s) played, %d skipped (complete), %d continued from their "
+      "first open step, %d replayed (inputs changed), %d infrastructure error(s); steps "
+      "%d, successful %d; wall %s\n",
+      s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
+      s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
   if (s.interrupted) {
-    std::printf("ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
-                "  replanbench ablate --grid %s --out %s --resume\n",
-                c.out.c_str(), c.grid.c_str(), c.out.c_str());
+    std::printf(
+        "ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
+        "  replanbench ablate --grid %s --out %s --resume\n",
+        c.out.c_str(), c.grid.c_str(), c.out.c_str());
     return 130;
   }
   std::printf("ablate: database %s/run.sqlite; tables: replanbench report --db %s --out DIR\n",

@@ -2,17 +2,16 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "commands.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/image.h"
 #include "replanbench/grasp/candidates.h"
+#include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
-#include "replanbench/sim/world.h"
 #ifdef RB_HAVE_RENDER
 #include "replanbench/render/renderer.h"
 #endif
@@ -78,8 +77,10 @@ int RunExecute(const ExecuteOptions& o) {
   if (o.out.empty()) throw InputError("--out: a directory is required");
   skills::FaultSpec fault;
   if (!skills::ParseFaultKind(o.fault, &fault.kind)) {
-    throw InputError("--fault: expected none, grasp_slip, missed_pick, blocked_motion or "
-                     "wrong_candidate, found '" + o.fault + "'");
+    throw InputError(
+        "--fault: expected none, grasp_slip, missed_pick, blocked_motion or "
+        "wrong_candidate, found '" +
+        o.fault + "'");
   }
   if (o.candidate != kUnset) RequireRange("candidate", o.candidate, 0, 1 << 30);
   if (o.tool != kUnset) RequireRange("tool", o.tool, 0, 5);
@@ -108,7 +109,8 @@ int RunExecute(const ExecuteOptions& o) {
   Rng rng(DeriveSeed(o.seed, 0, "cli.execute"));
 
   if (tool_mode) {
-    if (o.tool > 5) throw InputError("--tool: expected a slot 0..5, found " + std::to_string(o.tool));
+    if (o.tool > 5)
+      throw InputError("--tool: expected a slot 0..5, found " + std::to_string(o.tool));
     if (fault.kind == skills::FaultKind::kWrongCandidate) fault.substitute_slot = (o.tool + 1) % 6;
     const auto pick = exec.PickTool(sim, o.tool, fault);
     const auto hand = pick.completed ? exec.HandOver(sim) : skills::ExecutionReport{};
@@ -116,8 +118,10 @@ int RunExecute(const ExecuteOptions& o) {
     const auto j = judge::JudgeToolStep(sim, o.tool);
     out["pick"] = ReportJson(pick);
     out["hand_over"] = ReportJson(hand);
-    out["judge"] = {{"success", j.success}, {"in_gripper", j.in_gripper},
-                    {"at_handover", j.at_handover}, {"others_in_stand", j.others_in_stand},
+    out["judge"] = {{"success", j.success},
+                    {"in_gripper", j.in_gripper},
+                    {"at_handover", j.at_handover},
+                    {"others_in_stand", j.others_in_stand},
                     {"reason", j.reason}};
     std::printf("tool slot %d: pick %s, hand-over %s; judge: %s (%s)\n", o.tool,
                 pick.completed ? "completed" : pick.failure.c_str(),
@@ -154,20 +158,26 @@ int RunExecute(const ExecuteOptions& o) {
     const auto j = judge::JudgeFixationStep(before, sim, e, &rep);
     const auto sel = judge::SelectionValidity(set, {c->id}, e);
     out["execution"] = ReportJson(rep);
-    out["instruction"] = {{"direction", DirectionName(dir)}, {"axis", e.axis}, {"sign", e.sign},
+    out["instruction"] = {{"direction", DirectionName(dir)},
+                          {"axis", e.axis},
+                          {"sign", e.sign},
                           {"travel_range_m", e.travel_range},
                           {"min_displacement_m", e.MinDisplacement()}};
-    out["judge"] = {{"success", j.success}, {"direction_ok", j.direction_ok},
-                    {"distance_ok", j.distance_ok}, {"held", j.held},
+    out["judge"] = {{"success", j.success},
+                    {"direction_ok", j.direction_ok},
+                    {"distance_ok", j.distance_ok},
+                    {"held", j.held},
                     {"no_unexpected_contact", j.no_unexpected_contact},
-                    {"displacement_m", j.displacement}, {"reason", j.reason}};
+                    {"displacement_m", j.displacement},
+                    {"reason", j.reason}};
     out["selection_valid"] = sel.all_valid;
-    std::printf("regrasp candidate %d (executed %d): %s; final error %.1f mm / %.1f deg; "
-                "judge (%s): %s (%s), displacement %+.1f mm, travel range %.0f mm\n",
-                c->id, rep.executed_candidate, rep.completed ? "completed" : rep.failure.c_str(),
-                rep.position_error * 1e3, rep.rotation_error * 180 / M_PI, DirectionName(dir),
-                j.success ? "SUCCESS" : "FAILURE", j.reason.c_str(), j.displacement * 1e3,
-                e.travel_range * 1e3);
+    std::printf(
+        "regrasp candidate %d (executed %d): %s; final error %.1f mm / %.1f deg; "
+        "judge (%s): %s (%s), displacement %+.1f mm, travel range %.0f mm\n",
+        c->id, rep.executed_candidate, rep.completed ? "completed" : rep.failure.c_str(),
+        rep.position_error * 1e3, rep.rotation_error * 180 / M_PI, DirectionName(dir),
+        j.success ? "SUCCESS" : "FAILURE", j.reason.c_str(), j.displacement * 1e3,
+        e.travel_range * 1e3);
   }
   std::ofstream f(std::filesystem::path(o.out) / "verdict.json");
   f << out.dump(2) << "\n";

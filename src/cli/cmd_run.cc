@@ -160,12 +160,13 @@ int Run(const RunOptions& o) {
   // the skills' physics mode changes executions: a resume in another mode is refused
   if (o.env == "mujoco") config.inputs["physics"] = o.physics;
 
-  std::printf("run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu, "
-              "%d job(s) -> %s\n",
-              scenarios.size(), o.scenario.c_str(), o.vlm.c_str(),
-              synthetic ? " (synthetic: results are synthetic)" : "", o.corrections.c_str(),
-              environments.Backend().c_str(), static_cast<unsigned long long>(o.seed), o.jobs,
-              o.out.c_str());
+  std::printf(
+      "run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu, "
+      "%d job(s) -> %s\n",
+      scenarios.size(), o.scenario.c_str(), o.vlm.c_str(),
+      synthetic ? " (synthetic: results are synthetic)" : "", o.corrections.c_str(),
+      environments.Backend().c_str(), static_cast<unsigned long long>(o.seed), o.jobs,
+      o.out.c_str());
   auto printer = [&](const loop::AttemptLine& l) {
     if (o.quiet) return;
     std::printf("%s s%d a%d | %s | choice %s | internal %s | external %s | judge %s\n",
@@ -191,10 +192,10 @@ int Run(const RunOptions& o) {
     for (const auto& [name, n] : e.step_outcomes) outcomes[name] += n;
   }
   const std::uintmax_t bytes = TreeBytes(o.out);
-  std::printf("summary: %d episode(s) played, %d skipped (complete), %d continued from their "
-              "first open step (%d after an infrastructure error), %d replayed (inputs changed)\n",
-              episodes, summary.skipped, summary.continued, summary.retried,
-              summary.replayed_changed);
+  std::printf(
+      "summary: %d episode(s) played, %d skipped (complete), %d continued from their "
+      "first open step (%d after an infrastructure error), %d replayed (inputs changed)\n",
+      episodes, summary.skipped, summary.continued, summary.retried, summary.replayed_changed);
   int resumed_steps = 0;
   for (const loop::EpisodeResult& e : summary.episodes) resumed_steps += e.resumed_steps;
   if (resumed_steps > 0) {

@@ -7,8 +7,9 @@
 namespace replanbench::cli {
 
 void AddVersionCommand(CLI::App& app) {
-  auto* sub = app.add_subcommand("version", "Print the build's provenance: git revision, "
-                                            "compiler, library versions");
+  auto* sub = app.add_subcommand("version",
+                                 "Print the build's provenance: git revision, "
+                                 "compiler, library versions");
   sub->callback([] {
     sim::InstallMujocoHooks();  // registers MuJoCo's version, as every run does before it plays
     const Provenance p = CollectProvenance();

@@ -65,7 +65,8 @@ void ReadCandidates(const std::string& file, PromptInputs* in, std::optional<Ora
   }
   if (r.Has("candidates")) {
     int i = 0;
-    for (JsonReader& c : r.Objects("candidates")) in->candidates.push_back(ReadGrasp(c, std::to_string(i++)));
+    for (JsonReader& c : r.Objects("candidates"))
+      in->candidates.push_back(ReadGrasp(c, std::to_string(i++)));
   }
   if (r.Has("tools")) {
     for (JsonReader& t : r.Objects("tools")) {
@@ -118,8 +119,10 @@ std::shared_ptr<const Image> LoadImage(const std::string& file) {
 int RunAsk(const AskOptions& o) {
   Role role;
   if (!ParseRole(o.role, &role)) {
-    throw InputError("--role: expected select_fixation, select_tools, internal or external, "
-                     "found \"" + o.role + "\"");
+    throw InputError(
+        "--role: expected select_fixation, select_tools, internal or external, "
+        "found \"" +
+        o.role + "\"");
   }
   RecordMode mode;
   if (!ParseRecordMode(o.record_mode, &mode)) {
@@ -127,7 +130,7 @@ int RunAsk(const AskOptions& o) {
                      o.record_mode + "\"");
   }
   const VlmConfig config = ParseVlmSpec(o.vlm, o.vlm_config);
-  const std::string task = !o.task.empty() ? o.task
+  const std::string task = !o.task.empty()              ? o.task
                            : role == Role::kSelectTools ? "tools"
                                                         : "fixation";
   if (task != "fixation" && task != "tools") {
@@ -194,7 +197,7 @@ int RunAsk(const AskOptions& o) {
   for (const auto& s : r.extraction) steps += (steps.empty() ? "" : ", ") + s;
   std::printf("extraction     %s\n", steps.empty() ? "(none)" : steps.c_str());
   std::printf("latency        %.3f s (%s)\n", r.latency_s,
-              r.replayed ? "recorded, replayed from the cassette"
+              r.replayed           ? "recorded, replayed from the cassette"
               : r.latency_modelled ? "modelled, not slept"
                                    : "measured");
   std::printf("tokens         prompt %lld, completion %lld (reasoning %lld), total %lld\n",
@@ -221,9 +224,10 @@ int RunServe(const std::string& cassette_file, double seconds) {
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
   const auto start = std::chrono::steady_clock::now();
-  while (!g_stop && (seconds <= 0 || std::chrono::duration<double>(
-                                         std::chrono::steady_clock::now() - start)
-                                             .count() < seconds)) {
+  while (
+      !g_stop &&
+      (seconds <= 0 ||
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < seconds)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return 0;

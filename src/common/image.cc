@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <fstream>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -24,9 +23,9 @@ std::vector<std::uint8_t> EncodePng(const Image& image) {
   std::vector<std::uint8_t> out;
   // run-length strategy: on the webcam renders about 35 % faster than zlib level 3 and within
   // 5 % of its size (bench figures in bench/RESULTS.md)
-  RB_CHECK(cv::imencode(".png", bgr, out,
-                        {cv::IMWRITE_PNG_COMPRESSION, 3, cv::IMWRITE_PNG_STRATEGY,
-                         cv::IMWRITE_PNG_STRATEGY_RLE}));
+  RB_CHECK(cv::imencode(
+      ".png", bgr, out,
+      {cv::IMWRITE_PNG_COMPRESSION, 3, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_RLE}));
   return out;
 }
 

@@ -45,16 +45,22 @@ std::string DescribeJson(const nlohmann::json& j) {
     return s;
   };
   switch (j.type()) {
-    case nlohmann::json::value_t::null: return "null";
-    case nlohmann::json::value_t::boolean: return std::string("a boolean ") + j.dump();
-    case nlohmann::json::value_t::string: return "a string " + shorten(j.dump());
+    case nlohmann::json::value_t::null:
+      return "null";
+    case nlohmann::json::value_t::boolean:
+      return std::string("a boolean ") + j.dump();
+    case nlohmann::json::value_t::string:
+      return "a string " + shorten(j.dump());
     case nlohmann::json::value_t::number_integer:
     case nlohmann::json::value_t::number_unsigned:
-    case nlohmann::json::value_t::number_float: return "a number " + j.dump();
-    case nlohmann::json::value_t::object: return "an object";
+    case nlohmann::json::value_t::number_float:
+      return "a number " + j.dump();
+    case nlohmann::json::value_t::object:
+      return "an object";
     case nlohmann::json::value_t::array:
       return "an array of " + std::to_string(j.size()) + " elements";
-    default: return "an unsupported value";
+    default:
+      return "an unsupported value";
   }
 }
 

@@ -1,16 +1,15 @@
 #include "replanbench/common/provenance.h"
 
+#include <curl/curlver.h>
+#include <openssl/opensslv.h>
 #include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
-
-#include <curl/curlver.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/version.hpp>
-#include <openssl/opensslv.h>
 
 namespace replanbench {
 
@@ -59,7 +58,8 @@ Provenance CollectProvenance() {
   p.git_revision = RunCommand("git -C '" + root + "' rev-parse HEAD 2>/dev/null");
   if (p.git_revision.empty()) {
     p.git_revision = "unknown";
-  } else if (!RunCommand("git -C '" + root + "' status --porcelain --untracked-files=no 2>/dev/null")
+  } else if (!RunCommand("git -C '" + root +
+                         "' status --porcelain --untracked-files=no 2>/dev/null")
                   .empty()) {
     p.git_revision += "-dirty";
   }

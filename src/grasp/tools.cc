@@ -15,10 +15,10 @@ struct NamedColour {
 };
 
 constexpr NamedColour kPalette[] = {
-    {"red", 0.85f, 0.1f, 0.1f},    {"orange", 0.95f, 0.5f, 0.1f}, {"yellow", 0.95f, 0.8f, 0.1f},
-    {"green", 0.1f, 0.7f, 0.2f},   {"blue", 0.1f, 0.3f, 0.85f},   {"purple", 0.55f, 0.2f, 0.7f},
+    {"red", 0.85f, 0.1f, 0.1f},     {"orange", 0.95f, 0.5f, 0.1f},  {"yellow", 0.95f, 0.8f, 0.1f},
+    {"green", 0.1f, 0.7f, 0.2f},    {"blue", 0.1f, 0.3f, 0.85f},    {"purple", 0.55f, 0.2f, 0.7f},
     {"black", 0.08f, 0.08f, 0.08f}, {"white", 0.95f, 0.95f, 0.93f}, {"grey", 0.5f, 0.5f, 0.5f},
-    {"brown", 0.5f, 0.3f, 0.1f},   {"cyan", 0.1f, 0.75f, 0.8f},   {"pink", 0.95f, 0.5f, 0.7f},
+    {"brown", 0.5f, 0.3f, 0.1f},    {"cyan", 0.1f, 0.75f, 0.8f},    {"pink", 0.95f, 0.5f, 0.7f},
 };
 
 struct DriverName {
@@ -35,8 +35,8 @@ std::string ColourName(const float* rgb) {
   double best = std::numeric_limits<double>::max();
   const char* name = "grey";
   for (const auto& c : kPalette) {
-    const double d = std::pow(rgb[0] - c.r, 2) + std::pow(rgb[1] - c.g, 2) +
-                     std::pow(rgb[2] - c.b, 2);
+    const double d =
+        std::pow(rgb[0] - c.r, 2) + std::pow(rgb[1] - c.g, 2) + std::pow(rgb[2] - c.b, 2);
     if (d < best) {
       best = d;
       name = c.name;

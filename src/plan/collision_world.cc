@@ -1,8 +1,5 @@
 #include "replanbench/plan/collision_world.h"
 
-#include <algorithm>
-#include <set>
-
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
@@ -13,13 +10,16 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 
+#include <algorithm>
+#include <set>
+
 #include "replanbench/common/check.h"
 
 namespace replanbench::plan {
 
 namespace {
 
-constexpr double kPlaneThickness = 0.02;  // m, slab below a plane's surface
+constexpr double kPlaneThickness = 0.02;    // m, slab below a plane's surface
 constexpr double kInfinitePlaneHalf = 5.0;  // m, half side of an unbounded plane
 
 bool Collidable(const mjModel* m, int g) {
@@ -268,8 +268,8 @@ void CollisionWorld::UpdateTransforms() {
     const Pose X_WB_now = BodyPose(d_.get(), body);
     const Pose X_WB_held = BodyPose(d_.get(), parent) * attached_rel_[i];
     const Pose delta = X_WB_held * X_WB_now.inverse();
-    for (int g = m_->body_geomadr[body]; g >= 0 && g < m_->body_geomadr[body] +
-                                                          m_->body_geomnum[body]; ++g) {
+    for (int g = m_->body_geomadr[body];
+         g >= 0 && g < m_->body_geomadr[body] + m_->body_geomnum[body]; ++g) {
       if (entries_[g]) entries_[g]->X_WG = delta * entries_[g]->X_WG;
     }
   }

@@ -1,10 +1,9 @@
 #include "replanbench/robot/arm.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <string>
-
-#include <Eigen/Dense>
 
 #include "replanbench/common/check.h"
 #include "replanbench/sim/frames.h"
@@ -195,8 +194,7 @@ Result<IkSolution> SolveIk(Kinematics& kin, const Pose& target, const VecX& seed
       J.bottomRows<3>() *= opt.rotation_weight;
       // damped least squares step, limited per joint, then clamped into the limits
       const Eigen::Matrix<double, 6, 6> JJt =
-          J * J.transpose() +
-          opt.damping * opt.damping * Eigen::Matrix<double, 6, 6>::Identity();
+          J * J.transpose() + opt.damping * opt.damping * Eigen::Matrix<double, 6, 6>::Identity();
       VecX dq = J.transpose() * JJt.ldlt().solve(e);
       const double m = dq.cwiseAbs().maxCoeff();
       if (m > opt.max_step) dq *= opt.max_step / m;

@@ -73,8 +73,8 @@ JudgeResult JudgeFixationStep(sim::Sim& before, sim::Sim& after, const FixationE
   return r;
 }
 
-SelectionResult SelectionValidity(const grasp::CandidateSet& set,
-                                  const std::vector<int>& ids, const FixationExpectation& e) {
+SelectionResult SelectionValidity(const grasp::CandidateSet& set, const std::vector<int>& ids,
+                                  const FixationExpectation& e) {
   SelectionResult out;
   out.all_valid = !ids.empty();
   const InstructionFrame frame;
@@ -84,8 +84,7 @@ SelectionResult SelectionValidity(const grasp::CandidateSet& set,
     const grasp::GraspCandidate* c = set.Find(id);
     v.exists = c != nullptr && c->stage == grasp::Stage::kPlannable;
     if (v.exists) {
-      v.displacement =
-          frame.ToInstruction(c->X_WT.translation())[e.axis] - set.p_I_current[e.axis];
+      v.displacement = frame.ToInstruction(c->X_WT.translation())[e.axis] - set.p_I_current[e.axis];
       v.valid = v.displacement * e.sign > 0 && std::abs(v.displacement) >= e.MinDisplacement();
     }
     out.all_valid = out.all_valid && v.valid;
@@ -108,8 +107,8 @@ ToolJudgeResult JudgeToolStep(const sim::Sim& after, int expected_slot) {
     if (t.slot == expected_slot) {
       r.in_gripper = skills::PadsHold(m, d, arm, t.body);
       const Vec3 p_tcp(d->site_xpos + 3 * arm.tcp_site());
-      r.at_handover = handover >= 0 &&
-                      (p_tcp - Vec3(d->site_xpos + 3 * handover)).norm() <= kHandoverTolerance;
+      r.at_handover =
+          handover >= 0 && (p_tcp - Vec3(d->site_xpos + 3 * handover)).norm() <= kHandoverTolerance;
     } else {
       const int site = mj_name2id(m, mjOBJ_SITE, t.slot_site.c_str());
       if ((p - Vec3(d->site_xpos + 3 * site)).norm() > kInStandTolerance) {
@@ -118,10 +117,10 @@ ToolJudgeResult JudgeToolStep(const sim::Sim& after, int expected_slot) {
     }
   }
   r.success = r.in_gripper && r.at_handover && r.others_in_stand;
-  r.reason = r.success            ? "ok"
-             : !r.in_gripper      ? "the expected driver is not in the gripper"
-             : !r.at_handover     ? "the driver is not at the handover pose"
-                                  : "another driver left the stand";
+  r.reason = r.success        ? "ok"
+             : !r.in_gripper  ? "the expected driver is not in the gripper"
+             : !r.at_handover ? "the driver is not at the handover pose"
+                              : "another driver left the stand";
   return r;
 }
 

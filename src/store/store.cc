@@ -24,7 +24,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-
 std::int64_t SeedToSql(std::uint64_t seed) { return static_cast<std::int64_t>(seed); }
 
 std::string JsonArray(const std::vector<std::string>& items) {
@@ -38,7 +37,6 @@ fs::path DatabasePath(const fs::path& dir_or_file) {
   if (fs::is_regular_file(dir_or_file)) return dir_or_file;
   return dir_or_file / kDatabaseFile;
 }
-
 
 Result<void> CheckSchemaVersion(Database& db) {
   auto version = db.QueryInt("PRAGMA user_version;");
@@ -127,7 +125,6 @@ nlohmann::json ProvenanceJson(const Provenance& p) {
   j["library_versions"] = p.library_versions;
   return j;
 }
-
 
 Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Store::Store(Store&&) noexcept = default;

@@ -177,7 +177,8 @@ bool CheckKeys(const json& obj, const std::vector<const char*>& keys, ParseResul
     }
   }
   for (auto it = obj.begin(); it != obj.end(); ++it) {
-    bool known = std::any_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; });
+    bool known =
+        std::any_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; });
     if (!known) {
       Fail(r, Outcome::kSchemaError, "unexpected key \"" + it.key() + "\"");
       return false;
@@ -223,8 +224,8 @@ bool ReadVerdictWord(std::string_view word, Verdict* v, bool* normalised) {
   std::string w(Trim(word));
   const std::string_view original = word;
   // drop markdown emphasis and trailing punctuation
-  while (!w.empty() && (w.back() == '.' || w.back() == '!' || w.back() == '*' ||
-                        w.back() == ',' || w.back() == ':')) {
+  while (!w.empty() && (w.back() == '.' || w.back() == '!' || w.back() == '*' || w.back() == ',' ||
+                        w.back() == ':')) {
     w.pop_back();
   }
   while (!w.empty() && w.front() == '*') w.erase(w.begin());
@@ -270,10 +271,10 @@ void ValidateObject(Role role, const json& obj, ParseResult* r) {
       if (!CheckKeys(obj, {"verdict", "reason"}, r)) return;
       const json& v = obj["verdict"];
       bool normalised = false;
-      if (!v.is_string() || !ReadVerdictWord(v.get<std::string>(), &r->answer.verdict,
-                                             &normalised)) {
-        Fail(r, Outcome::kSchemaError, "\"verdict\" must be \"YES\" or \"NO\", found " +
-                                           Describe(v));
+      if (!v.is_string() ||
+          !ReadVerdictWord(v.get<std::string>(), &r->answer.verdict, &normalised)) {
+        Fail(r, Outcome::kSchemaError,
+             "\"verdict\" must be \"YES\" or \"NO\", found " + Describe(v));
         return;
       }
       if (normalised) r->extraction.push_back("verdict_normalised");
@@ -341,7 +342,8 @@ bool PlainText(Role role, std::string_view text, ParseResult* r) {
       std::size_t at = FindNoCase(text, label);
       if (at == std::string_view::npos) return false;
       std::size_t i = at + label.size();
-      while (i < text.size() && text[i] != '\n' && !std::isdigit(static_cast<unsigned char>(text[i])))
+      while (i < text.size() && text[i] != '\n' &&
+             !std::isdigit(static_cast<unsigned char>(text[i])))
         ++i;
       std::size_t j = i;
       while (j < text.size() && j - i < 9 && std::isdigit(static_cast<unsigned char>(text[j]))) ++j;
@@ -393,9 +395,12 @@ const std::string& AnswerSchema(Role role) {
   static const std::string tools = json::parse(kToolSchema).dump();
   static const std::string verdict = json::parse(kVerdictSchema).dump();
   switch (role) {
-    case Role::kSelectFixation: return fixation;
-    case Role::kSelectTools: return tools;
-    default: return verdict;
+    case Role::kSelectFixation:
+      return fixation;
+    case Role::kSelectTools:
+      return tools;
+    default:
+      return verdict;
   }
 }
 
@@ -416,8 +421,8 @@ ParseResult ParseAnswer(Role role, std::string_view raw_text, std::string_view f
   // classify before parsing
   if (finish_reason == "length" || finish_reason == "incomplete" ||
       finish_reason == "max_output_tokens") {
-    Fail(&r, Outcome::kTruncated, "the answer was cut at the token cap (finish_reason " +
-                                      std::string(finish_reason) + ")");
+    Fail(&r, Outcome::kTruncated,
+         "the answer was cut at the token cap (finish_reason " + std::string(finish_reason) + ")");
     return r;
   }
   if (finish_reason == "content_filter") {
@@ -465,9 +470,9 @@ ParseResult ParseAnswer(Role role, std::string_view raw_text, std::string_view f
     ValidateDomain(role, allowed_ids, &plain);
     return plain;
   }
-  Fail(&r, Outcome::kParseError, body.find('{') != std::string::npos
-                                     ? "no complete JSON object in the answer"
-                                     : "no JSON object and no plain-text answer found");
+  Fail(&r, Outcome::kParseError,
+       body.find('{') != std::string::npos ? "no complete JSON object in the answer"
+                                           : "no JSON object and no plain-text answer found");
   return r;
 }
 

@@ -3,12 +3,11 @@
 #include <atomic>
 #include <cstdio>
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "backend.h"
-#include "replanbench/common/hash.h"
 #include "replanbench/common/error.h"
+#include "replanbench/common/hash.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/cassette.h"
 #include "replanbench/vlm/perfect_model.h"
@@ -76,9 +75,8 @@ std::atomic<std::uint64_t> g_dump_counter{0};
 // backend + optional cassette + optional request dumps
 class BackendClient : public Client {
  public:
-  BackendClient(VlmConfig config, ClientOptions options,
-                std::unique_ptr<internal::Backend> backend, std::unique_ptr<Cassette> cassette,
-                bool record)
+  BackendClient(VlmConfig config, ClientOptions options, std::unique_ptr<internal::Backend> backend,
+                std::unique_ptr<Cassette> cassette, bool record)
       : config_(std::move(config)),
         options_(std::move(options)),
         backend_(std::move(backend)),
@@ -100,8 +98,8 @@ class BackendClient : public Client {
       if (const CassetteEntry* e = cassette_->Next(key)) {
         Response r = DecodeWireResponse(api, e->response, request);
         r.replayed = true;
-        r.latency_modelled = config_.provider == Provider::kSynthetic ||
-                             config_.provider == Provider::kOracle;
+        r.latency_modelled =
+            config_.provider == Provider::kSynthetic || config_.provider == Provider::kOracle;
         r.cassette_key = key;
         return r;
       }
@@ -184,9 +182,13 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
                            "--record-mode once to record it)");
         }
         break;
-      case RecordMode::kOnce: record = !exists; break;
+      case RecordMode::kOnce:
+        record = !exists;
+        break;
       case RecordMode::kNewEpisodes:
-      case RecordMode::kAll: record = true; break;
+      case RecordMode::kAll:
+        record = true;
+        break;
     }
     cassette = std::make_unique<Cassette>(exists ? Cassette::Load(options.cassette)
                                                  : Cassette(options.cassette));
@@ -232,8 +234,8 @@ void ScriptedClient::PushFixation(std::vector<std::string> ids, std::string reas
   nlohmann::json j = nlohmann::json::object();
   for (std::size_t k = 0; k < ids.size(); ++k) {
     const std::string& id = ids[k];
-    const bool numeric = !id.empty() && id.size() < 10 &&
-                         id.find_first_not_of("0123456789") == std::string::npos;
+    const bool numeric =
+        !id.empty() && id.size() < 10 && id.find_first_not_of("0123456789") == std::string::npos;
     const std::string key = "new_grasp_" + std::to_string(k + 1);
     if (numeric) {
       j[key] = std::stoll(id);
@@ -246,7 +248,8 @@ void ScriptedClient::PushFixation(std::vector<std::string> ids, std::string reas
 }
 
 void ScriptedClient::PushTool(std::string tool, std::string reason) {
-  Push(TextItem(nlohmann::json{{"new_tool", std::move(tool)}, {"reason", std::move(reason)}}.dump()));
+  Push(TextItem(
+      nlohmann::json{{"new_tool", std::move(tool)}, {"reason", std::move(reason)}}.dump()));
 }
 
 void ScriptedClient::PushVerdict(bool yes, std::string reason) {

@@ -73,16 +73,17 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
   // provider rules that the file can break
   if (c.api == Api::kResponses && c.provider != Provider::kOpenAi &&
       c.provider != Provider::kVllm && !synthetic) {
-    r.Fail("api", "\"chat\" (provider " + std::string(ProviderName(c.provider)) +
-                      " has no Responses API)", "\"responses\"");
+    r.Fail("api",
+           "\"chat\" (provider " + std::string(ProviderName(c.provider)) + " has no Responses API)",
+           "\"responses\"");
   }
   if (c.provider == Provider::kOpenAi && c.api_key_env.empty()) {
-    r.Fail("api_key_env", "the name of the environment variable holding the API key",
-           "nothing");
+    r.Fail("api_key_env", "the name of the environment variable holding the API key", "nothing");
   }
   if (c.provider == Provider::kOpenAi && c.reasoning() && c.temperature) {
-    r.Fail("temperature", "no temperature for a reasoning configuration (OpenAI rejects it "
-                          "unless reasoning_effort is \"none\")",
+    r.Fail("temperature",
+           "no temperature for a reasoning configuration (OpenAI rejects it "
+           "unless reasoning_effort is \"none\")",
            std::to_string(*c.temperature));
   }
   return c;
@@ -145,8 +146,8 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
   if (it == all.end()) {
     std::string names;
     for (const auto& [n, c] : all) names += (names.empty() ? "" : ", ") + n;
-    throw InputError(file.string() + ": no configuration named \"" + spec + "\" (found: " +
-                     names + "; or use synthetic:PROFILE, or oracle)");
+    throw InputError(file.string() + ": no configuration named \"" + spec + "\" (found: " + names +
+                     "; or use synthetic:PROFILE, or oracle)");
   }
   return it->second;
 }

@@ -1,11 +1,11 @@
+#include <curl/curl.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
 #include <thread>
-
-#include <curl/curl.h>
 
 #include "backend.h"
 #include "replanbench/common/error.h"
@@ -67,8 +67,8 @@ std::size_t OnHeader(char* data, std::size_t size, std::size_t n, void* user) {
     for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     std::string value = line.substr(colon + 1);
     while (!value.empty() && (value.front() == ' ' || value.front() == '\t')) value.erase(0, 1);
-    while (!value.empty() && (value.back() == '\r' || value.back() == '\n' ||
-                              value.back() == ' ')) {
+    while (!value.empty() &&
+           (value.back() == '\r' || value.back() == '\n' || value.back() == ' ')) {
       value.pop_back();
     }
     // keep only what the client reads; never anything credential-like
@@ -108,8 +108,7 @@ class HttpBackend : public Backend {
         std::this_thread::sleep_for(std::chrono::duration<double>(delay));
       }
     }
-    r.duration_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    r.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
   }
 
@@ -157,8 +156,8 @@ class HttpBackend : public Backend {
       r.status = 0;
       r.body.clear();
       r.transport_error = std::string(curl_easy_strerror(rc)) +
-                          (errbuf[0] ? std::string(": ") + errbuf : std::string()) + " (" +
-                          url + ")";
+                          (errbuf[0] ? std::string(": ") + errbuf : std::string()) + " (" + url +
+                          ")";
       return r;
     }
     long status = 0;

@@ -1,9 +1,9 @@
 #include "replanbench/vlm/loopback_server.h"
 
+#include <httplib.h>
+
 #include <chrono>
 #include <stdexcept>
-
-#include <httplib.h>
 
 #include "replanbench/common/hash.h"
 
@@ -77,12 +77,13 @@ LoopbackServer::Handler LoopbackServer::ServeCassette(std::shared_ptr<Cassette> 
     const CassetteEntry* e = cassette->Next(Sha256Hex(canonical.dump()));
     if (!e) {
       reply.status = 404;
-      reply.body = nlohmann::json{{"error",
-                                   {{"message", "cassette miss: " + cassette->DescribeMiss(canonical)},
-                                    {"type", "invalid_request_error"},
-                                    {"param", nullptr},
-                                    {"code", "cassette_miss"}}}}
-                       .dump();
+      reply.body =
+          nlohmann::json{{"error",
+                          {{"message", "cassette miss: " + cassette->DescribeMiss(canonical)},
+                           {"type", "invalid_request_error"},
+                           {"param", nullptr},
+                           {"code", "cassette_miss"}}}}
+              .dump();
       return reply;
     }
     reply.status = e->response.status;

@@ -2,9 +2,8 @@
 
 #include <cstdio>
 #include <fstream>
-#include <sstream>
-
 #include <kainjow/mustache.hpp>
+#include <sstream>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/hash.h"
@@ -71,8 +70,8 @@ mus::data MakeData(const PromptInputs& in) {
     mus::data t;
     t.set("name", in.tools[i].name);
     t.set("characteristics", in.tools[i].characteristics);
-    t.set("last", i + 1 == in.tools.size() ? mus::data::type::bool_true
-                                            : mus::data::type::bool_false);
+    t.set("last",
+          i + 1 == in.tools.size() ? mus::data::type::bool_true : mus::data::type::bool_false);
     tools.push_back(t);
   }
   d.set("tools", tools);
@@ -127,10 +126,14 @@ PromptSet PromptSet::Load(const std::filesystem::path& dir) {
 
 std::string PromptSet::NameFor(Role role, const std::string& task) {
   switch (role) {
-    case Role::kSelectFixation: return "selection_fixation";
-    case Role::kSelectTools: return "selection_tools";
-    case Role::kInternal: return task == "tools" ? "internal_tools" : "internal_fixation";
-    case Role::kExternal: return "external";
+    case Role::kSelectFixation:
+      return "selection_fixation";
+    case Role::kSelectTools:
+      return "selection_tools";
+    case Role::kInternal:
+      return task == "tools" ? "internal_tools" : "internal_fixation";
+    case Role::kExternal:
+      return "external";
   }
   return "";
 }
@@ -143,15 +146,16 @@ Request PromptSet::Render(const std::string& name, Role role, const PromptInputs
   const mus::data data = MakeData(inputs);
   Request r;
   r.role = role;
-  r.system_prompt = Compile(it->second.system_text, dir_ / (name + ".system.mustache")).render(data);
+  r.system_prompt =
+      Compile(it->second.system_text, dir_ / (name + ".system.mustache")).render(data);
   const std::string user =
       Compile(it->second.user_text, dir_ / (name + ".user.mustache")).render(data);
   // split the user text at image markers
   std::size_t pos = 0;
   while (true) {
     const std::size_t at = user.find(kMarker, pos);
-    const std::string text = user.substr(pos, at == std::string::npos ? std::string::npos
-                                                                      : at - pos);
+    const std::string text =
+        user.substr(pos, at == std::string::npos ? std::string::npos : at - pos);
     if (!text.empty()) r.user_content.push_back(ContentPart::Text(text));
     if (at == std::string::npos) break;
     const std::size_t close = user.find("]]", at);
@@ -159,13 +163,14 @@ Request PromptSet::Render(const std::string& name, Role role, const PromptInputs
       throw InputError((dir_ / (name + ".user.mustache")).string() + ": unclosed image marker");
     }
     const std::string which = user.substr(at + kMarker.size(), close - at - kMarker.size());
-    std::shared_ptr<const Image> img = which == "current" ? inputs.current_image
+    std::shared_ptr<const Image> img = which == "current"  ? inputs.current_image
                                        : which == "before" ? inputs.before_image
                                        : which == "after"  ? inputs.after_image
                                                            : nullptr;
     if (!img) {
-      throw InputError((dir_ / (name + ".user.mustache")).string() + ": image marker [[image:" +
-                       which + "]] has no image (expected current, before or after, set in "
+      throw InputError((dir_ / (name + ".user.mustache")).string() +
+                       ": image marker [[image:" + which +
+                       "]] has no image (expected current, before or after, set in "
                        "PromptInputs)");
     }
     r.user_content.push_back(ContentPart::Picture(img));

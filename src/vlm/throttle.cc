@@ -13,9 +13,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double NowS() {
-  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
-}
+double NowS() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
 void SleepS(double s) {
   if (s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(s));

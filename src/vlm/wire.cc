@@ -74,11 +74,16 @@ const ProviderProfile& ProfileOf(Provider p) {
   switch (p) {
     case Provider::kOpenAi:
     case Provider::kSynthetic:
-    case Provider::kOracle: return openai;
-    case Provider::kVllm: return vllm;
-    case Provider::kOllama: return ollama;
-    case Provider::kLlamaCpp: return llamacpp;
-    case Provider::kLmStudio: return lmstudio;
+    case Provider::kOracle:
+      return openai;
+    case Provider::kVllm:
+      return vllm;
+    case Provider::kOllama:
+      return ollama;
+    case Provider::kLlamaCpp:
+      return llamacpp;
+    case Provider::kLmStudio:
+      return lmstudio;
   }
   return openai;
 }
@@ -108,16 +113,16 @@ WireRequest Build(const VlmConfig& config, const Request& request, bool canonica
     json messages = json::array();
     if (!request.system_prompt.empty()) {
       const bool developer = prof.system_role_developer && reasoning;
-      messages.push_back({{"role", developer ? "developer" : "system"},
-                          {"content", request.system_prompt}});
+      messages.push_back(
+          {{"role", developer ? "developer" : "system"}, {"content", request.system_prompt}});
     }
     json content = json::array();
     for (const ContentPart& part : request.user_content) {
       if (part.is_image()) {
-        content.push_back({{"type", "image_url"},
-                           {"image_url",
-                            {{"url", ImageValue(*part.image, canonical)},
-                             {"detail", config.image_detail}}}});
+        content.push_back(
+            {{"type", "image_url"},
+             {"image_url",
+              {{"url", ImageValue(*part.image, canonical)}, {"detail", config.image_detail}}}});
       } else {
         content.push_back({{"type", "text"}, {"text", part.text}});
       }
@@ -126,8 +131,8 @@ WireRequest Build(const VlmConfig& config, const Request& request, bool canonica
     b["messages"] = messages;
     b["response_format"] = {
         {"type", "json_schema"},
-        {"json_schema", {{"name", SchemaName(request)}, {"schema", SchemaOf(request)},
-                         {"strict", true}}}};
+        {"json_schema",
+         {{"name", SchemaName(request)}, {"schema", SchemaOf(request)}, {"strict", true}}}};
     if (s.max_tokens) b[prof.token_cap_field] = *s.max_tokens;
     if (s.effort) b["reasoning_effort"] = *s.effort;
     if (temperature) b["temperature"] = *temperature;
@@ -150,8 +155,10 @@ WireRequest Build(const VlmConfig& config, const Request& request, bool canonica
     }
     b["input"] = json::array({{{"type", "message"}, {"role", "user"}, {"content", content}}});
     b["text"] = {{"format",
-                  {{"type", "json_schema"}, {"name", SchemaName(request)},
-                   {"schema", SchemaOf(request)}, {"strict", true}}}};
+                  {{"type", "json_schema"},
+                   {"name", SchemaName(request)},
+                   {"schema", SchemaOf(request)},
+                   {"strict", true}}}};
     if (s.max_tokens) b["max_output_tokens"] = *s.max_tokens;
     if (s.effort) b["reasoning"] = {{"effort", *s.effort}};
     if (temperature) b["temperature"] = *temperature;
@@ -344,8 +351,8 @@ Response DecodeWireResponse(Api api, const WireResponse& wire, const Request& re
   json j = json::parse(wire.body, nullptr, false);
   if (j.is_discarded() || !j.is_object()) {
     r.outcome = Outcome::kHttpError;
-    r.error = "HTTP " + std::to_string(wire.status) + " body is not a JSON object: " +
-              Short(wire.body, 80);
+    r.error = "HTTP " + std::to_string(wire.status) +
+              " body is not a JSON object: " + Short(wire.body, 80);
     return r;
   }
   r.model = StringAt(j, "model");

@@ -1,8 +1,8 @@
 #include "replanbench/ablate/driver.h"
 
-#include <filesystem>
-
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "replanbench/store/store.h"
 #include "test_util.h"

@@ -1,12 +1,11 @@
 // Shards of one grid merged with store::MergeRuns (replanbench merge) hold the rows of the
 // unsharded run; shards of different grids are refused.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <regex>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/ablate/driver.h"
 #include "replanbench/common/error.h"

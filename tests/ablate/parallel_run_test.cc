@@ -2,19 +2,18 @@
 // answers 429 after every retry ends the step as an infrastructure error, recorded, not lost.
 #include "replanbench/ablate/parallel_run.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
-#include "test_util.h"
 #include "replanbench/vlm/loopback_server.h"
 #include "replanbench/vlm/prompts.h"
+#include "test_util.h"
 
 namespace replanbench::ablate {
 namespace {
@@ -60,7 +59,8 @@ TEST(ParallelRunTest, ResultsAreIdenticalForAnyNumberOfJobs) {
   }
   EXPECT_EQ(Dump(one), Dump(four));
   // resume with more jobs skips everything
-  const loop::RunSummary again = RunScenariosParallel(scenarios, Config(), env, maker, four, true, 3);
+  const loop::RunSummary again =
+      RunScenariosParallel(scenarios, Config(), env, maker, four, true, 3);
   EXPECT_EQ(again.skipped, static_cast<int>(scenarios.size()));
   EXPECT_THROW(RunScenariosParallel(scenarios, Config(), env, maker, four, false, 2), InputError);
   fs::remove_all(one);
@@ -120,7 +120,7 @@ TEST(ParallelRunTest, RateLimitAfterEveryRetryIsTheStepsInfrastructureError) {
   const loop::EpisodeResult& e = s.episodes[0];
   EXPECT_EQ(e.outcome, store::Outcome::kInfraError);
   EXPECT_NE(e.error.find("http_error"), std::string::npos) << e.error;
-  EXPECT_EQ(e.model_calls, 1);  // the first call failed; nothing was invented
+  EXPECT_EQ(e.model_calls, 1);              // the first call failed; nothing was invented
   EXPECT_EQ(server.received().size(), 3u);  // 1 + max_retries attempts
   // the step and its call are in the database
   store::Store db = store::Store::OpenReadOnly(out);

@@ -32,8 +32,7 @@ TEST(PlanTest, CallsAreJobsIndependentAndWallTimeShrinksWithConcurrency) {
   EXPECT_EQ(episodes, static_cast<int>(ExpandGrid(grid, lib).size()));
   EXPECT_TRUE(p1.vlms[0].priced);  // by model id
   EXPECT_NEAR(p1.vlms[0].cost_usd,
-              (p1.vlms[0].prompt_tokens * 1.10 + p1.vlms[0].completion_tokens * 4.40) / 1e6,
-              1e-9);
+              (p1.vlms[0].prompt_tokens * 1.10 + p1.vlms[0].completion_tokens * 4.40) / 1e6, 1e-9);
   EXPECT_FALSE(p1.vlms[1].priced);
   grid.pricing["5.4-mini-none"] = Price{0.25, 2.0};  // a synthetic profile priced as its model
   EXPECT_EQ(MakePlan(grid, lib, 1, 0).vlms[1].price_key, "5.4-mini-none");

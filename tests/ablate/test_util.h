@@ -2,12 +2,11 @@
 // database dump without the runs table (its provenance names threads and shards).
 #pragma once
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/store/store.h"
 

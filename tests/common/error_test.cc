@@ -28,9 +28,9 @@ TEST(ErrorTest, OnlyTransientFailuresAreRetryable) {
   for (ErrorCode c : {ErrorCode::kTimeout, ErrorCode::kTransport, ErrorCode::kRateLimited}) {
     EXPECT_TRUE((Error{c, ""}).Retryable()) << ErrorCodeName(c);
   }
-  for (ErrorCode c : {ErrorCode::kNoSolution, ErrorCode::kHttpStatus, ErrorCode::kParse,
-                      ErrorCode::kInvalid, ErrorCode::kNotFound, ErrorCode::kIo,
-                      ErrorCode::kInternal}) {
+  for (ErrorCode c :
+       {ErrorCode::kNoSolution, ErrorCode::kHttpStatus, ErrorCode::kParse, ErrorCode::kInvalid,
+        ErrorCode::kNotFound, ErrorCode::kIo, ErrorCode::kInternal}) {
     EXPECT_FALSE((Error{c, ""}).Retryable()) << ErrorCodeName(c);
   }
 }

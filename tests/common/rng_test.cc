@@ -1,8 +1,8 @@
 #include "replanbench/common/rng.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace replanbench {
 namespace {

@@ -1,10 +1,10 @@
 #include "replanbench/grasp/candidates.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "replanbench/grasp/tools.h"
 #include "replanbench/sim/world.h"
@@ -71,9 +71,8 @@ TEST(CandidatesTest, EveryFeasibleCandidatePassesMujocoAndFkChecks) {
       const mjContact& con = d->contact[i];
       const int b1 = m->geom_bodyid[con.geom1], b2 = m->geom_bodyid[con.geom2];
       if (!sub.count(b1) && !sub.count(b2)) continue;
-      EXPECT_GT(con.dist, 0.0) << "candidate " << c->id << ": "
-                               << mj_id2name(m, mjOBJ_BODY, b1) << " vs "
-                               << mj_id2name(m, mjOBJ_BODY, b2);
+      EXPECT_GT(con.dist, 0.0) << "candidate " << c->id << ": " << mj_id2name(m, mjOBJ_BODY, b1)
+                               << " vs " << mj_id2name(m, mjOBJ_BODY, b2);
     }
   }
 }
@@ -102,10 +101,9 @@ TEST(CandidatesTest, JsonRoundTripAndStrictLoading) {
   EXPECT_EQ(back.funnel.plannable, set.funnel.plannable);
   for (std::size_t i = 0; i < set.all.size(); ++i) {
     EXPECT_EQ(back.all[i].stage, set.all[i].stage);
-    EXPECT_NEAR((back.all[i].X_WT.translation() - set.all[i].X_WT.translation()).norm(), 0,
-                1e-12);
-    EXPECT_NEAR(AngleBetween(Quat(back.all[i].X_WT.linear()), Quat(set.all[i].X_WT.linear())),
-                0, 1e-9);
+    EXPECT_NEAR((back.all[i].X_WT.translation() - set.all[i].X_WT.translation()).norm(), 0, 1e-12);
+    EXPECT_NEAR(AngleBetween(Quat(back.all[i].X_WT.linear()), Quat(set.all[i].X_WT.linear())), 0,
+                1e-9);
   }
   // an unknown key is an error naming the file and the path
   std::string text = CandidateSetToJson(set);

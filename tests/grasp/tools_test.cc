@@ -39,8 +39,7 @@ TEST(ToolsTest, AModelWithoutTheStandNamesTheMissingSlot) {
     ToolCatalogue(world->model(), "no_stand.xml");
     FAIL() << "expected an InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("no_stand.xml: no site named 'slot_1'"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("no_stand.xml: no site named 'slot_1'"), std::string::npos)
         << e.what();
   }
 }

@@ -52,9 +52,9 @@ StepRecord Play(const Scenario& s, InternalChecker* internal, ExternalChecker* e
                 Listener* listener) {
   KinematicEnvironmentFactory factory;
   auto env = factory.Make(s, 7, {});
-  return RunAdversarialCheck(s, env->Candidates(),
-                             AdversarialDeps{env->forger(), env.get(), env.get(), internal,
-                                             external, listener});
+  return RunAdversarialCheck(
+      s, env->Candidates(),
+      AdversarialDeps{env->forger(), env.get(), env.get(), internal, external, listener});
 }
 
 TEST(AdversarialTest, AnInternalCheckThatSaysNoDetectsTheForgedSelection) {

@@ -1,6 +1,8 @@
 // The episode runner end to end: synthetic models, the kinematic environment and a real results
 // database; cassette replay; resume after an interruption (in-process and SIGKILL); injected
 // simulator and store failures, each ending only its own episode.
+#include "replanbench/loop/episode_runner.h"
+
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -13,7 +15,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/kinematic_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"

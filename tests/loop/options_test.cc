@@ -8,8 +8,8 @@ namespace replanbench::loop {
 namespace {
 
 TEST(OptionsTest, EveryNameParsesBackToItsValue) {
-  for (Corrections c : {Corrections::kNone, Corrections::kInternal, Corrections::kExternal,
-                        Corrections::kFull}) {
+  for (Corrections c :
+       {Corrections::kNone, Corrections::kInternal, Corrections::kExternal, Corrections::kFull}) {
     Corrections back = Corrections::kNone;
     ASSERT_TRUE(ParseCorrections(CorrectionsName(c), &back)) << CorrectionsName(c);
     EXPECT_EQ(back, c);

@@ -1,9 +1,9 @@
 #include "replanbench/plan/collision_world.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "../robot/tiny_arm_mjcf.h"
 
@@ -23,7 +23,9 @@ constexpr const char* kShapesMjcf = R"(
     <body name="sphere" pos="1 0 0"><freejoint/><geom type="sphere" size="0.03"/></body>
     <body name="capsule" pos="2 0 0"><freejoint/><geom type="capsule" size="0.02 0.05"/></body>
     <body name="cylinder" pos="3 0 0"><freejoint/><geom type="cylinder" size="0.03 0.04"/></body>
-    <body name="ellipsoid" pos="4 0 0"><freejoint/><geom type="ellipsoid" size="0.03 0.02 0.04"/></body>
+    <body name="ellipsoid" pos="4 0 0">
+      <freejoint/><geom type="ellipsoid" size="0.03 0.02 0.04"/>
+    </body>
     <body name="mesh" pos="5 0 0"><freejoint/><geom type="mesh" mesh="tet"/></body>
   </worldbody>
 </mujoco>
@@ -76,8 +78,8 @@ class TinyArmsTest : public ::testing::Test {
     std::string error;
     model_ = testing::LoadMjcfString(testing::kTinyArmsMjcf, &error);
     ASSERT_NE(model_, nullptr) << error;
-    arm_ = std::make_unique<robot::ArmModel>(robot::ArmModel::Create(
-        model_.get(), robot::NextageArmSpec(robot::Arm::kLeft), "tiny"));
+    arm_ = std::make_unique<robot::ArmModel>(
+        robot::ArmModel::Create(model_.get(), robot::NextageArmSpec(robot::Arm::kLeft), "tiny"));
   }
   testing::MjModelPtr model_;
   std::unique_ptr<robot::ArmModel> arm_;
@@ -132,8 +134,8 @@ TEST_F(TinyArmsTest, FclAgreesWithMujocoOnRandomArmStates) {
     } else if (std::abs(deepest) < 2e-3 && fcl_depth < 2e-3) {
       ++disagree_explained;
     } else {
-      ADD_FAILURE() << "state " << k << ": MuJoCo " << mj_hit << " (depth " << -deepest
-                    << "), FCL " << fcl_hit << " (depth " << fcl_depth << ")";
+      ADD_FAILURE() << "state " << k << ": MuJoCo " << mj_hit << " (depth " << -deepest << "), FCL "
+                    << fcl_hit << " (depth " << fcl_depth << ")";
     }
   }
   EXPECT_GT(colliding, 10);  // the sample exercises collisions

@@ -1,9 +1,9 @@
 #include "replanbench/plan/planner.h"
 
+#include <gtest/gtest.h>
+
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "../robot/tiny_arm_mjcf.h"
 
@@ -16,8 +16,8 @@ class PlannerTest : public ::testing::Test {
     std::string error;
     model_ = testing::LoadMjcfString(testing::kTinyArmsMjcf, &error);
     ASSERT_NE(model_, nullptr) << error;
-    arm_ = std::make_unique<robot::ArmModel>(robot::ArmModel::Create(
-        model_.get(), robot::NextageArmSpec(robot::Arm::kLeft), "tiny"));
+    arm_ = std::make_unique<robot::ArmModel>(
+        robot::ArmModel::Create(model_.get(), robot::NextageArmSpec(robot::Arm::kLeft), "tiny"));
     world_ = std::make_unique<CollisionWorld>(model_.get(), kPlanningPadding);
     planner_ = std::make_unique<JointPlanner>(world_.get(), *arm_,
                                               BuildPairs(model_.get(), arm_->subtree_bodies()));

@@ -1,8 +1,8 @@
 #include "replanbench/robot/arm.h"
 
-#include <memory>
-
 #include <gtest/gtest.h>
+
+#include <memory>
 
 #include "../robot/tiny_arm_mjcf.h"
 

@@ -2,11 +2,11 @@
 // and two 6-DoF arms whose kinematic layout follows the NEXTAGE convention (z, y, y, z, y, x).
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <cstring>
 #include <memory>
 #include <string>
-
-#include <mujoco/mujoco.h>
 
 namespace replanbench::testing {
 

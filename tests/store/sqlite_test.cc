@@ -73,8 +73,9 @@ TEST(SqliteTest, ErrorsCarrySqlitesMessage) {
 TEST(SqliteTest, TablesAndPrimaryKeysInSchemaOrder) {
   auto db = Database::Open(Fresh("schema"), Database::Mode::kCreate);
   ASSERT_TRUE(db);
-  ASSERT_TRUE(db->Exec("CREATE TABLE b (k1 TEXT, k2 INTEGER, v REAL, PRIMARY KEY (k2, k1));"
-                       "CREATE TABLE a (v TEXT);"));
+  ASSERT_TRUE(
+      db->Exec("CREATE TABLE b (k1 TEXT, k2 INTEGER, v REAL, PRIMARY KEY (k2, k1));"
+               "CREATE TABLE a (v TEXT);"));
   EXPECT_EQ(*db->Tables(), (std::vector<std::string>{"b", "a"}));
   EXPECT_EQ(*db->PrimaryKey("b"), (std::vector<std::string>{"k2", "k1"}));
   EXPECT_TRUE(db->PrimaryKey("a")->empty());

@@ -79,7 +79,6 @@ TEST(StoreResumeTest, InfraErrorEpisodesStayIncompleteAndReopenAtTheFailedStep) 
   EXPECT_FALSE(s.DiscardEpisode(e.Key()));
 }
 
-
 TEST(StoreResumeTest, ResumeDiscardsPartialEpisodesAndEqualsAnUninterruptedRun) {
   const auto a = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0);
   const auto b = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t2", 0);

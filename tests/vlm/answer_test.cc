@@ -1,9 +1,9 @@
 #include "replanbench/vlm/answer.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <map>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "replanbench/common/rng.h"
@@ -29,9 +29,9 @@ TEST(ParseAnswerTest, CorpusOfMessyAnswers) {
     const std::string name = c["role"].get<std::string>() + "/" + c["name"].get<std::string>();
     Role role;
     ASSERT_TRUE(ParseRole(c["role"], &role)) << name;
-    const ParseResult r = ParseAnswer(role, c["text"].get<std::string>(),
-                                      c["finish"].get<std::string>(),
-                                      c["allowed"].get<std::vector<std::string>>());
+    const ParseResult r =
+        ParseAnswer(role, c["text"].get<std::string>(), c["finish"].get<std::string>(),
+                    c["allowed"].get<std::vector<std::string>>());
     outcomes[OutcomeName(r.outcome)]++;
     EXPECT_EQ(OutcomeName(r.outcome), c["outcome"].get<std::string>()) << name << ": " << r.error;
     if (r.outcome == Outcome::kOk) {
@@ -70,8 +70,7 @@ TEST(ParseAnswerTest, RefusalIsNotParsedFromText) {
 }
 
 TEST(ParseAnswerTest, SchemasAreStrictModeCompatible) {
-  for (Role role : {Role::kSelectFixation, Role::kSelectTools, Role::kInternal,
-                    Role::kExternal}) {
+  for (Role role : {Role::kSelectFixation, Role::kSelectTools, Role::kInternal, Role::kExternal}) {
     const auto s = nlohmann::json::parse(AnswerSchema(role));
     EXPECT_EQ(s["type"], "object");
     EXPECT_EQ(s["additionalProperties"], false);
@@ -111,9 +110,15 @@ TEST(ParseAnswerTest, FuzzRandomBytesNeverCrash) {
       for (int e = 0; e < edits && !text.empty(); ++e) {
         const std::size_t at = rng.UniformInt(text.size());
         switch (rng.UniformInt(3)) {
-          case 0: text[at] = static_cast<char>(rng.UniformInt(256)); break;
-          case 1: text.erase(at, 1 + rng.UniformInt(8)); break;
-          default: text.insert(at, 1, "{}\"\\`"[rng.UniformInt(5)]); break;
+          case 0:
+            text[at] = static_cast<char>(rng.UniformInt(256));
+            break;
+          case 1:
+            text.erase(at, 1 + rng.UniformInt(8));
+            break;
+          default:
+            text.insert(at, 1, "{}\"\\`"[rng.UniformInt(5)]);
+            break;
         }
       }
     }

@@ -2,13 +2,13 @@
 // secret in any written file.
 #include "replanbench/vlm/cassette.h"
 
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/rng.h"
@@ -26,14 +26,17 @@ namespace fs = std::filesystem;
 constexpr const char* kKeyEnv = "RB_VLM_CASSETTE_TEST_KEY";
 
 std::string ChatBody(const std::string& content) {
-  return json{{"id", "c"}, {"object", "chat.completion"}, {"created", 1}, {"model", "m-1"},
+  return json{{"id", "c"},
+              {"object", "chat.completion"},
+              {"created", 1},
+              {"model", "m-1"},
               {"system_fingerprint", "fp_1"},
-              {"choices", {{{"index", 0}, {"logprobs", nullptr},
-                            {"message", {{"role", "assistant"}, {"content", content},
-                                         {"refusal", nullptr}}},
-                            {"finish_reason", "stop"}}}},
-              {"usage", {{"prompt_tokens", 10}, {"completion_tokens", 5},
-                         {"total_tokens", 15}}}}
+              {"choices",
+               {{{"index", 0},
+                 {"logprobs", nullptr},
+                 {"message", {{"role", "assistant"}, {"content", content}, {"refusal", nullptr}}},
+                 {"finish_reason", "stop"}}}},
+              {"usage", {{"prompt_tokens", 10}, {"completion_tokens", 5}, {"total_tokens", 15}}}}
       .dump();
 }
 
@@ -78,7 +81,9 @@ class CassetteTest : public ::testing::Test {
     return std::make_unique<LoopbackServer>([n](const LoopbackServer::HttpRequest&) {
       const int i = (*n)++;
       LoopbackServer::HttpReply r;
-      r.body = ChatBody(json{{"new_grasp_1", i}, {"new_grasp_2", i + 1}, {"new_grasp_3", i + 2},
+      r.body = ChatBody(json{{"new_grasp_1", i},
+                             {"new_grasp_2", i + 1},
+                             {"new_grasp_3", i + 2},
                              {"reason", "call " + std::to_string(i)}}
                             .dump());
       return r;
@@ -296,7 +301,8 @@ TEST_F(CassetteTest, BadFilesAreClearErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.jsonl:1"), std::string::npos) << e.what();
   }
-  std::ofstream(bad) << "{\"format\": \"replanbench-vlm-cassette\", \"version\": 1}\n{\"key\": 3}\n";
+  std::ofstream(bad)
+      << "{\"format\": \"replanbench-vlm-cassette\", \"version\": 1}\n{\"key\": 3}\n";
   try {
     Cassette::Load(bad);
     FAIL();

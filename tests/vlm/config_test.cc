@@ -71,11 +71,14 @@ TEST(VlmConfigTest, BadValuesAreErrorsNamingThePath) {
           "api_key_env": "K", "reasoning_effort": "medium", "temperature": 0.2}})",
        "temperature"},
       {R"({"m": {"provider": "ollama", "base_url": "http://x/v1", "model": "x",
-          "api": "responses"}})", "$.m.api"},
+          "api": "responses"}})",
+       "$.m.api"},
       {R"({"m": {"provider": "vllm", "base_url": "http://x/v1", "model": "x",
-          "reasoning_effort": "extreme"}})", "reasoning_effort"},
+          "reasoning_effort": "extreme"}})",
+       "reasoning_effort"},
       {R"({"m": {"provider": "vllm", "base_url": "http://x/v1", "model": "x",
-          "max_retries": 50}})", "max_retries"},
+          "max_retries": 50}})",
+       "max_retries"},
       {R"({"m": {"provider": "synthetic"}})", "profile"},
   };
   int i = 0;
@@ -159,19 +162,24 @@ TEST(SyntheticProfilesTest, StrictLoading) {
     return s;
   };
   std::string e = ErrorOf([&] {
-    LoadSyntheticProfiles(WriteTemp("prof_a.json", with("\"p_opposite\": 0.1", "\"p_opposite\": 1.5")));
+    LoadSyntheticProfiles(
+        WriteTemp("prof_a.json", with("\"p_opposite\": 0.1", "\"p_opposite\": 1.5")));
   });
   EXPECT_NE(e.find("$.p.selection.p_opposite"), std::string::npos) << e;
   e = ErrorOf([&] {
-    LoadSyntheticProfiles(WriteTemp("prof_b.json", with("\"false_alarm\": 0", "\"false_alarm\": 0, \"bias\": 1")));
+    LoadSyntheticProfiles(
+        WriteTemp("prof_b.json", with("\"false_alarm\": 0", "\"false_alarm\": 0, \"bias\": 1")));
   });
   EXPECT_NE(e.find("bias"), std::string::npos) << e;
   e = ErrorOf([&] {
-    LoadSyntheticProfiles(WriteTemp("prof_c.json", with("\"p_too_small\": 0.1", "\"p_too_small\": 0.95")));
+    LoadSyntheticProfiles(
+        WriteTemp("prof_c.json", with("\"p_too_small\": 0.1", "\"p_too_small\": 0.95")));
   });
   EXPECT_NE(e.find("summing"), std::string::npos) << e;
   e = ErrorOf([&] {
-    LoadSyntheticProfiles(WriteTemp("prof_d.json", with("\"external\": {\"mean_s\": 1, \"sigma\": 0.3}", "\"extern\": {\"mean_s\": 1, \"sigma\": 0.3}")));
+    LoadSyntheticProfiles(
+        WriteTemp("prof_d.json", with("\"external\": {\"mean_s\": 1, \"sigma\": 0.3}",
+                                      "\"extern\": {\"mean_s\": 1, \"sigma\": 0.3}")));
   });
   EXPECT_NE(e.find("external"), std::string::npos) << e;
 }

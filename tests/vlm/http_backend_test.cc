@@ -1,9 +1,9 @@
 // The libcurl backend against a loopback OpenAI-compatible server: success, retries, timeouts,
 // refused connections, bad bodies, truncation, refusals and every provider's error shape.
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <cstdlib>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "replanbench/common/error.h"
@@ -23,15 +23,21 @@ constexpr const char* kKey = "sk-loopback-test-key-0123456789";
 
 std::string ChatBody(const std::string& content, const std::string& finish = "stop",
                      const json& refusal = nullptr) {
-  return json{{"id", "c1"}, {"object", "chat.completion"}, {"created", 1},
-              {"model", "loopback-model"}, {"system_fingerprint", "fp_loop"},
-              {"choices", {{{"index", 0}, {"logprobs", nullptr},
-                            {"message", {{"role", "assistant"}, {"content", content},
-                                         {"refusal", refusal}}},
-                            {"finish_reason", finish}}}},
-              {"usage", {{"prompt_tokens", 100}, {"completion_tokens", 30},
-                         {"total_tokens", 130},
-                         {"completion_tokens_details", {{"reasoning_tokens", 12}}}}}}
+  return json{{"id", "c1"},
+              {"object", "chat.completion"},
+              {"created", 1},
+              {"model", "loopback-model"},
+              {"system_fingerprint", "fp_loop"},
+              {"choices",
+               {{{"index", 0},
+                 {"logprobs", nullptr},
+                 {"message", {{"role", "assistant"}, {"content", content}, {"refusal", refusal}}},
+                 {"finish_reason", finish}}}},
+              {"usage",
+               {{"prompt_tokens", 100},
+                {"completion_tokens", 30},
+                {"total_tokens", 130},
+                {"completion_tokens_details", {{"reasoning_tokens", 12}}}}}}
       .dump();
 }
 
@@ -192,8 +198,7 @@ TEST_F(HttpTest, ConnectionRefusedIsRetriedThenTransport) {
     LoopbackServer closed([](const LoopbackServer::HttpRequest&) { return Reply{}; });
     port = closed.port();
   }
-  auto client =
-      MakeClient(Config("http://127.0.0.1:" + std::to_string(port) + "/v1"), Options());
+  auto client = MakeClient(Config("http://127.0.0.1:" + std::to_string(port) + "/v1"), Options());
   const Response r = client->Call(ExternalRequest());
   EXPECT_EQ(r.outcome, Outcome::kTransport);
   EXPECT_EQ(r.http_attempts, 3);
@@ -237,26 +242,30 @@ TEST_F(HttpTest, ProviderErrorShapesOverHttp) {
           "type": "invalid_request_error", "param": null, "code": "invalid_api_key"}})",
        "invalid_api_key"},
       {Provider::kVllm, 400, R"({"object": "error", "message": "At most 1 image(s) may be provided",
-          "type": "BadRequestError", "param": null, "code": 400})", "At most 1 image"},
+          "type": "BadRequestError", "param": null, "code": 400})",
+       "At most 1 image"},
       {Provider::kOllama, 404, R"({"error": {"message": "model \"qwen2.5vl:7b\" not found",
-          "type": "api_error", "param": null, "code": null}})", "not found"},
+          "type": "api_error", "param": null, "code": null}})",
+       "not found"},
       {Provider::kLlamaCpp, 500, R"({"error": {"code": 500,
-          "message": "image input is not supported - hint: if this is unexpected, you may need to provide the mmproj",
-          "type": "server_error"}})", "mmproj"},
-      {Provider::kLmStudio, 400, R"x({"error": "Unexpected endpoint or method. (POST /v1/chat/completions)"})x",
+          "message": "image input is not supported - hint: you may need to provide the mmproj",
+          "type": "server_error"}})",
+       "mmproj"},
+      {Provider::kLmStudio, 400,
+       R"x({"error": "Unexpected endpoint or method. (POST /v1/chat/completions)"})x",
        "Unexpected endpoint"},
   };
   for (const auto& c : cases) {
-    auto server = Serve({Status(c.status, c.body), Status(c.status, c.body),
-                         Status(c.status, c.body)});
+    auto server =
+        Serve({Status(c.status, c.body), Status(c.status, c.body), Status(c.status, c.body)});
     VlmConfig cfg = Config(server->base_url(), c.provider);
     if (c.provider != Provider::kOpenAi) cfg.api_key_env.clear();
     auto client = MakeClient(cfg, Options());
     const Response r = client->Call(ExternalRequest());
     EXPECT_EQ(r.outcome, Outcome::kHttpError) << ProviderName(c.provider);
     EXPECT_EQ(r.http_status, c.status);
-    EXPECT_NE(r.error.find(c.expect), std::string::npos) << ProviderName(c.provider) << ": "
-                                                         << r.error;
+    EXPECT_NE(r.error.find(c.expect), std::string::npos)
+        << ProviderName(c.provider) << ": " << r.error;
     if (c.provider != Provider::kOpenAi) {
       EXPECT_EQ(server->received()[0].headers.count("authorization"), 0u);
     }
@@ -264,11 +273,15 @@ TEST_F(HttpTest, ProviderErrorShapesOverHttp) {
 }
 
 TEST_F(HttpTest, ResponsesApiOverHttp) {
-  const json body = {
-      {"id", "resp_1"}, {"object", "response"}, {"status", "completed"}, {"model", "m"},
-      {"output", {{{"type", "message"}, {"role", "assistant"},
-                   {"content", {{{"type", "output_text"}, {"text", kVerdictYes}}}}}}},
-      {"usage", {{"input_tokens", 10}, {"output_tokens", 5}, {"total_tokens", 15}}}};
+  const json body = {{"id", "resp_1"},
+                     {"object", "response"},
+                     {"status", "completed"},
+                     {"model", "m"},
+                     {"output",
+                      {{{"type", "message"},
+                        {"role", "assistant"},
+                        {"content", {{{"type", "output_text"}, {"text", kVerdictYes}}}}}}},
+                     {"usage", {{"input_tokens", 10}, {"output_tokens", 5}, {"total_tokens", 15}}}};
   Reply ok;
   ok.body = body.dump();
   auto server = Serve({ok});

@@ -5,9 +5,8 @@
 
 #include <filesystem>
 #include <memory>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace replanbench::vlm {
 namespace {
@@ -53,8 +52,8 @@ TEST(LoopbackServerTest, ACassetteMissIsAnOpenAiShaped404) {
                                              "rb_loopback_server_test.cassette.jsonl");
   LoopbackServer server(LoopbackServer::ServeCassette(cassette));
   httplib::Client client("127.0.0.1", server.port());
-  auto res = client.Post("/v1/chat/completions", R"({"model": "m", "messages": []})",
-                         "application/json");
+  auto res =
+      client.Post("/v1/chat/completions", R"({"model": "m", "messages": []})", "application/json");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 404);
   const nlohmann::json body = nlohmann::json::parse(res->body);

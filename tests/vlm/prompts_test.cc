@@ -1,8 +1,8 @@
 #include "replanbench/vlm/prompts.h"
 
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "replanbench/common/error.h"
 #include "test_util.h"

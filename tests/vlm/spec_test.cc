@@ -4,13 +4,13 @@
 // committed subset tests/data/openapi/openai-subset.json (the request/response schemas and all
 // they reference, cut from the official spec by scripts/extract_openapi_subset.py; a test checks
 // its source hash against ../shared/reference/openai-openapi.json where that file exists).
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
-#include <optional>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "replanbench/common/hash.h"
 #include "replanbench/vlm/config.h"
@@ -57,8 +57,9 @@ TEST(SpecTest, CommittedSubsetComesFromTheOfficialSpec) {
     EXPECT_TRUE(subset["components"]["schemas"].contains(root)) << root;
   }
   const auto full = FullSpec();
-  if (!full) GTEST_SKIP() << "the full spec is not beside this checkout; the subset's hash says "
-                             "which one it came from";
+  if (!full)
+    GTEST_SKIP() << "the full spec is not beside this checkout; the subset's hash says "
+                    "which one it came from";
   EXPECT_EQ(Sha256Hex(ReadFile(*full)), recorded)
       << *full << " changed: rerun scripts/extract_openapi_subset.py";
 }
@@ -124,9 +125,10 @@ TEST(SpecTest, RequestBodiesValidateAgainstOpenApi) {
       }
     }
   }
-  std::printf("spec validation: %d chat request bodies, %d responses request bodies, %d "
-              "synthetic response bodies\n",
-              chat, responses, synthetic);
+  std::printf(
+      "spec validation: %d chat request bodies, %d responses request bodies, %d "
+      "synthetic response bodies\n",
+      chat, responses, synthetic);
   const std::string cmd = "python3 \"" + std::string(RB_SOURCE_DIR) +
                           "/tests/vlm/validate_requests.py\" \"" + spec.string() + "\" \"" +
                           dir.string() + "\"";
@@ -144,14 +146,21 @@ TEST(SpecTest, RequestBodiesValidateAgainstOpenApi) {
   fs::create_directories(bad);
   const json bad_bodies[] = {
       {{"schema", "CreateChatCompletionRequest"},
-       {"body", {{"model", "x"}, {"messages", {{{"role", "user"}, {"content",
-                 {{{"type", "image_url"}, {"image_url", {{"detail", "auto"}}}}}}}}}}}},
+       {"body",
+        {{"model", "x"},
+         {"messages",
+          {{{"role", "user"},
+            {"content", {{{"type", "image_url"}, {"image_url", {{"detail", "auto"}}}}}}}}}}}},
       {{"schema", "CreateChatCompletionRequest"},
-       {"body", {{"model", "x"}, {"messages", {{{"role", "user"}, {"content", "hi"}}}},
-                 {"reasoning_effort", "extreme"}}}},
+       {"body",
+        {{"model", "x"},
+         {"messages", {{{"role", "user"}, {"content", "hi"}}}},
+         {"reasoning_effort", "extreme"}}}},
       {{"schema", "CreateResponse"},
-       {"body", {{"model", "x"}, {"input", "hi"},
-                 {"text", {{"format", {{"type", "json_schema"}, {"schema", json::object()}}}}}}}},
+       {"body",
+        {{"model", "x"},
+         {"input", "hi"},
+         {"text", {{"format", {{"type", "json_schema"}, {"schema", json::object()}}}}}}}},
   };
   int i = 0;
   for (const json& b : bad_bodies) std::ofstream(bad / (std::to_string(i++) + ".json")) << b.dump();

@@ -44,9 +44,9 @@ inline PromptInputs ToolInputs() {
   PromptInputs in;
   in.instruction = "Take a bigger one";
   for (const char* size : {"2", "2.5", "3", "4", "5", "6"}) {
-    in.tools.push_back(ToolText{std::string("hex_") + size + "mm",
-                                std::string("electric screwdriver with a ") + size +
-                                    " mm hex bit"});
+    in.tools.push_back(
+        ToolText{std::string("hex_") + size + "mm",
+                 std::string("electric screwdriver with a ") + size + " mm hex bit"});
   }
   in.current_tool = "hex_4mm";
   in.current_image = TestImage(2);
@@ -62,8 +62,7 @@ inline Oracle FixationOracle(int n = 15) {
     c.id = std::to_string(i);
     c.displacement_m = 0.01 * (i - n / 2);
     c.travel_fraction = std::abs(c.displacement_m) / 0.1;
-    c.valid = c.displacement_m > 0 && c.travel_fraction >= 0.10 + 1e-9 &&
-              i >= n / 2 + 2;
+    c.valid = c.displacement_m > 0 && c.travel_fraction >= 0.10 + 1e-9 && i >= n / 2 + 2;
     o.candidates.push_back(c);
   }
   return o;

@@ -15,15 +15,13 @@ namespace {
 using nlohmann::json;
 
 const std::map<std::string, VlmConfig>& Configs() {
-  static const auto all =
-      LoadVlmConfigs(std::filesystem::path(RB_SOURCE_DIR) / "configs/vlm.json");
+  static const auto all = LoadVlmConfigs(std::filesystem::path(RB_SOURCE_DIR) / "configs/vlm.json");
   return all;
 }
 
 Request FixationRequest() {
   static const PromptSet prompts = PromptSet::Load();
-  return prompts.Render("selection_fixation", Role::kSelectFixation,
-                        testing::FixationInputs());
+  return prompts.Render("selection_fixation", Role::kSelectFixation, testing::FixationInputs());
 }
 
 TEST(WireTest, OpenAiReasoningChatBody) {
@@ -37,8 +35,8 @@ TEST(WireTest, OpenAiReasoningChatBody) {
   const json& content = b["messages"][1]["content"];
   ASSERT_GE(content.size(), 3u);
   EXPECT_EQ(content[1]["type"], "image_url");
-  EXPECT_TRUE(content[1]["image_url"]["url"].get<std::string>().starts_with(
-      "data:image/png;base64,"));
+  EXPECT_TRUE(
+      content[1]["image_url"]["url"].get<std::string>().starts_with("data:image/png;base64,"));
   EXPECT_EQ(b["response_format"]["type"], "json_schema");
   EXPECT_EQ(b["response_format"]["json_schema"]["strict"], true);
   EXPECT_EQ(b["response_format"]["json_schema"]["name"], "fixation_selection");
@@ -58,8 +56,8 @@ TEST(WireTest, NonReasoningOpenAiSendsTemperatureAndSystemRole) {
 }
 
 TEST(WireTest, LocalProvidersUseMaxTokensAndExplicitTemperature) {
-  for (const char* name : {"vllm-qwen2.5-vl-7b", "ollama-qwen2.5vl-7b", "llamacpp-local",
-                           "lmstudio-local"}) {
+  for (const char* name :
+       {"vllm-qwen2.5-vl-7b", "ollama-qwen2.5vl-7b", "llamacpp-local", "lmstudio-local"}) {
     const json b = BuildWireRequest(Configs().at(name), FixationRequest()).body;
     EXPECT_EQ(b["max_tokens"], 2048) << name;
     EXPECT_FALSE(b.contains("max_completion_tokens")) << name;
@@ -142,13 +140,15 @@ std::string ChatBody(const std::string& content, const std::string& finish = "st
               {"created", 1},
               {"model", "o4-mini-2025-04-16"},
               {"system_fingerprint", "fp_abc"},
-              {"choices", {{{"index", 0},
-                            {"message", {{"role", "assistant"}, {"content", content},
-                                         {"refusal", refusal}}},
-                            {"finish_reason", finish}}}},
-              {"usage", {{"prompt_tokens", 1200}, {"completion_tokens", 900},
-                         {"total_tokens", 2100},
-                         {"completion_tokens_details", {{"reasoning_tokens", 850}}}}}}
+              {"choices",
+               {{{"index", 0},
+                 {"message", {{"role", "assistant"}, {"content", content}, {"refusal", refusal}}},
+                 {"finish_reason", finish}}}},
+              {"usage",
+               {{"prompt_tokens", 1200},
+                {"completion_tokens", 900},
+                {"total_tokens", 2100},
+                {"completion_tokens_details", {{"reasoning_tokens", 850}}}}}}
       .dump();
 }
 
@@ -180,13 +180,21 @@ TEST(WireTest, DecodeResponses) {
   Request req = FixationRequest();
   req.role = Role::kExternal;
   const json ok = {
-      {"id", "resp_1"}, {"object", "response"}, {"status", "completed"}, {"model", "o4-mini"},
-      {"output", {{{"type", "reasoning"}, {"summary", json::array()}},
-                  {{"type", "message"}, {"role", "assistant"},
-                   {"content", {{{"type", "output_text"},
-                                 {"text", R"({"verdict": "NO", "reason": "occluded"})"}}}}}}},
-      {"usage", {{"input_tokens", 10}, {"output_tokens", 20}, {"total_tokens", 30},
-                 {"output_tokens_details", {{"reasoning_tokens", 15}}}}}};
+      {"id", "resp_1"},
+      {"object", "response"},
+      {"status", "completed"},
+      {"model", "o4-mini"},
+      {"output",
+       {{{"type", "reasoning"}, {"summary", json::array()}},
+        {{"type", "message"},
+         {"role", "assistant"},
+         {"content",
+          {{{"type", "output_text"}, {"text", R"({"verdict": "NO", "reason": "occluded"})"}}}}}}},
+      {"usage",
+       {{"input_tokens", 10},
+        {"output_tokens", 20},
+        {"total_tokens", 30},
+        {"output_tokens_details", {{"reasoning_tokens", 15}}}}}};
   Response r = DecodeWireResponse(Api::kResponses, Ok(ok.dump()), req);
   ASSERT_TRUE(r.ok()) << r.error;
   EXPECT_EQ(r.answer.verdict, Verdict::kNo);
@@ -194,8 +202,7 @@ TEST(WireTest, DecodeResponses) {
   json inc = ok;
   inc["status"] = "incomplete";
   inc["incomplete_details"] = {{"reason", "max_output_tokens"}};
-  EXPECT_EQ(DecodeWireResponse(Api::kResponses, Ok(inc.dump()), req).outcome,
-            Outcome::kTruncated);
+  EXPECT_EQ(DecodeWireResponse(Api::kResponses, Ok(inc.dump()), req).outcome, Outcome::kTruncated);
   json refusal = ok;
   refusal["output"][1]["content"] = {{{"type", "refusal"}, {"refusal", "no"}}};
   EXPECT_EQ(DecodeWireResponse(Api::kResponses, Ok(refusal.dump()), req).outcome,
@@ -210,15 +217,20 @@ TEST(WireTest, ErrorBodiesOfEveryProvider) {
     std::string expect;
   } cases[] = {
       {"openai", R"({"error": {"message": "Rate limit reached", "type": "requests",
-          "param": null, "code": "rate_limit_exceeded"}})", "rate_limit_exceeded"},
+          "param": null, "code": "rate_limit_exceeded"}})",
+       "rate_limit_exceeded"},
       {"vllm", R"({"object": "error", "message": "bad", "type": "BadRequestError",
-          "param": null, "code": 400})", "bad"},
+          "param": null, "code": 400})",
+       "bad"},
       {"vllm-nested", R"({"error": {"message": "too many images", "type": "BadRequestError",
-          "code": 400}})", "code 400"},
+          "code": 400}})",
+       "code 400"},
       {"ollama", R"({"error": {"message": "model not found", "type": "api_error",
-          "param": null, "code": null}})", "model not found"},
+          "param": null, "code": null}})",
+       "model not found"},
       {"llamacpp", R"({"error": {"code": 500, "message": "image input is not supported",
-          "type": "server_error"}})", "image input is not supported"},
+          "type": "server_error"}})",
+       "image input is not supported"},
       {"lmstudio", R"({"error": "Unexpected endpoint or method."})", "Unexpected endpoint"},
       {"plain", "Internal Server Error", "Internal Server Error"},
   };
@@ -255,8 +267,12 @@ TEST(WireTest, FuzzDecoderNeverCrashes) {
     for (int e = 0; e < edits; ++e) {
       const std::size_t at = rng.UniformInt(body.size());
       switch (rng.UniformInt(3)) {
-        case 0: body[at] = static_cast<char>(rng.UniformInt(256)); break;
-        case 1: body.erase(at, 1 + rng.UniformInt(6)); break;
+        case 0:
+          body[at] = static_cast<char>(rng.UniformInt(256));
+          break;
+        case 1:
+          body.erase(at, 1 + rng.UniformInt(6));
+          break;
         default:
           body = body.substr(0, at) + "{}[]\":,n0"[rng.UniformInt(9)] + body.substr(at);
           break;

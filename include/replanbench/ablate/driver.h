@@ -49,27 +49,27 @@ struct AblateOptions {
 
 // One finished episode, for progress output.
 struct Progress {
-  int done = 0;                    // episodes finished or skipped so far (this shard)
-  int total = 0;                   // episodes of this shard
+  int done = 0;   // episodes finished or skipped so far (this shard)
+  int total = 0;  // episodes of this shard
   int steps_done = 0;
   int steps_total = 0;
   double elapsed_s = 0;
-  double eta_s = 0;                // remaining, extrapolated from the steps played this session
+  double eta_s = 0;  // remaining, extrapolated from the steps played this session
   const WorkUnit* unit = nullptr;
-  std::string outcome;             // store::OutcomeName of the episode, or "skipped"
-  int steps = 0;                   // judged steps of the episode
+  std::string outcome;  // store::OutcomeName of the episode, or "skipped"
+  int steps = 0;        // judged steps of the episode
   int steps_success = 0;
 };
 
 struct AblateSummary {
-  int grid_units = 0;              // episodes in the whole grid
-  int shard_units = 0;             // episodes of this shard
+  int grid_units = 0;   // episodes in the whole grid
+  int shard_units = 0;  // episodes of this shard
   int played = 0;
-  int skipped = 0;                 // complete in an earlier session (resume)
-  int discarded = 0;               // incomplete episodes replayed from their first step
-  int continued = 0;               // incomplete episodes continued from their first open step
-  int replayed_changed = 0;        // complete episodes replayed because their inputs changed
-  int infra_errors = 0;            // episodes that ended in an infrastructure error (not results)
+  int skipped = 0;           // complete in an earlier session (resume)
+  int discarded = 0;         // incomplete episodes replayed from their first step
+  int continued = 0;         // incomplete episodes continued from their first open step
+  int replayed_changed = 0;  // complete episodes replayed because their inputs changed
+  int infra_errors = 0;      // episodes that ended in an infrastructure error (not results)
   std::map<std::string, int> infra_reasons;  // error text -> episodes
   int steps = 0;
   int steps_success = 0;
@@ -82,8 +82,8 @@ struct AblateSummary {
 // the grid must be the one the run was made with (grid hash), complete episodes are skipped,
 // incomplete ones (interrupted, or ended in an infrastructure error) continue from their first
 // unfinished step, and episodes whose inputs changed are refused unless `replay_changed`
-// (loop::PlanResume). A second writer on `out` is refused (store::WriterLock). `progress` is called under a lock after each
-// episode.
+// (loop::PlanResume). A second writer on `out` is refused (store::WriterLock). `progress` is called
+// under a lock after each episode.
 AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
                           const AblateOptions& options,
                           const std::function<void(const Progress&)>& progress = {});

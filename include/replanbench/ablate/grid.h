@@ -23,9 +23,9 @@ namespace replanbench::ablate {
 
 // One block of the grid: a scenario set run under some correction configurations.
 struct Experiment {
-  std::filesystem::path scenarios;               // folder or file, relative to the source root
-  std::vector<loop::Corrections> corrections;    // Table 3's rows
-  std::string scenario_set;                      // folder name (table1, table3, adversarial)
+  std::filesystem::path scenarios;             // folder or file, relative to the source root
+  std::vector<loop::Corrections> corrections;  // Table 3's rows
+  std::string scenario_set;                    // folder name (table1, table3, adversarial)
 };
 
 // Price of a model, US dollars per million tokens (for --plan and the report's cost column):
@@ -45,19 +45,19 @@ struct Sweep {
 };
 
 struct Grid {
-  std::string name;                   // "paper"
+  std::string name;  // "paper"
   std::string description;
-  std::filesystem::path file;         // where it was loaded from
-  std::vector<std::string> vlms;      // --vlm names: "synthetic:o4-mini", or names in vlm_config
-  std::filesystem::path vlm_config;   // VLM configuration file ("" when all are synthetic)
-  std::string env = "mujoco";         // world backend: "mujoco" | "kinematic"
-  std::vector<std::uint64_t> seeds;   // run seeds; each seed is one repetition of the grid
+  std::filesystem::path file;        // where it was loaded from
+  std::vector<std::string> vlms;     // --vlm names: "synthetic:o4-mini", or names in vlm_config
+  std::filesystem::path vlm_config;  // VLM configuration file ("" when all are synthetic)
+  std::string env = "mujoco";        // world backend: "mujoco" | "kinematic"
+  std::vector<std::uint64_t> seeds;  // run seeds; each seed is one repetition of the grid
   std::vector<Experiment> experiments;
-  loop::LoopOptions loop;             // the loop options of every cell (corrections per cell)
-  std::string variant = "paper";      // name of this loop-option variant
-  store::Pricing pricing;             // model id or VLM name -> price
-  std::optional<Sweep> sweep;         // its points are in vlms too
-  nlohmann::json source;              // the file's JSON, for the configuration echo
+  loop::LoopOptions loop;         // the loop options of every cell (corrections per cell)
+  std::string variant = "paper";  // name of this loop-option variant
+  store::Pricing pricing;         // model id or VLM name -> price
+  std::optional<Sweep> sweep;     // its points are in vlms too
+  nlohmann::json source;          // the file's JSON, for the configuration echo
 };
 
 // Loads a grid; every error names the file, the JSON path, what was expected and found (a sweep:
@@ -80,7 +80,7 @@ std::string GridHash(const Grid& grid);
 
 // One episode of the grid.
 struct WorkUnit {
-  int index = 0;                  // position in the grid's canonical order
+  int index = 0;  // position in the grid's canonical order
   std::string vlm;
   loop::Corrections corrections = loop::Corrections::kFull;
   const Experiment* experiment = nullptr;

@@ -19,30 +19,30 @@ namespace replanbench::ablate {
 
 struct VlmPlan {
   std::string vlm;
-  std::string model;                 // model id (the pricing key, with the VLM name)
+  std::string model;  // model id (the pricing key, with the VLM name)
   bool synthetic = false;
-  std::string attempts_basis;        // where the expected attempts per step come from
+  std::string attempts_basis;  // where the expected attempts per step come from
   std::string latency_basis;
   int episodes = 0;
   int steps = 0;
-  double calls_min = 0;              // one attempt per step
+  double calls_min = 0;  // one attempt per step
   double calls_expected = 0;
-  double prompt_tokens = 0;          // expected totals
-  double completion_tokens = 0;      // visible answer + reasoning (OpenAI's convention)
+  double prompt_tokens = 0;      // expected totals
+  double completion_tokens = 0;  // visible answer + reasoning (OpenAI's convention)
   double reasoning_tokens = 0;
   bool priced = false;
-  std::string price_key;             // the pricing entry used (VLM name, model id or profile)
+  std::string price_key;  // the pricing entry used (VLM name, model id or profile)
   double cost_usd = 0;
-  double model_time_s = 0;           // sum of the expected latencies of every call
-  double wall_s = 0;                 // model_time_s / effective concurrency
+  double model_time_s = 0;  // sum of the expected latencies of every call
+  double wall_s = 0;        // model_time_s / effective concurrency
 };
 
 struct Plan {
   std::vector<VlmPlan> vlms;
   int jobs = 1;
   int max_in_flight = 0;
-  int concurrency = 1;               // min(jobs, max_in_flight or jobs)
-  double wall_s = 0;                 // the VLM configurations one after another in one process
+  int concurrency = 1;  // min(jobs, max_in_flight or jobs)
+  double wall_s = 0;    // the VLM configurations one after another in one process
   double cost_usd = 0;
 };
 

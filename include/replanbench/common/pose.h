@@ -9,9 +9,8 @@
 // rotation (InstructionFrame::FromRows) is a broken invariant (RB_CHECK).
 #pragma once
 
-#include <array>
-
 #include <Eigen/Geometry>
+#include <array>
 
 namespace replanbench {
 

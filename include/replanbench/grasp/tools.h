@@ -4,10 +4,10 @@
 // driver body or stand slot is an InputError naming the model.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <string>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 namespace replanbench::grasp {
 

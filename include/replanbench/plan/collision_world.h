@@ -18,12 +18,12 @@
 // broken invariant (RB_CHECK).
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
-
-#include <mujoco/mujoco.h>
 
 #include "replanbench/common/pose.h"
 #include "replanbench/robot/arm.h"
@@ -119,8 +119,8 @@ class CollisionWorld {
   robot::MjDataPtr d_;
   double padding_ = 0.0;
   std::vector<std::unique_ptr<Entry>> entries_;  // by geom id; null when not collidable
-  std::vector<std::pair<int, int>> attached_;     // (body, parent)
-  std::vector<Pose> attached_rel_;                // X_parent_body
+  std::vector<std::pair<int, int>> attached_;    // (body, parent)
+  std::vector<Pose> attached_rel_;               // X_parent_body
 };
 
 }  // namespace replanbench::plan

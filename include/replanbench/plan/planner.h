@@ -41,9 +41,9 @@ struct PlannerOptions {
   // call): hitting it is kTimeout, an infrastructure error, never a planning outcome, so that
   // results depend on seeds and not on the machine's load.
   double time_limit = 30.0;
-  int max_iterations = 4000;        // termination-condition evaluations per call
-  double range_fraction = 0.2;      // RRT-Connect range = fraction x the space's extent
-  double resolution = 0.001;        // state check resolution, fraction of the extent (<= 0.01)
+  int max_iterations = 4000;    // termination-condition evaluations per call
+  double range_fraction = 0.2;  // RRT-Connect range = fraction x the space's extent
+  double resolution = 0.001;    // state check resolution, fraction of the extent (<= 0.01)
   bool simplify = true;
   std::uint64_t seed = 1;
 };
@@ -51,7 +51,7 @@ struct PlannerOptions {
 // OMPL's PlannerStatus, mapped explicitly: only kExact is success.
 enum class PlanStatus {
   kExact,
-  kApproximate,    // OMPL's APPROXIMATE_SOLUTION: not success
+  kApproximate,  // OMPL's APPROXIMATE_SOLUTION: not success
   kTimeout,
   kInvalidStart,
   kInvalidGoal,
@@ -126,9 +126,9 @@ class Trajectory {
 // acceleration limit (a simple, conservative parameterisation: the arm stops at each waypoint).
 struct TimedTrajectory : Trajectory {
   std::vector<VecX> waypoints;
-  std::vector<double> times;     // arrival time of each waypoint, s; times[0] = 0
-  std::vector<double> sd_max;    // per segment: peak ds/dt of the path parameter s in [0, 1]
-  std::vector<double> sdd_max;   // per segment: ds/dt^2 limit
+  std::vector<double> times;    // arrival time of each waypoint, s; times[0] = 0
+  std::vector<double> sd_max;   // per segment: peak ds/dt of the path parameter s in [0, 1]
+  std::vector<double> sdd_max;  // per segment: ds/dt^2 limit
   double Duration() const override { return times.empty() ? 0.0 : times.back(); }
   VecX Position(double t) const override;
   VecX Velocity(double t) const override;
@@ -143,10 +143,10 @@ struct TimedTrajectory : Trajectory {
 // first and last parts are followed exactly (a grasp's retreat and approach stay straight there).
 // Segments are slowed where blends would overlap. The caller checks the curve for collisions.
 struct BlendedTrajectory : Trajectory {
-  std::vector<VecX> waypoints;    // q_0 .. q_n
-  std::vector<double> tau;        // when the segment lines meet at each waypoint, s
-  std::vector<VecX> velocity;     // n + 2: rest, each segment's velocity, rest
-  std::vector<double> blend;      // n + 1: blend duration at each waypoint, s
+  std::vector<VecX> waypoints;  // q_0 .. q_n
+  std::vector<double> tau;      // when the segment lines meet at each waypoint, s
+  std::vector<VecX> velocity;   // n + 2: rest, each segment's velocity, rest
+  std::vector<double> blend;    // n + 1: blend duration at each waypoint, s
   double Duration() const override { return tau.empty() ? 0.0 : tau.back() + 0.5 * blend.back(); }
   VecX Position(double t) const override;
   VecX Velocity(double t) const override;

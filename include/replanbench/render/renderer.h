@@ -77,10 +77,10 @@ class Renderer {
   // The two pixel counts behind VisibleFraction: `body`'s pixels in the full scene, and the
   // pixels it covers rendered alone (one segmentation pass each). A caller whose body and camera
   // have not moved may keep the second.
-  long VisiblePixels(const mjData* data, std::string_view camera, std::string_view body,
-                     int width, int height);
-  long CoveredPixels(const mjData* data, std::string_view camera, std::string_view body,
-                     int width, int height);
+  long VisiblePixels(const mjData* data, std::string_view camera, std::string_view body, int width,
+                     int height);
+  long CoveredPixels(const mjData* data, std::string_view camera, std::string_view body, int width,
+                     int height);
 
   // Scales the diffuse, ambient and specular light of every light (and the headlight), for
   // lighting perturbations; 1 = the model's lighting.

@@ -11,12 +11,12 @@
 // mismatch (q of the wrong length) is a broken invariant.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <mujoco/mujoco.h>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/pose.h"
@@ -120,12 +120,12 @@ class Kinematics {
 
 // Damped-least-squares IK options. Tolerances are on the TCP pose error.
 struct IkOptions {
-  double position_tolerance = 5e-4;  // m
+  double position_tolerance = 5e-4;                 // m
   double rotation_tolerance = 0.25 * M_PI / 180.0;  // rad
   int max_iterations = 150;
-  int num_seeds = 8;        // the given seed first, then random seeds within the limits
-  double damping = 0.05;    // lambda of (J J^T + lambda^2 I)
-  double max_step = 0.3;    // rad per iteration, per joint
+  int num_seeds = 8;             // the given seed first, then random seeds within the limits
+  double damping = 0.05;         // lambda of (J J^T + lambda^2 I)
+  double max_step = 0.3;         // rad per iteration, per joint
   double rotation_weight = 0.3;  // m per rad: weight of the orientation error
 };
 

@@ -29,8 +29,8 @@ inline constexpr double kMinFraction = 0.10;     // of the travel range
 
 struct FixationExpectation {
   robot::Arm arm = robot::Arm::kLeft;
-  std::string piece;            // body the arm must hold
-  int axis = 0;                 // instruction-frame axis: 0 = x (left/right), 1 = y (up/down)
+  std::string piece;  // body the arm must hold
+  int axis = 0;       // instruction-frame axis: 0 = x (left/right), 1 = y (up/down)
   int sign = +1;
   double travel_range = kMinTravelRange;  // m
   double min_fraction = kMinFraction;
@@ -38,8 +38,7 @@ struct FixationExpectation {
 };
 
 // The expectation for "move the grasp towards `direction`" on the set's piece.
-FixationExpectation MakeFixationExpectation(const grasp::CandidateSet& set,
-                                            Direction direction);
+FixationExpectation MakeFixationExpectation(const grasp::CandidateSet& set, Direction direction);
 // The travel range of a set along an instruction axis (see the header comment).
 double TravelRange(const grasp::CandidateSet& set, int axis,
                    const InstructionFrame& frame = InstructionFrame());
@@ -50,8 +49,8 @@ struct JudgeResult {
   bool distance_ok = false;
   bool held = false;
   bool no_unexpected_contact = true;
-  double displacement = 0;      // m along the axis, signed, instruction frame
-  std::string reason;           // one line: what failed, or "ok"
+  double displacement = 0;  // m along the axis, signed, instruction frame
+  std::string reason;       // one line: what failed, or "ok"
 };
 
 // Grasp point (TCP of `arm`) in the instruction frame for a simulator state.
@@ -66,8 +65,8 @@ JudgeResult JudgeFixationStep(sim::Sim& before, sim::Sim& after,
 
 struct SelectionVerdict {
   int id = -1;
-  bool exists = false;   // in the feasible set O
-  bool valid = false;    // exists and satisfies the direction-and-distance rule
+  bool exists = false;      // in the feasible set O
+  bool valid = false;       // exists and satisfies the direction-and-distance rule
   double displacement = 0;  // m, candidate grasp point minus current grasp point, on the axis
 };
 struct SelectionResult {
@@ -80,9 +79,9 @@ SelectionResult SelectionValidity(const grasp::CandidateSet& set,
 
 struct ToolJudgeResult {
   bool success = false;
-  bool in_gripper = false;      // the expected driver is held by both pads
-  bool at_handover = false;     // the tool arm's TCP within 3 cm of the handover site
-  bool others_in_stand = false; // every other driver within 1 cm of its slot
+  bool in_gripper = false;       // the expected driver is held by both pads
+  bool at_handover = false;      // the tool arm's TCP within 3 cm of the handover site
+  bool others_in_stand = false;  // every other driver within 1 cm of its slot
   std::string reason;
 };
 // Tool step: the driver of `expected_slot` is in the tool arm's gripper at the handover pose,

@@ -39,10 +39,10 @@ const char* RecordModeName(RecordMode m);
 bool ParseRecordMode(const std::string& s, RecordMode* out);
 
 struct ClientOptions {
-  std::filesystem::path cassette;          // "" = no cassette
+  std::filesystem::path cassette;  // "" = no cassette
   RecordMode record_mode = RecordMode::kNone;
-  std::filesystem::path dump_requests_dir; // "" = off; else one JSON file per request body
-  std::uint64_t seed = 0;                  // synthetic sampling stream and HTTP retry jitter
+  std::filesystem::path dump_requests_dir;  // "" = off; else one JSON file per request body
+  std::uint64_t seed = 0;                   // synthetic sampling stream and HTTP retry jitter
   // How the HTTP backend waits between retries, in seconds. Default: sleep. Tests substitute a
   // recorder so no test sleeps.
   std::function<void(double)> sleep;
@@ -61,11 +61,11 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
 class ScriptedClient : public Client {
  public:
   struct Item {
-    std::string raw_text;          // exact model text to return
+    std::string raw_text;  // exact model text to return
     std::string finish_reason = "stop";
-    std::string refusal;           // non-empty: a refusal instead of content
+    std::string refusal;  // non-empty: a refusal instead of content
     bool transport_failure = false;
-    int http_status = 200;         // non-2xx: an HTTP error with an OpenAI error body
+    int http_status = 200;  // non-2xx: an HTTP error with an OpenAI error body
   };
   ScriptedClient();
   // Queue a well-formed JSON answer for `role` (ids for fixation, tool, verdict + reason).

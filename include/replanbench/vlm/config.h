@@ -50,29 +50,29 @@ const char* ApiName(Api a);  // "chat", "responses"
 std::optional<Api> ParseApi(std::string_view s);
 
 struct VlmConfig {
-  std::string name;                       // the key in the configuration file
+  std::string name;  // the key in the configuration file
   Provider provider = Provider::kSynthetic;
-  std::string base_url;                   // ".../v1", without a trailing slash
+  std::string base_url;  // ".../v1", without a trailing slash
   Api api = Api::kChat;
-  std::string model;                      // model id or snapshot sent in requests
+  std::string model;                            // model id or snapshot sent in requests
   std::optional<std::string> reasoning_effort;  // none | minimal | low | medium | high | xhigh
   std::optional<double> temperature;            // sent only where the provider allows it
   std::optional<std::int64_t> max_output_tokens;
-  std::string api_key_env;                // environment variable holding the key; "" = none
-  double timeout_s = 120.0;               // total time per HTTP attempt, s
-  double connect_timeout_s = 10.0;        // connection phase, s
-  int max_retries = 2;                    // retries after the first attempt (SDK default 2)
-  std::string image_detail = "auto";      // auto | low | high
-  std::string profile;                    // synthetic: profile name (synthetic.h)
-  std::string profiles_file;              // synthetic: profile file; "" = the shipped one
+  std::string api_key_env;            // environment variable holding the key; "" = none
+  double timeout_s = 120.0;           // total time per HTTP attempt, s
+  double connect_timeout_s = 10.0;    // connection phase, s
+  int max_retries = 2;                // retries after the first attempt (SDK default 2)
+  std::string image_detail = "auto";  // auto | low | high
+  std::string profile;                // synthetic: profile name (synthetic.h)
+  std::string profiles_file;          // synthetic: profile file; "" = the shipped one
   // synthetic: parameters set over the profile's, in order (synthetic.h, SetProfileParameter),
   // from a name "synthetic:PROFILE{name=value,...}" (common/profile_label.h)
   std::vector<std::pair<std::string, double>> profile_overrides;
-  std::string source;                     // file the configuration came from (for errors)
+  std::string source;  // file the configuration came from (for errors)
   // throughput limits shared by every client of this configuration in the process (throttle.h)
-  int max_concurrent = 0;                 // requests in flight at once; 0 = no limit
-  std::optional<double> rpm;              // requests per minute
-  std::optional<double> tpm;              // tokens per minute (prompt + completion)
+  int max_concurrent = 0;     // requests in flight at once; 0 = no limit
+  std::optional<double> rpm;  // requests per minute
+  std::optional<double> tpm;  // tokens per minute (prompt + completion)
 
   // Whether the configuration runs a reasoning model (effort set and not "none").
   bool reasoning() const { return reasoning_effort && *reasoning_effort != "none"; }

@@ -40,15 +40,15 @@ struct ToolText {
 
 // Everything a template can show. The loop fills what the role needs.
 struct PromptInputs {
-  std::string instruction;                // the current instruction
-  std::optional<GraspText> first_grasp;   // fixation
+  std::string instruction;               // the current instruction
+  std::optional<GraspText> first_grasp;  // fixation
   std::optional<GraspText> current_grasp;
-  std::vector<GraspText> candidates;      // fixation: the Action Target candidate set
-  std::vector<ToolText> tools;            // tools: the candidate tools
-  std::string current_tool;               // tools: "" = none held
-  std::vector<std::string> history;       // previous instructions, targets and outcomes
-  std::vector<std::string> feedback;      // e_logic / e_phys feedback for this instruction
-  Answer proposal;                        // internal: the selection under review
+  std::vector<GraspText> candidates;           // fixation: the Action Target candidate set
+  std::vector<ToolText> tools;                 // tools: the candidate tools
+  std::string current_tool;                    // tools: "" = none held
+  std::vector<std::string> history;            // previous instructions, targets and outcomes
+  std::vector<std::string> feedback;           // e_logic / e_phys feedback for this instruction
+  Answer proposal;                             // internal: the selection under review
   std::shared_ptr<const Image> current_image;  // selection, internal
   std::shared_ptr<const Image> before_image;   // external
   std::shared_ptr<const Image> after_image;    // external

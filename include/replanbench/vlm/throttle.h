@@ -35,9 +35,9 @@ int MaxInFlight();
 
 // Counters of the throttle, process-wide, for tests and benchmarks.
 struct ThrottleStats {
-  std::int64_t calls = 0;          // requests that passed through a throttled client
-  int peak_in_flight = 0;          // most requests in flight at once
-  double rate_wait_s = 0;          // total time spent waiting for rpm / tpm
+  std::int64_t calls = 0;  // requests that passed through a throttled client
+  int peak_in_flight = 0;  // most requests in flight at once
+  double rate_wait_s = 0;  // total time spent waiting for rpm / tpm
 };
 ThrottleStats GetThrottleStats();
 void ResetThrottleStats();

@@ -6,9 +6,8 @@
 #pragma once
 
 #include <map>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/types.h"
@@ -17,17 +16,17 @@ namespace replanbench::vlm {
 
 // Per-provider rules (vlm-api.md section 4).
 struct ProviderProfile {
-  std::string token_cap_field;     // "max_completion_tokens" (openai) or "max_tokens"
-  bool temperature_always = false; // local servers: always send temperature (default 0)
+  std::string token_cap_field;         // "max_completion_tokens" (openai) or "max_tokens"
+  bool temperature_always = false;     // local servers: always send temperature (default 0)
   bool system_role_developer = false;  // openai reasoning models: "developer" role
   bool supports_responses = false;
-  std::string reasoning_field;     // "reasoning", "reasoning_content" or ""
+  std::string reasoning_field;  // "reasoning", "reasoning_content" or ""
 };
 const ProviderProfile& ProfileOf(Provider p);
 
 // A request as it goes over the wire: the path below base_url and the JSON body.
 struct WireRequest {
-  std::string path;      // "/chat/completions" or "/responses"
+  std::string path;  // "/chat/completions" or "/responses"
   nlohmann::json body;
 };
 
@@ -37,12 +36,12 @@ WireRequest BuildWireRequest(const VlmConfig& config, const Request& request);
 
 // A response as it came over the wire.
 struct WireResponse {
-  int status = 0;                              // HTTP status; 0 = no response (transport)
+  int status = 0;  // HTTP status; 0 = no response (transport)
   std::string body;
   std::map<std::string, std::string> headers;  // lower-case names
   double duration_s = 0.0;
   int attempts = 0;
-  std::string transport_error;                 // curl's message when status == 0
+  std::string transport_error;  // curl's message when status == 0
 };
 
 // Decodes a wire response (chat or responses) into a Response and parses the answer with
