@@ -6,6 +6,7 @@ rb_module(report
     table.cc
     metrics.cc
     causes.cc
+    calibration.cc
     tables.cc
     plot.cc
     html.cc

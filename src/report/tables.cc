@@ -7,6 +7,7 @@
 #include "replanbench/common/enum_names.h"
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/provenance.h"
+#include "replanbench/report/calibration.h"
 #include "replanbench/report/causes.h"
 #include "replanbench/report/report.h"
 
@@ -403,8 +404,9 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
                {"Difference"},
                {"Difference 95% CI"},
                {"Consistent"},
-               {"Data"}}};
-  t.align = "llccccccl";
+               {"Data"},
+               {"Basis"}}};
+  t.align = "llccccccll";
   const std::string variant = PaperVariant(run, "table3");
   const auto latency = ComputeLatency(run, "table3");
   const auto detection = ComputeDetection(run);
@@ -417,10 +419,18 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
     return std::nullopt;
   };
   auto data_label = [](bool synthetic) { return synthetic ? "synthetic" : "measured"; };
+  // fitted / set by hand / predicted, from the calibration declarations (synthetic data only)
+  const auto& declarations = Calibration();
+  auto basis_of = [&](const std::string& vlm, bool synthetic, CorrectionMode mode,
+                      const std::string& metric) -> std::string {
+    if (!synthetic) return "measured (no calibration)";
+    if (vlm.rfind("synthetic:", 0) != 0) return "predicted";
+    return CellBasis(declarations, vlm.substr(10), mode, metric);
+  };
   for (const PaperValue& pv : PaperValues()) {
     std::vector<Cell> row;
     std::string quantity, paper_text, ours = "n/a", ci = "", diff = "", diff_ci = "",
-                                      consistent = "", data = "";
+                                      consistent = "", data = "", basis = "";
     const bool is_latency = pv.metric == "latency";
     paper_text = is_latency ? Fmt("%.3g s", pv.value)
                  : pv.n > 0 ? std::to_string(pv.successes) + "/" + std::to_string(pv.n) + " (" +
@@ -435,6 +445,7 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
                                              : "selection time");
       if (auto vlm = vlm_for(pv.vlm_column)) {
         data = data_label(vlm->second);
+        basis = basis_of(vlm->first, vlm->second, pv.corrections, pv.metric);
         if (is_latency) {
           if (const LatencyRow* r = SelectionLatency(latency, vlm->first)) {
             ours = Fmt("%.3g s", r->mean_s) + (r->modelled ? " (modelled)" : " (measured)");
@@ -458,6 +469,7 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
       }
       if (t1ref) {
         data = data_label(t1ref->synthetic);
+        basis = t1ref->synthetic ? "predicted" : "measured (no calibration)";
         quantity += " (" + VlmName(t1ref->vlm_config, false) + ", " +
                     store::CorrectionModeName(t1ref->corrections) + ")";
         const ConfigRow ref = *t1ref;
@@ -475,6 +487,7 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
       }
       if (row) {
         data = data_label(row->synthetic);
+        basis = row->synthetic ? "predicted" : "measured (no calibration)";
         quantity += " (" + VlmName(row->vlm_config, false) + ")";
         cp = pv.metric == "internal" ? row->internal : row->external;
       }
@@ -501,7 +514,8 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
                       {diff},
                       {diff_ci},
                       {consistent},
-                      {data}});
+                      {data},
+                      {basis}});
   }
   t.notes.push_back(
       "Difference = this run minus the paper (percentage points, or seconds). Difference 95% "
@@ -515,6 +529,11 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
       "the paper's error where fewer steps were reached. Table 1 and the adversarial checks: "
       "the printed k/n. Latency: the paper gives no spread, so its value is taken as exact and "
       "the interval is this run's normal interval of the mean over calls minus it.");
+  t.notes.push_back(
+      "Basis (synthetic profiles), from configs/calibration.json: fitted = scripts/calibrate.py "
+      "fitted the named profile parameter to this cell (docs/calibration.md gives the fit and its "
+      "residuals); set by hand = the cell was read when a parameter was chosen by hand (the "
+      "reason follows); predicted = nothing was tuned to this cell.");
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
   return t;
 }

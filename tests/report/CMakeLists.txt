@@ -1,3 +1,3 @@
 rb_test(report_test
-  SOURCES stats_test.cc table_test.cc report_test.cc causes_test.cc
+  SOURCES stats_test.cc table_test.cc report_test.cc causes_test.cc calibration_test.cc
   DEPS rb::report rb::store)

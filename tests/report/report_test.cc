@@ -559,6 +559,40 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
   EXPECT_EQ(with_ours, 29 - 8);
 }
 
+// The Basis column reads configs/calibration.json: the declared targets are fitted, the cells
+// read to choose a hand-set parameter are set by hand (with the reason), the rest predicted.
+TEST_F(ReportTest, PaperComparisonSaysEachCellsBasis) {
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "paper_comparison.json"));
+  std::map<std::string, std::string> basis;
+  for (const auto& row : j["rows"]) basis[row["Quantity"]] = row["Basis"];
+  EXPECT_EQ(basis.at("o4-mini, w/o Both (Baseline), Task Succ."),
+            "fitted (selection.first_choice_error)");
+  EXPECT_EQ(basis.at("o4-mini, w/o Both (Baseline), Sel. Succ."),
+            "fitted (selection.p_fallback_invalid)");
+  EXPECT_EQ(basis.at("o4-mini, Full (Internal + External), Task Succ."),
+            "fitted (external.fn_logit_base)");
+  EXPECT_EQ(basis.at("o4-mini, Full (Internal + External), Sel. Succ."), "predicted");
+  EXPECT_EQ(basis.at("o4-mini, w/o Internal, Task Succ."), "predicted");
+  EXPECT_EQ(basis.at("o4-mini, w/o External, Sel. Succ."), "predicted");
+  EXPECT_EQ(basis.at("o4-mini, Full (Internal + External), selection time")
+                .rfind("set by hand: the modelled selection latency is the paper's", 0),
+            0u);
+  EXPECT_EQ(basis.at("5.4-mini (none), w/o External, Task Succ."), "fitted (internal.detection)");
+  EXPECT_EQ(basis.at("5.4-mini (none), Full (Internal + External), Task Succ.")
+                .rfind("set by hand: chosen by reading the Full row", 0),
+            0u);
+  // the fixture has no 5.4-mini (medium) data: no basis to state
+  EXPECT_EQ(basis.at("5.4-mini (medium), w/o Internal, Task Succ."), "");
+  int predicted = 0;
+  for (const auto& row : j["rows"]) {
+    if (row["Table"] != "Table 3") {
+      EXPECT_EQ(row["Basis"], "predicted") << row["Quantity"];
+      ++predicted;
+    }
+  }
+  EXPECT_EQ(predicted, 5);  // Table 1 (3) and the adversarial checks (2)
+}
+
 TEST_F(ReportTest, FailureCausesSumToEachCellsFailedSteps) {
   store::Store s = Open();
   const auto j = nlohmann::json::parse(ReadFile(*out_ / "failure_causes.json"));
