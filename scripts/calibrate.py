@@ -1,177 +1,728 @@
 #!/usr/bin/env python3
-"""Calibrates the synthetic profiles (configs/synthetic_profiles.json) to the paper.
+"""Calibrates the synthetic profiles (configs/synthetic_profiles.json) to the paper's Table 3.
 
-The fit, documented in docs/calibration.md:
+What is fitted to which cell, and what is set by hand and why, is declared in
+configs/calibration.json (the report reads the same file for paper_comparison's Basis column).
+Per profile the declared targets are the "w/o Both" row (corrections none) and at most one other
+row; every other cell of the paper is a prediction.
 
-1. Selection rates, closed form, from the paper's "w/o Both (Baseline)" row of Table 3 only.
-   Without corrections a step succeeds when the first candidate moves the grasp the right way
-   by >= 10 % of the travel range, and its selection is valid when all three candidates do.
-   With first-choice error shares taken from the paper's explanations (ratios below) and a
-   scale k:
-       Task Succ. = 1 - k (r_opp + r_small + r_oos / 3) - p_unparsable
-       Sel. Succ. = (1 - k (r_opp + r_small + r_oos) - p_unparsable) (1 - p_fallback_invalid)
-   (a hallucinated id lands in one of three places; only in the first does the step fail).
-2. One checker parameter per profile where the paper explains a row by a checker, fitted by
-   bisection through the real loop (replanbench ablate on the kinematic stand-in, so the fit
-   isolates the models from the simulator's own execution failures):
-     o4-mini:       the External Correction Model's false-negative logit (fn_logit_base), to
-                    the "Full" row's Task Succ. (72 %): the paper attributes the drop from 100 %
-                    to visual false negatives.
-     5.4-mini-none: the Internal Correction Model's detection rate, to the "w/o External" row's
-                    Task Succ. (89 %): the paper says internal correction filters opposite
-                    proposals only partly for this model.
-   5.4-mini-medium has no checker row to explain (every corrected row is 100 %): its checker
-   parameters stay at their documented defaults.
-Every other cell of Table 3 is a prediction, reported beside the paper by scripts/reproduce.
+The fit runs the real loop: for each declared parameter, in the declared order, a 1-D root
+finder (a bracket from the committed value by the declared step, doubled until it brackets,
+then Illinois regula falsi) evaluates the parameter with `replanbench ablate` on a generated grid
+(the declared scenarios, environment, seeds and loop options; only the profile and correction
+configuration of the target) and reads Task / Selection Success from the run's SQLite database
+with the report's definitions (episode ends at the first failed step, unreached steps fail, Sel.
+Succ. over reached steps, infrastructure errors left out). The evaluation set is fixed and
+seeded, so the fit is reproducible: the same inputs give the same evaluations. The value kept is
+the evaluated one closest to the target. The final evaluation of each declared row is reported
+again through `replanbench report` (its clustered Wilson intervals over seeds x trials).
 
-Usage: scripts/calibrate.py [--binary build/replanbench] [--seeds 0 1 2] [--dry-run]
+Outputs: configs/synthetic_profiles.json (fitted values), results/calibration/fit.json (every
+evaluation, the residuals, the wall time) and docs/calibration.md (rendered from the
+declarations, the profiles and fit.json only).
+
+Usage:
+  scripts/calibrate.py                       # fit (MuJoCo, seeds 0-4), write all three files
+  scripts/calibrate.py --env kinematic --seeds 0 1 --dry-run
+  scripts/calibrate.py --extra-args "--jobs 2"   # passed through to replanbench ablate
+  scripts/calibrate.py --render              # re-render docs/calibration.md from fit.json
+  scripts/calibrate.py --check               # exit 1 unless the doc and the profiles match
 """
 import argparse
+import copy
+import hashlib
 import json
 import os
+import shlex
 import shutil
 import sqlite3
 import subprocess
 import sys
 import tempfile
+import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROFILES = os.path.join(ROOT, "configs", "synthetic_profiles.json")
+DECLARATIONS = os.path.join(ROOT, "configs", "calibration.json")
+PAPER_VALUES = os.path.join(ROOT, "configs", "paper_values.json")
+FIT_RESULTS = os.path.join(ROOT, "results", "calibration", "fit.json")
+PREDICTIONS = os.path.join(ROOT, "results", "calibration", "predictions.json")
+DOC = os.path.join(ROOT, "docs", "calibration.md")
 
-# Table 3 of the paper (Task Succ., Sel. Succ.) in percent.
-PAPER = {
-    "o4-mini": {"none": (94, 86), "external": (61, None), "internal": (100, 100), "full": (72, 100)},
-    "5.4-mini-medium": {"none": (99, 97), "external": (100, None), "internal": (100, 100),
-                        "full": (100, 100)},
-    "5.4-mini-none": {"none": (87, 85), "external": (83, None), "internal": (89, 87),
-                      "full": (94, 87)},
-}
+# The paper's qualitative findings that issue 13 asks the fitted profiles to reproduce as
+# predictions (none of these cells is a declared target): (profile, corrections, metric) cells
+# and the comparison. "ge" holds when the first cell's rate >= value; "lt" when the first cell's
+# rate is below the second's.
+FINDINGS = [
+    ("internal correction raises o4-mini's Sel. Succ. to >= 97 % (w/o External)",
+     "ge", ("o4-mini", "internal", "selection"), 0.97),
+    ("internal correction raises 5.4-mini medium's Sel. Succ. to >= 97 % (w/o External)",
+     "ge", ("5.4-mini-medium", "internal", "selection"), 0.97),
+    ("o4-mini: Full is below w/o External in Task Succ.",
+     "lt", ("o4-mini", "full", "task"), ("o4-mini", "internal", "task")),
+    ("5.4-mini none: w/o Both is below Full in Task Succ.",
+     "lt", ("5.4-mini-none", "none", "task"), ("5.4-mini-none", "full", "task")),
+]
 
-# Shares of the first-choice errors (opposite direction, too small, hallucinated id), from the
-# paper's explanations: the reasoning configurations "occasionally generated invalid or
-# hallucinated candidates" (no preferred kind: equal shares); 5.4-mini none was "frequently
-# proposing opposite directions" (mostly sign errors, some too-small moves, no hallucinations).
-RATIOS = {
-    "o4-mini": (1 / 3, 1 / 3, 1 / 3),
-    "5.4-mini-medium": (1 / 3, 1 / 3, 1 / 3),
-    "5.4-mini-none": (0.8, 0.2, 0.0),
-}
-
-# The checker parameter fitted per profile: (JSON path, correction row, low, high, increasing?)
-CHECKER_FITS = {
-    "o4-mini": (("external", "fn_logit_base"), "full", -8.0, 2.0, False),
-    "5.4-mini-none": (("internal", "detection"), "internal", 0.0, 1.0, True),
-}
-
-
-def fit_selection(profile, name):
-    ts, ss = (v / 100 for v in PAPER[name]["none"])
-    r_opp, r_small, r_oos = RATIOS[name]
-    fmt = profile["format"]
-    unparsable = fmt["p_truncated"] + fmt["p_wrong_keys"]
-    k = (1 - ts - unparsable) / (r_opp + r_small + r_oos / 3)
-    first_valid = 1 - k * (r_opp + r_small + r_oos) - unparsable
-    fallback = 1 - ss / first_valid
-    sel = profile["selection"]
-    sel["p_opposite"] = round(k * r_opp, 5)
-    sel["p_too_small"] = round(k * r_small, 5)
-    sel["p_out_of_set"] = round(k * r_oos, 5)
-    sel["p_fallback_invalid"] = round(max(0.0, fallback), 5)
-    return sel
+ROW_LABEL = {"none": "w/o Both (Baseline)", "external": "w/o Internal",
+             "internal": "w/o External", "full": "Full (Internal + External)"}
+METRIC_LABEL = {"task": "Task Succ.", "selection": "Sel. Succ.", "latency": "selection time"}
+CORRECTIONS = ("none", "external", "internal", "full")
 
 
-def task_success(db):
+class DeclarationError(Exception):
+    pass
+
+
+# ----------------------------------------------------------------------------- declarations
+
+def load_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def check_declarations(decl, profiles):
+    """Raises DeclarationError unless the declarations obey the rules the report relies on."""
+    for key in decl:
+        if key not in ("description", "fit", "profiles"):
+            raise DeclarationError(f"{DECLARATIONS}: unknown key '{key}'")
+    for name, p in decl["profiles"].items():
+        if name not in profiles:
+            raise DeclarationError(f"{DECLARATIONS}: profiles.{name}: no such synthetic profile")
+        rows = set()
+        for i, fit in enumerate(p["fits"]):
+            where = f"{DECLARATIONS}: profiles.{name}.fits[{i}]"
+            if fit["corrections"] not in CORRECTIONS or fit["metric"] not in ("task", "selection"):
+                raise DeclarationError(f"{where}: corrections / metric")
+            lo, hi = fit["range"]
+            if not lo < hi or fit["step"] <= 0 or fit["slope"] == 0:
+                raise DeclarationError(f"{where}: range must be [lo, hi] with lo < hi, step > 0, slope != 0")
+            if fit["corrections"] != "none":
+                rows.add(fit["corrections"])
+            if "splits_into" in fit and abs(sum(fit["splits_into"].values()) - 1) > 1e-6:
+                raise DeclarationError(f"{where}: splits_into shares must sum to 1")
+            get_param(profiles[name], fit)  # the parameter exists
+        if len(rows) > 1:
+            raise DeclarationError(f"{DECLARATIONS}: profiles.{name}: more than one declared row "
+                                   f"besides w/o Both ({', '.join(sorted(rows))})")
+        fitted = {(f["corrections"], f["metric"]) for f in p["fits"]}
+        for j, h in enumerate(p["set_by_hand"]):
+            for c in h["cells"]:
+                if (c["corrections"], c["metric"]) in fitted:
+                    raise DeclarationError(f"{DECLARATIONS}: profiles.{name}.set_by_hand[{j}]: "
+                                           f"cell {c} is also fitted")
+
+
+def path_get(profile, dotted):
+    node = profile
+    for part in dotted.split("."):
+        node = node[part]
+    return node
+
+
+def path_set(profile, dotted, value):
+    parts = dotted.split(".")
+    node = profile
+    for part in parts[:-1]:
+        node = node[part]
+    if parts[-1] not in node:
+        raise DeclarationError(f"profile has no parameter {dotted}")
+    node[parts[-1]] = value
+
+
+def get_param(profile, fit):
+    if "splits_into" in fit:
+        return sum(path_get(profile, k) for k in fit["splits_into"])
+    return path_get(profile, fit["parameter"])
+
+
+def set_param(profile, fit, value):
+    if "splits_into" in fit:
+        for k, share in fit["splits_into"].items():
+            path_set(profile, k, round(value * share, 6))
+    else:
+        path_set(profile, fit["parameter"], round(value, 6))
+
+
+# ----------------------------------------------------------------------------- metrics
+
+def cell_metrics(db):
+    """(task_successes, task_n, sel_successes, sel_n) of the run's one cell, as the report
+    counts them (metrics.h): complete episodes only; steps 1..num_steps, a missing or
+    NotReached row fails Task Succ.; Sel. Succ. over reached steps; InfraError steps (and the
+    steps after one) left out."""
     con = sqlite3.connect(db)
-    n, ok = con.execute(
-        "SELECT COUNT(*), SUM(outcome = 'Success' AND judge_task_success = 1) FROM steps "
-        "WHERE outcome != 'InfraError'").fetchone()
+    episodes = con.execute(
+        "SELECT episode_key, num_steps FROM episodes WHERE status = 'complete'").fetchall()
+    rows = {}
+    for key, idx, outcome, task, sel in con.execute(
+            "SELECT episode_key, step_index, outcome, judge_task_success, judge_selection_valid "
+            "FROM steps"):
+        rows[(key, idx)] = (outcome, task, sel)
     con.close()
-    return (ok or 0) / max(1, n)
+    ts = tn = ss = sn = 0
+    for key, num_steps in episodes:
+        for i in range(1, num_steps + 1):
+            outcome, task, sel = rows.get((key, i), ("NotReached", 0, 0))
+            if outcome == "InfraError":
+                break
+            tn += 1
+            ts += int(outcome == "Success" and bool(task))
+            if outcome != "NotReached":
+                sn += 1
+                ss += int(bool(sel) and outcome not in ("SelectionFailure", "Unexecutable"))
+    return ts, tn, ss, sn
 
 
-def simulate(binary, profiles, name, corrections, seeds, work):
-    """Task Succ. of table3 under `corrections` with `profiles`, on the kinematic stand-in."""
-    root = os.path.join(work, "root")
-    if not os.path.exists(root):
-        os.makedirs(os.path.join(root, "configs"))
-        for d in ("models", "prompts", "scenarios"):
-            os.symlink(os.path.join(ROOT, d), os.path.join(root, d))
-    with open(os.path.join(root, "configs", "synthetic_profiles.json"), "w") as f:
-        json.dump(profiles, f, indent=2)
-    grid = {"name": "calibration", "vlms": ["synthetic:" + name], "env": "kinematic",
-            "seeds": seeds,
-            "experiments": [{"scenarios": "scenarios/table3", "corrections": [corrections]}]}
-    grid_file = os.path.join(work, "grid.json")
-    with open(grid_file, "w") as f:
-        json.dump(grid, f)
-    out = os.path.join(work, "run")
-    shutil.rmtree(out, ignore_errors=True)
-    env = dict(os.environ, REPLANBENCH_ROOT=root)
-    subprocess.run([binary, "ablate", "--grid", grid_file, "--out", out, "--jobs", "2",
-                    "--quiet"], check=True, env=env, stdout=subprocess.DEVNULL)
-    return task_success(os.path.join(out, "run.sqlite"))
+def strip_comments(node):
+    if isinstance(node, dict):
+        return {k: strip_comments(v) for k, v in node.items() if not k.startswith("$")}
+    return node
+
+
+def file_sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class Evaluator:
+    """Runs `replanbench ablate` for one (profile, corrections) cell. Results are kept under
+    WORK/runs/<key>/ (key: the profile without comments, the cell and the fit settings), so a
+    fit that is stopped and started again reuses what it already ran; after a change to the
+    loop, the simulator or the scenarios, run with --fresh."""
+
+    def __init__(self, args, decl, work):
+        self.args, self.decl, self.work = args, decl, work
+        self.runs = 0
+        self.reused = 0
+        self.used = {}  # key -> wall time of the run (this invocation's or an earlier one's)
+        self.root = os.path.join(work, "root")
+        shutil.rmtree(self.root, ignore_errors=True)
+        os.makedirs(os.path.join(self.root, "configs"))
+        for d in os.listdir(ROOT):
+            if d not in ("configs", ".git") and not d.startswith("build"):
+                os.symlink(os.path.join(ROOT, d), os.path.join(self.root, d))
+        for f in os.listdir(os.path.join(ROOT, "configs")):
+            if f != "synthetic_profiles.json":
+                os.symlink(os.path.join(ROOT, "configs", f), os.path.join(self.root, "configs", f))
+
+    def grid(self, name, corrections):
+        fit = self.decl["fit"]
+        return {"name": "calibration", "description": "scripts/calibrate.py evaluation (SYNTHETIC)",
+                "vlms": ["synthetic:" + name], "env": self.args.env, "seeds": self.args.seeds,
+                "experiments": [{"scenarios": fit["scenarios"], "corrections": [corrections]}],
+                "loop": fit["loop"]}
+
+    def key(self, profiles, name, corrections):
+        blob = json.dumps({"profile": strip_comments(profiles[name]),
+                           "grid": self.grid(name, corrections),
+                           "extra_args": self.args.extra_args}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def done(self, profiles, name, corrections):
+        key = self.key(profiles, name, corrections)
+        return os.path.exists(os.path.join(self.work, "runs", key, "calibrate-result.json"))
+
+    def __call__(self, profiles, name, corrections):
+        key = self.key(profiles, name, corrections)
+        out = os.path.join(self.work, "runs", key)
+        done = os.path.join(out, "calibrate-result.json")
+        if os.path.exists(done):
+            result = load_json(done)
+            if key not in self.used:
+                self.reused += 1
+            self.used[key] = result["wall_s"]
+            return result
+        with open(os.path.join(self.root, "configs", "synthetic_profiles.json"), "w") as f:
+            json.dump(profiles, f, indent=2)
+        grid_file = os.path.join(self.work, f"grid-{key}.json")
+        with open(grid_file, "w") as f:
+            json.dump(self.grid(name, corrections), f)
+        shutil.rmtree(out, ignore_errors=True)
+        cmd = [self.args.binary, "ablate", "--grid", grid_file, "--out", out, "--quiet"]
+        cmd += shlex.split(self.args.extra_args)
+        env = dict(os.environ, REPLANBENCH_ROOT=self.root)
+        t0 = time.monotonic()
+        subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+        self.runs += 1
+        ts, tn, ss, sn = cell_metrics(os.path.join(out, "run.sqlite"))
+        result = {"task": [ts, tn], "selection": [ss, sn], "run": out,
+                  "wall_s": round(time.monotonic() - t0, 1)}
+        with open(done, "w") as f:
+            json.dump(result, f)
+        self.used[key] = result["wall_s"]
+        return result
+
+
+def rate(pair):
+    return pair[0] / max(1, pair[1])
+
+
+# ----------------------------------------------------------------------------- the fit
+
+def solve_row(evaluate, fits, x0s, targets, tol, max_evals, out_of_time=lambda: False):
+    """Fits the parameters of one row together, each by its own 1-D secant iteration: every
+    evaluation runs the row once and gives each parameter its metric (Task Succ. does not
+    depend on the fallback rate, so the row's two parameters are fitted from the same runs).
+    The first step of a parameter is a Newton step with its declared prior slope; later steps
+    are secants through its last two distinct points, falling back to the prior slope where the
+    secant is flat or has the wrong sign (a plateau of the step function of a fixed evaluation
+    set). Steps are clamped to the declared range and to at most 4 declared steps. Returns
+    (xs_best, evaluations, status); the kept point is the evaluated one with the smallest
+    largest residual."""
+    xs = list(x0s)
+    evals = []  # (xs, ys)
+    while True:
+        ys = evaluate(xs)
+        evals.append((list(xs), list(ys)))
+        if all(abs(y - t) <= tol for y, t in zip(ys, targets)):
+            status = "within tolerance"
+            break
+        if len(evals) >= max_evals:
+            status = "evaluation limit reached (the closest evaluation is kept)"
+            break
+        if out_of_time():
+            status = "time budget reached (the closest evaluation is kept)"
+            break
+        new = []
+        for i, fit in enumerate(fits):
+            x, y, t = xs[i], ys[i], targets[i]
+            if abs(y - t) <= tol:
+                new.append(x)
+                continue
+            slope = fit["slope"]
+            prev = [(e[0][i], e[1][i]) for e in evals[:-1] if abs(e[0][i] - x) > 1e-12]
+            if prev:
+                px, py = prev[-1]
+                secant = (y - py) / (x - px)
+                if secant * fit["slope"] > 0 and abs(secant) >= abs(fit["slope"]) / 10:
+                    slope = secant
+            lo, hi = fit["range"]
+            dx = (t - y) / slope
+            dx = max(-4 * fit["step"], min(4 * fit["step"], dx))
+            new.append(min(hi, max(lo, x + dx)))
+        if all(abs(a - b) < 1e-12 for a, b in zip(new, xs)):
+            status = "at the end of the declared range (the closest evaluation is kept)"
+            break
+        xs = new
+    best = min(evals, key=lambda e: max(abs(y - t) for y, t in zip(e[1], targets)))
+    return best[0], evals, status
+
+
+def paper_value(paper, column, corrections, metric):
+    for v in paper["values"]:
+        if (v["table"] == "Table 3" and v.get("vlm_column") == column
+                and v["corrections"] == corrections and v["metric"] == metric):
+            return v["value"]
+    raise DeclarationError(f"{PAPER_VALUES}: no Table 3 value {column} / {corrections} / {metric}")
+
+
+def report_intervals(binary, run_dir, root, work):
+    """The report's Task / Sel. Succ. cells ("91% [83, 95]") of a run's one cell."""
+    out = os.path.join(work, "report-" + os.path.basename(run_dir))
+    subprocess.run([binary, "report", "--db", run_dir, "--out", out, "--quiet",
+                    "--max-timeline-episodes", "0"], check=True,
+                   env=dict(os.environ, REPLANBENCH_ROOT=root), stdout=subprocess.DEVNULL)
+    rows = load_json(os.path.join(out, "metrics.json"))["rows"]
+    row = next(r for r in rows if r["Set"] == "table3")
+    return {"task": row["Task Succ. [95% CI]"], "selection": row["Sel. Succ. [95% CI]"],
+            "deff": row["deff"]}
+
+
+def run_fit(args, decl, profiles, paper):
+    fit_cfg = decl["fit"]
+    t_start = time.monotonic()
+    deadline = t_start + 60 * args.budget_minutes if args.budget_minutes else None
+    results = {"env": args.env, "seeds": args.seeds, "scenarios": fit_cfg["scenarios"],
+               "extra_args": args.extra_args, "tolerance": fit_cfg["tolerance"],
+               "max_evaluations": fit_cfg["max_evaluations"], "git_revision": git_revision(),
+               "profiles": {}}
+    if args.fresh:
+        shutil.rmtree(os.path.join(args.work, "runs"), ignore_errors=True)
+    os.makedirs(args.work, exist_ok=True)
+    ev = Evaluator(args, decl, args.work)
+    for name, p in decl["profiles"].items():
+        if args.profiles and name not in args.profiles:
+            if name in args.previous.get("profiles", {}):
+                results["profiles"][name] = args.previous["profiles"][name]
+            continue
+        column = p["paper_column"]
+        out = {"fits": [], "rows": {}}
+        rows = []
+        for fit in p["fits"]:
+            if fit["corrections"] not in rows:
+                rows.append(fit["corrections"])
+        for corrections in rows:
+            fits = [f for f in p["fits"] if f["corrections"] == corrections]
+            targets = [paper_value(paper, column, f["corrections"], f["metric"]) for f in fits]
+            x0s = [get_param(profiles[name], f) for f in fits]
+            def evaluate(xs, fits=fits, targets=targets, corrections=corrections):
+                trial = copy.deepcopy(profiles)
+                for f, x in zip(fits, xs):
+                    set_param(trial[name], f, x)
+                r = ev(trial, name, corrections)
+                ys = [rate(r[f["metric"]]) for f in fits]
+                desc = ", ".join(f"{f['parameter']} = {x:.5g}: {METRIC_LABEL[f['metric']]} "
+                                 f"{100 * y:.1f} % (target {100 * t:.0f} %)"
+                                 for f, x, y, t in zip(fits, xs, ys, targets))
+                print(f"  {name} {corrections}: {desc} [{r['wall_s']} s]", flush=True)
+                return ys
+
+            def out_of_time():
+                return deadline is not None and time.monotonic() > deadline
+
+            if out_of_time() and not ev.done(profiles, name, corrections):
+                out["fits"] += [{"parameter": f["parameter"], "corrections": corrections,
+                                 "metric": f["metric"], "paper": t,
+                                 "start": round(x0s[i], 6), "value": round(x0s[i], 6),
+                                 "status": "not run: the time budget ran out", "evaluations": [],
+                                 "achieved": None} for i, (f, t) in enumerate(zip(fits, targets))]
+                print(f"{name} {corrections}: not run (time budget)", flush=True)
+                continue
+            xs, evals, status = solve_row(evaluate, fits, x0s, targets, fit_cfg["tolerance"],
+                                          fit_cfg["max_evaluations"], out_of_time)
+            for f, x in zip(fits, xs):
+                set_param(profiles[name], f, x)
+            final = ev(profiles, name, corrections)  # reused
+            for i, (f, t) in enumerate(zip(fits, targets)):
+                out["fits"].append({
+                    "parameter": f["parameter"], "corrections": corrections,
+                    "metric": f["metric"], "paper": t, "start": round(x0s[i], 6),
+                    "value": round(get_param(profiles[name], f), 6), "status": status,
+                    "evaluations": [[round(e[0][i], 6), round(e[1][i], 4)] for e in evals],
+                    "achieved": final[f["metric"]]})
+                print(f"{name}: {f['parameter']} = {get_param(profiles[name], f):.6g} ({status})",
+                      flush=True)
+            row = {"task": final["task"], "selection": final["selection"]}
+            row.update({"report_" + k: v for k, v in
+                        report_intervals(args.binary, final["run"], ev.root, args.work).items()})
+            out["rows"][corrections] = row
+        results["profiles"][name] = out
+    results["evaluations_run"] = ev.runs
+    results["evaluations_reused"] = ev.reused
+    results["evaluation_wall_s"] = round(sum(ev.used.values()), 1)
+    results["wall_s"] = round(time.monotonic() - t_start, 1)
+    return results
+
+
+def run_predictions(args, decl, profiles):
+    """Runs the cells FINDINGS compares at the committed profiles (reusing the fit's runs)."""
+    os.makedirs(args.work, exist_ok=True)
+    ev = Evaluator(args, decl, args.work)
+    t0 = time.monotonic()
+    cells = {}
+    for _, _, a, b in FINDINGS:
+        for c in (a, b):
+            if isinstance(c, tuple) and c[:2] not in cells:
+                name, corrections = c[:2]
+                r = ev(profiles, name, corrections)
+                cells[c[:2]] = dict(r, **{"report_" + k: v for k, v in report_intervals(
+                    args.binary, r["run"], ev.root, args.work).items()})
+                cells[c[:2]].pop("run")
+                print(f"  {name} {corrections}: Task {cells[c[:2]]['report_task']}, "
+                      f"Sel. {cells[c[:2]]['report_selection']}", flush=True)
+    findings = []
+    for text, kind, a, b in FINDINGS:
+        ra = rate(cells[a[:2]][a[2]])
+        rb = b if kind == "ge" else rate(cells[b[:2]][b[2]])
+        holds = ra >= rb if kind == "ge" else ra < rb
+        findings.append({"finding": text, "holds": holds, "a": list(a),
+                         "b": list(b) if isinstance(b, tuple) else b})
+        print(f"{'HOLDS' if holds else 'MISSES'}: {text}", flush=True)
+    return {"env": args.env, "seeds": args.seeds, "extra_args": args.extra_args,
+            "git_revision": git_revision(), "wall_s": round(time.monotonic() - t0, 1),
+            "cells": [{"profile": k[0], "corrections": k[1], **v} for k, v in cells.items()],
+            "findings": findings}
+
+
+def git_revision():
+    try:
+        return subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], check=True,
+                              capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+# ----------------------------------------------------------------------------- the document
+
+def pct(x):
+    return f"{100 * x:.1f} %"
+
+
+def fmt_value(v):
+    return f"{v:.6g}"
+
+
+def render_doc(decl, profiles, paper, results):
+    fc = decl["fit"]
+    L = []
+    L.append("# Calibration of the synthetic profiles")
+    L.append("")
+    L.append("<!-- Written by scripts/calibrate.py from configs/calibration.json, "
+             "configs/synthetic_profiles.json and results/calibration/fit.json; do not edit. "
+             "`scripts/calibrate.py --check` (ctest calibration_doc) fails when it is stale. -->")
+    L.append("")
+    L.append("The built-in models `synthetic:o4-mini`, `synthetic:5.4-mini-medium` and "
+             "`synthetic:5.4-mini-none` are seeded stand-ins whose behaviour lives in "
+             "`configs/synthetic_profiles.json`; every number they produce is SYNTHETIC. "
+             "`configs/calibration.json` declares which parameter is fitted to which of the "
+             "paper's Table 3 cells and which parameters are set by hand, and why; "
+             "`scripts/calibrate.py` fits the declared ones by running the real loop; the "
+             "report's `paper_comparison` reads the same declarations for its Basis column.")
+    L.append("")
+    L.append("## How the fit runs")
+    L.append("")
+    L.append(f"- Environment `{results['env']}`, seeds {results['seeds']}, scenarios "
+             f"`{results['scenarios']}` (20 trials x 5 steps per seed), loop options as "
+             f"`grids/paper.json`; extra `replanbench ablate` arguments: "
+             f"`{results['extra_args'] or '(none)'}`; tree at `{results['git_revision']}`.")
+    L.append("- Per declared row, in order (w/o Both first): each evaluation is one `replanbench "
+             "ablate` run of only that profile and correction configuration on the fixed, "
+             "seeded evaluation set, and gives every parameter fitted to the row its metric "
+             "(Task Succ. does not depend on the fallback rate, so the w/o Both row's two "
+             "parameters are fitted from the same runs). Each parameter moves by its own 1-D "
+             "secant iteration from the committed value: a Newton step with the declared prior "
+             "slope first, then secants through its last two points (the prior slope where the "
+             "secant is flat or has the wrong sign), clamped to the declared range and to four "
+             f"declared steps. A row stops within {pct(results['tolerance'])} of every target "
+             f"or after {results['max_evaluations']} evaluations, keeping the evaluated point "
+             "with the smallest largest residual. The same inputs give the same evaluations "
+             "(runs are cached by content under `build/calibration/`, so a restarted fit "
+             "reuses them).")
+    L.append("- Task / Selection Success are counted as the report counts them (the episode ends "
+             "at its first failed step and its unreached steps fail; Sel. Succ. over reached "
+             "steps); the intervals below are the report's (clustered Wilson 95 %, clusters = "
+             "trials, over every trial of every seed).")
+    L.append(f"- Cost: {results['evaluations_run'] + results.get('evaluations_reused', 0)} "
+             f"ablate runs ({results.get('evaluations_reused', 0)} of them from an earlier, "
+             f"interrupted invocation), {results.get('evaluation_wall_s', 0) / 60:.0f} min of "
+             f"ablate wall time in all (this invocation: {results['wall_s'] / 60:.0f} min) on a "
+             "2-core machine shared with other work; the load, not the fit, sets these times.")
+    L.append("")
+    L.append("## Declared targets and fitted values")
+    L.append("")
+    L.append("| profile | parameter | target cell | paper | start | fitted | achieved | "
+             "evaluations | status |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    for name, p in decl["profiles"].items():
+        r = results["profiles"].get(name)
+        for fit in p["fits"]:
+            fr = next((x for x in (r or {}).get("fits", []) if x["parameter"] == fit["parameter"]
+                       and x["corrections"] == fit["corrections"]), None)
+            cell = f"{ROW_LABEL[fit['corrections']]}, {METRIC_LABEL[fit['metric']]}"
+            target = paper_value(paper, p["paper_column"], fit["corrections"], fit["metric"])
+            if fr is None:
+                L.append(f"| {name} | `{fit['parameter']}` | {cell} | {pct(target)} | | "
+                         "not run | | | |")
+                continue
+            a = fr["achieved"]
+            if a is None:
+                L.append(f"| {name} | `{fit['parameter']}` | {cell} | {pct(target)} | "
+                         f"{fmt_value(fr['start'])} | not run | | | {fr['status']} |")
+                continue
+            evals = "; ".join(f"{fmt_value(x)} → {pct(y)}" for x, y in fr["evaluations"])
+            L.append(f"| {name} | `{fit['parameter']}` | {cell} | {pct(target)} | "
+                     f"{fmt_value(fr['start'])} | {fmt_value(fr['value'])} | "
+                     f"{pct(rate(a))} ({a[0]}/{a[1]}) | {evals} | {fr['status']} |")
+    L.append("")
+    L.append("Why each parameter explains its cell:")
+    L.append("")
+    for name, p in decl["profiles"].items():
+        for fit in p["fits"]:
+            extra = ""
+            if "splits_into" in fit:
+                shares = ", ".join(f"`{k.split('.')[-1]}` {v:.3g}"
+                                   for k, v in fit["splits_into"].items())
+                extra = f" (the sum of the first-choice error rates, split {shares})"
+            L.append(f"- {name}, `{fit['parameter']}`{extra}: {fit['why']}.")
+    L.append("")
+    L.append("## Residuals: the declared rows at the fitted values")
+    L.append("")
+    L.append("Achieved with the report's 95 % interval over seeds x trials (deff: the design "
+             "effect of the steps of one trial), against the paper (100 action steps per cell).")
+    L.append("")
+    L.append("| profile | row | metric | paper | achieved (95 % CI) | counts | residual | deff |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for name, p in decl["profiles"].items():
+        r = results["profiles"].get(name)
+        if not r:
+            continue
+        fitted_cells = {(f["corrections"], f["metric"]) for f in p["fits"]}
+        for corrections, row in sorted(r["rows"].items(), key=lambda kv: CORRECTIONS.index(kv[0])):
+            for metric in ("task", "selection"):
+                if (corrections, metric) not in fitted_cells:
+                    continue
+                target = paper_value(paper, p["paper_column"], corrections, metric)
+                a = row[metric]
+                L.append(f"| {name} | {ROW_LABEL[corrections]} | {METRIC_LABEL[metric]} | "
+                         f"{pct(target)} | {row['report_' + metric]} | {a[0]}/{a[1]} | "
+                         f"{100 * (rate(a) - target):+.1f} pp | {row['report_deff']} |")
+    L.append("")
+    L.append("## Set by hand")
+    L.append("")
+    L.append("| profile | parameters | value now | cells read to choose it | reason |")
+    L.append("|---|---|---|---|---|")
+    for name, p in decl["profiles"].items():
+        for h in p["set_by_hand"]:
+            values = []
+            for par in h["parameters"]:
+                if "*" in par or ":" in par:
+                    continue
+                try:
+                    values.append(f"{par.split('.', 1)[1]} = {fmt_value(path_get(profiles[name], par))}")
+                except (KeyError, TypeError):
+                    values.append(f"{par} = ?")
+            cells = "; ".join(f"{ROW_LABEL[c['corrections']]}, {METRIC_LABEL[c['metric']]}"
+                              for c in h["cells"]) or "none"
+            L.append(f"| {name} | {', '.join('`' + x + '`' for x in h['parameters'])} | "
+                     f"{', '.join(values) or 'see the profile'} | {cells} | {h['reason']} |")
+    L.append("")
+    L.append("## Everything else is a prediction")
+    L.append("")
+    L.append("Every cell of the paper's Table 3 not named above (as fitted or as read when a "
+             "parameter was set by hand), and every Table 1 and adversarial value, is a "
+             "prediction of the profiles: nothing was tuned to it. `replanbench report` shows "
+             "each cell's basis (fitted / set by hand / predicted) in `paper_comparison.*`, "
+             "beside the published value and the difference with its interval.")
+    L.append("")
+    if os.path.exists(PREDICTIONS):
+        pred = load_json(PREDICTIONS)
+        L.append("## The paper's qualitative findings, as predictions")
+        L.append("")
+        L.append(f"`scripts/calibrate.py --predict` ran these cells at the committed profiles "
+                 f"(environment `{pred['env']}`, seeds {pred['seeds']}, tree at "
+                 f"`{pred['git_revision']}`); none of them is a declared target.")
+        L.append("")
+        L.append("| profile | row | Task Succ. (95 % CI) | Sel. Succ. (95 % CI) |")
+        L.append("|---|---|---|---|")
+        for c in pred["cells"]:
+            L.append(f"| {c['profile']} | {ROW_LABEL[c['corrections']]} | {c['report_task']} "
+                     f"({c['task'][0]}/{c['task'][1]}) | {c['report_selection']} "
+                     f"({c['selection'][0]}/{c['selection'][1]}) |")
+        L.append("")
+        for fd in pred["findings"]:
+            L.append(f"- {'holds' if fd['holds'] else 'MISSES'}: {fd['finding']}")
+        L.append("")
+    L.append("## Re-running")
+    L.append("")
+    L.append("    scripts/calibrate.py                        # the fit (MuJoCo, seeds 0-4); "
+             "writes the profiles, fit.json, this page")
+    L.append("    scripts/calibrate.py --extra-args \"--jobs 4\"  # passed through to "
+             "replanbench ablate")
+    L.append("    scripts/calibrate.py --dry-run              # prints the fit, writes nothing")
+    L.append("    scripts/calibrate.py --predict              # the paper's findings at the "
+             "committed profiles")
+    L.append("    scripts/calibrate.py --render               # this page from fit.json, "
+             "without running")
+    L.append("    scripts/calibrate.py --check                # exit 1 when this page or the "
+             "profiles disagree with fit.json")
+    L.append("")
+    return "\n".join(L)
+
+
+def check(decl, profiles, paper, results):
+    problems = []
+    for name, r in results["profiles"].items():
+        p = decl["profiles"][name]
+        for fr in r["fits"]:
+            fit = next(f for f in p["fits"] if f["parameter"] == fr["parameter"]
+                       and f["corrections"] == fr["corrections"])
+            have = get_param(profiles[name], fit)
+            if abs(have - fr["value"]) > 1e-5:
+                problems.append(f"{name}: {fit['parameter']} is {have} in {PROFILES}, the fit "
+                                f"gave {fr['value']} ({FIT_RESULTS})")
+    for name, p in decl["profiles"].items():
+        if name not in results["profiles"]:
+            problems.append(f"{name}: declared but missing from {FIT_RESULTS}")
+    with open(DOC) as f:
+        have_doc = f.read()
+    if have_doc != render_doc(decl, profiles, paper, results):
+        problems.append(f"{DOC} differs from what scripts/calibrate.py --render writes")
+    return problems
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--binary", default=os.path.join(ROOT, "build", "replanbench"))
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0],
-                    help="run seeds of the fit (grids/paper.json uses [0])")
-    ap.add_argument("--iterations", type=int, default=8)
-    ap.add_argument("--dry-run", action="store_true", help="print, do not write the profiles")
+    ap.add_argument("--env", default=None, help="mujoco | kinematic (default: the declared env)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=None,
+                    help="run seeds (default: the declared seeds, 0-4)")
+    ap.add_argument("--extra-args", default="--jobs 2",
+                    help="extra arguments for replanbench ablate (default: --jobs 2)")
+    ap.add_argument("--profile", dest="profiles", action="append",
+                    help="fit only this profile (repeatable); the others keep fit.json's entry")
+    ap.add_argument("--work", default=os.path.join(ROOT, "build", "calibration"),
+                    help="evaluation runs, kept so that a restarted fit reuses them")
+    ap.add_argument("--fresh", action="store_true",
+                    help="forget the kept evaluation runs (after changing the loop or simulator)")
+    ap.add_argument("--budget-minutes", type=float, default=None,
+                    help="start no new evaluation after this many minutes; rows not reached "
+                         "keep their committed values and are reported as not run")
+    ap.add_argument("--predict", action="store_true",
+                    help="run the cells of the paper's qualitative findings at the committed "
+                         "profiles and write results/calibration/predictions.json")
+    ap.add_argument("--dry-run", action="store_true", help="print the fit, write nothing")
+    ap.add_argument("--render", action="store_true", help="write docs/calibration.md only")
+    ap.add_argument("--check", action="store_true",
+                    help="compare docs/calibration.md and the profiles with fit.json")
     args = ap.parse_args()
 
-    with open(PROFILES) as f:
-        profiles = json.load(f)
-    log = []
-    for name in PAPER:
-        sel = fit_selection(profiles[name], name)
-        log.append(f"{name}: selection {json.dumps(sel)} (closed form, w/o Both row)")
-        print(log[-1], flush=True)
+    decl = load_json(DECLARATIONS)
+    profiles = load_json(PROFILES)
+    paper = load_json(PAPER_VALUES)
+    try:
+        check_declarations(decl, profiles)
+    except DeclarationError as e:
+        print(f"calibrate: {e}", file=sys.stderr)
+        return 2
+    args.env = args.env or decl["fit"]["env"]
+    args.seeds = args.seeds or decl["fit"]["seeds"]
 
-    with tempfile.TemporaryDirectory() as work:
-        for name, (path, row, lo, hi, increasing) in CHECKER_FITS.items():
-            target = PAPER[name][row][0] / 100
-            block, key = path
-            original = profiles[name][block][key]
+    if args.check or args.render:
+        results = load_json(FIT_RESULTS)
+        if args.render:
+            with open(DOC, "w") as f:
+                f.write(render_doc(decl, profiles, paper, results))
+            print(f"calibrate: wrote {DOC}")
+            return 0
+        problems = check(decl, profiles, paper, results)
+        for p in problems:
+            print(f"calibrate --check: {p}", file=sys.stderr)
+        if not problems:
+            print("calibrate --check: docs/calibration.md and the profiles match fit.json")
+        return 1 if problems else 0
 
-            def at(value):
-                profiles[name][block][key] = round(value, 4)
-                ts = simulate(args.binary, profiles, name, row, args.seeds, work)
-                print(f"  {name} {block}.{key} = {value:.4f}: Task Succ. ({row}) {100 * ts:.1f} % "
-                      f"(target {100 * target:.0f} %)", flush=True)
-                return ts
-
-            # the target must lie between the ends, in the expected direction; otherwise the
-            # parameter cannot explain the row in this harness, and it is left as it was
-            ts_lo, ts_hi = at(lo), at(hi)
-            if not ((ts_lo <= target <= ts_hi) if increasing else (ts_hi <= target <= ts_lo)):
-                profiles[name][block][key] = original
-                log.append(f"{name}: {block}.{key} NOT fitted: over [{lo}, {hi}] Task Succ. "
-                           f"({row}) runs from {100 * ts_lo:.1f} % to {100 * ts_hi:.1f} %, which "
-                           f"does not bracket the paper's {100 * target:.0f} %; left at {original}")
-                print(log[-1], flush=True)
-                continue
-            for _ in range(args.iterations):
-                mid = (lo + hi) / 2
-                ts = at(mid)
-                # TS rises with detection, falls with the false-negative logit
-                if (ts < target) == increasing:
-                    lo = mid
-                else:
-                    hi = mid
-            profiles[name][block][key] = round((lo + hi) / 2, 4)
-            log.append(f"{name}: {block}.{key} = {profiles[name][block][key]} "
-                       f"(bisection to the {row} row's Task Succ. {100 * target:.0f} %)")
-            print(log[-1], flush=True)
-
-    if args.dry_run:
+    if args.predict:
+        pred = run_predictions(args, decl, profiles)
+        if not args.dry_run:
+            os.makedirs(os.path.dirname(PREDICTIONS), exist_ok=True)
+            with open(PREDICTIONS, "w") as f:
+                json.dump(pred, f, indent=2)
+                f.write("\n")
+            with open(DOC, "w") as f:
+                f.write(render_doc(decl, profiles, paper, load_json(FIT_RESULTS)))
+            print(f"calibrate: wrote {PREDICTIONS}, {DOC}")
         return 0
-    profiles.setdefault("$comment", "")
+
+    args.previous = load_json(FIT_RESULTS) if os.path.exists(FIT_RESULTS) else {}
+    results = run_fit(args, decl, profiles, paper)
+    print(f"calibrate: {results['evaluations_run']} runs, {results['wall_s']:.0f} s", flush=True)
+    if args.dry_run:
+        print(json.dumps(results, indent=2))
+        return 0
     with open(PROFILES, "w") as f:
         json.dump(profiles, f, indent=2)
         f.write("\n")
-    print(f"calibrate: wrote {PROFILES}")
+    os.makedirs(os.path.dirname(FIT_RESULTS), exist_ok=True)
+    with open(FIT_RESULTS, "w") as f:
+        json.dump(results, f, indent=2)
+        f.write("\n")
+    with open(DOC, "w") as f:
+        f.write(render_doc(decl, profiles, paper, results))
+    print(f"calibrate: wrote {PROFILES}, {FIT_RESULTS}, {DOC}")
     return 0
 
 
