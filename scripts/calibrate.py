@@ -278,7 +278,7 @@ def solve_row(evaluate, fits, x0s, targets, tol, max_evals, out_of_time=lambda: 
     while True:
         ys = evaluate(xs)
         evals.append((list(xs), list(ys)))
-        if all(abs(y - t) <= tol for y, t in zip(ys, targets)):
+        if all(abs(y - t) <= tol + 1e-9 for y, t in zip(ys, targets)):
             status = "within tolerance"
             break
         if len(evals) >= max_evals:
@@ -290,7 +290,7 @@ def solve_row(evaluate, fits, x0s, targets, tol, max_evals, out_of_time=lambda: 
         new = []
         for i, fit in enumerate(fits):
             x, y, t = xs[i], ys[i], targets[i]
-            if abs(y - t) <= tol:
+            if abs(y - t) <= tol + 1e-9:
                 new.append(x)
                 continue
             slope = fit["slope"]

@@ -18,3 +18,11 @@ if(TARGET replanbench)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:replanbench>
                    ${PROJECT_SOURCE_DIR})
 endif()
+
+# docs/calibration.md is written by scripts/calibrate.py: it must match the committed profiles
+# and the fit's results (results/calibration/fit.json) without running anything
+find_program(RB_PYTHON3 python3)
+if(RB_PYTHON3)
+  add_test(NAME calibration_doc
+           COMMAND ${RB_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/calibrate.py --check)
+endif()
