@@ -34,3 +34,11 @@ if(TARGET replanbench)
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(determinism_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
+
+# docs/calibration.md is written by scripts/calibrate.py: it must match the committed profiles
+# and the fit's results (results/calibration/fit.json) without running anything
+find_program(RB_PYTHON3 python3)
+if(RB_PYTHON3)
+  add_test(NAME calibration_doc
+           COMMAND ${RB_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/calibrate.py --check)
+endif()

@@ -6,6 +6,7 @@ rb_module(report
     table.cc
     metrics.cc
     causes.cc
+    calibration.cc
     checks.cc
     sweep.cc
     tables.cc
