@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 #include "replanbench/common/error.h"
 #include "replanbench/sim/mujoco_guard.h"
 
@@ -18,14 +20,17 @@ constexpr int kMaxGeoms = 2000;
 
 }  // namespace
 
+constexpr auto kQualityNames =
+    std::to_array<EnumName<Quality>>({{Quality::kFast, "fast"}, {Quality::kHigh, "high"}});
+static_assert(CoversEnum(kQualityNames));
+
 Quality ParseQuality(std::string_view text, std::string_view what) {
-  if (text == "fast") return Quality::kFast;
-  if (text == "high") return Quality::kHigh;
-  throw InputError(std::string(what) + ": expected 'fast' or 'high', found '" + std::string(text) +
-                   "'");
+  if (const std::optional<Quality> q = ParseName(kQualityNames, text)) return *q;
+  throw InputError(std::string(what) + ": expected " + ExpectedNames(kQualityNames) + ", found '" +
+                   std::string(text) + "'");
 }
 
-const char* QualityName(Quality q) { return q == Quality::kFast ? "fast" : "high"; }
+const char* QualityName(Quality q) { return NameOf(kQualityNames, q); }
 
 long Segmentation::Count(int body_id) const {
   return static_cast<long>(std::count(body.begin(), body.end(), body_id));

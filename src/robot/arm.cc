@@ -6,23 +6,18 @@
 #include <string>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 #include "replanbench/sim/frames.h"
 
 namespace replanbench::robot {
 
-const char* ArmName(Arm arm) { return arm == Arm::kLeft ? "left" : "right"; }
+constexpr auto kArmNames =
+    std::to_array<EnumName<Arm>>({{Arm::kLeft, "left"}, {Arm::kRight, "right"}});
+static_assert(CoversEnum(kArmNames));
 
-bool ParseArm(const std::string& s, Arm* out) {
-  if (s == "left") {
-    *out = Arm::kLeft;
-    return true;
-  }
-  if (s == "right") {
-    *out = Arm::kRight;
-    return true;
-  }
-  return false;
-}
+const char* ArmName(Arm arm) { return NameOf(kArmNames, arm); }
+
+bool ParseArm(const std::string& s, Arm* out) { return ParseNameInto(kArmNames, s, out); }
 
 Arm OtherArm(Arm arm) { return arm == Arm::kLeft ? Arm::kRight : Arm::kLeft; }
 

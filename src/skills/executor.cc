@@ -7,6 +7,7 @@
 #include <set>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/enum_names.h"
 #include "replanbench/plan/collision_world.h"
 #include "replanbench/sim/frames.h"
 
@@ -69,45 +70,27 @@ int GripperBase(const mjModel* m, const robot::ArmModel& arm) {
 
 }  // namespace
 
-const char* FaultKindName(FaultKind k) {
-  switch (k) {
-    case FaultKind::kNone:
-      return "none";
-    case FaultKind::kGraspSlip:
-      return "grasp_slip";
-    case FaultKind::kMissedPick:
-      return "missed_pick";
-    case FaultKind::kBlockedMotion:
-      return "blocked_motion";
-    case FaultKind::kWrongCandidate:
-      return "wrong_candidate";
-  }
-  return "none";
-}
+constexpr auto kFaultKindNames =
+    std::to_array<EnumName<FaultKind>>({{FaultKind::kNone, "none"},
+                                        {FaultKind::kGraspSlip, "grasp_slip"},
+                                        {FaultKind::kMissedPick, "missed_pick"},
+                                        {FaultKind::kBlockedMotion, "blocked_motion"},
+                                        {FaultKind::kWrongCandidate, "wrong_candidate"}});
+static_assert(CoversEnum(kFaultKindNames));
+constexpr auto kPhysicsModeNames = std::to_array<EnumName<PhysicsMode>>(
+    {{PhysicsMode::kFull, "full"}, {PhysicsMode::kHybrid, "hybrid"}});
+static_assert(CoversEnum(kPhysicsModeNames));
 
-const char* PhysicsModeName(PhysicsMode mode) {
-  return mode == PhysicsMode::kFull ? "full" : "hybrid";
-}
+const char* FaultKindName(FaultKind k) { return NameOf(kFaultKindNames, k, "none"); }
+
+const char* PhysicsModeName(PhysicsMode mode) { return NameOf(kPhysicsModeNames, mode); }
 
 bool ParsePhysicsMode(const std::string& s, PhysicsMode* out) {
-  for (PhysicsMode mode : {PhysicsMode::kFull, PhysicsMode::kHybrid}) {
-    if (s == PhysicsModeName(mode)) {
-      *out = mode;
-      return true;
-    }
-  }
-  return false;
+  return ParseNameInto(kPhysicsModeNames, s, out);
 }
 
 bool ParseFaultKind(const std::string& s, FaultKind* out) {
-  for (FaultKind k : {FaultKind::kNone, FaultKind::kGraspSlip, FaultKind::kMissedPick,
-                      FaultKind::kBlockedMotion, FaultKind::kWrongCandidate}) {
-    if (s == FaultKindName(k)) {
-      *out = k;
-      return true;
-    }
-  }
-  return false;
+  return ParseNameInto(kFaultKindNames, s, out);
 }
 
 std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSet& set,
