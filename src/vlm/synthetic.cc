@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "replanbench/common/enum_names.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/profile_label.h"
@@ -562,21 +563,15 @@ std::int64_t ApproxTokens(std::size_t chars) { return static_cast<std::int64_t>(
 
 }  // namespace
 
-const char* ProposalErrorName(ProposalError e) {
-  switch (e) {
-    case ProposalError::kNone:
-      return "none";
-    case ProposalError::kOpposite:
-      return "opposite";
-    case ProposalError::kTooSmall:
-      return "too_small";
-    case ProposalError::kFallback:
-      return "fallback";
-    case ProposalError::kWrongTool:
-      return "wrong_tool";
-  }
-  return "?";
-}
+constexpr auto kProposalErrorNames =
+    std::to_array<EnumName<ProposalError>>({{ProposalError::kNone, "none"},
+                                            {ProposalError::kOpposite, "opposite"},
+                                            {ProposalError::kTooSmall, "too_small"},
+                                            {ProposalError::kFallback, "fallback"},
+                                            {ProposalError::kWrongTool, "wrong_tool"}});
+static_assert(CoversEnum(kProposalErrorNames));
+
+const char* ProposalErrorName(ProposalError e) { return NameOf(kProposalErrorNames, e); }
 
 ProposalError ConsistentProposal(const std::vector<CandidateTruth>& candidates,
                                  const std::vector<std::string>& ids) {
