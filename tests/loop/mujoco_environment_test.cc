@@ -76,8 +76,8 @@ TEST(MujocoEnvironmentTest, EvidenceOnlyWhereTheExternalCheckReadsIt) {
   ASSERT_NE(fa.labels, nullptr);
   EXPECT_EQ(fb.labels, nullptr);
   EXPECT_EQ(fa.image->pixels, fb.image->pixels);
-  EXPECT_GT(a->VisibleFraction(0), 0.0);
-  EXPECT_DOUBLE_EQ(a->VisibleFraction(0), b->VisibleFraction(0));
+  EXPECT_GT(a->oracle_facts()->VisibleFraction(0), 0.0);
+  EXPECT_DOUBLE_EQ(a->oracle_facts()->VisibleFraction(0), b->oracle_facts()->VisibleFraction(0));
 }
 
 // The factory checks the physics mode; hybrid is the default.
