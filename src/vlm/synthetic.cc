@@ -297,7 +297,12 @@ Semantic FixationAnswer(std::vector<std::string> ids, const std::string& reason)
     const std::string key = "new_grasp_" + std::to_string(k + 1);
     // fewer than three candidates: the model repeats its last choice
     const std::string id = k < ids.size() ? ids[k] : (ids.empty() ? "0" : ids.back());
-    s.object[key] = std::stoll(id);
+    // an id read back from feedback text may not be a number: written as the model would, a
+    // string, which the parser then refuses like any other malformed id
+    const bool numeric =
+        !id.empty() && id.size() < 19 &&
+        std::all_of(id.begin(), id.end(), [](char c) { return c >= '0' && c <= '9'; });
+    s.object[key] = numeric ? json(std::stoll(id)) : json(id);
     plain += "New grasp " + std::to_string(k + 1) + ": " + id + "\n";
   }
   s.object["reason"] = reason;

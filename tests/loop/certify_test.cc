@@ -48,7 +48,7 @@ TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
       }
     }
   }
-  EXPECT_EQ(steps, 20 * 5 + 20 + 10 * 2 + 20);
+  EXPECT_EQ(steps, static_cast<int>(seeds.size()) * (20 * 5 + 20 + 10 * 2 + 20));
 }
 
 Scenario Inline(const std::string& task, const std::string& arm, const std::string& steps) {
