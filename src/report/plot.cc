@@ -47,7 +47,36 @@ std::string TakeSvg(const std::filesystem::path& file) {
 std::filesystem::path ChartFile() {
   static std::atomic<unsigned> counter{0};
   return std::filesystem::temp_directory_path() /
-         ("rb_line_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".svg");
+         ("rb_chart_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".svg");
+}
+
+// A PLplot svg stream into `file` with the palette (1 = axes and text, 15 = grid, 2.. = series),
+// the viewport from `bottom` up, x over [x_min, x_max] and y over [0, 105] with a grid line every
+// 20 %. The caller holds PlplotMutex and ends the stream.
+void OpenPercentChart(const std::filesystem::path& file, int width_px, int height_px, double bottom,
+                      double x_min, double x_max) {
+  PLINT stream = 0;
+  plmkstrm(&stream);
+  plsdev("svg");
+  plsfnam(file.c_str());
+  plspage(0, 0, width_px, height_px, 0, 0);
+  plscolbg(255, 255, 255);
+  plscol0a(1, 0, 0, 0, 1.0);         // axes and text
+  plscol0a(15, 200, 200, 200, 1.0);  // grid
+  for (int i = 0; i < kPaletteSize; ++i) {
+    plscol0a(2 + i, kPalette[i].r, kPalette[i].g, kPalette[i].b, 1.0);
+  }
+  plinit();
+  pladv(0);
+  plvpor(0.08, 0.98, bottom, 0.86);
+  plwind(x_min, x_max, 0, 105);
+  plcol0(15);
+  for (int y = 20; y <= 100; y += 20) {
+    const PLFLT xs[2] = {x_min, x_max};
+    const PLFLT ys[2] = {PLFLT(y), PLFLT(y)};
+    plline(2, xs, ys);
+  }
+  plcol0(1);
 }
 
 }  // namespace
@@ -70,29 +99,7 @@ std::string RenderLineChartSvg(const LineChart& chart, int width_px, int height_
   x_max += pad;
   const int series = static_cast<int>(chart.series.size());
 
-  PLINT stream = 0;
-  plmkstrm(&stream);
-  plsdev("svg");
-  plsfnam(file.c_str());
-  plspage(0, 0, width_px, height_px, 0, 0);
-  plscolbg(255, 255, 255);
-  plscol0a(1, 0, 0, 0, 1.0);         // axes and text
-  plscol0a(15, 200, 200, 200, 1.0);  // grid
-  for (int i = 0; i < kPaletteSize; ++i) {
-    plscol0a(2 + i, kPalette[i].r, kPalette[i].g, kPalette[i].b, 1.0);
-  }
-  plinit();
-  pladv(0);
-  plvpor(0.08, 0.98, 0.22, 0.86);
-  plwind(x_min, x_max, 0, 105);
-  // horizontal grid every 20 %
-  plcol0(15);
-  for (int y = 20; y <= 100; y += 20) {
-    const PLFLT xs[2] = {x_min, x_max};
-    const PLFLT ys[2] = {PLFLT(y), PLFLT(y)};
-    plline(2, xs, ys);
-  }
-  plcol0(1);
+  OpenPercentChart(file, width_px, height_px, 0.22, x_min, x_max);
   plschr(0, 0.8);
   plbox("bcnst", 0, 0, "bcnstv", 20, 2);
   plmtex("l", 3.2, 0.5, 0.5, chart.y_label.c_str());
@@ -141,37 +148,11 @@ std::string RenderLineChartSvg(const LineChart& chart, int width_px, int height_
 
 std::string RenderBarChartSvg(const BarChart& chart, int width_px, int height_px) {
   std::lock_guard<std::mutex> lock(PlplotMutex());
-  static std::atomic<unsigned> counter{0};
-  const std::filesystem::path file =
-      std::filesystem::temp_directory_path() /
-      ("rb_chart_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".svg");
+  const std::filesystem::path file = ChartFile();
   const int groups = static_cast<int>(chart.groups.size());
   const int series = static_cast<int>(chart.series.size());
-
-  PLINT stream = 0;
-  plmkstrm(&stream);
-  plsdev("svg");
-  plsfnam(file.c_str());
-  plspage(0, 0, width_px, height_px, 0, 0);
-  plscolbg(255, 255, 255);
-  plscol0a(1, 0, 0, 0, 1.0);         // axes and text
-  plscol0a(15, 200, 200, 200, 1.0);  // grid
-  for (int i = 0; i < kPaletteSize; ++i) {
-    plscol0a(2 + i, kPalette[i].r, kPalette[i].g, kPalette[i].b, 1.0);
-  }
-  plinit();
-  pladv(0);
-  plvpor(0.08, 0.98, 0.2, 0.86);
   const double x_max = std::max(1, groups);
-  plwind(0, x_max, 0, 105);
-  // horizontal grid every 20 %
-  plcol0(15);
-  for (int y = 20; y <= 100; y += 20) {
-    const PLFLT xs[2] = {0, x_max};
-    const PLFLT ys[2] = {PLFLT(y), PLFLT(y)};
-    plline(2, xs, ys);
-  }
-  plcol0(1);
+  OpenPercentChart(file, width_px, height_px, 0.2, 0, x_max);
   plschr(0, 0.8);
   plbox("bc", 0, 0, "bcnstv", 20, 2);
   plmtex("l", 3.2, 0.5, 0.5, chart.y_label.c_str());

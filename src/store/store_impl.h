@@ -19,6 +19,18 @@ namespace replanbench::store {
     if (!rb_try_result_) return tl::unexpected(rb_try_result_.error()); \
   } while (0)
 
+// Steps `st` to its end, calling `on_row()` at each row (read the columns from `st`); SQLite's
+// error when a step fails.
+template <class F>
+Result<void> ForEachRow(Statement& st, F&& on_row) {
+  while (true) {
+    Result<bool> row = st.Step();
+    if (!row) return tl::unexpected(row.error());
+    if (!*row) return {};
+    on_row();
+  }
+}
+
 // BEGIN IMMEDIATE ... COMMIT, rolled back unless Commit() ran.
 class Transaction {
  public:

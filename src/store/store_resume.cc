@@ -14,12 +14,7 @@ Result<std::set<std::string>> Store::CompletedEpisodeKeys() const {
   auto st = impl_->db.Prepare("SELECT episode_key FROM episodes WHERE status = 'complete'");
   if (!st) return tl::unexpected(st.error());
   std::set<std::string> keys;
-  while (true) {
-    auto row = st->Step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) break;
-    keys.insert(st->Text(0));
-  }
+  RB_TRY(ForEachRow(*st, [&] { keys.insert(st->Text(0)); }));
   return keys;
 }
 
@@ -77,10 +72,7 @@ Result<std::vector<Store::StoredEpisode>> Store::Episodes() const {
   if (!st) return tl::unexpected(st.error());
   std::vector<StoredEpisode> out;
   std::map<std::string, std::size_t> index;
-  while (true) {
-    auto row = st->Step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) break;
+  RB_TRY(ForEachRow(*st, [&] {
     StoredEpisode e;
     e.key = st->Text(0);
     e.status = st->Text(1);
@@ -89,16 +81,13 @@ Result<std::vector<Store::StoredEpisode>> Store::Episodes() const {
     e.steps = static_cast<int>(st->Int(4));
     index[e.key] = out.size();
     out.push_back(std::move(e));
-  }
+  }));
   auto in = db.Prepare("SELECT episode_key, input, sha256 FROM episode_inputs");
   if (!in) return tl::unexpected(in.error());
-  while (true) {
-    auto row = in->Step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) break;
+  RB_TRY(ForEachRow(*in, [&] {
     auto it = index.find(in->Text(0));
     if (it != index.end()) out[it->second].inputs[in->Text(1)] = in->Text(2);
-  }
+  }));
   return out;
 }
 
@@ -207,10 +196,7 @@ Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key)
   st->Bind(1, episode_key);
   std::vector<StepRecord> steps;
   std::map<int, std::size_t> by_index;
-  while (true) {
-    auto row = st->Step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) break;
+  RB_TRY(ForEachRow(*st, [&] {
     StepRecord r;
     r.episode_key = episode_key;
     r.step_index = static_cast<int>(st->Int(0));
@@ -232,7 +218,7 @@ Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key)
     r.wall_s = st->Real(18);
     by_index[r.step_index] = steps.size();
     steps.push_back(std::move(r));
-  }
+  }));
   auto at = db.Prepare(
       "SELECT step_index, attempt_index, selection_json, selection_reason, format_valid, "
       "internal_verdict, internal_reason, executed, execution_ok, external_verdict, "
@@ -241,10 +227,7 @@ Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key)
       "episode_key = ?1 ORDER BY step_index, attempt_index");
   if (!at) return tl::unexpected(at.error());
   at->Bind(1, episode_key);
-  while (true) {
-    auto row = at->Step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) break;
+  RB_TRY(ForEachRow(*at, [&] {
     AttemptRecord a;
     a.attempt_index = static_cast<int>(at->Int(1));
     a.selection = StringArray(at->Text(2));
@@ -264,7 +247,7 @@ Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key)
     a.error = at->Text(16);
     auto it = by_index.find(static_cast<int>(at->Int(0)));
     if (it != by_index.end()) steps[it->second].attempts.push_back(std::move(a));
-  }
+  }));
   auto calls = db.Prepare(
       "SELECT step_index, attempt_index, call_index, role, backend, model_id, request_hash, "
       "prompt_template_hash, latency_s, latency_modelled, prompt_tokens, completion_tokens, "
@@ -272,10 +255,7 @@ Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key)
       "model_calls WHERE episode_key = ?1 ORDER BY step_index, attempt_index, call_index");
   if (!calls) return tl::unexpected(calls.error());
   calls->Bind(1, episode_key);
-  while (true) {
-    auto row = calls->Step();
-    if (!row) return tl::unexpected(row.error());
-    if (!*row) break;
+  RB_TRY(ForEachRow(*calls, [&] {
     ModelCallRecord c;
     c.call_index = static_cast<int>(calls->Int(2));
     c.role = calls->Text(3);
@@ -294,11 +274,11 @@ Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key)
     c.error = calls->Text(16);
     c.http_attempts = static_cast<int>(calls->Int(17));
     auto it = by_index.find(static_cast<int>(calls->Int(0)));
-    if (it == by_index.end()) continue;
+    if (it == by_index.end()) return;
     for (AttemptRecord& a : steps[it->second].attempts) {
       if (a.attempt_index == calls->Int(1)) a.calls.push_back(std::move(c));
     }
-  }
+  }));
   return steps;
 }
 
