@@ -20,6 +20,7 @@
 #include <map>
 #include <string>
 
+#include "motion_args.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
@@ -169,32 +170,9 @@ void Tools() {
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
-  int seeds = 40, first_seed = 1, steps = 5;
-  bool regrasp = true, tools = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s: expected a value\n", a.c_str());
-        std::exit(2);
-      }
-      return std::atoi(argv[++i]);
-    };
-    if (a == "--seeds") {
-      seeds = next();
-    } else if (a == "--first-seed") {
-      first_seed = next();
-    } else if (a == "--steps") {
-      steps = next();
-    } else if (a == "--no-regrasp") {
-      regrasp = false;
-    } else if (a == "--no-tools") {
-      tools = false;
-    } else {
-      std::fprintf(stderr, "unknown argument '%s'\n", a.c_str());
-      return 2;
-    }
-  }
+  const bench::MotionArgs o = bench::ParseMotionArgs(argc, argv, 40, false);
+  const int seeds = o.seeds, first_seed = o.first_seed, steps = o.steps;
+  const bool regrasp = o.regrasp, tools = o.tools;
   if (regrasp) Regrasps(first_seed, seeds, steps);
   if (tools) Tools();
   return 0;
