@@ -55,6 +55,7 @@ nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
           {"sim_time_s", r.sim_time},
           {"physics_steps", r.physics_steps},
           {"kinematic_steps", r.kinematic_steps},
+          {"kinematic_checks", r.kinematic_checks},
           {"transit_handbacks", r.transit_handbacks},
           {"plan_time_s", r.plan_time},
           {"wall_time_s", r.wall_time}};

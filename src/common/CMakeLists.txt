@@ -15,6 +15,7 @@ rb_module(common
     tl::expected
   PRIVATE_DEPS
     opencv_core opencv_imgproc opencv_imgcodecs
+    PNG::PNG
     OpenSSL::Crypto
     CURL::libcurl
 )

@@ -1,6 +1,9 @@
 #include "replanbench/common/image.h"
 
+#include <png.h>
+
 #include <cmath>
+#include <csetjmp>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -10,22 +13,47 @@
 
 namespace replanbench {
 
+namespace {
+
+void AppendPngBytes(png_structp png, png_bytep data, png_size_t n) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(png));
+  out->insert(out->end(), data, data + n);
+}
+
+void FlushNothing(png_structp) {}
+
+}  // namespace
+
 std::vector<std::uint8_t> EncodePng(const Image& image) {
   RB_CHECK(image.channels == 1 || image.channels == 3);
-  cv::Mat mat(image.height, image.width, image.channels == 3 ? CV_8UC3 : CV_8UC1,
-              const_cast<std::uint8_t*>(image.pixels.data()));
-  cv::Mat bgr;
-  if (image.channels == 3) {
-    cv::cvtColor(mat, bgr, cv::COLOR_RGB2BGR);
-  } else {
-    bgr = mat;
-  }
+  RB_CHECK(image.pixels.size() == std::size_t(image.width) * image.height * image.channels);
   std::vector<std::uint8_t> out;
-  // run-length strategy: on the webcam renders about 35 % faster than zlib level 3 and within
-  // 5 % of its size (bench figures in bench/RESULTS.md)
-  RB_CHECK(cv::imencode(
-      ".png", bgr, out,
-      {cv::IMWRITE_PNG_COMPRESSION, 3, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_RLE}));
+  out.reserve(image.pixels.size() / 4);
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  RB_CHECK(png != nullptr);
+  png_infop info = png_create_info_struct(png);
+  // libpng reports its errors (out of memory only, for a valid image) by longjmp: nothing
+  // between here and the end needs a destructor
+  if (info == nullptr || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    RB_CHECK_MSG(false, "libpng could not encode the image");
+  }
+  png_set_write_fn(png, &out, AppendPngBytes, FlushNothing);
+  png_set_IHDR(png, info, image.width, image.height, 8,
+               image.channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  // no row filter, zlib level 3: the renders' flat regions compress as well unfiltered, and
+  // skipping the adaptive filter search makes the encoding about 2.5x faster than OpenCV's
+  // default (bench/RESULTS.md, "Captures")
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+  png_set_compression_level(png, 3);
+  png_write_info(png, info);
+  const std::size_t row = std::size_t(image.width) * image.channels;
+  for (int r = 0; r < image.height; ++r) {
+    png_write_row(png, const_cast<png_bytep>(image.pixels.data() + r * row));
+  }
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
   return out;
 }
 

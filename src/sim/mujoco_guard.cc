@@ -1,5 +1,6 @@
 #include "replanbench/sim/mujoco_guard.h"
 
+#include <malloc.h>
 #include <mujoco/mujoco.h>
 
 #include <csetjmp>
@@ -55,6 +56,14 @@ void InstallMujocoHooks() {
     mju_user_error = ErrorHook;
     mju_user_warning = WarningHook;
     RegisterLibraryVersion("MuJoCo", mj_versionString());
+    // Every mjData of the cell is about 5 MB (nstack) that mj_makeData zeroes; glibc serves
+    // blocks that large by mmap and unmaps them on free (or trims them off a thread's heap), so
+    // each Sim, judge, planner world and IK scratch faulted 1,300 fresh pages in again: 10-15 ms
+    // per mjData on the 2-core host, a fifth of an episode's CPU. Blocks up to 32 MB now come
+    // from the heap and stay there for the next mjData (bench/RESULTS.md, "mjData reuse").
+    // Process-wide; memory is bounded by the peak of live mjData, as before.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
   });
 }
 

@@ -258,6 +258,8 @@ struct Executor::Run {
       p_end = transit_kin_->Fk(tr.Position(T)).translation();
     }
     const double near = opt.dynamic_distance;
+    const int stride =
+        std::max(1, static_cast<int>(std::lround(opt.kinematic_stride_time / m->opt.timestep)));
     for (int i = 1; i <= n; ++i) {
       const double t = std::min(T, i * m->opt.timestep);
       const VecX setpoint_before = commanded;
@@ -272,8 +274,27 @@ struct Executor::Run {
         const bool clear = (!transit.part_at_start || (p - p_start).norm() >= near) &&
                            (!transit.part_at_end || (p - p_end).norm() >= near);
         if (clear && (kinematic_ || EnterKinematic(setpoint_before))) {
-          if (KinematicStep(commanded, qd)) continue;
-          // a contact: this motion goes on in dynamics from the step before
+          // a stride of up to kinematic_stride steps, when its end is clear as well
+          int s = std::min(stride, n - i + 1);
+          const double t_end = std::min(T, (i + s - 1) * m->opt.timestep);
+          const VecX q_end = s > 1 ? tr.Position(t_end) : commanded;
+          if (s > 1) {
+            const Vec3 p = transit_kin_->Fk(q_end).translation();
+            const bool end_clear = (!transit.part_at_start || (p - p_start).norm() >= near) &&
+                                   (!transit.part_at_end || (p - p_end).norm() >= near);
+            if (!end_clear) s = 1;
+          }
+          const VecX q_s = s > 1 ? q_end : commanded;
+          const VecX qd_s = s > 1 ? tr.Velocity(t_end) : qd;
+          if (KinematicStep(q_s, qd_s, s)) {
+            commanded = q_s;
+            for (int k = 0; k < arm.dof(); ++k) {
+              d->ctrl[act[k]] = commanded[k] + feedforward[k] * qd_s[k];
+            }
+            i += s - 1;
+            continue;
+          }
+          // a contact: this motion goes on in dynamics from the state before the stride
           handed_back = true;
           ++rep.transit_handbacks;
         }
@@ -354,11 +375,11 @@ struct Executor::Run {
     return true;
   }
 
-  // One kinematic step to (q, qd): false (and the state of the step before) when a moving body
-  // touches anything.
-  bool KinematicStep(const VecX& q, const VecX& qd) {
+  // One kinematic stride of `steps` timesteps to (q, qd): false (and the state before it) when
+  // a moving body touches anything at its end.
+  bool KinematicStep(const VecX& q, const VecX& qd, int steps) {
     mjData* d = sim.data();
-    const double dt = m->opt.timestep;
+    const double dt = steps * m->opt.timestep;
     saved_qpos_.assign(d->qpos, d->qpos + m->nq);
     saved_qvel_.assign(d->qvel, d->qvel + m->nv);
     arm.Set(q, d->qpos);
@@ -400,7 +421,8 @@ struct Executor::Run {
       kinematic_ = false;
       return false;
     }
-    ++rep.kinematic_steps;
+    rep.kinematic_steps += steps;
+    ++rep.kinematic_checks;
     rep.sim_time += dt;
     return true;
   }

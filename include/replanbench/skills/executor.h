@@ -16,17 +16,18 @@
 // planned motion (a regrasp's retreat-transfer-approach, a pick's transfer and approach, the
 // hand-over, the return's transfer) kinematically: the arm's qpos and qvel are set along the
 // time-parameterised path, a carried driver moves rigidly with the hand, and only kinematics
-// and contacts are computed (sim::Sim::AdvanceKinematic), the rest of the world held still.
+// and contacts are computed (sim::Sim::AdvanceKinematic, every kinematic_stride_time of the
+// trajectory), the rest of the world held still.
 // A transit starts only while nothing the arm is made of or carries touches anything (but the
 // carried part its gripper), every other dof is at rest (rest_speed) and the arm tracks within
 // max_kinematic_entry_error; it stays in dynamics within dynamic_distance (at the TCP) of where
 // a regrasp leaves its released piece and of where a regrasp or a pick meets the part it
 // grasps; and the first contact of the arm or its load with anything hands the motion back to
-// dynamics from the step before, for the rest of that motion, where the contact plays out and
-// is judged as in kFull (transit_handbacks counts them). Opening, closing, the last approach,
-// lifting, the return's descent, releasing and every settle run in dynamics; so does the whole
-// skill under a blocked-motion or missed-pick fault. kHybrid also freezes (sim::Sim::Freeze) the
-// free bodies at rest that the skill does not handle and that touch neither the robot nor,
+// dynamics from the state before that stride, for the rest of that motion, where the contact plays
+// out and is judged as in kFull (transit_handbacks counts them). Opening, closing, the last
+// approach, lifting, the return's descent, releasing and every settle run in dynamics; so does the
+// whole skill under a blocked-motion or missed-pick fault. kHybrid also freezes (sim::Sim::Freeze)
+// the free bodies at rest that the skill does not handle and that touch neither the robot nor,
 // through a chain of contacts, a body the skill handles, for the duration of the skill; a touch
 // wakes them. bench/bench_physics measures the agreement of the two modes.
 //
@@ -91,6 +92,11 @@ struct ExecutorOptions {
   // kHybrid: dynamics within this distance (m, at the TCP) of where a motion leaves a released
   // part or meets the part it grasps
   double dynamic_distance = 0.01;
+  // kHybrid: a kinematic transit evaluates kinematics and contacts every this many s of the
+  // trajectory (rounded to timesteps; at max_velocity 0.01 rad per joint, the planner's own
+  // state-check resolution), not every timestep; a stride that would end within
+  // dynamic_distance is one timestep
+  double kinematic_stride_time = 0.01;
   double max_velocity = 1.0;       // rad/s (capped per joint by force_margin, see Run)
   double force_margin = 0.8;       // share of an actuator's force limit a cruise may use
   double max_acceleration = 1.5;   // rad/s^2
@@ -166,7 +172,8 @@ struct ExecutionReport {
   double rotation_error = -1;  // rad
   double sim_time = 0;         // s simulated
   int physics_steps = 0;       // MuJoCo dynamics steps
-  int kinematic_steps = 0;     // kHybrid: steps of kinematic transit (sim_time counts both)
+  int kinematic_steps = 0;     // kHybrid: timesteps of kinematic transit (sim_time counts both)
+  int kinematic_checks = 0;    // kHybrid: kinematics + contact evaluations of those (strides)
   int transit_handbacks = 0;   // kHybrid: transits handed back to dynamics by a contact
   double plan_time = 0;        // s planning
   double wall_time = 0;        // s
