@@ -137,6 +137,12 @@ for env in kinematic mujoco; do
 done
 
 # --- option ranges and file-system faults are input errors (exit 2)
+expect "ablate --seeds: a seed twice" 2 "--seeds: seed 0 is given twice" -- \
+  "$bin" ablate --grid "$src/grids/paper.json" --plan --seeds 0 0
+expect "ablate --seeds: a negative seed" 2 "--seeds: expected integers >= 0, found -1" -- \
+  "$bin" ablate --grid "$src/grids/paper.json" --plan --seeds -1
+expect "ablate --seeds 0: the paper's single pass" 0 "episodes 130," -- \
+  "$bin" ablate --grid "$src/grids/paper.json" --plan --seeds 0
 expect "execute --candidate -1" 2 "--candidate: expected an integer in [0" -- \
   "$bin" execute --candidate -1 --out "$tmp/exec"
 expect "candidates --samples -1" 2 "--samples: expected an integer in [1" -- \

@@ -1,7 +1,10 @@
 // replanbench ablate: a grid of VLM configurations x correction configurations x scenario sets
 // x seeds, played into one results database.
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "commands.h"
 #include "replanbench/ablate/driver.h"
@@ -21,6 +24,7 @@ struct AblateCliOptions {
   int jobs = 1;
   std::string shard = "0/1";
   std::string env;
+  std::vector<long long> seeds;
   std::string physics = "hybrid";
   std::string cassette;
   std::string record_mode = "none";
@@ -42,7 +46,20 @@ extern "C" void OnInterrupt(int) {
 
 int RunAblate(const AblateCliOptions& c) {
   // everything a run would refuse, --plan refuses too
-  const ablate::Grid grid = ablate::LoadGrid(c.grid);
+  ablate::Grid grid = ablate::LoadGrid(c.grid);
+  if (!c.seeds.empty()) {
+    std::vector<std::uint64_t> seeds;
+    for (long long s : c.seeds) {
+      if (s < 0) throw InputError("--seeds: expected integers >= 0, found " + std::to_string(s));
+      for (std::uint64_t t : seeds) {
+        if (t == static_cast<std::uint64_t>(s)) {
+          throw InputError("--seeds: seed " + std::to_string(s) + " is given twice");
+        }
+      }
+      seeds.push_back(static_cast<std::uint64_t>(s));
+    }
+    grid.seeds = seeds;
+  }
   const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
   if (c.max_in_flight < 0) {
     throw InputError("--max-in-flight: expected an integer >= 0, found " +
@@ -181,6 +198,9 @@ void AddAblateCommand(CLI::App& app) {
                   "'replanbench merge'")
       ->capture_default_str();
   sub->add_option("--env", o->env, "override the grid's world backend: mujoco | kinematic");
+  sub->add_option("--seeds", o->seeds,
+                  "override the grid's seeds, e.g. --seeds 0 for the paper's single pass with a "
+                  "paid model (grids/paper.json runs seeds 0-4 for intervals over seeds)");
   sub->add_option("--physics", o->physics,
                   "mujoco: the skills' physics: hybrid (free-space transit kinematic, contact in "
                   "dynamics, resting "

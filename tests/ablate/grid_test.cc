@@ -24,12 +24,14 @@ TEST(GridTest, PaperGridExpandsToThePaperEvaluation) {
   ASSERT_EQ(lib.size(), 3u);
   EXPECT_EQ(lib[0].size(), 20u);  // table3: 20 trials of 5 adjustments
   const auto units = ExpandGrid(g, lib);
-  // 4 VLMs x (4 x table3 + table1 + adversarial)
-  EXPECT_EQ(units.size(), 4 * (4 * lib[0].size() + lib[1].size() + lib[2].size()));
+  // five seeds, so that synthetic intervals are over seeds and trials
+  ASSERT_EQ(g.seeds, (std::vector<std::uint64_t>{0, 1, 2, 3, 4}));
+  // 4 VLMs x (4 x table3 + table1 + adversarial) x 5 seeds
+  EXPECT_EQ(units.size(), 5 * 4 * (4 * lib[0].size() + lib[1].size() + lib[2].size()));
   int table3_steps = 0;
   for (const auto& u : units) {
     if (u.experiment->scenario_set == "table3" && u.vlm == "synthetic:o4-mini" &&
-        u.corrections == loop::Corrections::kFull) {
+        u.corrections == loop::Corrections::kFull && u.seed == 0) {
       table3_steps += u.scenario->JudgedSteps();
     }
   }

@@ -62,11 +62,18 @@ TEST(PlanTest, WarnsAboveTheCostAndTimeLimits) {
   EXPECT_NE(both[0].find("$150.00 is above --warn-cost-usd 100.00"), std::string::npos);
   EXPECT_NE(both[1].find("10.0 h is above --warn-hours 5.0"), std::string::npos);
   EXPECT_TRUE(PlanWarnings(p, PlanLimits{150, 10}).empty());  // at the limit: no warning
-  // the shipped paper grid (about $9 and 9 h at one job) is within the defaults, not within 5/5
+  // the paper's single pass (--seeds 0: about $9 and 9 h at one job with paid models) is within
+  // the defaults, not within 5/5; the shipped five seeds are five times that: over 24 h
   Grid grid = LoadGrid(std::string(RB_SOURCE_DIR) + "/grids/paper.json");
-  const Plan paper = MakePlan(grid, LoadScenarioLibrary(grid), 1, 0);
+  const ScenarioLibrary library = LoadScenarioLibrary(grid);
+  const Plan five = MakePlan(grid, library, 1, 0);
+  grid.seeds = {0};
+  const Plan paper = MakePlan(grid, library, 1, 0);
   EXPECT_TRUE(PlanWarnings(paper, PlanLimits{}).empty());
   EXPECT_EQ(PlanWarnings(paper, PlanLimits{5, 5}).size(), 2u);
+  const auto hours = PlanWarnings(five, PlanLimits{});
+  ASSERT_EQ(hours.size(), 1u);
+  EXPECT_NE(hours[0].find("above --warn-hours 24.0"), std::string::npos);
 }
 
 }  // namespace
