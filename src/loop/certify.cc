@@ -145,6 +145,15 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
       Selection s;
       s.ids = c.oracle_choice;
       c.oracle_valid = JudgeFixationSelection(s, facts).ok;
+      // the prompt shows positions to the millimetre: where adequate and inadequate candidates
+      // lie within that rounding of the minimum move, no model reading only the prompt can
+      // tell them apart, and the perfect model's answer fails the judge; such a step is not
+      // feasible for a benchmark
+      if (c.feasible && !c.oracle_valid) {
+        c.feasible = false;
+        c.detail += "; the oracle's prompt-only answer fails the judge (candidates within the "
+                    "prompt's rounding of the minimum move)";
+      }
       // the kinematic successor: the grasp moves to the first choice's point
       for (const GraspInfo& g : prompt->Grasps()) {
         if (!c.oracle_choice.empty() && g.id == c.oracle_choice.front()) {
@@ -186,6 +195,10 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
       c.oracle_choice = AskOracle(*oracle, prompts, scenario.task, in);
       c.oracle_valid = c.oracle_choice.size() == 1 &&
                        ToolFitsExpectation(tools, step.tool, held, c.oracle_choice.front());
+      if (c.feasible && !c.oracle_valid) {
+        c.feasible = false;
+        c.detail += "; the oracle's prompt-only answer fails the judge";
+      }
       if (scenario.adversarial && scenario.adversarial->inject == "wrong_tool") {
         const bool caught = !env->JudgeSelection(forger->ForgeSelection("wrong_tool")).ok;
         c.feasible = c.feasible && caught;

@@ -11,13 +11,15 @@
 //  - fixation: the candidates of O that satisfy the step's expectation from the current grasp
 //    (the environments' own rule, MakeCandidateFact: right sign, at least min_fraction of the
 //    episode's travel range) are counted; the step is feasible with at least `min_valid` of
-//    them (3: the paper's strict Selection Success needs three). The oracle then answers the
-//    step's rendered selection prompt and the grasp moves to its first choice's point — the
+//    them (3: the paper's strict Selection Success needs three) and when the oracle's answer to
+//    the step's rendered selection prompt is valid (a perfect model that reads only the prompt
+//    must be able to succeed: positions print to the millimetre, so candidates within that
+//    rounding of the minimum move can make it fail). The grasp moves to its first choice's point — the
 //    *kinematic successor*: no physics runs. In the kinematic stand-in this is exactly what an
 //    execution does; in the MuJoCo cell it assumes the regrasp ends on the candidate's TCP
 //    point (tracking errors of a few mm are not modelled).
-//  - tools: the asked-for tool (ExpectedToolFor) exists and is not the one held; the held tool
-//    then becomes the oracle's choice.
+//  - tools: the asked-for tool (ExpectedToolFor) exists, is not the one held and is the oracle's
+//    answer; the held tool then becomes the oracle's choice.
 //  - adversarial cases additionally need the forged selection (internal checks) to be judged
 //    inconsistent, so the checker has something to detect.
 // The funnel is the only costly part (about 70 ms per MuJoCo episode; nothing is rendered).
