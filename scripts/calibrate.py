@@ -50,19 +50,20 @@ PREDICTIONS = os.path.join(ROOT, "results", "calibration", "predictions.json")
 DOC = os.path.join(ROOT, "docs", "calibration.md")
 
 # The paper's qualitative findings that issue 13 asks the fitted profiles to reproduce as
-# predictions (none of these cells is a declared target): (profile, corrections, metric) cells
-# and the comparison. "ge" holds when the first cell's rate >= value; "lt" when the first cell's
-# rate is below the second's.
-FINDINGS = [
-    ("internal correction raises o4-mini's Sel. Succ. to >= 97 % (w/o External)",
-     "ge", ("o4-mini", "internal", "selection"), 0.97),
-    ("internal correction raises 5.4-mini medium's Sel. Succ. to >= 97 % (w/o External)",
-     "ge", ("5.4-mini-medium", "internal", "selection"), 0.97),
-    ("o4-mini: Full is below w/o External in Task Succ.",
-     "lt", ("o4-mini", "full", "task"), ("o4-mini", "internal", "task")),
-    ("5.4-mini none: w/o Both is below Full in Task Succ.",
-     "lt", ("5.4-mini-none", "none", "task"), ("5.4-mini-none", "full", "task")),
-]
+# predictions (none of these cells is a declared target), declared in configs/calibration.json
+# ("findings"; the report's paper_findings table reads the same list) as (text, kind, cell,
+# value-or-cell): "ge" holds when the first cell's rate >= value; "lt" when the first cell's
+# rate is below the second's. Cells are (profile, corrections, metric).
+def findings_of(decl):
+    out = []
+    for f in decl.get("findings", []):
+        cell = lambda c: (c["profile"], c["corrections"], c["metric"])
+        if f["test"] == "at_least":
+            out.append((f["text"], "ge", cell(f["cell"]), float(f["value"])))
+        else:
+            out.append((f["text"], "lt", cell(f["cell"]), cell(f["other"])))
+    return out
+
 
 ROW_LABEL = {"none": "w/o Both (Baseline)", "external": "w/o Internal",
              "internal": "w/o External", "full": "Full (Internal + External)"}
@@ -84,7 +85,7 @@ def load_json(path):
 def check_declarations(decl, profiles):
     """Raises DeclarationError unless the declarations obey the rules the report relies on."""
     for key in decl:
-        if key not in ("description", "fit", "profiles"):
+        if key not in ("description", "fit", "profiles", "findings"):
             raise DeclarationError(f"{DECLARATIONS}: unknown key '{key}'")
     for name, p in decl["profiles"].items():
         if name not in profiles:
@@ -409,12 +410,12 @@ def run_fit(args, decl, profiles, paper):
 
 
 def run_predictions(args, decl, profiles):
-    """Runs the cells FINDINGS compares at the committed profiles (reusing the fit's runs)."""
+    """Runs the cells the declared findings compare at the committed profiles (reusing the fit's runs)."""
     os.makedirs(args.work, exist_ok=True)
     ev = Evaluator(args, decl, args.work)
     t0 = time.monotonic()
     cells = {}
-    for _, _, a, b in FINDINGS:
+    for _, _, a, b in findings_of(decl):
         for c in (a, b):
             if isinstance(c, tuple) and c[:2] not in cells:
                 name, corrections = c[:2]
@@ -425,7 +426,7 @@ def run_predictions(args, decl, profiles):
                 print(f"  {name} {corrections}: Task {cells[c[:2]]['report_task']}, "
                       f"Sel. {cells[c[:2]]['report_selection']}", flush=True)
     findings = []
-    for text, kind, a, b in FINDINGS:
+    for text, kind, a, b in findings_of(decl):
         ra = rate(cells[a[:2]][a[2]])
         rb = b if kind == "ge" else rate(cells[b[:2]][b[2]])
         holds = ra >= rb if kind == "ge" else ra < rb

@@ -21,8 +21,9 @@ int RunReport(const ReportCommandOptions& o) {
   if (!o.quiet) {
     const report::RunData run = report::LoadRun(s);
     const report::ReportTables tables = report::BuildTables(run);
-    std::printf("%s\n%s\n", report::ToMarkdown(tables.table3).c_str(),
-                report::ToMarkdown(tables.comparison).c_str());
+    std::printf("%s\n%s\n%s\n", report::ToMarkdown(tables.table3).c_str(),
+                report::ToMarkdown(tables.comparison).c_str(),
+                report::ToMarkdown(tables.findings).c_str());
   }
   std::printf("report: wrote %zu files to %s (open %s/report.html)\n", files.size(), o.out.c_str(),
               o.out.c_str());

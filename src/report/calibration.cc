@@ -31,6 +31,7 @@ std::map<std::string, ProfileCalibration> LoadCalibration(const std::filesystem:
   JsonReader top(j, file.string());
   top.String("description", "");
   top.Raw("fit");  // the script's settings (environment, seeds, tolerance)
+  if (top.Has("findings")) top.Raw("findings");  // LoadFindings
   JsonReader profiles = top.Object("profiles");
   std::map<std::string, ProfileCalibration> out;
   for (const std::string& name : profiles.Keys()) {
@@ -84,6 +85,49 @@ std::map<std::string, ProfileCalibration> LoadCalibration(const std::filesystem:
 const std::map<std::string, ProfileCalibration>& Calibration() {
   static const auto declarations = LoadCalibration(DataPath(kCalibrationFile));
   return declarations;
+}
+
+std::vector<PaperFinding> LoadFindings(const std::filesystem::path& file) {
+  const nlohmann::json j = ReadJsonFile(file);
+  const auto profiles = LoadCalibration(file);
+  JsonReader top(j, file.string());
+  std::vector<PaperFinding> out;
+  if (!top.Has("findings")) return out;
+  auto read_cell = [&](JsonReader& r) {
+    FindingCell c;
+    c.profile = r.String("profile");
+    if (profiles.count(c.profile) == 0) {
+      throw InputError(file.string() + ": at " + r.PathOf("profile") +
+                       ": expected a profile declared under $.profiles, found \"" + c.profile +
+                       "\"");
+    }
+    c.corrections = store::ParseCorrectionModeOrThrow(r.String("corrections"),
+                                                      r.file() + ": at " + r.PathOf("corrections"));
+    c.metric = r.Enum("metric", {"task", "selection"});
+    r.Finish();
+    return c;
+  };
+  for (JsonReader& f : top.Objects("findings")) {
+    PaperFinding pf;
+    pf.text = f.String("text");
+    pf.test = f.Enum("test", {"at_least", "below"});
+    JsonReader cell = f.Object("cell");
+    pf.cell = read_cell(cell);
+    if (pf.test == "at_least") {
+      pf.value = f.Number("value");
+    } else {
+      JsonReader other = f.Object("other");
+      pf.other = read_cell(other);
+    }
+    f.Finish();
+    out.push_back(pf);
+  }
+  return out;
+}
+
+const std::vector<PaperFinding>& Findings() {
+  static const auto findings = LoadFindings(DataPath(kCalibrationFile));
+  return findings;
 }
 
 std::string CellBasis(const std::map<std::string, ProfileCalibration>& declarations,

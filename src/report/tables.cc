@@ -394,6 +394,72 @@ Table BuildAdversarial(const RunData& run) {
   return t;
 }
 
+// The paper's qualitative findings (calibration.h, PaperFinding) on this run's Table 3 cells.
+Table BuildFindings(const RunData& run, const std::vector<CellMetrics>& cells) {
+  Table t;
+  t.id = "paper_findings";
+  t.title = "The paper's qualitative findings, as predictions of the synthetic profiles.";
+  t.header = {{{"Finding"}, {"Cell"}, {"This run"}, {"Against"}, {"Holds"}, {"Basis"}}};
+  t.align = "llccll";
+  const std::string variant = PaperVariant(run, "table3");
+  auto proportion = [&](const FindingCell& c) -> const ClusteredProportion* {
+    const CellMetrics* m =
+        FindCell(cells, "synthetic:" + c.profile, "table3", variant, c.corrections);
+    if (m == nullptr) return nullptr;
+    const ClusteredProportion* cp = c.metric == "task" ? &m->task : &m->selection;
+    return cp->n > 0 ? cp : nullptr;
+  };
+  auto label = [](const FindingCell& c) {
+    return c.profile + ", " + Table3RowLabel(c.corrections) + ", " +
+           (c.metric == "task" ? "Task Succ." : "Sel. Succ.");
+  };
+  auto basis = [](const FindingCell& c) {
+    return CellBasis(Calibration(), c.profile, c.corrections, c.metric);
+  };
+  int missed = 0, checked = 0;
+  for (const PaperFinding& f : Findings()) {
+    const ClusteredProportion* a = proportion(f.cell);
+    const ClusteredProportion* b = f.other ? proportion(*f.other) : nullptr;
+    std::string against, holds = "not in this run", basis_text = basis(f.cell);
+    bool known = a != nullptr;
+    bool ok = false;
+    if (f.test == "at_least") {
+      against = ">= " + Pct(f.value);
+      ok = known && a->p >= f.value;
+    } else {
+      against = "below " + label(*f.other) + ": " + (b ? PropCountCell(*b) : "not in this run");
+      known = known && b != nullptr;
+      ok = known && a->p < b->p;
+      basis_text += "; against: " + basis(*f.other);
+    }
+    if (known) {
+      holds = ok ? "holds" : "MISSES";
+      ++checked;
+      missed += ok ? 0 : 1;
+    }
+    t.rows.push_back({{f.text},
+                      {label(f.cell)},
+                      {a ? PropCountCell(*a) : "not in this run"},
+                      {against},
+                      {holds},
+                      {basis_text}});
+  }
+  if (t.rows.empty()) t.rows.push_back({{"no findings declared in configs/calibration.json", 6}});
+  t.notes.push_back(
+      "The findings of the paper that the synthetic profiles should reproduce without being "
+      "fitted to them (configs/calibration.json, \"findings\"; scripts/calibrate.py --predict "
+      "checks the same list). Holds: on the point estimates, as the paper states them; the "
+      "intervals are the report's. A finding that misses is reported here and never tuned: the "
+      "Basis column says what was fitted or set by hand, docs/calibration.md why.");
+  if (checked > 0) {
+    t.notes.push_back(std::to_string(checked - missed) + " of " + std::to_string(checked) +
+                      " findings hold in this run" +
+                      (missed > 0 ? "; " + std::to_string(missed) + " MISS (above)." : "."));
+  }
+  if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
+  return t;
+}
+
 Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells) {
   Table t;
   t.id = "paper_comparison";
@@ -904,9 +970,9 @@ const std::vector<PaperValue>& PaperValues() {
 }
 
 std::vector<const Table*> ReportTables::All() const {
-  return {&table3,         &table3_scoring, &table1,          &adversarial, &comparison, &metrics,
-          &failure_causes, &confusion,      &confusion_turns, &latency,     &tokens,     &paired,
-          &harness_checks, &sweep};
+  return {&table3,   &table3_scoring, &table1,         &adversarial,    &comparison,
+          &findings, &metrics,        &failure_causes, &confusion,      &confusion_turns,
+          &latency,  &tokens,         &paired,         &harness_checks, &sweep};
 }
 
 ReportTables BuildTables(const RunData& recorded) {
@@ -921,6 +987,7 @@ ReportTables BuildTables(const RunData& recorded) {
   t.table3_scoring = BuildTable3Scoring(run, cells, ComputeCellMetrics(continued));
   t.adversarial = BuildAdversarial(run);
   t.comparison = BuildComparison(run, cells);
+  t.findings = BuildFindings(run, cells);
   t.metrics = BuildMetrics(cells, synthetic);
   t.failure_causes = BuildFailureCauses(run, synthetic);
   t.confusion = BuildConfusion(cells, synthetic);

@@ -110,5 +110,69 @@ TEST(CalibrationTest, UnknownKeysAndNamesGiveThePath) {
   EXPECT_NE(e.find("extra"), std::string::npos) << e;
 }
 
+// Writes `text` to a temporary file and returns the InputError LoadFindings gives ("" if none).
+std::string FindingsError(const std::string& text) {
+  const fs::path file =
+      fs::temp_directory_path() / ("rb_findings." + std::to_string(::getpid()) + ".json");
+  {
+    std::ofstream out(file);
+    out << text;
+  }
+  std::string error;
+  try {
+    LoadFindings(file);
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  std::error_code ec;
+  fs::remove(file, ec);
+  return error;
+}
+
+std::string WithFindings(const std::string& findings) {
+  return R"({"fit": {}, "profiles": {"p": {"paper_column": "o4-mini", "fits": [], )"
+         R"("set_by_hand": []}}, "findings": [)" +
+         findings + "]}";
+}
+
+TEST(CalibrationTest, TheCommittedFindingsLoad) {
+  const auto f = LoadFindings(DataPath(kCalibrationFile));
+  ASSERT_EQ(f.size(), 4u);
+  EXPECT_EQ(f[0].test, "at_least");
+  EXPECT_EQ(f[0].cell.profile, "o4-mini");
+  EXPECT_EQ(f[0].cell.corrections, CorrectionMode::kInternal);
+  EXPECT_EQ(f[0].cell.metric, "selection");
+  EXPECT_DOUBLE_EQ(f[0].value, 0.97);
+  EXPECT_FALSE(f[0].other.has_value());
+  EXPECT_EQ(f[3].test, "below");
+  EXPECT_EQ(f[3].cell.profile, "5.4-mini-none");
+  ASSERT_TRUE(f[3].other.has_value());
+  EXPECT_EQ(f[3].other->corrections, CorrectionMode::kFull);
+  // no finding names a declared target: they are predictions
+  const auto d = LoadCalibration(DataPath(kCalibrationFile));
+  for (const PaperFinding& x : f) {
+    EXPECT_EQ(CellBasis(d, x.cell.profile, x.cell.corrections, x.cell.metric).rfind("fitted", 0),
+              std::string::npos)
+        << x.text;
+  }
+}
+
+TEST(CalibrationTest, BadFindingsNameThePath) {
+  EXPECT_EQ(FindingsError(WithFindings("")), "");
+  const std::string profile = FindingsError(
+      WithFindings(R"({"text": "t", "test": "at_least", "value": 0.9, )"
+                   R"("cell": {"profile": "q", "corrections": "full", "metric": "task"}})"));
+  EXPECT_NE(profile.find("$.findings[0].cell.profile"), std::string::npos) << profile;
+  EXPECT_NE(profile.find("\"q\""), std::string::npos) << profile;
+  const std::string test = FindingsError(
+      WithFindings(R"({"text": "t", "test": "above", "value": 0.9, )"
+                   R"("cell": {"profile": "p", "corrections": "full", "metric": "task"}})"));
+  EXPECT_NE(test.find("$.findings[0].test"), std::string::npos) << test;
+  const std::string other = FindingsError(
+      WithFindings(R"({"text": "t", "test": "below", )"
+                   R"("cell": {"profile": "p", "corrections": "full", "metric": "task"}})"));
+  EXPECT_NE(other.find("other"), std::string::npos) << other;
+}
+
 }  // namespace
 }  // namespace replanbench::report

@@ -368,9 +368,10 @@ fs::path* ReportTest::out_ = nullptr;
 std::vector<fs::path>* ReportTest::files_ = nullptr;
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  for (const char* id : {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison",
-                         "metrics", "failure_causes", "confusion", "confusion_by_turn", "latency",
-                         "tokens", "paired_tests", "harness_checks", "sweep"}) {
+  for (const char* id :
+       {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison", "paper_findings",
+        "metrics", "failure_causes", "confusion", "confusion_by_turn", "latency", "tokens",
+        "paired_tests", "harness_checks", "sweep"}) {
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
       const fs::path f = *out_ / (std::string(id) + ext);
       EXPECT_TRUE(fs::exists(f)) << f;
@@ -579,6 +580,23 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
   }
   // the 5.4-mini (medium) column has no data in the fixture: 7 of its values stay n/a
   EXPECT_EQ(with_ours, 29 - 8);
+}
+
+// The paper's qualitative findings (configs/calibration.json) on the fixture's Table 3 cells: a
+// finding whose cells the run lacks says so; the others hold or miss on the point estimates.
+TEST_F(ReportTest, PaperFindingsSayWhichHold) {
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "paper_findings.json"));
+  ASSERT_EQ(j["rows"].size(), 4u);
+  std::map<std::string, std::string> holds;
+  for (const auto& row : j["rows"]) {
+    const std::string h = row["Holds"];
+    EXPECT_TRUE(h == "holds" || h == "MISSES" || h == "not in this run") << h;
+    holds[row["Finding"]] = h;
+  }
+  // the fixture has no 5.4-mini (medium) cells
+  EXPECT_EQ(holds.at("internal correction raises 5.4-mini medium's Sel. Succ. to >= 97 % (w/o "
+                     "External)"),
+            "not in this run");
 }
 
 // The Basis column reads configs/calibration.json: the declared targets are fitted, the cells

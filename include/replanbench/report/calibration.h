@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,29 @@ inline constexpr const char* kCalibrationFile = "configs/calibration.json";
 std::map<std::string, ProfileCalibration> LoadCalibration(const std::filesystem::path& file);
 // kCalibrationFile, loaded on first use.
 const std::map<std::string, ProfileCalibration>& Calibration();
+
+// One of the paper's qualitative findings that the synthetic profiles must reproduce as a
+// prediction (issue 13; none of its cells is a declared target): "at_least" holds when the
+// cell's rate is >= value, "below" when the cell's rate is below the other cell's. Read from
+// kCalibrationFile's "findings" (scripts/calibrate.py --predict checks the same list); the
+// report's paper_findings table evaluates them on the run's Table 3 cells.
+struct FindingCell {
+  std::string profile;  // a declared synthetic profile: the run's "synthetic:PROFILE"
+  store::CorrectionMode corrections = store::CorrectionMode::kNone;
+  std::string metric;  // "task" or "selection"
+};
+struct PaperFinding {
+  std::string text;
+  std::string test;  // "at_least" or "below"
+  FindingCell cell;
+  double value = 0;                  // at_least
+  std::optional<FindingCell> other;  // below
+};
+// Reads the "findings" array of a declarations file strictly ([] when the key is absent); a
+// profile that is not declared, an unknown test or metric is an InputError naming the path.
+std::vector<PaperFinding> LoadFindings(const std::filesystem::path& file);
+// kCalibrationFile's findings, loaded on first use.
+const std::vector<PaperFinding>& Findings();
 
 // The basis of a Table 3 cell of synthetic profile `profile`: "fitted (PARAMETER)", "set by
 // hand: REASON" (the cell was read to choose a hand-set parameter) or "predicted". A profile

@@ -55,6 +55,7 @@ struct ReportTables {
   Table table3_scoring;   // Table 3's cells under both scoring conventions
   Table adversarial;      // detection rates of the isolated checker tests
   Table comparison;       // the paper's values beside ours, with the difference
+  Table findings;         // the paper's qualitative findings on our Table 3 cells
   Table metrics;          // every cell: success, outcomes, attempts per step
   Table failure_causes;   // the root cause of every failed step per cell (causes.h)
   Table confusion;        // checker confusion matrices against ground truth
