@@ -151,8 +151,9 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
       // feasible for a benchmark
       if (c.feasible && !c.oracle_valid) {
         c.feasible = false;
-        c.detail += "; the oracle's prompt-only answer fails the judge (candidates within the "
-                    "prompt's rounding of the minimum move)";
+        c.detail +=
+            "; the oracle's prompt-only answer fails the judge (candidates within the "
+            "prompt's rounding of the minimum move)";
       }
       // the kinematic successor: the grasp moves to the first choice's point
       for (const GraspInfo& g : prompt->Grasps()) {

@@ -446,9 +446,10 @@ Table BuildFindings(const RunData& run, const std::vector<CellMetrics>& cells) {
   }
   if (t.rows.empty()) t.rows.push_back({{"no findings declared in configs/calibration.json", 6}});
   t.notes.push_back(
-      "The findings of the paper that the synthetic profiles should reproduce without being "
-      "fitted to them (configs/calibration.json, \"findings\"; scripts/calibrate.py --predict "
-      "checks the same list). Holds: on the point estimates, as the paper states them; the "
+      "The findings of the paper that the synthetic profiles should reproduce as predictions: "
+      "no fit targets the relation, and at most one of its cells is a declared target "
+      "(configs/calibration.json, \"findings\"; scripts/calibrate.py --predict checks the same "
+      "list). Holds: on the point estimates, as the paper states them; the "
       "intervals are the report's. A finding that misses is reported here and never tuned: the "
       "Basis column says what was fitted or set by hand, docs/calibration.md why.");
   if (checked > 0) {

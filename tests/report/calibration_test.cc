@@ -148,12 +148,15 @@ TEST(CalibrationTest, TheCommittedFindingsLoad) {
   EXPECT_EQ(f[3].cell.profile, "5.4-mini-none");
   ASSERT_TRUE(f[3].other.has_value());
   EXPECT_EQ(f[3].other->corrections, CorrectionMode::kFull);
-  // no finding names a declared target: they are predictions
+  // a finding is a prediction: no fit targets it, so at most one of its cells is a declared
+  // target (o4-mini's Full cell is fitted, its w/o External cell is not)
   const auto d = LoadCalibration(DataPath(kCalibrationFile));
+  auto fitted = [&](const FindingCell& c) {
+    return CellBasis(d, c.profile, c.corrections, c.metric).rfind("fitted", 0) == 0;
+  };
   for (const PaperFinding& x : f) {
-    EXPECT_EQ(CellBasis(d, x.cell.profile, x.cell.corrections, x.cell.metric).rfind("fitted", 0),
-              std::string::npos)
-        << x.text;
+    if (x.test == "at_least") EXPECT_FALSE(fitted(x.cell)) << x.text;
+    if (x.test == "below") EXPECT_FALSE(fitted(x.cell) && fitted(*x.other)) << x.text;
   }
 }
 

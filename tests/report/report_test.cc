@@ -899,7 +899,7 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_GE(total, 24);
   EXPECT_EQ(rendered, total) << "some images did not decode";
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
-  EXPECT_EQ(std::stoi(m[1]), 14);
+  EXPECT_EQ(std::stoi(m[1]), 15);  // every table of ReportTables::All()
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
   // the fixture has no sweep: no sensitivity section

@@ -14,8 +14,8 @@
 //    them (3: the paper's strict Selection Success needs three) and when the oracle's answer to
 //    the step's rendered selection prompt is valid (a perfect model that reads only the prompt
 //    must be able to succeed: positions print to the millimetre, so candidates within that
-//    rounding of the minimum move can make it fail). The grasp moves to its first choice's point — the
-//    *kinematic successor*: no physics runs. In the kinematic stand-in this is exactly what an
+//    rounding of the minimum move can make it fail). The grasp moves to its first choice's point —
+//    the *kinematic successor*: no physics runs. In the kinematic stand-in this is exactly what an
 //    execution does; in the MuJoCo cell it assumes the regrasp ends on the candidate's TCP
 //    point (tracking errors of a few mm are not modelled).
 //  - tools: the asked-for tool (ExpectedToolFor) exists, is not the one held and is the oracle's
