@@ -595,7 +595,8 @@ def render_doc(decl, profiles, paper, results):
         L.append("")
         L.append(f"`scripts/calibrate.py --predict` ran these cells at the committed profiles "
                  f"(environment `{pred['env']}`, seeds {pred['seeds']}, tree at "
-                 f"`{pred['git_revision']}`); none of them is a declared target.")
+                 f"`{pred['git_revision']}`). No fit targets a finding's relation: at most one "
+                 f"of its cells is a declared target.")
         L.append("")
         L.append("| profile | row | Task Succ. (95 % CI) | Sel. Succ. (95 % CI) |")
         L.append("|---|---|---|---|")
@@ -604,8 +605,11 @@ def render_doc(decl, profiles, paper, results):
                      f"({c['task'][0]}/{c['task'][1]}) | {c['report_selection']} "
                      f"({c['selection'][0]}/{c['selection'][1]}) |")
         L.append("")
+        notes = {f["text"]: f.get("note", "") for f in decl.get("findings", [])}
         for fd in pred["findings"]:
-            L.append(f"- {'holds' if fd['holds'] else 'MISSES'}: {fd['finding']}")
+            note = notes.get(fd["finding"], "")
+            L.append(f"- {'holds' if fd['holds'] else 'MISSES'}: {fd['finding']}"
+                     + (f" — {note}." if note and not fd["holds"] else ""))
         L.append("")
     L.append("## Re-running")
     L.append("")

@@ -119,6 +119,7 @@ std::vector<PaperFinding> LoadFindings(const std::filesystem::path& file) {
       JsonReader other = f.Object("other");
       pf.other = read_cell(other);
     }
+    pf.note = f.String("note", "");
     f.Finish();
     out.push_back(pf);
   }

@@ -433,7 +433,7 @@ Table BuildFindings(const RunData& run, const std::vector<CellMetrics>& cells) {
       basis_text += "; against: " + basis(*f.other);
     }
     if (known) {
-      holds = ok ? "holds" : "MISSES";
+      holds = ok ? "holds" : "MISSES" + (f.note.empty() ? std::string() : ": " + f.note);
       ++checked;
       missed += ok ? 0 : 1;
     }

@@ -147,6 +147,8 @@ TEST(CalibrationTest, TheCommittedFindingsLoad) {
   EXPECT_EQ(f[3].test, "below");
   EXPECT_EQ(f[3].cell.profile, "5.4-mini-none");
   ASSERT_TRUE(f[3].other.has_value());
+  EXPECT_NE(f[3].note.find("keep_initial"), std::string::npos);  // why it misses, where known
+  EXPECT_TRUE(f[0].note.empty());
   EXPECT_EQ(f[3].other->corrections, CorrectionMode::kFull);
   // a finding is a prediction: no fit targets it, so at most one of its cells is a declared
   // target (o4-mini's Full cell is fitted, its w/o External cell is not)

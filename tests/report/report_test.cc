@@ -590,7 +590,7 @@ TEST_F(ReportTest, PaperFindingsSayWhichHold) {
   std::map<std::string, std::string> holds;
   for (const auto& row : j["rows"]) {
     const std::string h = row["Holds"];
-    EXPECT_TRUE(h == "holds" || h == "MISSES" || h == "not in this run") << h;
+    EXPECT_TRUE(h == "holds" || h.rfind("MISSES", 0) == 0 || h == "not in this run") << h;
     holds[row["Finding"]] = h;
   }
   // the fixture has no 5.4-mini (medium) cells

@@ -67,6 +67,7 @@ struct PaperFinding {
   FindingCell cell;
   double value = 0;                  // at_least
   std::optional<FindingCell> other;  // below
+  std::string note;                  // optional: why it misses, where that is known
 };
 // Reads the "findings" array of a declarations file strictly ([] when the key is absent); a
 // profile that is not declared, an unknown test or metric is an InputError naming the path.
