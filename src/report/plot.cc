@@ -201,16 +201,7 @@ std::string RenderBarChartSvg(const BarChart& chart, int width_px, int height_px
     plptex(x, 0.5, 1, 0, 0, chart.series[s].name.c_str());
   }
   plend1();
-
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::error_code ec;
-  std::filesystem::remove(file, ec);
-  std::string svg = ss.str();
-  // drop the XML prolog so the SVG can be inlined or data-URL encoded alike
-  if (const auto at = svg.find("<svg"); at != std::string::npos) svg = svg.substr(at);
-  return svg;
+  return TakeSvg(file);
 }
 
 }  // namespace replanbench::report

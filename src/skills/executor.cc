@@ -258,39 +258,41 @@ struct Executor::Run {
       p_end = transit_kin_->Fk(tr.Position(T)).translation();
     }
     const double near = opt.dynamic_distance;
+    // outside the dynamic zones at the ends where the gripper leaves or meets a part
+    auto clear_at = [&](const Vec3& p) {
+      return (!transit.part_at_start || (p - p_start).norm() >= near) &&
+             (!transit.part_at_end || (p - p_end).norm() >= near);
+    };
+    // the servo's velocity feed-forward cancels the joint damping at the desired velocity
+    auto set_ctrl = [&](const VecX& q, const VecX& qd) {
+      for (int k = 0; k < arm.dof(); ++k) d->ctrl[act[k]] = q[k] + feedforward[k] * qd[k];
+    };
     const int stride =
         std::max(1, static_cast<int>(std::lround(opt.kinematic_stride_time / m->opt.timestep)));
     for (int i = 1; i <= n; ++i) {
       const double t = std::min(T, i * m->opt.timestep);
       const VecX setpoint_before = commanded;
       commanded = tr.Position(t);
-      // the servo's velocity feed-forward cancels the joint damping at the desired velocity
       const VecX qd = tr.Velocity(t);
-      for (int k = 0; k < arm.dof(); ++k) {
-        d->ctrl[act[k]] = commanded[k] + feedforward[k] * qd[k];
-      }
+      set_ctrl(commanded, qd);
       if (hybrid && transit.enabled && !handed_back) {
-        const Vec3 p = Tcp().translation();
-        const bool clear = (!transit.part_at_start || (p - p_start).norm() >= near) &&
-                           (!transit.part_at_end || (p - p_end).norm() >= near);
-        if (clear && (kinematic_ || EnterKinematic(setpoint_before))) {
-          // a stride of up to kinematic_stride steps, when its end is clear as well
+        if (clear_at(Tcp().translation()) && (kinematic_ || EnterKinematic(setpoint_before))) {
+          // a stride of up to `stride` timesteps, when its end is clear as well (else one)
           int s = std::min(stride, n - i + 1);
           const double t_end = std::min(T, (i + s - 1) * m->opt.timestep);
-          const VecX q_end = s > 1 ? tr.Position(t_end) : commanded;
+          VecX q_s = commanded, qd_s = qd;
           if (s > 1) {
-            const Vec3 p = transit_kin_->Fk(q_end).translation();
-            const bool end_clear = (!transit.part_at_start || (p - p_start).norm() >= near) &&
-                                   (!transit.part_at_end || (p - p_end).norm() >= near);
-            if (!end_clear) s = 1;
+            q_s = tr.Position(t_end);
+            if (clear_at(transit_kin_->Fk(q_s).translation())) {
+              qd_s = tr.Velocity(t_end);
+            } else {
+              s = 1;
+              q_s = commanded;
+            }
           }
-          const VecX q_s = s > 1 ? q_end : commanded;
-          const VecX qd_s = s > 1 ? tr.Velocity(t_end) : qd;
           if (KinematicStep(q_s, qd_s, s)) {
             commanded = q_s;
-            for (int k = 0; k < arm.dof(); ++k) {
-              d->ctrl[act[k]] = commanded[k] + feedforward[k] * qd_s[k];
-            }
+            set_ctrl(commanded, qd_s);
             i += s - 1;
             continue;
           }

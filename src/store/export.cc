@@ -7,17 +7,13 @@
 #include <system_error>
 
 #include "replanbench/store/store.h"
+#include "store_impl.h"
 
 namespace replanbench::store {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-#define RB_TRY_ASSIGN(var, expr)                                    \
-  auto var##_result_ = (expr);                                      \
-  if (!var##_result_) return tl::unexpected(var##_result_.error()); \
-  auto var = std::move(*var##_result_)
 
 // Columns that differ between equal runs (wall clock, measured latency, retries).
 bool IsVolatile(const std::string& table, const std::string& column) {

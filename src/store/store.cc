@@ -284,14 +284,7 @@ Result<void> Store::CommitStep(const StepRecord& s) {
   Transaction tx(m.db);
   RB_TRY(tx.Begin());
   // the episode must be running
-  m.episode_status.Bind(1, s.episode_key);
-  auto row = m.episode_status.Step();
-  if (!row) {
-    m.episode_status.Reset();
-    return tl::unexpected(row.error());
-  }
-  const std::string status = *row ? m.episode_status.Text(0) : "";
-  m.episode_status.Reset();
+  RB_TRY_ASSIGN(status, m.EpisodeStatus(s.episode_key));
   if (status != "running") {
     return MakeError(ErrorCode::kInvalid,
                      where + ": expected a running episode, found " +

@@ -19,6 +19,12 @@ namespace replanbench::store {
     if (!rb_try_result_) return tl::unexpected(rb_try_result_.error()); \
   } while (0)
 
+// Unwraps a Result<T> into a new variable `var`, or returns its error.
+#define RB_TRY_ASSIGN(var, expr)                                    \
+  auto var##_result_ = (expr);                                      \
+  if (!var##_result_) return tl::unexpected(var##_result_.error()); \
+  auto var = std::move(*var##_result_)
+
 // Steps `st` to its end, calling `on_row()` at each row (read the columns from `st`); SQLite's
 // error when a step fails.
 template <class F>
@@ -117,6 +123,16 @@ struct Store::Impl {
                 "WHERE episode_key = ?1 AND status = 'running'"));
     RB_TRY(prep(&episode_status, "SELECT status FROM episodes WHERE episode_key = ?1"));
     return {};
+  }
+
+  // The status of an episode ("running", "complete", "failed"; "" when it is not stored).
+  Result<std::string> EpisodeStatus(const std::string& episode_key) {
+    episode_status.Bind(1, episode_key);
+    auto row = episode_status.Step();
+    const std::string status = row && *row ? episode_status.Text(0) : "";
+    episode_status.Reset();
+    if (!row) return tl::unexpected(row.error());
+    return status;
   }
 
   Result<void> InsertImage(const std::optional<ImageRef>& ref) {

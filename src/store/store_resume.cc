@@ -115,11 +115,7 @@ Result<int> Store::ReopenEpisode(const std::string& episode_key) {
   Database& db = impl_->db;
   Transaction tx(db);
   RB_TRY(tx.Begin());
-  impl_->episode_status.Bind(1, episode_key);
-  auto row = impl_->episode_status.Step();
-  const std::string status = row && *row ? impl_->episode_status.Text(0) : "";
-  impl_->episode_status.Reset();
-  if (!row) return tl::unexpected(row.error());
+  RB_TRY_ASSIGN(status, impl_->EpisodeStatus(episode_key));
   if (status != "running" && status != "failed") {
     return MakeError(ErrorCode::kInvalid,
                      "episode " + episode_key +
@@ -164,11 +160,7 @@ Result<void> Store::TruncateSteps(const std::string& episode_key, int keep) {
   Database& db = impl_->db;
   Transaction tx(db);
   RB_TRY(tx.Begin());
-  impl_->episode_status.Bind(1, episode_key);
-  auto row = impl_->episode_status.Step();
-  const std::string status = row && *row ? impl_->episode_status.Text(0) : "";
-  impl_->episode_status.Reset();
-  if (!row) return tl::unexpected(row.error());
+  RB_TRY_ASSIGN(status, impl_->EpisodeStatus(episode_key));
   if (status != "running") {
     return MakeError(ErrorCode::kInvalid, "episode " + episode_key +
                                               ": expected a running episode to truncate, found " +
