@@ -105,6 +105,9 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   mo.width = 640;
   mo.height = 480;
   mo.physics = hybrid ? "hybrid" : "full";
+  // every step played: the figure is the step's own cost (an ablation grid also reuses what its
+  // configurations share; bench/RESULTS.md)
+  mo.reuse_executions = false;
   const loop::MujocoEnvironmentFactory env(sim::World::LoadCell(), mo);
   const vlm::VlmConfig config = vlm::ParseVlmSpec("synthetic:o4-mini", "");
   const vlm::PromptSet prompts = vlm::PromptSet::Load();

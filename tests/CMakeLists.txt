@@ -33,6 +33,11 @@ if(TARGET replanbench)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/determinism_load.sh $<TARGET_FILE:replanbench>
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(determinism_load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  # reused executions and captures change no result
+  add_test(NAME reuse_exact
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/reuse.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(reuse_exact PROPERTIES TIMEOUT 300)
 endif()
 
 # docs/calibration.md is written by scripts/calibrate.py: it must match the committed profiles

@@ -1,11 +1,13 @@
 #include "replanbench/ablate/driver.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
 #include <mutex>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/provenance.h"
@@ -96,11 +98,13 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
 }  // namespace
 
 std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend,
-                                                                 const std::string& physics) {
+                                                                 const std::string& physics,
+                                                                 bool reuse) {
   if (backend == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
   if (backend == "mujoco") {
     loop::MujocoEnvironmentOptions mo;
     mo.physics = physics;
+    mo.reuse_executions = reuse;
     return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
   }
   throw InputError("env: expected \"mujoco\" or \"kinematic\", found \"" + backend + "\"");
@@ -129,7 +133,8 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
                      "(--record-mode none) may use any number of jobs");
   }
   const std::string backend = o.env_override.empty() ? grid.env : o.env_override;
-  const std::unique_ptr<loop::EnvironmentFactory> env = MakeEnvironmentFactory(backend, o.physics);
+  const std::unique_ptr<loop::EnvironmentFactory> env =
+      MakeEnvironmentFactory(backend, o.physics, o.reuse_executions);
 
   const std::vector<WorkUnit> all = ExpandGrid(grid, library);
   const std::vector<WorkUnit> units = SelectShard(all, o.shard);
@@ -184,6 +189,23 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
   }
   summary.run_id = db.Runs().empty() ? grid.name : db.Runs().front().run_id;
 
+  // the order of play: each worker takes a trial group (one seed, experiment and scenario under
+  // every configuration of the grid) and plays its episodes one after another, so that what the
+  // configurations share is in the environments' memo when the next one needs it
+  // (loop::MujocoEnvironmentFactory) and two workers do not play it at once; results do not
+  // depend on the order
+  std::vector<std::vector<std::size_t>> groups;
+  {
+    std::map<std::tuple<std::uint64_t, const Experiment*, const loop::Scenario*>, std::size_t> of;
+    for (std::size_t i = 0; i < units.size(); ++i) {
+      const WorkUnit& u = units[i];
+      auto [it, fresh] =
+          of.emplace(std::make_tuple(u.seed, u.experiment, u.scenario), groups.size());
+      if (fresh) groups.emplace_back();
+      groups[it->second].push_back(i);
+    }
+  }
+
   // progress bookkeeping
   int steps_total = 0;
   for (const WorkUnit& u : units) steps_total += u.scenario->JudgedSteps();
@@ -193,49 +215,53 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
 
   std::exception_ptr failure;
   std::atomic<bool> failed{false};
-  auto work = [&]() {
-    std::map<std::string, std::unique_ptr<loop::VlmModelFactory>> models;
-    for (;;) {
-      if ((o.stop && o.stop->load()) || failed.load()) return;
-      const std::size_t i = next.fetch_add(1);
-      if (i >= units.size()) return;
-      const WorkUnit& u = units[i];
-      auto& factory = models[u.vlm];
-      if (!factory) factory = MakeModels(grid, u.vlm, o.client);
-      loop::EpisodeRunner runner(CellConfig(grid, u, inputs.at(u.vlm)), *env, *factory, &db);
-      const std::string key = runner.EpisodeRow(*u.scenario).Key();
-      loop::EpisodeResult r;
-      const bool skip = completed.count(key) > 0;
-      if (!skip) r = runner.Run(*u.scenario, loop::ContinuationOf(db, continued, key));
-      std::lock_guard<std::mutex> lock(mu);
-      const int steps = u.scenario->JudgedSteps();
-      ++done;
-      steps_done += steps;
-      Progress p;
-      if (skip) {
-        ++summary.skipped;
-        p.outcome = "skipped";
-      } else {
-        ++summary.played;
-        steps_played += steps;
-        summary.steps += r.steps;
-        summary.steps_success += r.steps_success;
-        if (r.outcome == store::Outcome::kInfraError) {
-          ++summary.infra_errors;
-          ++summary.infra_reasons[r.error.substr(0, 200)];
-        }
-        p.outcome = store::OutcomeName(r.outcome);
-        p.steps = r.steps;
-        p.steps_success = r.steps_success;
+  using Models = std::map<std::string, std::unique_ptr<loop::VlmModelFactory>>;
+  auto play = [&](Models& models, const WorkUnit& u) {
+    if ((o.stop && o.stop->load()) || failed.load()) return;
+    auto& factory = models[u.vlm];
+    if (!factory) factory = MakeModels(grid, u.vlm, o.client);
+    loop::EpisodeRunner runner(CellConfig(grid, u, inputs.at(u.vlm)), *env, *factory, &db);
+    const std::string key = runner.EpisodeRow(*u.scenario).Key();
+    loop::EpisodeResult r;
+    const bool skip = completed.count(key) > 0;
+    if (!skip) r = runner.Run(*u.scenario, loop::ContinuationOf(db, continued, key));
+    std::lock_guard<std::mutex> lock(mu);
+    const int steps = u.scenario->JudgedSteps();
+    ++done;
+    steps_done += steps;
+    Progress p;
+    if (skip) {
+      ++summary.skipped;
+      p.outcome = "skipped";
+    } else {
+      ++summary.played;
+      steps_played += steps;
+      summary.steps += r.steps;
+      summary.steps_success += r.steps_success;
+      if (r.outcome == store::Outcome::kInfraError) {
+        ++summary.infra_errors;
+        ++summary.infra_reasons[r.error.substr(0, 200)];
       }
-      p.done = done;
-      p.total = static_cast<int>(units.size());
-      p.steps_done = steps_done;
-      p.steps_total = steps_total;
-      p.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
-      p.eta_s = steps_played > 0 ? p.elapsed_s / steps_played * (steps_total - steps_done) : NAN;
-      p.unit = &u;
-      if (progress) progress(p);
+      p.outcome = store::OutcomeName(r.outcome);
+      p.steps = r.steps;
+      p.steps_success = r.steps_success;
+    }
+    p.done = done;
+    p.total = static_cast<int>(units.size());
+    p.steps_done = steps_done;
+    p.steps_total = steps_total;
+    p.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+    p.eta_s = steps_played > 0 ? p.elapsed_s / steps_played * (steps_total - steps_done) : NAN;
+    p.unit = &u;
+    if (progress) progress(p);
+  };
+  auto work = [&]() {
+    Models models;
+    for (;;) {
+      const std::size_t g = next.fetch_add(1);
+      if (g >= groups.size()) return;
+      for (std::size_t i : groups[g]) play(models, units[i]);
+      if ((o.stop && o.stop->load()) || failed.load()) return;
     }
   };
   // an exception (a scenario the world cannot play, a bad configuration) stops every worker
@@ -256,6 +282,14 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
   if (failure) std::rethrow_exception(failure);
 
   summary.interrupted = done < static_cast<int>(units.size());
+  if (const auto* mujoco = dynamic_cast<const loop::MujocoEnvironmentFactory*>(env.get())) {
+    const loop::ExecutionReuse reuse = mujoco->Reuse();
+    summary.executions_run = reuse.run;
+    summary.executions_reused = reuse.reused;
+    const loop::ExecutionReuse captures = mujoco->CaptureReuse();
+    summary.captures_made = captures.run;
+    summary.captures_reused = captures.reused;
+  }
   summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return summary;
 }

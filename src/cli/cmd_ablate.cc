@@ -26,6 +26,7 @@ struct AblateCliOptions {
   std::string env;
   std::vector<long long> seeds;
   std::string physics = "hybrid";
+  bool no_reuse = false;
   std::string cassette;
   std::string record_mode = "none";
   std::string dump_requests;
@@ -94,6 +95,7 @@ int RunAblate(const AblateCliOptions& c) {
   o.shard = shard;
   o.env_override = c.env;
   o.physics = c.physics;
+  o.reuse_executions = !c.no_reuse;
   o.client.dump_requests_dir = c.dump_requests;
   if (!c.cassette.empty()) {
     o.client.cassette = c.cassette;
@@ -138,6 +140,17 @@ int RunAblate(const AblateCliOptions& c) {
       "%d, successful %d; wall %s\n",
       s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
       s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
+  if (s.executions_run + s.executions_reused > 0) {
+    std::printf(
+        "ablate: executions: %ld played, %ld taken over from the same trial under another "
+        "configuration (same start state, selection, fault and seeds; --no-reuse plays "
+        "each)\n",
+        s.executions_run, s.executions_reused);
+    std::printf(
+        "ablate: captures: %ld rendered, %ld taken over (same state, lighting, camera and "
+        "target)\n",
+        s.captures_made, s.captures_reused);
+  }
   if (s.interrupted) {
     std::printf(
         "ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
@@ -206,6 +219,10 @@ void AddAblateCommand(CLI::App& app) {
                   "dynamics, resting "
                   "bystanders frozen) or full (dynamics throughout, for validation)")
       ->capture_default_str();
+  sub->add_flag("--no-reuse", o->no_reuse,
+                "mujoco: play every execution, even one already played in this run from the same "
+                "start state with the same selection, fault and seeds (the results are the same; "
+                "for validation)");
   sub->add_option("--cassette", o->cassette, "record/replay cassette for every model call");
   sub->add_option("--record-mode", o->record_mode, "none | once | new_episodes | all")
       ->capture_default_str();

@@ -35,6 +35,7 @@ struct RunOptions {
   std::string env = "mujoco";
   bool high_quality = false;
   std::string physics = "hybrid";
+  bool no_reuse = false;
   std::string after_failure = "end_episode";
   std::string unexecutable = "no_op";
   std::string before_image = "replace";
@@ -146,6 +147,7 @@ int Run(const RunOptions& o) {
     loop::MujocoEnvironmentOptions mo;
     mo.high_quality = o.high_quality;
     mo.physics = o.physics;
+    mo.reuse_executions = !o.no_reuse;
     environments_owner =
         std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
   } else if (o.env == "kinematic") {
@@ -231,6 +233,10 @@ void AddRunCommand(CLI::App& app) {
                   "dynamics, resting "
                   "bystanders frozen) or full (dynamics throughout, for validation)")
       ->capture_default_str();
+  sub->add_flag("--no-reuse", opts->no_reuse,
+                "mujoco: play every execution and render every capture, even one already made in "
+                "this run from the same state with the same inputs (the results are the same; "
+                "for validation)");
   sub->add_option("--scenario", opts->scenario, "scenario file or folder (every *.json below it)")
       ->required();
   sub->add_option("--vlm", opts->vlm, "VLM configuration name, or synthetic:PROFILE")->required();

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <sstream>
 
 namespace replanbench {
 
@@ -23,6 +24,12 @@ std::uint64_t HashString(std::string_view s) {
 
 std::uint64_t DeriveSeed(std::uint64_t run_seed, std::uint64_t episode, std::string_view stream) {
   return Mix64(Mix64(Mix64(run_seed) ^ episode) ^ HashString(stream));
+}
+
+std::string Rng::StateText() const {
+  std::ostringstream out;
+  out << engine_;
+  return out.str();
 }
 
 double Rng::Uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }

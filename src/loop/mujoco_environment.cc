@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/hash.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
@@ -44,7 +46,92 @@ class FunnelCache {
   std::map<std::string, grasp::CandidateSet> sets_;
 };
 
+// What an episode computes from a State, by a SHA-256 key of everything it reads: executions
+// (the State they leave, the skills' report) and captures (the picture and its evidence). An
+// ablation grid plays each trial under every configuration, from the same start state with the
+// same seeds, so most executions and captures recur (see the header). Bounded: past kMaxEntries
+// the oldest entry goes (only the number of reuses changes, never a result).
+template <typename Entry>
+class Memo {
+ public:
+  explicit Memo(std::size_t max_entries) : max_entries_(max_entries) {}
+
+  std::optional<Entry> Find(const std::string& key) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = entries_.find(key);
+    if (it == entries_.end()) return std::nullopt;
+    ++reused_;
+    return it->second;
+  }
+  void Put(const std::string& key, Entry entry) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++run_;
+    if (!entries_.insert_or_assign(key, std::move(entry)).second) return;
+    order_.push_back(key);
+    while (order_.size() > max_entries_) {
+      entries_.erase(order_.front());
+      order_.pop_front();
+    }
+  }
+  ExecutionReuse Counts() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {run_, reused_};
+  }
+
+ private:
+  std::size_t max_entries_;
+  std::mutex mutex_;
+  std::map<std::string, Entry> entries_;
+  std::deque<std::string> order_;
+  long run_ = 0, reused_ = 0;
+};
+
+struct ExecutionEntry {
+  sim::State after;
+  ExecutionResult result;
+  std::optional<skills::ExecutionReport> report;
+  std::string handed_over;
+  Rng rng{0};
+};
+
+struct CaptureEntry {
+  std::shared_ptr<const Image> image;
+  std::shared_ptr<const LabelMask> labels;  // null without the evidence
+  long target_pixels = 0;                   // the target's pixels in the scene (evidence)
+};
+
+class EpisodeMemo {
+ public:
+  // a State is a few kB; a capture about 1 MB (640x360 RGB and its labels): a grid's trial
+  // group (every configuration of one trial, played one after another) needs a few dozen
+  Memo<ExecutionEntry> executions{4096};
+  Memo<CaptureEntry> captures{160};
+  Memo<long> covered{4096};  // Renderer::CoveredPixels by the body's and the camera's pose
+};
+
 namespace {
+
+// the bytes of a State, for the execution memo's key
+void AppendState(const sim::State& s, std::string* out) {
+  auto put = [out](const void* p, std::size_t n) { out->append(static_cast<const char*>(p), n); };
+  auto vec = [&](const std::vector<mjtNum>& v) {
+    const std::size_t n = v.size();
+    put(&n, sizeof n);
+    put(v.data(), n * sizeof(mjtNum));
+  };
+  put(&s.time, sizeof s.time);
+  for (const auto* v : {&s.qpos, &s.qvel, &s.act, &s.ctrl, &s.qacc_warmstart, &s.qfrc_applied,
+                        &s.xfrc_applied, &s.mocap_pos, &s.mocap_quat}) {
+    vec(*v);
+  }
+  put(s.warning_counts.data(), sizeof s.warning_counts);
+}
+
+void AppendText(std::string_view text, std::string* out) {
+  const std::size_t n = text.size();
+  out->append(reinterpret_cast<const char*>(&n), sizeof n);
+  out->append(text);
+}
 
 // one renderer per thread and world: a GL context costs far more than a frame
 render::Renderer& ThreadRenderer(const sim::World& world, bool high_quality) {
@@ -75,8 +162,10 @@ class MujocoEnvironment : public Environment,
  public:
   MujocoEnvironment(std::shared_ptr<const sim::World> world, const MujocoEnvironmentOptions& o,
                     const Scenario& scenario, std::uint64_t seed, const ImageOptions& images,
-                    FunnelCache* funnels)
+                    FunnelCache* funnels, EpisodeMemo* memo)
       : world_(std::move(world)),
+        memo_(memo),
+        seed_(seed),
         options_(o),
         scenario_(scenario),
         images_(images),
@@ -247,7 +336,7 @@ class MujocoEnvironment : public Environment,
       render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
       const render::Segmentation seg =
           renderer.Segment(s.data(), options_.camera, options_.width, options_.height);
-      visible = MeasureVisibleFraction(renderer, target, seg, s.data());
+      visible = MeasureVisibleFraction(target, seg.Count(world_->BodyId(target)), s.data());
     }
     visible_[frame] = visible;
     return visible;
@@ -282,11 +371,56 @@ class MujocoEnvironment : public Environment,
     return r;
   }
 
+  // The skills' result is a function of the start State, the selection, the fault and the fault
+  // stream, the driver held and the episode seed (the skills draw from streams derived from it
+  // per call): an execution with the same key elsewhere in the run (the same trial under
+  // another configuration) is taken over, State and all, instead of played again. Both paths
+  // end in Sim::Restore of the State the execution left, so the data is the same either way.
   ExecutionResult Execute(const ExecuteRequest& request) override {
+    if (!memo_ || !sim_.Quiescent()) return Play(request);
+    const std::string key = ExecutionKey(request);
+    if (std::optional<ExecutionEntry> e = memo_->executions.Find(key)) {
+      sim_.Restore(e->after);
+      last_report_ = std::move(e->report);
+      handed_over_ = std::move(e->handed_over);
+      rng_ = e->rng;
+      return e->result;
+    }
+    ExecutionResult r = Play(request);
+    if (sim_.Quiescent()) {
+      ExecutionEntry e{sim_.Save(), r, last_report_, handed_over_, rng_};
+      sim_.Restore(e.after);
+      memo_->executions.Put(key, std::move(e));
+    }
+    return r;
+  }
+
+  std::string ExecutionKey(const ExecuteRequest& request) const {
+    std::string bytes = "execution v1";
+    AppendText(options_.physics, &bytes);
+    AppendText(std::to_string(options_.num_samples), &bytes);
+    AppendText(std::to_string(seed_), &bytes);
+    AppendText(TaskKindName(scenario_.task), &bytes);
+    AppendText(ArmName(scenario_.arm), &bytes);
+    AppendText(scenario_.start_keyframe, &bytes);
+    AppendText(FaultAt(request), &bytes);
+    AppendText(request.selection->ids.front(), &bytes);
+    AppendText(handed_over_, &bytes);
+    AppendText(rng_.StateText(), &bytes);
+    AppendState(sim_.Save(), &bytes);
+    return Sha256Hex(bytes);
+  }
+
+  std::string FaultAt(const ExecuteRequest& request) const {
     std::string fault_name;
     for (const Fault& f : scenario_.perturbations.faults) {
       if (f.step == request.step && f.attempt == request.attempt) fault_name = f.kind;
     }
+    return fault_name;
+  }
+
+  ExecutionResult Play(const ExecuteRequest& request) {
+    const std::string fault_name = FaultAt(request);
     skills::FaultSpec fault;
     if (!fault_name.empty()) RB_CHECK(skills::ParseFaultKind(fault_name, &fault.kind));
     const std::string& target = request.selection->ids.front();
@@ -338,12 +472,12 @@ class MujocoEnvironment : public Environment,
     return r;
   }
 
+  // A capture is a function of the State after mj_forward, the lighting, the camera and image
+  // options, the target body and the acting arm: one made elsewhere in the run with the same
+  // key is taken over (the picture is immutable). The visible fraction keeps this episode's
+  // body-alone count (MeasureVisibleFraction), so it is the one a fresh render gives.
   Frame Capture(int index, const std::string& label) override {
     sim_.Forward();
-    render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
-    renderer.SetLightScale(scenario_.perturbations.lighting);
-    auto image = std::make_shared<Image>(
-        renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
     const std::string target = TargetBody();
     if (static_cast<int>(frames_.size()) <= index) {
       frames_.resize(index + 1);
@@ -354,18 +488,53 @@ class MujocoEnvironment : public Environment,
     targets_[index] = target;
     visible_[index] = kNotMeasured;
     last_frame_ = index;
-    Frame frame{index, label, image};
-    // the evidence (labels, the visible fraction) only where the external check reads it: one
+    const std::string key = memo_ ? CaptureKey(frames_[index], target) : std::string();
+    std::optional<CaptureEntry> entry = memo_ ? memo_->captures.Find(key) : std::nullopt;
+    if (!entry) {
+      entry = Render(target);
+      if (memo_) memo_->captures.Put(key, *entry);
+    }
+    Frame frame{index, label, entry->image};
+    if (images_.evidence) {
+      visible_[index] = target.empty() ? 1.0 : MeasureVisibleFraction(target, entry->target_pixels);
+      frame.labels = entry->labels;
+    }
+    return frame;
+  }
+
+  CaptureEntry Render(const std::string& target) {
+    render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
+    renderer.SetLightScale(scenario_.perturbations.lighting);
+    auto image = std::make_shared<Image>(
+        renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
+    CaptureEntry e;
+    // the evidence (labels, the visible pixels) only where the external check reads it: one
     // render pass per image otherwise (VisibleFraction still measures on demand)
     if (images_.evidence) {
-      // one segmentation pass gives the visible pixels and the evidence labels
       const render::Segmentation seg =
           renderer.Segment(sim_.data(), options_.camera, options_.width, options_.height);
-      visible_[index] = target.empty() ? 1.0 : MeasureVisibleFraction(renderer, target, seg);
-      frame.labels = Labels(seg, target);
+      if (!target.empty()) e.target_pixels = seg.Count(world_->BodyId(target));
+      e.labels = Labels(seg, target);
     }
     if (images_.annotate) Annotate(image.get(), target);
-    return frame;
+    e.image = std::move(image);
+    return e;
+  }
+
+  std::string CaptureKey(const sim::State& state, const std::string& target) const {
+    std::string bytes = "capture v1";
+    AppendText(options_.camera, &bytes);
+    AppendText(std::to_string(options_.width) + "x" + std::to_string(options_.height) +
+                   (options_.high_quality ? " high" : " fast"),
+               &bytes);
+    const double lighting = scenario_.perturbations.lighting;
+    bytes.append(reinterpret_cast<const char*>(&lighting), sizeof lighting);
+    AppendText(target, &bytes);
+    AppendText(ArmName(scenario_.arm), &bytes);
+    AppendText(images_.evidence ? "evidence" : "", &bytes);
+    AppendText(images_.annotate ? "annotate" : "", &bytes);
+    AppendState(state, &bytes);
+    return Sha256Hex(bytes);
   }
 
  private:
@@ -391,8 +560,8 @@ class MujocoEnvironment : public Environment,
   // range): the held piece of the fixation task does not move, so each capture needs one
   // segmentation pass instead of two (`seg`, the capture's full-scene pass, which also gives the
   // evidence labels). Per episode, so results do not depend on --jobs.
-  double MeasureVisibleFraction(render::Renderer& renderer, const std::string& body,
-                                const render::Segmentation& seg, const mjData* d = nullptr) const {
+  double MeasureVisibleFraction(const std::string& body, long visible,
+                                const mjData* d = nullptr) const {
     if (!d) d = sim_.data();
     const int b = world_->BodyId(body);
     const int cam = world_->CameraId(options_.camera);
@@ -405,13 +574,32 @@ class MujocoEnvironment : public Environment,
       same = std::abs(pose[i] - covered_pose_[i]) <= 1e-4;
     }
     if (!same) {
-      covered_ = renderer.CoveredPixels(d, options_.camera, body, options_.width, options_.height);
+      covered_ = CoveredPixels(body, pose, d);
       covered_body_ = body;
       covered_pose_ = pose;
     }
     if (covered_ == 0) return 0.0;
-    const long visible = seg.Count(b);
     return std::min(1.0, static_cast<double>(visible) / static_cast<double>(covered_));
+  }
+
+  // Renderer::CoveredPixels, a function of the body's and the camera's pose (`pose`)
+  long CoveredPixels(const std::string& body, const std::vector<double>& pose,
+                     const mjData* d) const {
+    std::string key;
+    if (memo_) {
+      std::string bytes = "covered v1";
+      AppendText(options_.camera, &bytes);
+      AppendText(std::to_string(options_.width) + "x" + std::to_string(options_.height), &bytes);
+      AppendText(body, &bytes);
+      bytes.append(reinterpret_cast<const char*>(pose.data()), pose.size() * sizeof(double));
+      key = Sha256Hex(bytes);
+      if (std::optional<long> n = memo_->covered.Find(key)) return *n;
+    }
+    render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
+    const long n =
+        renderer.CoveredPixels(d, options_.camera, body, options_.width, options_.height);
+    if (memo_) memo_->covered.Put(key, n);
+    return n;
   }
 
   // what the pixels of `seg` show: the target body, the acting arm's gripper
@@ -470,6 +658,8 @@ class MujocoEnvironment : public Environment,
   }
 
   std::shared_ptr<const sim::World> world_;
+  EpisodeMemo* memo_;  // null: every execution and capture made here
+  std::uint64_t seed_;
   MujocoEnvironmentOptions options_;
   Scenario scenario_;
   ImageOptions images_;
@@ -511,7 +701,8 @@ MujocoEnvironmentFactory::MujocoEnvironmentFactory(std::shared_ptr<const sim::Wo
                                                    MujocoEnvironmentOptions options)
     : world_(std::move(world)),
       options_(std::move(options)),
-      funnels_(std::make_shared<FunnelCache>()) {
+      funnels_(std::make_shared<FunnelCache>()),
+      memo_(options_.reuse_executions ? std::make_shared<EpisodeMemo>() : nullptr) {
   skills::PhysicsMode mode;
   if (!skills::ParsePhysicsMode(options_.physics, &mode)) {
     throw InputError("--physics: expected \"full\" or \"hybrid\", found \"" + options_.physics +
@@ -528,7 +719,15 @@ std::unique_ptr<Environment> MujocoEnvironmentFactory::Make(const Scenario& scen
                                                             std::uint64_t seed,
                                                             const ImageOptions& images) const {
   return std::make_unique<MujocoEnvironment>(world_, options_, scenario, seed, images,
-                                             funnels_.get());
+                                             funnels_.get(), memo_.get());
+}
+
+ExecutionReuse MujocoEnvironmentFactory::Reuse() const {
+  return memo_ ? memo_->executions.Counts() : ExecutionReuse{};
+}
+
+ExecutionReuse MujocoEnvironmentFactory::CaptureReuse() const {
+  return memo_ ? memo_->captures.Counts() : ExecutionReuse{};
 }
 
 }  // namespace replanbench::loop

@@ -332,6 +332,11 @@ void Sim::Forward() {
   CollectWarnings();
 }
 
+bool Sim::Quiescent() {
+  CollectWarnings();
+  return frozen_.empty() && warnings_.empty();
+}
+
 State Sim::Save() const {
   const mjModel* m = world_->model();
   const mjData* d = data_.get();

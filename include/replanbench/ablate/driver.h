@@ -31,8 +31,9 @@ namespace replanbench::ablate {
 
 // The world backend by name: "kinematic" (the physics-free stand-in) or "mujoco" (the cell, with
 // the skills' physics mode "hybrid" or "full", loop::MujocoEnvironmentOptions::physics).
+// `reuse`: mujoco, loop::MujocoEnvironmentOptions::reuse_executions.
 std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(
-    const std::string& backend, const std::string& physics = "hybrid");
+    const std::string& backend, const std::string& physics = "hybrid", bool reuse = true);
 
 struct AblateOptions {
   std::filesystem::path out;       // run directory: run.sqlite + images/
@@ -42,6 +43,7 @@ struct AblateOptions {
   Shard shard;                     // this process's shard of the grid
   std::string env_override;        // "" = the grid's env
   std::string physics = "hybrid";  // mujoco: the skills' physics mode, "hybrid" or "full"
+  bool reuse_executions = true;    // mujoco: loop::MujocoEnvironmentOptions::reuse_executions
   vlm::ClientOptions client;       // cassette, record mode, request dumps
   // Set from another thread or a signal handler to stop after the episodes in progress.
   std::atomic<bool>* stop = nullptr;
@@ -76,6 +78,10 @@ struct AblateSummary {
   double wall_s = 0;
   bool interrupted = false;
   std::string run_id;
+  long executions_run = 0;     // mujoco: executions played (and kept for reuse)
+  long executions_reused = 0;  // mujoco: executions taken over (same key)
+  long captures_made = 0;      // mujoco: captures rendered (and kept for reuse)
+  long captures_reused = 0;    // mujoco: captures taken over (same key)
 };
 
 // Plays the grid. Without `resume` an existing database in `out` is an InputError; with it,

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <random>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -44,6 +45,8 @@ class Rng {
   bool Bernoulli(double p) { return Uniform() < p; }
   // Log-normal with the given median and log-space sigma.
   double LogNormal(double median, double sigma);
+  // The engine's whole state as text (the standard's operator<<): equal texts, equal streams.
+  std::string StateText() const;
   // Fisher-Yates shuffle.
   template <class T>
   void Shuffle(std::vector<T>& v) {

@@ -139,6 +139,11 @@ class Sim {
   // How many times a touch woke frozen bodies since this Sim was made.
   int wake_count() const { return wake_count_; }
 
+  // True when no body is frozen and no physics warning waits to be taken (the thread's pending
+  // ones are collected first): the Sim's whole state is then its State, which is what lets an
+  // execution be reused by the State it started from (loop::MujocoEnvironment).
+  bool Quiescent();
+
   State Save() const;
   // Restores a State saved from a Sim of the same World and runs mj_forward.
   void Restore(const State& state);
