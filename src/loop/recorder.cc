@@ -264,7 +264,7 @@ std::optional<store::ImageRef> Recorder::Put(const Frame& f, const char* kind) {
   if (!store_ || !f.image) return std::nullopt;
   auto it = images_.find(f.index);
   if (it != images_.end()) return it->second;
-  Result<store::ImageRef> ref = store_->PutImage(*f.image, f.index == 0 ? "initial" : kind);
+  Result<store::ImageRef> ref = store_->PutImage(f.image, f.index == 0 ? "initial" : kind);
   if (!ref) throw StoreError(ref.error().ToString());
   images_.emplace(f.index, *ref);
   return *ref;

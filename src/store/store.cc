@@ -441,6 +441,34 @@ Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {
   return ref;
 }
 
+Result<ImageRef> Store::PutImage(const std::shared_ptr<const Image>& image,
+                                 const std::string& kind) {
+  static constexpr std::size_t kKept = 256;
+  Impl& m = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(m.images_mutex);
+    auto it = m.put_images.find(image.get());
+    if (it != m.put_images.end() && it->second.first.lock() == image) {
+      ImageRef ref = it->second.second;
+      ref.kind = kind;
+      return ref;
+    }
+  }
+  Result<ImageRef> ref = PutImage(*image, kind);
+  if (!ref) return ref;
+  std::lock_guard<std::mutex> lock(m.images_mutex);
+  auto [it, fresh] = m.put_images.insert_or_assign(
+      image.get(), std::make_pair(std::weak_ptr<const Image>(image), *ref));
+  if (fresh) {
+    m.put_order.push_back(image.get());
+    while (m.put_order.size() > kKept) {
+      m.put_images.erase(m.put_order.front());
+      m.put_order.pop_front();
+    }
+  }
+  return ref;
+}
+
 fs::path Store::ImagePath(const std::string& sha256) const {
   return impl_->dir / "images" / (sha256 + ".png");
 }

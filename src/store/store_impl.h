@@ -3,7 +3,9 @@
 // writer lock, the prepared write statements and the mutex every public method takes.
 #pragma once
 
+#include <deque>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <optional>
 
@@ -68,6 +70,11 @@ struct Store::Impl {
   std::filesystem::path dir;
   bool writable = false;
   std::mutex mutex;
+  // PutImage(shared_ptr): the references of the last pictures put, by address while the
+  // picture lives (an expired entry is stale: its address may be another picture's now)
+  std::mutex images_mutex;
+  std::map<const Image*, std::pair<std::weak_ptr<const Image>, ImageRef>> put_images;
+  std::deque<const Image*> put_order;
   // prepared once for the write path
   Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call, insert_image,
       insert_input, finish_episode, episode_status, step_exists;

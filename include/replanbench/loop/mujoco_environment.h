@@ -30,9 +30,10 @@
 // Not supported here (an InputError naming the scenario file): occluders (the cell has no
 // occluder bodies) and the occlusion-free render (the renderer has no geom-group switch).
 //
-// Threads: the factory's Make is thread-safe (the candidate-set cache and the memo are locked); an environment
-// belongs to one episode and thread. Errors: InputError for what the cell cannot play (above);
-// SimError for the simulator, the funnel's safety net or the renderer (the episode's InfraError).
+// Threads: the factory's Make is thread-safe (the candidate-set cache and the memo are locked); an
+// environment belongs to one episode and thread. Errors: InputError for what the cell cannot play
+// (above); SimError for the simulator, the funnel's safety net or the renderer (the episode's
+// InfraError).
 #pragma once
 
 #include <memory>

@@ -150,6 +150,10 @@ class Store {
   // Encodes the image as PNG and writes <dir>/images/<sha256>.png once (atomic rename). The
   // row in `images` is written by the CommitStep that references it.
   Result<ImageRef> PutImage(const Image& image, const std::string& kind);
+  // The same for a picture that several frames share (an ablation's reused capture: the
+  // pictures are immutable): encoded and hashed once while it lives (the store remembers the
+  // last 256 it was given, without keeping them alive).
+  Result<ImageRef> PutImage(const std::shared_ptr<const Image>& image, const std::string& kind);
   std::filesystem::path ImagePath(const std::string& sha256) const;
 
   // Read access for the report and exports. Do not write through it.
