@@ -8,10 +8,7 @@ namespace replanbench {
 
 namespace {
 
-std::string Sha256(const unsigned char* data, std::size_t size) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  RB_CHECK(EVP_Digest(data, size, digest, &len, EVP_sha256(), nullptr) == 1);
+std::string Hex(const unsigned char* digest, unsigned int len) {
   static const char* kHex = "0123456789abcdef";
   std::string out;
   out.reserve(len * 2);
@@ -22,6 +19,13 @@ std::string Sha256(const unsigned char* data, std::size_t size) {
   return out;
 }
 
+std::string Sha256(const unsigned char* data, std::size_t size) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  RB_CHECK(EVP_Digest(data, size, digest, &len, EVP_sha256(), nullptr) == 1);
+  return Hex(digest, len);
+}
+
 }  // namespace
 
 std::string Sha256Hex(std::string_view bytes) {
@@ -30,6 +34,18 @@ std::string Sha256Hex(std::string_view bytes) {
 
 std::string Sha256Hex(const std::vector<std::uint8_t>& bytes) {
   return Sha256(bytes.data(), bytes.size());
+}
+
+std::string Sha256Hex(std::initializer_list<std::string_view> parts) {
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  RB_CHECK(ctx != nullptr);
+  RB_CHECK(EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1);
+  for (std::string_view p : parts) RB_CHECK(EVP_DigestUpdate(ctx, p.data(), p.size()) == 1);
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  RB_CHECK(EVP_DigestFinal_ex(ctx, digest, &len) == 1);
+  EVP_MD_CTX_free(ctx);
+  return Hex(digest, len);
 }
 
 std::string Base64Encode(const std::vector<std::uint8_t>& bytes) {

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <tuple>
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/hash.h"
@@ -248,6 +249,7 @@ class MujocoEnvironment : public Environment,
   std::string CurrentTool() const override { return handed_over_; }
 
   void BeginStep(int step, const ScenarioStep& expectation) override {
+    judged_.clear();
     step_ = step;
     expectation_ = expectation;
     step_start_frame_ = last_frame_;
@@ -281,7 +283,19 @@ class MujocoEnvironment : public Environment,
         expected_tool_, CandidateFacts());
   }
 
+  // Judged once per (from, to) between captures: the loop's state judge and the recorder's
+  // execution judge ask for the same pair (cleared by a new step, execution or capture).
   TransitionJudgement JudgeTransition(int from, int to) const override {
+    const bool with_report = to == last_frame_ && last_report_.has_value();
+    const auto key = std::make_tuple(from, to, with_report);
+    auto it = judged_.find(key);
+    if (it != judged_.end()) return it->second;
+    TransitionJudgement j = JudgeNow(from, to);
+    judged_.emplace(key, j);
+    return j;
+  }
+
+  TransitionJudgement JudgeNow(int from, int to) const {
     TransitionJudgement j;
     // two scratch simulators per episode (an mjData costs more to make than to restore)
     if (!judge_before_) {
@@ -377,6 +391,7 @@ class MujocoEnvironment : public Environment,
   // another configuration) is taken over, State and all, instead of played again. Both paths
   // end in Sim::Restore of the State the execution left, so the data is the same either way.
   ExecutionResult Execute(const ExecuteRequest& request) override {
+    judged_.clear();
     if (!memo_ || !sim_.Quiescent()) return Play(request);
     const std::string key = ExecutionKey(request);
     if (std::optional<ExecutionEntry> e = memo_->executions.Find(key)) {
@@ -477,6 +492,7 @@ class MujocoEnvironment : public Environment,
   // key is taken over (the picture is immutable). The visible fraction keeps this episode's
   // body-alone count (MeasureVisibleFraction), so it is the one a fresh render gives.
   Frame Capture(int index, const std::string& label) override {
+    judged_.clear();
     sim_.Forward();
     const std::string target = TargetBody();
     if (static_cast<int>(frames_.size()) <= index) {
@@ -690,6 +706,7 @@ class MujocoEnvironment : public Environment,
   std::vector<std::string> targets_;     // the target body of each frame
   mutable std::vector<double> visible_;  // kNotMeasured until measured
   mutable std::optional<sim::Sim> judge_before_, judge_after_;
+  mutable std::map<std::tuple<int, int, bool>, TransitionJudgement> judged_;  // this step's
   mutable std::string covered_body_;  // VisibleFraction's kept body-alone count
   mutable std::vector<double> covered_pose_;
   mutable long covered_ = 0;

@@ -147,12 +147,20 @@ void Recorder::OnAttempt(const AttemptRecord& a) {
     const int from = a.external_before.empty() ? a.before.index : a.external_before[0].index;
     r.truth_execution_succeeded = env_->JudgeTransition(from, a.after->index).ok;
   }
-  // a rebuilt step is compared with its record, not written: no images, no calls, no line
-  if (!replayed) {
-    r.before_image = Put(a.before, "before");
-    if (a.after) r.after_image = Put(*a.after, "after");
+  // a rebuilt step is compared with its record, not written: no calls, no line; its pictures
+  // are put again (a no-op where the file exists), which restores any that an interrupted run
+  // had not written yet (the store writes them off the loop's thread)
+  {
+    std::optional<store::ImageRef> before = Put(a.before, "before");
+    std::optional<store::ImageRef> after, initial;
+    if (a.after) after = Put(*a.after, "after");
     if (options_.before_image != BeforeImage::kReplace && !a.external_before.empty()) {
-      r.initial_image = Put(a.external_before[0], "initial");
+      initial = Put(a.external_before[0], "initial");
+    }
+    if (!replayed) {
+      r.before_image = before;
+      r.after_image = after;
+      r.initial_image = initial;
     }
   }
   r.error = a.error;

@@ -390,6 +390,8 @@ Result<void> Store::FinishEpisode(const std::string& episode_key, Outcome outcom
                                   const std::string& finished_utc, double wall_s,
                                   const std::string& error) {
   RB_CHECK_MSG(impl_->writable, "store opened read-only");
+  // a complete episode has every picture it references on disk
+  RB_TRY(FlushImages());
   std::lock_guard<std::mutex> lock(impl_->mutex);
   Impl& m = *impl_;
   Transaction tx(m.db);
@@ -408,17 +410,24 @@ Result<void> Store::FinishEpisode(const std::string& episode_key, Outcome outcom
   return {};
 }
 
-Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {
+namespace {
+
+// The content address of a picture: SHA-256 of its size and pixels (not of the PNG's bytes, so
+// the name is known before the encoding and does not depend on the encoder's version).
+std::string ImageSha(const Image& image) {
+  const std::string header = "replanbench image v2 " + std::to_string(image.width) + "x" +
+                             std::to_string(image.height) + "x" + std::to_string(image.channels) +
+                             "\n";
+  return Sha256Hex(
+      {std::string_view(header),
+       std::string_view(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size())});
+}
+
+// Encodes `image` into `target` through a temporary file and an atomic rename.
+Result<void> WritePngFile(const Image& image, const fs::path& target) {
   static std::atomic<unsigned> counter{0};
   const std::vector<std::uint8_t> png = EncodePng(image);
-  ImageRef ref;
-  ref.sha256 = Sha256Hex(png);
-  ref.width = image.width;
-  ref.height = image.height;
-  ref.kind = kind;
-  const fs::path target = ImagePath(ref.sha256);
   std::error_code ec;
-  if (fs::exists(target, ec)) return ref;
   fs::create_directories(target.parent_path(), ec);
   std::ostringstream tmp_name;
   tmp_name << target.filename().string() << ".tmp." << ::getpid() << "."
@@ -438,6 +447,30 @@ Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {
     fs::remove(tmp, ec);
     return MakeError(ErrorCode::kIo, "cannot rename into " + target.string() + ": " + ec.message());
   }
+  return {};
+}
+
+}  // namespace
+
+Store::Impl::~Impl() {
+  {
+    std::lock_guard<std::mutex> lock(writer.mutex);
+    writer.stop = true;
+  }
+  writer.wake.notify_all();
+  if (writer.thread.joinable()) writer.thread.join();
+}
+
+Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {
+  ImageRef ref;
+  ref.sha256 = ImageSha(image);
+  ref.width = image.width;
+  ref.height = image.height;
+  ref.kind = kind;
+  const fs::path target = ImagePath(ref.sha256);
+  std::error_code ec;
+  if (fs::exists(target, ec)) return ref;
+  RB_TRY(WritePngFile(image, target));
   return ref;
 }
 
@@ -454,11 +487,27 @@ Result<ImageRef> Store::PutImage(const std::shared_ptr<const Image>& image,
       return ref;
     }
   }
-  Result<ImageRef> ref = PutImage(*image, kind);
-  if (!ref) return ref;
+  ImageRef ref;
+  ref.sha256 = ImageSha(*image);
+  ref.width = image->width;
+  ref.height = image->height;
+  ref.kind = kind;
+  const fs::path target = ImagePath(ref.sha256);
+  {
+    Impl::ImageWriter& w = m.writer;
+    std::lock_guard<std::mutex> lock(w.mutex);
+    if (!w.error.empty()) return MakeError(ErrorCode::kIo, w.error);
+    std::error_code ec;
+    if (!w.pending.count(ref.sha256) && !fs::exists(target, ec)) {
+      if (!w.thread.joinable()) w.thread = std::thread([&m] { WriteImages(m); });
+      w.pending.insert(ref.sha256);
+      w.queue.emplace_back(target, image);
+      w.wake.notify_one();
+    }
+  }
   std::lock_guard<std::mutex> lock(m.images_mutex);
   auto [it, fresh] = m.put_images.insert_or_assign(
-      image.get(), std::make_pair(std::weak_ptr<const Image>(image), *ref));
+      image.get(), std::make_pair(std::weak_ptr<const Image>(image), ref));
   if (fresh) {
     m.put_order.push_back(image.get());
     while (m.put_order.size() > kKept) {
@@ -467,6 +516,33 @@ Result<ImageRef> Store::PutImage(const std::shared_ptr<const Image>& image,
     }
   }
   return ref;
+}
+
+void Store::WriteImages(Impl& m) {
+  Impl::ImageWriter& w = m.writer;
+  std::unique_lock<std::mutex> lock(w.mutex);
+  for (;;) {
+    w.wake.wait(lock, [&] { return w.stop || !w.queue.empty(); });
+    if (w.queue.empty()) return;  // stopped, and everything written
+    auto [target, image] = std::move(w.queue.front());
+    w.queue.pop_front();
+    ++w.writing;
+    lock.unlock();
+    const Result<void> written = WritePngFile(*image, target);
+    lock.lock();
+    --w.writing;
+    w.pending.erase(target.stem().string());
+    if (!written && w.error.empty()) w.error = written.error().ToString();
+    if (w.queue.empty() && w.writing == 0) w.drained.notify_all();
+  }
+}
+
+Result<void> Store::FlushImages() {
+  Impl::ImageWriter& w = impl_->writer;
+  std::unique_lock<std::mutex> lock(w.mutex);
+  w.drained.wait(lock, [&] { return w.queue.empty() && w.writing == 0; });
+  if (!w.error.empty()) return MakeError(ErrorCode::kIo, w.error);
+  return {};
 }
 
 fs::path Store::ImagePath(const std::string& sha256) const {

@@ -3,11 +3,15 @@
 // writer lock, the prepared write statements and the mutex every public method takes.
 #pragma once
 
+#include <condition_variable>
 #include <deque>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
+#include <string>
+#include <thread>
 
 #include "replanbench/store/sqlite.h"
 #include "replanbench/store/store.h"
@@ -75,6 +79,19 @@ struct Store::Impl {
   std::mutex images_mutex;
   std::map<const Image*, std::pair<std::weak_ptr<const Image>, ImageRef>> put_images;
   std::deque<const Image*> put_order;
+  // the image writer: PNG encoding and the file, off the caller's thread (PutImage(shared_ptr));
+  // FlushImages waits for it, ~Impl drains it
+  struct ImageWriter {
+    std::mutex mutex;
+    std::condition_variable wake, drained;
+    std::deque<std::pair<std::filesystem::path, std::shared_ptr<const Image>>> queue;
+    std::set<std::string> pending;  // file names queued or being written
+    int writing = 0;
+    bool stop = false;
+    std::string error;  // the first failed write
+    std::thread thread;
+  } writer;
+  ~Impl();
   // prepared once for the write path
   Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call, insert_image,
       insert_input, finish_episode, episode_status, step_exists;

@@ -366,6 +366,58 @@ TEST(StoreTest, PutImageIsContentAddressedAndWrittenOnce) {
   EXPECT_EQ(back->width, 8);
 }
 
+TEST(StoreTest, SharedPicturesAreWrittenOffTheCallersThreadUnderTheSameName) {
+  const fs::path dir = FreshDir("async");
+  Store s = Store::Create(dir, MakeRun());
+  auto img = std::make_shared<Image>(16, 9, 3);
+  for (std::size_t i = 0; i < img->pixels.size(); ++i) img->pixels[i] = std::uint8_t(i * 13);
+  const std::shared_ptr<const Image> shared = img;
+  auto async = s.PutImage(shared, "after");
+  ASSERT_TRUE(async);
+  EXPECT_EQ(async->kind, "after");
+  ASSERT_TRUE(s.FlushImages());
+  const fs::path file = s.ImagePath(async->sha256);
+  ASSERT_TRUE(fs::exists(file));
+  auto back = ReadPng(file);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->pixels, img->pixels);
+  // the same name as the synchronous path's, and the same picture again is not rewritten
+  auto sync = s.PutImage(*img, "before");
+  ASSERT_TRUE(sync);
+  EXPECT_EQ(sync->sha256, async->sha256);
+  auto again = s.PutImage(shared, "before");
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->sha256, async->sha256);
+  EXPECT_EQ(again->kind, "before");
+  // a picture with the same address but other pixels (the first one gone) is not taken for it
+  const std::string first = async->sha256;
+  img.reset();
+  auto other = std::make_shared<const Image>(16, 9, 3);
+  auto r = s.PutImage(other, "after");
+  ASSERT_TRUE(r);
+  EXPECT_NE(r->sha256, first);
+  ASSERT_TRUE(s.FlushImages());
+  EXPECT_TRUE(fs::exists(s.ImagePath(r->sha256)));
+}
+
+TEST(StoreTest, AFailedBackgroundWriteFailsTheEpisodesFinish) {
+  const fs::path dir = FreshDir("async_fail");
+  Store s = Store::Create(dir, MakeRun());
+  const auto e = MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "t1", 0);
+  ASSERT_TRUE(s.BeginEpisode(e));
+  // images/ cannot be made: a file is in its place
+  fs::remove_all(dir / "images");
+  { std::ofstream(dir / "images") << "not a folder"; }
+  auto ref = s.PutImage(std::make_shared<const Image>(4, 4, 3), "before");
+  ASSERT_TRUE(ref);  // queued
+  auto flushed = s.FlushImages();
+  ASSERT_FALSE(flushed);
+  EXPECT_NE(flushed.error().ToString().find("cannot"), std::string::npos)
+      << flushed.error().ToString();
+  EXPECT_FALSE(s.FinishEpisode(e.Key(), Outcome::kSuccess, "", 1.0));
+  EXPECT_EQ(Count(s, "SELECT count(*) FROM episodes WHERE status = 'complete'"), 0);
+}
+
 TEST(StoreTest, MergesShardsAndRefusesMismatches) {
   const fs::path s1 = FreshDir("shard1"), s2 = FreshDir("shard2"), bad = FreshDir("bad");
   {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -14,6 +15,8 @@ namespace replanbench {
 // Lower-case hex SHA-256 of the bytes.
 std::string Sha256Hex(std::string_view bytes);
 std::string Sha256Hex(const std::vector<std::uint8_t>& bytes);
+// Of the parts one after another (no copy into one buffer).
+std::string Sha256Hex(std::initializer_list<std::string_view> parts);
 
 std::string Base64Encode(const std::vector<std::uint8_t>& bytes);
 std::vector<std::uint8_t> Base64Decode(std::string_view text);

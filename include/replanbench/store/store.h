@@ -147,13 +147,18 @@ class Store {
   // as references, funnel counts and times as stored).
   Result<std::vector<StepRecord>> ReadSteps(const std::string& episode_key) const;
 
-  // Encodes the image as PNG and writes <dir>/images/<sha256>.png once (atomic rename). The
-  // row in `images` is written by the CommitStep that references it.
+  // Writes the image as <dir>/images/<sha256>.png once (PNG, atomic rename); sha256 is the
+  // SHA-256 of the picture's size and pixels, so equal pictures share a file. The row in
+  // `images` is written by the CommitStep that references it.
   Result<ImageRef> PutImage(const Image& image, const std::string& kind);
-  // The same for a picture that several frames share (an ablation's reused capture: the
-  // pictures are immutable): encoded and hashed once while it lives (the store remembers the
-  // last 256 it was given, without keeping them alive).
+  // The same, with the PNG encoding and the file written by the store's writer thread (off the
+  // caller's critical path; FinishEpisode and FlushImages wait for it, the destructor drains
+  // it; a failed write is the next call's error). A picture that several frames share (an
+  // ablation's reused capture: pictures are immutable) is hashed once while it lives (the
+  // store remembers the last 256 it was given, without keeping them alive).
   Result<ImageRef> PutImage(const std::shared_ptr<const Image>& image, const std::string& kind);
+  // Waits until every picture put so far is on disk; the writer's first error, if any.
+  Result<void> FlushImages();
   std::filesystem::path ImagePath(const std::string& sha256) const;
 
   // Read access for the report and exports. Do not write through it.
@@ -162,6 +167,7 @@ class Store {
  private:
   struct Impl;
   explicit Store(std::unique_ptr<Impl> impl);
+  static void WriteImages(Impl& m);  // the image writer thread
   std::unique_ptr<Impl> impl_;
 };
 
