@@ -142,7 +142,7 @@ struct FunnelCounts {
 
 // A content-addressed PNG under <run>/images/<sha256>.png (Store::PutImage makes one).
 struct ImageRef {
-  std::string sha256;  // SHA-256 of the PNG file's bytes, lower-case hex
+  std::string sha256;  // SHA-256 of the picture's size and pixels (Store::PutImage), hex
   int width = 0;       // pixels
   int height = 0;
   std::string kind;  // "before" | "after" | "initial" | "diagnostic" (first use)
