@@ -478,6 +478,51 @@ TEST(EpisodeRunnerTest, UnwritableImagesEndTheEpisodeAsInfraErrorAndResumeReplay
   auto models = Models();
   RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", true);
   EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+  // every picture the database names is on disk: the steps kept from the failed session named
+  // pictures whose writes had failed, and their replay put them again
+  store::Store s = store::Store::OpenReadOnly(root / "cut");
+  Result<std::string> names = s.db().QueryText("SELECT group_concat(sha256, ' ') FROM images");
+  ASSERT_TRUE(names.has_value());
+  std::istringstream in(*names);
+  int files = 0;
+  for (std::string sha; in >> sha; ++files) {
+    EXPECT_TRUE(fs::exists(s.ImagePath(sha))) << sha;
+  }
+  EXPECT_GE(files, 5);
+}
+
+// the store writes pictures off the loop's thread: a run killed after a step's commit may lack
+// that step's files; the resume replays the kept steps, and their pictures come back
+TEST(EpisodeRunnerTest, PicturesAnInterruptedRunHadNotWrittenComeBackOnResume) {
+  const fs::path set = SmallSet("heal");
+  const fs::path root = Scratch("heal_runs");
+  const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
+  KinematicEnvironmentFactory env;
+  {
+    auto models = Models();
+    RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
+    RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", false);
+  }
+  // as if killed before the episode's finish, with no picture written yet
+  std::vector<std::string> names;
+  {
+    store::Store s = store::Store::Open(root / "cut");
+    ASSERT_TRUE(
+        s.db().Exec("UPDATE episodes SET status = 'running', outcome = NULL, "
+                    "finished_utc = NULL, wall_s = NULL"));
+    Result<std::string> all = s.db().QueryText("SELECT group_concat(sha256, ' ') FROM images");
+    ASSERT_TRUE(all.has_value());
+    std::istringstream in(*all);
+    for (std::string sha; in >> sha;) names.push_back(sha);
+  }
+  ASSERT_GE(names.size(), 5u);
+  fs::remove_all(root / "cut" / "images");
+  auto models = Models();
+  const RunSummary resumed = RunScenarios(scenarios, FiveSteps(), env, *models, root / "cut", true);
+  EXPECT_EQ(resumed.discarded + resumed.continued, 1);
+  EXPECT_EQ(Dump(root / "whole"), Dump(root / "cut"));
+  store::Store s = store::Store::OpenReadOnly(root / "cut");
+  for (const std::string& sha : names) EXPECT_TRUE(fs::exists(s.ImagePath(sha))) << sha;
 }
 
 // a scenario edited after it was played: the resume refuses naming the file; with
