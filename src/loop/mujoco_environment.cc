@@ -104,9 +104,10 @@ struct CaptureEntry {
 class EpisodeMemo {
  public:
   // a State is a few kB; a capture about 1 MB (640x360 RGB and its labels): a grid's trial
-  // group (every configuration of one trial, played one after another) needs a few dozen
+  // group (every configuration of one trial, played one after another) needs a few dozen, and
+  // 64 keep 99 % of the paper grid's reuses at --jobs 2 (bench/RESULTS.md)
   Memo<ExecutionEntry> executions{4096};
-  Memo<CaptureEntry> captures{160};
+  Memo<CaptureEntry> captures{64};
   Memo<long> covered{4096};  // Renderer::CoveredPixels by the body's and the camera's pose
 };
 
