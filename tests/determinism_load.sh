@@ -20,6 +20,8 @@ stop_burners() {
   burners=()
 }
 trap 'stop_burners; rm -rf "$tmp"' EXIT
+# shellcheck source=lib.sh
+source "$(dirname "$0")/lib.sh"
 
 cat >"$tmp/grid.json" <<JSON
 {
@@ -35,12 +37,7 @@ cat >"$tmp/grid.json" <<JSON
 JSON
 
 # play JOBS NAME: one run of the grid, then its canonical dump without the runs table
-play() {
-  "$bin" ablate --grid "$tmp/grid.json" --out "$tmp/$2" --jobs "$1" --quiet >"$tmp/$2.log" 2>&1 ||
-    { echo "FAIL ablate --jobs $1 ($2):"; tail -5 "$tmp/$2.log"; exit 1; }
-  "$bin" export --db "$tmp/$2" --out "$tmp/$2.export" --format canonical >/dev/null
-  awk '/^## /{skip = ($2 == "runs")} !skip' "$tmp/$2.export/canonical.txt" >"$tmp/$2.txt"
-}
+play() { play_dump "$bin" "$tmp/grid.json" "$tmp" "$2" --jobs "$1"; }
 
 play 2 idle
 # competing load: more busy processes than cores, at the harness's own priority
@@ -61,8 +58,7 @@ if [[ $steps -lt 5 || $attempts -lt 5 ]]; then
   status=1
 fi
 for run in busy serial; do
-  diff -u "$tmp/idle.txt" "$tmp/$run.txt" | head -40 || true
-  if cmp -s "$tmp/idle.txt" "$tmp/$run.txt"; then
+  if same_dump "$tmp/idle.txt" "$tmp/$run.txt"; then
     echo "ok   $run run equals the idle run ($steps steps, $attempts attempts)"
   else
     echo "FAIL $run run differs from the idle run (above: - idle, + $run)"

@@ -38,3 +38,19 @@ sql() { python3 -c 'import sqlite3,sys; print(sqlite3.connect("file:" + sys.argv
 check() {  # check NAME GOT WANT
   if [[ "$2" == "$3" ]]; then pass "$1"; else fail "$1: got $2, expected $3"; fi
 }
+# play_dump BIN GRID DIR NAME ARGS...: `ablate` GRID into DIR/NAME (its output in DIR/NAME.log;
+# exits 1 on failure), then the run's canonical dump without the runs table (whose provenance
+# records the host and the thread count) into DIR/NAME.txt
+play_dump() {
+  local bin=$1 grid=$2 dir=$3 name=$4
+  shift 4
+  "$bin" ablate --grid "$grid" --out "$dir/$name" --quiet "$@" >"$dir/$name.log" 2>&1 ||
+    { echo "FAIL ablate $* ($name):"; tail -5 "$dir/$name.log"; exit 1; }
+  "$bin" export --db "$dir/$name" --out "$dir/$name.export" --format canonical >/dev/null
+  awk '/^## /{skip = ($2 == "runs")} !skip' "$dir/$name.export/canonical.txt" >"$dir/$name.txt"
+}
+# same_dump A B: shows the first 40 lines of their diff; true when the two dumps are equal
+same_dump() {
+  diff -u "$1" "$2" | head -40 || true
+  cmp -s "$1" "$2"
+}

@@ -11,6 +11,8 @@ bin=$1
 src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+# shellcheck source=lib.sh
+source "$(dirname "$0")/lib.sh"
 
 mkdir -p "$tmp/faulted"
 python3 - "$src/scenarios/table3/trial_01.json" "$tmp/faulted/trial_01_faulted.json" <<'PY'
@@ -38,18 +40,8 @@ cat >"$tmp/grid.json" <<JSON
 }
 JSON
 
-# play NAME ARGS...: one run of the grid, then its canonical dump without the runs table
-play() {
-  local name=$1
-  shift
-  "$bin" ablate --grid "$tmp/grid.json" --out "$tmp/$name" --quiet "$@" >"$tmp/$name.log" 2>&1 ||
-    { echo "FAIL ablate $* ($name):"; tail -5 "$tmp/$name.log"; exit 1; }
-  "$bin" export --db "$tmp/$name" --out "$tmp/$name.export" --format canonical >/dev/null
-  awk '/^## /{skip = ($2 == "runs")} !skip' "$tmp/$name.export/canonical.txt" >"$tmp/$name.txt"
-}
-
-play reused --jobs 2
-play fresh --jobs 1 --no-reuse
+play_dump "$bin" "$tmp/grid.json" "$tmp" reused --jobs 2
+play_dump "$bin" "$tmp/grid.json" "$tmp" fresh --jobs 1 --no-reuse
 
 status=0
 taken() { sed -n "s/^ablate: $1: [0-9]* [a-z]*, \([0-9]*\) taken over.*/\1/p" "$tmp/$2.log"; }
@@ -75,8 +67,7 @@ if [[ $steps -lt 20 || $faults -lt 2 ]]; then
   echo "FAIL the fresh run recorded $steps steps, $faults faulted attempts (expected a played grid)"
   status=1
 fi
-diff -u "$tmp/fresh.txt" "$tmp/reused.txt" | head -40 || true
-if cmp -s "$tmp/fresh.txt" "$tmp/reused.txt"; then
+if same_dump "$tmp/fresh.txt" "$tmp/reused.txt"; then
   echo "ok   the reuse run equals the fresh run ($steps steps, $faults faulted attempts)"
 else
   echo "FAIL the reuse run differs from the fresh run (above: - fresh, + reused)"

@@ -283,11 +283,11 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
 
   summary.interrupted = done < static_cast<int>(units.size());
   if (const auto* mujoco = dynamic_cast<const loop::MujocoEnvironmentFactory*>(env.get())) {
-    const loop::ExecutionReuse reuse = mujoco->Reuse();
-    summary.executions_run = reuse.run;
-    summary.executions_reused = reuse.reused;
-    const loop::ExecutionReuse captures = mujoco->CaptureReuse();
-    summary.captures_made = captures.run;
+    const loop::ReuseCounts executions = mujoco->ExecutionCounts();
+    summary.executions_run = executions.made;
+    summary.executions_reused = executions.reused;
+    const loop::ReuseCounts captures = mujoco->CaptureCounts();
+    summary.captures_made = captures.made;
     summary.captures_reused = captures.reused;
   }
   summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();

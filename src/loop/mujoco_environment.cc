@@ -23,30 +23,6 @@
 
 namespace replanbench::loop {
 
-// Candidate sets by start keyframe, arm, seed and sample count (see the header).
-class FunnelCache {
- public:
-  static constexpr std::size_t kMaxEntries = 512;
-
-  template <typename Generate>
-  grasp::CandidateSet Get(const std::string& key, Generate&& generate) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      auto it = sets_.find(key);
-      if (it != sets_.end()) return it->second;
-    }
-    grasp::CandidateSet set = generate();  // outside the lock: two threads may both generate
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (sets_.size() >= kMaxEntries) sets_.clear();
-    sets_.emplace(key, set);
-    return set;
-  }
-
- private:
-  std::mutex mutex_;
-  std::map<std::string, grasp::CandidateSet> sets_;
-};
-
 // What an episode computes from a State, by a SHA-256 key of everything it reads: executions
 // (the State they leave, the skills' report) and captures (the picture and its evidence). An
 // ablation grid plays each trial under every configuration, from the same start state with the
@@ -66,7 +42,7 @@ class Memo {
   }
   void Put(const std::string& key, Entry entry) {
     std::lock_guard<std::mutex> lock(mutex_);
-    ++run_;
+    ++made_;
     if (!entries_.insert_or_assign(key, std::move(entry)).second) return;
     order_.push_back(key);
     while (order_.size() > max_entries_) {
@@ -74,9 +50,9 @@ class Memo {
       order_.pop_front();
     }
   }
-  ExecutionReuse Counts() {
+  ReuseCounts Counts() {
     std::lock_guard<std::mutex> lock(mutex_);
-    return {run_, reused_};
+    return {made_, reused_};
   }
 
  private:
@@ -84,7 +60,22 @@ class Memo {
   std::mutex mutex_;
   std::map<std::string, Entry> entries_;
   std::deque<std::string> order_;
-  long run_ = 0, reused_ = 0;
+  long made_ = 0, reused_ = 0;
+};
+
+// Candidate sets by start keyframe, arm, seed and sample count (see the header); kept whether or
+// not executions and captures are reused.
+class FunnelCache : public Memo<grasp::CandidateSet> {
+ public:
+  FunnelCache() : Memo(512) {}
+
+  template <typename Generate>
+  grasp::CandidateSet Get(const std::string& key, Generate&& generate) {
+    if (std::optional<grasp::CandidateSet> set = Find(key)) return *std::move(set);
+    grasp::CandidateSet set = generate();  // outside the lock: two threads may both generate
+    Put(key, set);
+    return set;
+  }
 };
 
 struct ExecutionEntry {
@@ -740,12 +731,12 @@ std::unique_ptr<Environment> MujocoEnvironmentFactory::Make(const Scenario& scen
                                              funnels_.get(), memo_.get());
 }
 
-ExecutionReuse MujocoEnvironmentFactory::Reuse() const {
-  return memo_ ? memo_->executions.Counts() : ExecutionReuse{};
+ReuseCounts MujocoEnvironmentFactory::ExecutionCounts() const {
+  return memo_ ? memo_->executions.Counts() : ReuseCounts{};
 }
 
-ExecutionReuse MujocoEnvironmentFactory::CaptureReuse() const {
-  return memo_ ? memo_->captures.Counts() : ExecutionReuse{};
+ReuseCounts MujocoEnvironmentFactory::CaptureCounts() const {
+  return memo_ ? memo_->captures.Counts() : ReuseCounts{};
 }
 
 }  // namespace replanbench::loop

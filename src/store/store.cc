@@ -423,6 +423,15 @@ std::string ImageSha(const Image& image) {
        std::string_view(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size())});
 }
 
+ImageRef RefOf(const Image& image, const std::string& kind) {
+  ImageRef ref;
+  ref.sha256 = ImageSha(image);
+  ref.width = image.width;
+  ref.height = image.height;
+  ref.kind = kind;
+  return ref;
+}
+
 // Encodes `image` into `target` through a temporary file and an atomic rename.
 Result<void> WritePngFile(const Image& image, const fs::path& target) {
   static std::atomic<unsigned> counter{0};
@@ -452,21 +461,56 @@ Result<void> WritePngFile(const Image& image, const fs::path& target) {
 
 }  // namespace
 
-Store::Impl::~Impl() {
+Store::Impl::ImageWriter::~ImageWriter() {
   {
-    std::lock_guard<std::mutex> lock(writer.mutex);
-    writer.stop = true;
+    std::lock_guard<std::mutex> lock(mutex);
+    stop = true;
   }
-  writer.wake.notify_all();
-  if (writer.thread.joinable()) writer.thread.join();
+  wake.notify_all();
+  if (thread.joinable()) thread.join();
+}
+
+Result<void> Store::Impl::ImageWriter::Enqueue(const fs::path& target,
+                                               std::shared_ptr<const Image> image) {
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!error.empty()) return MakeError(ErrorCode::kIo, error);
+  std::error_code ec;
+  const std::string name = target.stem().string();
+  if (pending.count(name) || fs::exists(target, ec)) return {};
+  if (!thread.joinable()) thread = std::thread([this] { Run(); });
+  pending.insert(name);
+  queue.emplace_back(target, std::move(image));
+  wake.notify_one();
+  return {};
+}
+
+void Store::Impl::ImageWriter::Run() {
+  std::unique_lock<std::mutex> lock(mutex);
+  for (;;) {
+    wake.wait(lock, [&] { return stop || !queue.empty(); });
+    if (queue.empty()) return;  // stopped, and everything written
+    auto [target, image] = std::move(queue.front());
+    queue.pop_front();
+    ++writing;
+    lock.unlock();
+    const Result<void> written = WritePngFile(*image, target);
+    lock.lock();
+    --writing;
+    pending.erase(target.stem().string());
+    if (!written && error.empty()) error = written.error().ToString();
+    if (queue.empty() && writing == 0) drained.notify_all();
+  }
+}
+
+Result<void> Store::Impl::ImageWriter::Flush() {
+  std::unique_lock<std::mutex> lock(mutex);
+  drained.wait(lock, [&] { return queue.empty() && writing == 0; });
+  if (!error.empty()) return MakeError(ErrorCode::kIo, error);
+  return {};
 }
 
 Result<ImageRef> Store::PutImage(const Image& image, const std::string& kind) {
-  ImageRef ref;
-  ref.sha256 = ImageSha(image);
-  ref.width = image.width;
-  ref.height = image.height;
-  ref.kind = kind;
+  const ImageRef ref = RefOf(image, kind);
   const fs::path target = ImagePath(ref.sha256);
   std::error_code ec;
   if (fs::exists(target, ec)) return ref;
@@ -487,24 +531,8 @@ Result<ImageRef> Store::PutImage(const std::shared_ptr<const Image>& image,
       return ref;
     }
   }
-  ImageRef ref;
-  ref.sha256 = ImageSha(*image);
-  ref.width = image->width;
-  ref.height = image->height;
-  ref.kind = kind;
-  const fs::path target = ImagePath(ref.sha256);
-  {
-    Impl::ImageWriter& w = m.writer;
-    std::lock_guard<std::mutex> lock(w.mutex);
-    if (!w.error.empty()) return MakeError(ErrorCode::kIo, w.error);
-    std::error_code ec;
-    if (!w.pending.count(ref.sha256) && !fs::exists(target, ec)) {
-      if (!w.thread.joinable()) w.thread = std::thread([&m] { WriteImages(m); });
-      w.pending.insert(ref.sha256);
-      w.queue.emplace_back(target, image);
-      w.wake.notify_one();
-    }
-  }
+  const ImageRef ref = RefOf(*image, kind);
+  RB_TRY(m.writer.Enqueue(ImagePath(ref.sha256), image));
   std::lock_guard<std::mutex> lock(m.images_mutex);
   auto [it, fresh] = m.put_images.insert_or_assign(
       image.get(), std::make_pair(std::weak_ptr<const Image>(image), ref));
@@ -518,32 +546,7 @@ Result<ImageRef> Store::PutImage(const std::shared_ptr<const Image>& image,
   return ref;
 }
 
-void Store::WriteImages(Impl& m) {
-  Impl::ImageWriter& w = m.writer;
-  std::unique_lock<std::mutex> lock(w.mutex);
-  for (;;) {
-    w.wake.wait(lock, [&] { return w.stop || !w.queue.empty(); });
-    if (w.queue.empty()) return;  // stopped, and everything written
-    auto [target, image] = std::move(w.queue.front());
-    w.queue.pop_front();
-    ++w.writing;
-    lock.unlock();
-    const Result<void> written = WritePngFile(*image, target);
-    lock.lock();
-    --w.writing;
-    w.pending.erase(target.stem().string());
-    if (!written && w.error.empty()) w.error = written.error().ToString();
-    if (w.queue.empty() && w.writing == 0) w.drained.notify_all();
-  }
-}
-
-Result<void> Store::FlushImages() {
-  Impl::ImageWriter& w = impl_->writer;
-  std::unique_lock<std::mutex> lock(w.mutex);
-  w.drained.wait(lock, [&] { return w.queue.empty() && w.writing == 0; });
-  if (!w.error.empty()) return MakeError(ErrorCode::kIo, w.error);
-  return {};
-}
+Result<void> Store::FlushImages() { return impl_->writer.Flush(); }
 
 fs::path Store::ImagePath(const std::string& sha256) const {
   return impl_->dir / "images" / (sha256 + ".png");

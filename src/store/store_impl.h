@@ -80,7 +80,7 @@ struct Store::Impl {
   std::map<const Image*, std::pair<std::weak_ptr<const Image>, ImageRef>> put_images;
   std::deque<const Image*> put_order;
   // the image writer: PNG encoding and the file, off the caller's thread (PutImage(shared_ptr));
-  // FlushImages waits for it, ~Impl drains it
+  // Flush waits for it, the destructor drains it
   struct ImageWriter {
     std::mutex mutex;
     std::condition_variable wake, drained;
@@ -90,8 +90,12 @@ struct Store::Impl {
     bool stop = false;
     std::string error;  // the first failed write
     std::thread thread;
+    // queues `image` for `target` unless it is queued or on disk; the first failed write's error
+    Result<void> Enqueue(const std::filesystem::path& target, std::shared_ptr<const Image> image);
+    Result<void> Flush();
+    void Run();  // the thread
+    ~ImageWriter();
   } writer;
-  ~Impl();
   // prepared once for the write path
   Statement insert_config, insert_episode, insert_step, insert_attempt, insert_call, insert_image,
       insert_input, finish_episode, episode_status, step_exists;

@@ -66,6 +66,16 @@ std::int64_t Count(store::Store& s, const std::string& sql) {
   return n ? *n : -1;
 }
 
+// the names of every picture the run's database references
+std::vector<std::string> PictureNames(store::Store& s) {
+  Result<std::string> all = s.db().QueryText("SELECT group_concat(sha256, ' ') FROM images");
+  EXPECT_TRUE(all.has_value());
+  std::vector<std::string> names;
+  std::istringstream in(all ? *all : "");
+  for (std::string sha; in >> sha;) names.push_back(sha);
+  return names;
+}
+
 RunConfig Config(const std::string& set) {
   RunConfig c;
   c.scenario_set = set;
@@ -481,14 +491,9 @@ TEST(EpisodeRunnerTest, UnwritableImagesEndTheEpisodeAsInfraErrorAndResumeReplay
   // every picture the database names is on disk: the steps kept from the failed session named
   // pictures whose writes had failed, and their replay put them again
   store::Store s = store::Store::OpenReadOnly(root / "cut");
-  Result<std::string> names = s.db().QueryText("SELECT group_concat(sha256, ' ') FROM images");
-  ASSERT_TRUE(names.has_value());
-  std::istringstream in(*names);
-  int files = 0;
-  for (std::string sha; in >> sha; ++files) {
-    EXPECT_TRUE(fs::exists(s.ImagePath(sha))) << sha;
-  }
-  EXPECT_GE(files, 5);
+  const std::vector<std::string> names = PictureNames(s);
+  for (const std::string& sha : names) EXPECT_TRUE(fs::exists(s.ImagePath(sha))) << sha;
+  EXPECT_GE(names.size(), 5u);
 }
 
 // the store writes pictures off the loop's thread: a run killed after a step's commit may lack
@@ -510,10 +515,7 @@ TEST(EpisodeRunnerTest, PicturesAnInterruptedRunHadNotWrittenComeBackOnResume) {
     ASSERT_TRUE(
         s.db().Exec("UPDATE episodes SET status = 'running', outcome = NULL, "
                     "finished_utc = NULL, wall_s = NULL"));
-    Result<std::string> all = s.db().QueryText("SELECT group_concat(sha256, ' ') FROM images");
-    ASSERT_TRUE(all.has_value());
-    std::istringstream in(*all);
-    for (std::string sha; in >> sha;) names.push_back(sha);
+    names = PictureNames(s);
   }
   ASSERT_GE(names.size(), 5u);
   fs::remove_all(root / "cut" / "images");

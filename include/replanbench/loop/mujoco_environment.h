@@ -58,8 +58,8 @@ struct MujocoEnvironmentOptions {
 };
 
 // How many executions (captures) were played (rendered) and kept, and how many were taken over.
-struct ExecutionReuse {
-  long run = 0;
+struct ReuseCounts {
+  long made = 0;
   long reused = 0;
 };
 
@@ -74,8 +74,8 @@ class MujocoEnvironmentFactory : public EnvironmentFactory {
                                     const ImageOptions& images) const override;
   std::string Backend() const override { return "mujoco"; }
   const MujocoEnvironmentOptions& options() const { return options_; }
-  ExecutionReuse Reuse() const;         // executions
-  ExecutionReuse CaptureReuse() const;  // captures
+  ReuseCounts ExecutionCounts() const;
+  ReuseCounts CaptureCounts() const;
 
  private:
   std::shared_ptr<const sim::World> world_;

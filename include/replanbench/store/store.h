@@ -167,7 +167,6 @@ class Store {
  private:
   struct Impl;
   explicit Store(std::unique_ptr<Impl> impl);
-  static void WriteImages(Impl& m);  // the image writer thread
   std::unique_ptr<Impl> impl_;
 };
 
