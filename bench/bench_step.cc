@@ -11,7 +11,7 @@
 // 1,000 bare mj_steps of the cell from its fixation keyframe measured in the same run (target <=
 // 0.5). Benchmarks are not tests (house style, practice 13).
 //
-// Run: build/bench/bench_step [--benchmark_filter=...]
+// Run: build/bench/bench_step [--benchmark_filter=...]   (RB_BENCH_KEEP=DIR keeps the databases)
 #include <benchmark/benchmark.h>
 #include <sqlite3.h>
 #include <unistd.h>
@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -127,6 +128,12 @@ void BM_SyntheticActionStep(benchmark::State& state) {
     run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     state.SetIterationTime(run_s);
     times = ReadStepTimes(out / "run.sqlite");
+    // RB_BENCH_KEEP=DIR keeps each run's database there (DIR/<label>.sqlite) for a closer look
+    if (const char* keep = std::getenv("RB_BENCH_KEEP")) {
+      fs::create_directories(keep);
+      fs::copy_file(out / "run.sqlite", fs::path(keep) / (out.filename().string() + ".sqlite"),
+                    fs::copy_options::overwrite_existing);
+    }
     fs::remove_all(out);
   }
   double sum = 0;

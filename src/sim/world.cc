@@ -45,34 +45,48 @@ const mjModel* World::FrozenVariant(const std::vector<int>& bodies) const {
                  "only bodies that can move can be frozen");
     frozen[b] = 1;
   }
-  // a collision bit no geom uses: frozen geoms answer only to it
+  auto collidable = [m](int g) { return m->geom_contype[g] != 0 || m->geom_conaffinity[g] != 0; };
+  // One collision bit that no geom uses per collision class (contype, conaffinity) of the
+  // frozen geoms: a frozen geom answers only to its class's bit, and a moving geom carries the
+  // bits of the classes it collides with. So a moving geom meets exactly the frozen geoms it met
+  // in the model (the robot's geoms, which never meet each other, keep not meeting a frozen
+  // robot body), and frozen geoms meet neither each other nor the static cell.
   unsigned used = 0;
   for (int g = 0; g < m->ngeom; ++g) used |= unsigned(m->geom_contype[g] | m->geom_conaffinity[g]);
-  int bit = 0;
-  while (bit < 31 && (used >> bit & 1u)) ++bit;
-  RB_CHECK_MSG(bit < 31, "no free collision bit for frozen bodies");
-  const int frozen_bit = 1 << bit;
+  std::vector<std::pair<int, int>> classes;  // (contype, conaffinity), in order of first geom
+  std::vector<int> class_bit;
+  std::vector<int> geom_class(m->ngeom, -1);
+  int next_bit = 0;
+  for (int g = 0; g < m->ngeom; ++g) {
+    if (!frozen[m->geom_bodyid[g]] || !collidable(g)) continue;
+    const std::pair<int, int> c{m->geom_contype[g], m->geom_conaffinity[g]};
+    auto it = std::find(classes.begin(), classes.end(), c);
+    if (it == classes.end()) {
+      while (next_bit < 31 && (used >> next_bit & 1u)) ++next_bit;
+      RB_CHECK_MSG(next_bit < 31, "no free collision bit for frozen bodies");
+      classes.push_back(c);
+      class_bit.push_back(1 << next_bit++);
+      it = classes.end() - 1;
+    }
+    geom_class[g] = static_cast<int>(it - classes.begin());
+  }
   mjModel* v = nullptr;
   GuardedCallOrThrow("World::FrozenVariant: mj_copyModel", [&] { v = mj_copyModel(nullptr, m); });
   std::unique_ptr<mjModel, ModelDeleter> owned(v);
-  auto collidable = [m](int g) { return m->geom_contype[g] != 0 || m->geom_conaffinity[g] != 0; };
   for (int g = 0; g < m->ngeom; ++g) {
     const int b = m->geom_bodyid[g];
     if (frozen[b] || m->body_weldid[b] == 0 || !collidable(g)) continue;
-    // a moving geom that collided with some frozen geom keeps colliding with all of them
-    for (int f = 0; f < m->ngeom; ++f) {
-      if (!frozen[m->geom_bodyid[f]] || !collidable(f)) continue;
-      if ((m->geom_contype[g] & m->geom_conaffinity[f]) ||
-          (m->geom_contype[f] & m->geom_conaffinity[g])) {
-        v->geom_contype[g] |= frozen_bit;
-        break;
+    for (std::size_t k = 0; k < classes.size(); ++k) {
+      const auto [type, affinity] = classes[k];
+      if ((m->geom_contype[g] & affinity) || (type & m->geom_conaffinity[g])) {
+        v->geom_contype[g] |= class_bit[k];
       }
     }
   }
   for (int g = 0; g < m->ngeom; ++g) {
-    if (!frozen[m->geom_bodyid[g]] || !collidable(g)) continue;
+    if (geom_class[g] < 0) continue;
     v->geom_contype[g] = 0;
-    v->geom_conaffinity[g] = frozen_bit;
+    v->geom_conaffinity[g] = class_bit[geom_class[g]];
   }
   const mjModel* out = owned.get();
   variants_.emplace(bodies, std::move(owned));

@@ -314,7 +314,8 @@ struct Executor::Run {
   Vec3 p_prev_ = Vec3::Zero();  // the carried part's last pose, for its velocity
   Quat q_prev_ = Quat::Identity();
   robot::Kinematics* transit_kin_ = nullptr;
-  // every free body but the carried part held still: their resting contacts are not computed
+  // everything but the arm and the carried part held still: their contacts with each other (the
+  // resting parts on their supports, the other arm with the part it holds) are not computed
   const mjModel* still_model_ = nullptr;
   std::vector<mjtNum> saved_qpos_, saved_qvel_;
   std::vector<char> moving_;  // per body: the arm's subtree and the carried part
@@ -358,11 +359,11 @@ struct Executor::Run {
       if (!driven[k]) d->qvel[k] = 0;
     }
     transit_kin_->SetBaseQpos(d->qpos);
+    // everything that can move but the arm and its part: the free bodies and the rest of the
+    // robot (the other arm, the torso, the head), whose contacts with each other are not computed
     std::vector<int> still;
     for (int b = 1; b < m->nbody; ++b) {
-      if (b != attached && m->body_jntnum[b] == 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE) {
-        still.push_back(b);
-      }
+      if (!moving_[b] && m->body_weldid[b] != 0) still.push_back(b);
     }
     still_model_ = sim.world().FrozenVariant(still);
     if (attached >= 0) {

@@ -1,6 +1,7 @@
 // World and Sim: errors, lookups, warnings, state, determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -254,6 +255,47 @@ TEST_F(SimTest, FrozenBodyWakesWhenAFreeBodyLandsOnIt) {
   EXPECT_TRUE(sim.frozen().empty());
   sim.Step(200);
   EXPECT_GT(sim.data()->qpos[adr + 2], 0.25);  // it rests on the box, not inside it
+}
+
+bool Meet(const mjModel* m, int g1, int g2) {
+  return (m->geom_contype[g1] & m->geom_conaffinity[g2]) ||
+         (m->geom_contype[g2] & m->geom_conaffinity[g1]);
+}
+
+// Freezing the other arm with the extrusion it holds (two collision classes: robot geoms meet
+// the cell but not each other): a moving geom meets exactly the frozen geoms it met before, so
+// the moving arm still does not meet the frozen one, and frozen geoms meet neither each other
+// nor the static cell. One shared bit for both classes would let the two arms meet.
+TEST_F(SimTest, FrozenVariantKeepsEachCollisionClassItsOwnPartners) {
+  auto w = World::LoadCell();
+  const mjModel* m = w->model();
+  std::vector<int> bodies{w->BodyId("extrusion_200")};
+  for (int b = 1; b < m->nbody; ++b) {
+    if (std::string(mj_id2name(m, mjOBJ_BODY, b)).rfind("RARM_", 0) == 0) bodies.push_back(b);
+  }
+  std::sort(bodies.begin(), bodies.end());
+  const mjModel* v = w->FrozenVariant(bodies);
+  std::vector<char> frozen(m->nbody, 0);
+  for (int b : bodies) frozen[b] = 1;
+  int moving_frozen = 0, frozen_frozen = 0;
+  for (int g1 = 0; g1 < m->ngeom; ++g1) {
+    for (int g2 = g1 + 1; g2 < m->ngeom; ++g2) {
+      const int b1 = m->geom_bodyid[g1], b2 = m->geom_bodyid[g2];
+      const bool f1 = frozen[b1], f2 = frozen[b2];
+      const bool s1 = m->body_weldid[b1] == 0, s2 = m->body_weldid[b2] == 0;
+      if (f1 && f2) {
+        frozen_frozen += Meet(m, g1, g2);
+        EXPECT_FALSE(Meet(v, g1, g2)) << g1 << " " << g2;
+      } else if ((f1 && s2) || (f2 && s1)) {
+        EXPECT_FALSE(Meet(v, g1, g2)) << g1 << " " << g2;
+      } else {
+        moving_frozen += (f1 || f2) && Meet(m, g1, g2);
+        EXPECT_EQ(Meet(v, g1, g2), Meet(m, g1, g2)) << g1 << " " << g2;
+      }
+    }
+  }
+  EXPECT_GT(moving_frozen, 0);  // the moving arm still meets the frozen extrusion
+  EXPECT_GT(frozen_frozen, 0);  // the frozen fingers met the extrusion they hold
 }
 
 // Restore wakes frozen bodies, and the variant model for one set is made once.

@@ -66,9 +66,10 @@ class World {
   // robot and its grippers), never a free joint.
   const std::vector<int>& compensated_dofs() const { return compensated_dofs_; }
 
-  // A copy of the model in which the geoms of `bodies` (free bodies, sorted, unique) generate no
-  // contacts with the static cell (geoms welded to the world) nor with each other, and keep
-  // every contact with the rest (the robot and the other free bodies); everything else is the
+  // A copy of the model in which the geoms of `bodies` (bodies that can move: free bodies or
+  // robot links; sorted, unique) generate no contacts with the static cell (geoms welded to the
+  // world) nor with each other, and keep exactly the contacts the model gives them with the rest
+  // (one spare collision bit per collision class of the frozen geoms); everything else is the
   // model's. Sim::Freeze steps with it. Made once per body set and kept for the World's life;
   // thread-safe. The sizes equal model()'s, so any mjData of the World may be stepped with it.
   const mjModel* FrozenVariant(const std::vector<int>& bodies) const;
