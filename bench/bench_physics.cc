@@ -146,14 +146,23 @@ void Regrasps(Tally& tally, int first_seed, int seeds, int steps, bool verbose) 
         full_sim.Forward();
         hybrid_sim.Forward();
         std::string of = Outcome(rf), oh = Outcome(rh);
+        std::string moved;  // the grasp point's displacement per instruction, full / hybrid
         for (Direction dir :
              {Direction::kLeft, Direction::kRight, Direction::kUp, Direction::kDown}) {
           const auto e = judge::MakeFixationExpectation(set, dir);
-          of += judge::JudgeFixationStep(before, full_sim, e, &rf).success ? " 1" : " 0";
+          const judge::JudgeResult jf = judge::JudgeFixationStep(before, full_sim, e, &rf);
           before.Restore(start);
-          oh += judge::JudgeFixationStep(before, hybrid_sim, e, &rh).success ? " 1" : " 0";
+          const judge::JudgeResult jh = judge::JudgeFixationStep(before, hybrid_sim, e, &rh);
           before.Restore(start);
+          of += jf.success ? " 1" : " 0";
+          oh += jh.success ? " 1" : " 0";
+          char one[96];
+          std::snprintf(one, sizeof one, " %.2f/%.2f (min %.2f)", 1e3 * jf.displacement * e.sign,
+                        1e3 * jh.displacement * e.sign, 1e3 * e.MinDisplacement());
+          moved += one;
         }
+        if (of != oh)
+          std::printf("  grasp point moved, mm, left right up down:%s\n", moved.c_str());
         char what[96];
         std::snprintf(what, sizeof what, "%s seed %d step %d candidate %d",
                       arm == robot::Arm::kLeft ? "left" : "right", seed, k + 1, c.id);

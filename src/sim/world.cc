@@ -243,8 +243,9 @@ void Sim::Step(int n) {
         for (int k = 0; k < ndof; ++k) d->qfrc_applied[dof[k]] = d->qfrc_bias[dof[k]];
         mj_step2(m, d);
         if (frozen) {
-          touched = FrozenTouched();
           PinFrozen();
+          // the groups touched wake: the next step uses the variant of those still frozen
+          touched = WakeTouched();
         }
       }
     });
@@ -255,10 +256,6 @@ void Sim::Step(int n) {
       seen_warning_counts_.fill(0);
       TakeThreadWarnings();
       ThrowSimError("Sim::Step", error);
-    }
-    if (touched) {
-      ++wake_count_;
-      Wake();
     }
   }
   CollectWarnings();
@@ -274,69 +271,102 @@ void Sim::AdvanceKinematic(double dt, const mjModel* collision_model) {
     mj_comPos(m, d);
     mj_collision(m, d);
   });
-  if (!frozen_.empty() && FrozenTouched()) {
-    ++wake_count_;
-    Wake();
-  }
+  if (!frozen_.empty()) WakeTouched();
   CollectWarnings();
 }
 
-void Sim::Freeze(std::vector<int> bodies) {
+void Sim::Freeze(std::vector<int> bodies) { FreezeGroups({std::move(bodies)}); }
+
+void Sim::FreezeGroups(std::vector<std::vector<int>> groups) {
   Wake();
-  std::sort(bodies.begin(), bodies.end());
-  bodies.erase(std::unique(bodies.begin(), bodies.end()), bodies.end());
-  if (bodies.empty()) return;
   const mjModel* m = world_->model();
   const mjData* d = data_.get();
-  for (int b : bodies) {
-    RB_CHECK_MSG(m->body_jntnum[b] == 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE,
-                 "only free bodies can be frozen");
-    const int j = m->body_jntadr[b];
-    for (int k = 0; k < 7; ++k) frozen_qpos_.push_back(m->jnt_qposadr[j] + k);
-    for (int k = 0; k < 6; ++k) frozen_dofs_.push_back(m->jnt_dofadr[j] + k);
+  std::vector<char> taken(m->nbody, 0);
+  for (std::vector<int>& bodies : groups) {
+    std::sort(bodies.begin(), bodies.end());
+    bodies.erase(std::unique(bodies.begin(), bodies.end()), bodies.end());
+    if (bodies.empty()) continue;
+    FrozenGroup g;
+    for (int b : bodies) {
+      RB_CHECK_MSG(b > 0 && b < m->nbody && m->body_weldid[b] != 0,
+                   "only bodies that can move can be frozen");
+      RB_CHECK_MSG(!taken[b], "a body is frozen in one group only");
+      taken[b] = 1;
+      // a body without joints of its own moves with the body it is welded to: that one too
+      RB_CHECK_MSG(std::binary_search(bodies.begin(), bodies.end(), m->body_weldid[b]),
+                   "a frozen body's group holds the body it is welded to");
+      for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+        const int nq = m->jnt_type[j] == mjJNT_FREE ? 7 : m->jnt_type[j] == mjJNT_BALL ? 4 : 1;
+        const int nv = m->jnt_type[j] == mjJNT_FREE ? 6 : m->jnt_type[j] == mjJNT_BALL ? 3 : 1;
+        for (int k = 0; k < nq; ++k) g.qpos_adr.push_back(m->jnt_qposadr[j] + k);
+        for (int k = 0; k < nv; ++k) g.dof_adr.push_back(m->jnt_dofadr[j] + k);
+      }
+    }
+    for (int a : g.qpos_adr) g.qpos.push_back(d->qpos[a]);
+    for (int a : g.dof_adr) g.warmstart.push_back(d->qacc_warmstart[a]);
+    g.bodies = std::move(bodies);
+    groups_.push_back(std::move(g));
   }
-  for (int a : frozen_qpos_) pinned_qpos_.push_back(d->qpos[a]);
-  for (int a : frozen_dofs_) {
-    pinned_qvel_.push_back(0.0);
-    pinned_warmstart_.push_back(d->qacc_warmstart[a]);
-  }
-  step_model_ = world_->FrozenVariant(bodies);
-  frozen_ = std::move(bodies);
-  frozen_body_.assign(m->nbody, 0);
-  for (int b : frozen_) frozen_body_[b] = 1;
+  UpdateFrozen();
   PinFrozen();
+}
+
+void Sim::UpdateFrozen() {
+  const mjModel* m = world_->model();
+  frozen_.clear();
+  frozen_body_.assign(m->nbody, 0);
+  for (std::size_t i = 0; i < groups_.size(); ++i) {
+    for (int b : groups_[i].bodies) {
+      frozen_.push_back(b);
+      frozen_body_[b] = static_cast<int>(i) + 1;
+    }
+  }
+  std::sort(frozen_.begin(), frozen_.end());
+  step_model_ = frozen_.empty() ? nullptr : world_->FrozenVariant(frozen_);
+  if (frozen_.empty()) frozen_body_.clear();
 }
 
 void Sim::Wake() {
   step_model_ = nullptr;
+  groups_.clear();
   frozen_.clear();
   frozen_body_.clear();
-  frozen_qpos_.clear();
-  frozen_dofs_.clear();
-  pinned_qpos_.clear();
-  pinned_qvel_.clear();
-  pinned_warmstart_.clear();
 }
 
 void Sim::PinFrozen() {
   mjData* d = data_.get();
-  for (std::size_t i = 0; i < frozen_qpos_.size(); ++i) d->qpos[frozen_qpos_[i]] = pinned_qpos_[i];
-  for (std::size_t i = 0; i < frozen_dofs_.size(); ++i) {
-    d->qvel[frozen_dofs_[i]] = pinned_qvel_[i];
-    d->qacc_warmstart[frozen_dofs_[i]] = pinned_warmstart_[i];
+  for (const FrozenGroup& g : groups_) {
+    for (std::size_t i = 0; i < g.qpos_adr.size(); ++i) d->qpos[g.qpos_adr[i]] = g.qpos[i];
+    for (std::size_t i = 0; i < g.dof_adr.size(); ++i) {
+      d->qvel[g.dof_adr[i]] = 0.0;
+      d->qacc_warmstart[g.dof_adr[i]] = g.warmstart[i];
+    }
   }
 }
 
-bool Sim::FrozenTouched() const {
+bool Sim::WakeTouched() {
   const mjModel* m = world_->model();
   const mjData* d = data_.get();
+  std::vector<char> touched(groups_.size(), 0);
+  bool any = false;
   for (int i = 0; i < d->ncon; ++i) {
     const mjContact& c = d->contact[i];
-    if (frozen_body_[m->geom_bodyid[c.geom1]] || frozen_body_[m->geom_bodyid[c.geom2]]) {
-      return true;
+    for (int b : {m->geom_bodyid[c.geom1], m->geom_bodyid[c.geom2]}) {
+      if (frozen_body_[b]) {
+        touched[frozen_body_[b] - 1] = 1;
+        any = true;
+      }
     }
   }
-  return false;
+  if (!any) return false;
+  ++wake_count_;
+  std::vector<FrozenGroup> keep;
+  for (std::size_t i = 0; i < groups_.size(); ++i) {
+    if (!touched[i]) keep.push_back(std::move(groups_[i]));
+  }
+  groups_ = std::move(keep);
+  UpdateFrozen();
+  return true;
 }
 
 void Sim::Forward() {

@@ -575,41 +575,72 @@ struct Executor::Run {
   // points into one of the scratch worlds
   std::unique_ptr<plan::JointPlanner> planner_;
 
-  // kHybrid: freezes the free bodies at rest that this skill does not handle, touch neither
-  // the robot nor (through a chain of contacts) a body the skill handles.
+  // kHybrid: freezes what this skill does not move and what does not touch it (through a chain
+  // of contacts): the resting parts, and the other arm with the part it holds (and the head).
+  // The bodies that can move fall into groups, joined by the kinematic tree and by contacts; a
+  // group is frozen when every one of its dofs is at rest, and wakes on its own when touched
+  // (sim::Sim::FreezeGroups).
   void FreezeBystanders() {
     if (!hybrid || !opt.freeze_resting) return;
     const mjData* d = sim.data();
-    auto free_body = [this](int b) {
-      return m->body_jntnum[b] == 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE;
-    };
-    std::vector<char> awake(m->nbody, 0);
+    const int nb = m->nbody;
+    auto movable = [this](int b) { return m->body_weldid[b] != 0; };
+    std::vector<char> awake(nb, 0);
     if (touch_body >= 0) awake[touch_body] = 1;
     if (attached >= 0) awake[attached] = 1;
-    // anything that is not static and not a free body is the robot
-    for (int b = 1; b < m->nbody; ++b) {
-      if (m->body_weldid[b] != 0 && !free_body(b)) awake[b] = 1;
+    // the arm and the bodies it hangs from (the torso) move with the skill
+    for (int b : arm.subtree_bodies()) awake[b] = 1;
+    for (int p = m->body_parentid[arm.root_body()]; p > 0; p = m->body_parentid[p]) {
+      if (movable(p)) awake[p] = 1;
     }
+    // a body without a joint of its own moves with its parent (bodies come in tree order)
+    for (int b = 1; b < nb; ++b) {
+      if (movable(b) && m->body_jntnum[b] == 0 && awake[m->body_parentid[b]]) awake[b] = 1;
+    }
+    std::vector<int> root(nb);
+    for (int b = 0; b < nb; ++b) root[b] = b;
+    auto find = [&root](int b) {
+      while (root[b] != b) b = root[b] = root[root[b]];
+      return b;
+    };
+    auto join = [&](int a, int b) {
+      if (movable(a) && movable(b) && !awake[a] && !awake[b]) root[find(a)] = find(b);
+    };
+    for (int b = 1; b < nb; ++b) join(b, m->body_parentid[b]);
+    for (int i = 0; i < d->ncon; ++i) {
+      join(m->geom_bodyid[d->contact[i].geom1], m->geom_bodyid[d->contact[i].geom2]);
+    }
+    // a group touching something awake is awake, and so on along the contacts
+    std::vector<char> group_awake(nb, 0);
+    auto is_awake = [&](int b) { return awake[b] || group_awake[find(b)]; };
     for (bool changed = true; changed;) {
       changed = false;
       for (int i = 0; i < d->ncon; ++i) {
         const int b1 = m->geom_bodyid[d->contact[i].geom1];
         const int b2 = m->geom_bodyid[d->contact[i].geom2];
-        if (awake[b1] != awake[b2] && m->body_weldid[b1] != 0 && m->body_weldid[b2] != 0) {
-          awake[b1] = awake[b2] = 1;
-          changed = true;
+        if (!movable(b1) || !movable(b2) || is_awake(b1) == is_awake(b2)) continue;
+        group_awake[find(is_awake(b1) ? b2 : b1)] = 1;
+        changed = true;
+      }
+    }
+    std::map<int, std::vector<int>> groups;  // by root
+    std::vector<char> resting(nb, 1);        // per root: every dof of the group at rest
+    for (int b = 1; b < nb; ++b) {
+      if (!movable(b) || is_awake(b)) continue;
+      const int r = find(b);
+      groups[r].push_back(b);
+      for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+        const int nv = m->jnt_type[j] == mjJNT_FREE ? 6 : m->jnt_type[j] == mjJNT_BALL ? 3 : 1;
+        for (int k = 0; k < nv; ++k) {
+          if (std::abs(d->qvel[m->jnt_dofadr[j] + k]) > opt.rest_speed) resting[r] = 0;
         }
       }
     }
-    std::vector<int> frozen;
-    for (int b = 1; b < m->nbody; ++b) {
-      if (awake[b] || !free_body(b)) continue;
-      const double* v = d->qvel + m->jnt_dofadr[m->body_jntadr[b]];
-      bool rest = true;
-      for (int k = 0; k < 6; ++k) rest = rest && std::abs(v[k]) <= opt.rest_speed;
-      if (rest) frozen.push_back(b);
+    std::vector<std::vector<int>> frozen;
+    for (auto& [r, bodies] : groups) {
+      if (resting[r]) frozen.push_back(std::move(bodies));
     }
-    sim.Freeze(frozen);
+    sim.FreezeGroups(std::move(frozen));
   }
 
   // The report of the skill as it stands: contacts, knocked bystanders, the hold, the physics

@@ -240,6 +240,39 @@ TEST_F(SimTest, FrozenBodyStaysWithoutSupportContactsAndWakesOnTouch) {
   EXPECT_GT(ContactsOf(m, sim.data(), rest), 0);
 }
 
+// Groups wake on their own: pushing one frozen box wakes its group only, and the other box
+// stays frozen where it was, without its floor contacts. A jointed body (the pusher's slide)
+// freezes too: its joint stays put against its actuator while frozen.
+TEST_F(SimTest, FrozenGroupsWakeOneByOne) {
+  auto w = World::LoadXmlString(kFreezeXml, "freeze.xml");
+  Sim& sim = MakeSim(w);
+  const mjModel* m = w->model();
+  const int rest = w->BodyId("rest"), other = w->BodyId("other"), pusher = w->BodyId("pusher");
+  sim.Step(50);
+  const int push_q = w->JointQposAddress("push");
+  const double pusher_at = sim.data()->qpos[push_q];
+  sim.data()->ctrl[w->ActuatorId("push")] = 0.6;
+  sim.FreezeGroups({{pusher}});
+  sim.Step(100);
+  EXPECT_EQ(sim.data()->qpos[push_q], pusher_at);
+  EXPECT_EQ(sim.frozen(), std::vector<int>{pusher});
+  const int other_q = m->jnt_qposadr[m->body_jntadr[other]];
+  const std::vector<double> other_at(sim.data()->qpos + other_q, sim.data()->qpos + other_q + 7);
+  sim.FreezeGroups({{rest}, {other}});
+  ASSERT_EQ(sim.frozen(), (std::vector<int>{rest, other}));
+  for (int i = 0; i < 2000 && sim.frozen().size() == 2; ++i) sim.Step(1);
+  EXPECT_EQ(sim.frozen(), std::vector<int>{other});
+  EXPECT_EQ(sim.wake_count(), 1);
+  sim.Step(200);
+  EXPECT_EQ(sim.frozen(), std::vector<int>{other});
+  EXPECT_EQ(ContactsOf(m, sim.data(), other), 0);
+  EXPECT_GT(ContactsOf(m, sim.data(), rest), 0);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(sim.data()->qpos[other_q + i], other_at[i]) << i;
+  sim.Wake();
+  sim.Step(1);
+  EXPECT_GT(ContactsOf(m, sim.data(), other), 0);
+}
+
 // A moving free body that meets a frozen one wakes it as well (the variant keeps that pair).
 TEST_F(SimTest, FrozenBodyWakesWhenAFreeBodyLandsOnIt) {
   auto w = World::LoadXmlString(kFreezeXml, "freeze.xml");

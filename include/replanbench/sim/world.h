@@ -126,14 +126,17 @@ class Sim {
   // Nothing is integrated, no force is computed (kinematic motion).
   void AdvanceKinematic(double dt, const mjModel* collision_model = nullptr);
 
-  // Resting bodies that a task does not touch. Freeze pins the free bodies `bodies` (at rest,
-  // resting on the static cell) where they are: Step then uses World::FrozenVariant, so they
-  // make no contacts with their supports, and puts their qpos, qvel and warm start back after
-  // each step. The first step or kinematic advance in which anything touches a frozen body
-  // (the robot, a moving object) wakes them all: from the next step on the World's model again,
-  // with every contact. Wake() does so explicitly; Restore and ResetToKeyframe wake too. A
-  // State saved while frozen restores unfrozen.
+  // Resting bodies that a task does not touch. FreezeGroups pins the bodies of each group (at
+  // rest; free bodies, or robot links with every body welded to them) where they are: Step then
+  // uses World::FrozenVariant of all of them, so they make no contacts with their supports nor
+  // with each other, and puts their qpos, their warm start and a zero qvel back after each step.
+  // The first step or kinematic advance in which anything touches a frozen body wakes that
+  // body's group (and every other group touched then): from the next step on the variant of
+  // the groups still frozen, or the World's model when none is. Freeze(bodies) is one group.
+  // Wake() wakes every group; Restore and ResetToKeyframe wake too. A State saved while frozen
+  // restores unfrozen.
   void Freeze(std::vector<int> bodies);
+  void FreezeGroups(std::vector<std::vector<int>> groups);
   void Wake();
   // The bodies frozen now (empty when none).
   const std::vector<int>& frozen() const { return frozen_; }
@@ -165,16 +168,22 @@ class Sim {
   };
   void CollectWarnings();
   const mjModel* StepModel() const { return step_model_ ? step_model_ : world_->model(); }
+  struct FrozenGroup {
+    std::vector<int> bodies;              // sorted
+    std::vector<int> qpos_adr, dof_adr;   // their joints' addresses
+    std::vector<mjtNum> qpos, warmstart;  // pinned values
+  };
+  void UpdateFrozen();  // frozen_, frozen_body_ and step_model_ from groups_
   void PinFrozen();
-  bool FrozenTouched() const;
+  // Wakes the groups a contact of the current data touches; true when it woke any.
+  bool WakeTouched();
 
   std::shared_ptr<const World> world_;
   std::unique_ptr<mjData, DataDeleter> data_;
   const mjModel* step_model_ = nullptr;  // FrozenVariant while bodies are frozen
-  std::vector<int> frozen_;
-  std::vector<char> frozen_body_;               // per body: 1 while frozen
-  std::vector<int> frozen_qpos_, frozen_dofs_;  // addresses of the frozen free joints
-  std::vector<mjtNum> pinned_qpos_, pinned_qvel_, pinned_warmstart_;
+  std::vector<FrozenGroup> groups_;
+  std::vector<int> frozen_;       // every group's bodies, sorted
+  std::vector<int> frozen_body_;  // per body: 1 + its group while frozen, else 0
   int wake_count_ = 0;
   std::vector<std::string> warnings_;
   std::array<int, mjNWARNING> seen_warning_counts_{};
