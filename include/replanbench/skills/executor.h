@@ -26,10 +26,13 @@
 // dynamics from the state before that stride, for the rest of that motion, where the contact plays
 // out and is judged as in kFull (transit_handbacks counts them). Opening, closing, the last
 // approach, lifting, the return's descent, releasing and every settle run in dynamics; so does the
-// whole skill under a blocked-motion or missed-pick fault. kHybrid also freezes (sim::Sim::Freeze)
-// the free bodies at rest that the skill does not handle and that touch neither the robot nor,
-// through a chain of contacts, a body the skill handles, for the duration of the skill; a touch
-// wakes them. bench/bench_physics measures the agreement of the two modes.
+// whole skill under a blocked-motion or missed-pick fault. kHybrid also freezes
+// (sim::Sim::FreezeGroups), for the duration of the skill, what the skill neither moves nor
+// touches: the bodies that can move, other than the arm, the torso it hangs from and the part it
+// handles, form groups joined by the kinematic tree and by contacts (the other arm with the part
+// it holds, the head, each resting part); a group at rest that touches nothing awake, even
+// through a chain of contacts, freezes, and wakes alone when touched. bench/bench_physics
+// measures the agreement of the two modes.
 //
 // Units: m, rad, s (ExecutorOptions says each). Not thread-safe: one Executor per thread; the
 // model is only read. Errors: a skill that fails (no IK, no plan, a lost hold, a contact)
@@ -84,7 +87,7 @@ std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSe
 
 struct ExecutorOptions {
   PhysicsMode physics = PhysicsMode::kHybrid;  // see the header comment
-  bool freeze_resting = true;                  // kHybrid: freeze resting bystanders
+  bool freeze_resting = true;                  // kHybrid: freeze resting bystanders, other arm
   // kHybrid: every dof other than the moving arm's (and a carried part's) slower than this
   // (m/s, rad/s) counts as at rest; the arm within this of its setpoint (rad) may go kinematic
   double rest_speed = 0.005;
