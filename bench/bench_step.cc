@@ -9,7 +9,10 @@
 // per-episode set-up (the candidate funnel) beside them, in both physics modes
 // (skills::PhysicsMode: full, the reference, and hybrid, the default), and the median divided by
 // 1,000 bare mj_steps of the cell from its fixation keyframe measured in the same run (target <=
-// 0.5). Benchmarks are not tests (house style, practice 13).
+// 0.5): after the trials (the best of three), and, since the host's slow phases last seconds,
+// also before each trial (ratio_interleaved: the median over steps of each step divided by the
+// yardstick taken just before its trial; the trials are played one by one). Benchmarks are
+// not tests (house style, practice 13).
 //
 // Run: build/bench/bench_step [--benchmark_filter=...]   (RB_BENCH_KEEP=DIR keeps the databases)
 #include <benchmark/benchmark.h>
@@ -76,13 +79,13 @@ double Quantile(std::vector<double> v, double q) {
 
 // 1,000 bare mj_step calls of the cell from its fixation keyframe (no gravity feed-forward, no
 // wrapper), s: the yardstick the step is divided by, measured in the same run
-double BareMjSteps() {
+double BareMjSteps(int repeats = 3) {
   const auto world = sim::World::LoadCell();
   const mjModel* m = world->model();
   mjData* d = mj_makeData(m);
   const int key = world->KeyframeId("fixation");
   double best = 1e30;
-  for (int repeat = 0; repeat < 3; ++repeat) {
+  for (int repeat = 0; repeat < repeats; ++repeat) {
     mj_resetDataKeyframe(m, d, key);
     mj_forward(m, d);
     const auto start = std::chrono::steady_clock::now();
@@ -117,24 +120,39 @@ void BM_SyntheticActionStep(benchmark::State& state) {
                                                    prompts);
   };
   StepTimes times;
+  std::vector<double> interleaved;  // each step over the bare yardstick taken just before its trial
+  std::vector<double> bare_before;
   double run_s = 0;
   for (auto _ : state) {
-    const fs::path out =
+    // one trial at a time, each after its own yardstick: the host's slow phases last seconds,
+    // so a yardstick taken once, after every trial, misses the phase a trial ran in
+    const fs::path base =
         fs::temp_directory_path() / ("rb_bench_step_" + std::to_string(::getpid()) +
                                      (full ? "_f" : "_n") + (hybrid ? "h" : "p"));
-    fs::remove_all(out);
-    const auto start = std::chrono::steady_clock::now();
-    ablate::RunScenariosParallel(scenarios, rc, env, maker, out, false, 1);
-    run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    state.SetIterationTime(run_s);
-    times = ReadStepTimes(out / "run.sqlite");
-    // RB_BENCH_KEEP=DIR keeps each run's database there (DIR/<label>.sqlite) for a closer look
-    if (const char* keep = std::getenv("RB_BENCH_KEEP")) {
-      fs::create_directories(keep);
-      fs::copy_file(out / "run.sqlite", fs::path(keep) / (out.filename().string() + ".sqlite"),
-                    fs::copy_options::overwrite_existing);
+    run_s = 0;
+    times = {};
+    for (std::size_t k = 0; k < scenarios.size(); ++k) {
+      const fs::path out = base.string() + "_" + std::to_string(k + 1);
+      fs::remove_all(out);
+      const double bare = BareMjSteps(1);
+      bare_before.push_back(bare);
+      const auto start = std::chrono::steady_clock::now();
+      ablate::RunScenariosParallel({scenarios[k]}, rc, env, maker, out, false, 1);
+      run_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const StepTimes t = ReadStepTimes(out / "run.sqlite");
+      times.steps.insert(times.steps.end(), t.steps.begin(), t.steps.end());
+      times.single.insert(times.single.end(), t.single.begin(), t.single.end());
+      times.episodes_s += t.episodes_s;
+      for (double w : t.steps) interleaved.push_back(w / bare);
+      // RB_BENCH_KEEP=DIR keeps each trial's database there (DIR/<label>.sqlite)
+      if (const char* keep = std::getenv("RB_BENCH_KEEP")) {
+        fs::create_directories(keep);
+        fs::copy_file(out / "run.sqlite", fs::path(keep) / (out.filename().string() + ".sqlite"),
+                      fs::copy_options::overwrite_existing);
+      }
+      fs::remove_all(out);
     }
-    fs::remove_all(out);
+    state.SetIterationTime(run_s);
   }
   double sum = 0;
   for (double s : times.steps) sum += s;
@@ -149,6 +167,10 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   const double bare = BareMjSteps();
   state.counters["bare_1000_mj_step_s"] = bare;
   state.counters["ratio_to_1000_mj_steps"] = Quantile(times.steps, 0.5) / bare;
+  // the median of each step over the yardstick taken just before its trial (1,000 steps, once)
+  state.counters["ratio_interleaved"] = Quantile(interleaved, 0.5);
+  state.counters["bare_before_trials_min_s"] = Quantile(bare_before, 0);
+  state.counters["bare_before_trials_max_s"] = Quantile(bare_before, 1);
   // episode wall outside its steps: the funnel, the environment, the initial capture's context
   state.counters["setup_per_episode_s"] = (times.episodes_s - sum) / kTrials;
   state.SetLabel(std::string(full ? "corrections full" : "corrections none") + ", physics " +
