@@ -198,6 +198,42 @@ TEST(PhysicsModeTest, HybridAndFullRegraspsAgree) {
   }
 }
 
+// Hybrid mode freezes the other arm with the extrusion it holds for the whole regrasp (they
+// rest and touch nothing the skill moves): their joints are exactly where they were, while the
+// regrasping arm moved. (A left-arm regrasp from the keyframe wakes the right arm 6 ms in: the
+// lying extrusion, eased by the opening gripper, touches the standing one.)
+TEST(PhysicsModeTest, HybridHoldsTheOtherArmAndItsPieceStill) {
+  const mjModel* m = Cell()->model();
+  const Arm arm = Arm::kRight, other = Arm::kLeft;
+  sim::Sim sim(Cell());
+  sim.ResetToKeyframe("fixation");
+  const CandidateSet set = grasp::GenerateCandidates(m, sim.data(), arm, 5);
+  ASSERT_FALSE(set.Feasible().empty());
+  Executor hybrid(m, ModePair(5).hybrid_options);
+  const int piece = grasp::HeldBody(m, sim.data(), hybrid.arm(other));
+  ASSERT_GE(piece, 0);
+  std::vector<int> still_adr;  // qpos of the other arm's subtree and of its piece
+  std::vector<int> bodies = hybrid.arm(other).subtree_bodies();
+  bodies.push_back(piece);
+  for (int b : bodies) {
+    for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+      const int n = m->jnt_type[j] == mjJNT_FREE ? 7 : 1;
+      for (int k = 0; k < n; ++k) still_adr.push_back(m->jnt_qposadr[j] + k);
+    }
+  }
+  std::vector<double> at;
+  for (int a : still_adr) at.push_back(sim.data()->qpos[a]);
+  const robot::VecX q0 = hybrid.arm(arm).Get(sim.data()->qpos);
+  const ExecutionReport r = hybrid.ExecuteRegrasp(sim, arm, *set.Feasible().back());
+  ASSERT_TRUE(r.completed) << r.failure;
+  EXPECT_GT((hybrid.arm(arm).Get(sim.data()->qpos) - q0).norm(), 1e-3);
+  for (std::size_t i = 0; i < still_adr.size(); ++i) {
+    EXPECT_EQ(sim.data()->qpos[still_adr[i]], at[i])
+        << robot::ArmName(arm) << " regrasp, qpos[" << still_adr[i] << "] moved by "
+        << sim.data()->qpos[still_adr[i]] - at[i];
+  }
+}
+
 TEST(PhysicsModeTest, HybridAndFullToolPickHandOverAndReturnAgree) {
   const mjModel* m = Cell()->model();
   const ModePair modes;
