@@ -193,7 +193,7 @@ PairList ArmPlanningPairs(CollisionWorld* world, const robot::ArmModel& arm,
 }
 
 CollisionWorld::CollisionWorld(const mjModel* m, double padding)
-    : m_(m), d_(mj_makeData(m)), padding_(padding) {
+    : m_(m), d_(robot::MakeMjData(m)), padding_(padding) {
   RB_CHECK(d_ != nullptr);
   entries_.resize(m->ngeom);
   for (int g = 0; g < m->ngeom; ++g) {

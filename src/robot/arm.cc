@@ -7,6 +7,7 @@
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/enum_names.h"
+#include "replanbench/sim/data_pool.h"
 #include "replanbench/sim/frames.h"
 
 namespace replanbench::robot {
@@ -105,8 +106,12 @@ bool ArmModel::WithinLimits(const VecX& q, double tol) const {
   return true;
 }
 
+void MjDataDeleter::operator()(mjData* d) const { sim::ReleaseData(d); }
+
+MjDataPtr MakeMjData(const mjModel* m) { return MjDataPtr(sim::MakeData(m)); }
+
 Kinematics::Kinematics(const mjModel* m, const ArmModel& arm)
-    : m_(m), arm_(arm), d_(mj_makeData(m)) {
+    : m_(m), arm_(arm), d_(MakeMjData(m)) {
   RB_CHECK(d_ != nullptr);
   mju_copy(d_->qpos, m->qpos0, m->nq);
 }

@@ -1,5 +1,6 @@
 rb_module(sim
   SOURCES
+    data_pool.cc
     frames.cc
     mujoco_guard.cc
     world.cc

@@ -9,6 +9,7 @@
 #include "replanbench/common/check.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/provenance.h"
+#include "replanbench/sim/data_pool.h"
 #include "replanbench/sim/mujoco_guard.h"
 
 namespace replanbench::sim {
@@ -200,14 +201,18 @@ std::string World::Name(mjtObj type, int id) const {
 // ---- Sim ----
 
 void Sim::DataDeleter::operator()(mjData* d) const {
-  if (d) mj_deleteData(d);
+  if (discard) {
+    DiscardData(d);
+  } else {
+    ReleaseData(d);
+  }
 }
 
 Sim::Sim(std::shared_ptr<const World> world) : world_(std::move(world)) {
   RB_CHECK(world_ != nullptr);
   mjData* d = nullptr;
   const mjModel* m = world_->model();
-  GuardedCallOrThrow("Sim: mj_makeData", [&] { d = mj_makeData(m); });
+  GuardedCallOrThrow("Sim: mj_makeData", [&] { d = MakeData(m); });
   data_.reset(d);
   GuardedCallOrThrow("Sim: mj_forward", [&] { mj_forward(m, d); });
   CollectWarnings();
@@ -250,9 +255,10 @@ void Sim::Step(int n) {
       }
     });
     if (!error.empty()) {
-      // a data after an error is never reused
+      // a data after an error is never reused (nor kept for another Sim)
       Wake();
       GuardedCall([&] { mj_resetData(world_->model(), d); });
+      data_.get_deleter().discard = true;
       seen_warning_counts_.fill(0);
       TakeThreadWarnings();
       ThrowSimError("Sim::Step", error);

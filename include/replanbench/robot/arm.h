@@ -87,10 +87,13 @@ class ArmModel {
   std::vector<int> subtree_bodies_;
 };
 
+// Gives the data back to sim's pool (sim/data_pool.h), which MakeData below takes it from.
 struct MjDataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
+  void operator()(mjData* d) const;
 };
 using MjDataPtr = std::unique_ptr<mjData, MjDataDeleter>;
+// A reset mjData of `m` from sim's pool (what mj_makeData gives, without faulting in new pages).
+MjDataPtr MakeMjData(const mjModel* m);
 
 // FK and Jacobians for one arm on a private mjData. Not thread-safe: one per thread.
 class Kinematics {

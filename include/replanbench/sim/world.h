@@ -164,6 +164,8 @@ class Sim {
 
  private:
   struct DataDeleter {
+    DataDeleter() noexcept : discard(false) {}
+    bool discard;  // after a MuJoCo error: deleted, not kept for another Sim
     void operator()(mjData* d) const;
   };
   void CollectWarnings();
