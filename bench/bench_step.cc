@@ -80,7 +80,7 @@ double Quantile(std::vector<double> v, double q) {
 // 1,000 bare mj_step calls of the cell from its fixation keyframe (no gravity feed-forward, no
 // wrapper), s: the yardstick the step is divided by, measured in the same run
 double BareMjSteps(int repeats = 3) {
-  const auto world = sim::World::LoadCell();
+  static const auto world = sim::World::LoadCell();
   const mjModel* m = world->model();
   mjData* d = mj_makeData(m);
   const int key = world->KeyframeId("fixation");

@@ -301,12 +301,13 @@ void Sim::FreezeGroups(std::vector<std::vector<int>> groups) {
       // a body without joints of its own moves with the body it is welded to: that one too
       RB_CHECK_MSG(std::binary_search(bodies.begin(), bodies.end(), m->body_weldid[b]),
                    "a frozen body's group holds the body it is welded to");
-      for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
-        const int nq = m->jnt_type[j] == mjJNT_FREE ? 7 : m->jnt_type[j] == mjJNT_BALL ? 4 : 1;
-        const int nv = m->jnt_type[j] == mjJNT_FREE ? 6 : m->jnt_type[j] == mjJNT_BALL ? 3 : 1;
-        for (int k = 0; k < nq; ++k) g.qpos_adr.push_back(m->jnt_qposadr[j] + k);
-        for (int k = 0; k < nv; ++k) g.dof_adr.push_back(m->jnt_dofadr[j] + k);
+      // a body's joints are consecutive, and so are their qpos (up to the next joint's) and dofs
+      if (m->body_jntnum[b] > 0) {
+        const int j_end = m->body_jntadr[b] + m->body_jntnum[b];
+        const int q_end = j_end < m->njnt ? m->jnt_qposadr[j_end] : m->nq;
+        for (int a = m->jnt_qposadr[m->body_jntadr[b]]; a < q_end; ++a) g.qpos_adr.push_back(a);
       }
+      for (int k = 0; k < m->body_dofnum[b]; ++k) g.dof_adr.push_back(m->body_dofadr[b] + k);
     }
     for (int a : g.qpos_adr) g.qpos.push_back(d->qpos[a]);
     for (int a : g.dof_adr) g.warmstart.push_back(d->qacc_warmstart[a]);

@@ -629,11 +629,8 @@ struct Executor::Run {
       if (!movable(b) || is_awake(b)) continue;
       const int r = find(b);
       groups[r].push_back(b);
-      for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
-        const int nv = m->jnt_type[j] == mjJNT_FREE ? 6 : m->jnt_type[j] == mjJNT_BALL ? 3 : 1;
-        for (int k = 0; k < nv; ++k) {
-          if (std::abs(d->qvel[m->jnt_dofadr[j] + k]) > opt.rest_speed) resting[r] = 0;
-        }
+      for (int k = 0; k < m->body_dofnum[b]; ++k) {
+        if (std::abs(d->qvel[m->body_dofadr[b] + k]) > opt.rest_speed) resting[r] = 0;
       }
     }
     std::vector<std::vector<int>> frozen;
