@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# a compiler cache, where one is installed, makes rebuilds and extra work trees cheap
+find_program(RB_CCACHE ccache)
+if(RB_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${RB_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${RB_CCACHE})
+endif()
+
 option(RB_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(RB_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
