@@ -47,3 +47,8 @@ if(RB_PYTHON3)
   add_test(NAME calibration_doc
            COMMAND ${RB_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/calibrate.py --check)
 endif()
+
+# the house style's size limits: no file under src/ over 600 lines, no function over 120
+if(RB_PYTHON3)
+  add_test(NAME source_sizes COMMAND ${RB_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_sizes.py)
+endif()

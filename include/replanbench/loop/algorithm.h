@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "replanbench/common/error.h"
+#include "replanbench/common/failure_kind.h"
 #include "replanbench/common/image.h"
 #include "replanbench/common/image_evidence.h"
 #include "replanbench/loop/context.h"
@@ -135,7 +136,8 @@ struct ExecutionResult {
   bool executed = false;    // a motion ran to its end (it may still be wrong: faults, slips)
   std::string executed_id;  // the candidate that was executed (a fallback when the first failed)
   std::string detail;       // skill outcome, fault injected, planner status
-  std::vector<std::string> physics_warnings;  // MuJoCo's warnings during the skills, in order
+  FailureKind failure_kind = FailureKind::kNone;  // why it did not do what was asked
+  std::vector<std::string> physics_warnings;      // MuJoCo's warnings during the skills, in order
 };
 
 struct ExternalRequest {

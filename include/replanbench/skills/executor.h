@@ -46,6 +46,7 @@
 #include <string>
 #include <vector>
 
+#include "replanbench/common/failure_kind.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
 #include "replanbench/plan/planner.h"
@@ -158,15 +159,16 @@ struct ExecutorOptions {
 };
 
 struct ExecutionReport {
-  std::string skill;            // "regrasp", "pick_tool", "hand_over", "return_tool"
-  bool completed = false;       // every phase ran (says nothing about the outcome)
-  std::string failure;          // why it stopped early ("planning failed: ...")
-  std::string fault_injected;   // FaultKindName of the injected fault
-  int executed_candidate = -1;  // regrasp: the id actually executed
-  int executed_slot = -1;       // pick tool: the slot actually picked
-  std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...
-  std::vector<std::string> knocked;              // bystander bodies moved > knock_distance
-  std::vector<std::string> notes;                // relaxations applied, for the record
+  std::string skill;       // "regrasp", "pick_tool", "hand_over", "return_tool"
+  bool completed = false;  // every phase ran (says nothing about the outcome)
+  std::string failure;     // why it stopped early ("planning failed: ...")
+  FailureKind failure_kind = FailureKind::kNone;  // the same, as a value (kNone: no stop)
+  std::string fault_injected;                     // FaultKindName of the injected fault
+  int executed_candidate = -1;                    // regrasp: the id actually executed
+  int executed_slot = -1;                         // pick tool: the slot actually picked
+  std::vector<std::string> unexpected_contacts;   // "LARM_JOINT4_Link vs bench_top", ...
+  std::vector<std::string> knocked;               // bystander bodies moved > knock_distance
+  std::vector<std::string> notes;                 // relaxations applied, for the record
   // MuJoCo's warnings (sim::Sim::TakeWarnings) since the last skill on this Sim, collected when
   // the skill ends: "mjWARN_BADQACC x3 (info 7)", ... Recorded, never judged.
   std::vector<std::string> physics_warnings;

@@ -23,6 +23,8 @@
 #include <string_view>
 #include <vector>
 
+#include "replanbench/common/failure_kind.h"
+
 namespace replanbench::store {
 
 // The four correction configurations of Table 3.
@@ -181,6 +183,7 @@ struct AttemptRecord {
   std::string internal_reason;       // e_logic when rejected
   bool executed = false;             // the top candidate was executed in the simulator
   std::optional<bool> execution_ok;  // the skill reported a completed motion (when executed)
+  FailureKind failure_kind = FailureKind::kNone;  // why the execution failed (attempts column)
   ExternalVerdict external_verdict = ExternalVerdict::kNotRun;
   std::string external_reason;  // e_phys when NO
   // The judge (simulator ground truth, never a model) on this attempt.
