@@ -10,6 +10,7 @@
 #include "replanbench/common/enum_names.h"
 #include "replanbench/plan/collision_world.h"
 #include "replanbench/sim/frames.h"
+#include "stops.h"
 
 namespace replanbench::skills {
 
@@ -436,7 +437,7 @@ struct Executor::Run {
                           Transit transit = {}) {
     if (fault.kind == FaultKind::kBlockedMotion) {
       Track(tr, fault.blocked_fraction * tr.Duration());
-      rep.failure = "motion blocked";
+      SetStop(stops::kMotionBlocked);
       return false;
     }
     Track(tr, -1, transit);
@@ -640,6 +641,17 @@ struct Executor::Run {
     sim.FreezeGroups(std::move(frozen));
   }
 
+  // Records why the skill stops early, as text (`why`'s, then `detail`) and as a value.
+  void SetStop(const StopReason& why, const std::string& detail = "") {
+    rep.failure = std::string(why.text) + detail;
+    rep.failure_kind = why.kind;
+  }
+  // Stops the skill early: the report as it stands (Done), saying why.
+  ExecutionReport Stop(const StopReason& why, const std::string& detail = "") {
+    SetStop(why, detail);
+    return Done();
+  }
+
   // The report of the skill as it stands: contacts, knocked bystanders, the hold, the physics
   // warnings, wall time.
   ExecutionReport Done() {
@@ -686,8 +698,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
 
   run.touch_body = grasp::HeldBody(m_, sim.data(), a);
   if (run.touch_body < 0) {
-    rep.failure = "the arm holds no piece";
-    return done();
+    return run.Stop(stops::kNoPieceHeld);
   }
   run.FreezeBystanders();
   // goal configurations: from the candidate, else by IK
@@ -695,13 +706,11 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
   if (q_grasp.size() != a.dof() || q_pre.size() != a.dof()) {
     auto g = run.Ik(cand.X_WT, run.Q(), rng);
     if (!g) {
-      rep.failure = "no IK solution for the candidate";
-      return done();
+      return run.Stop(stops::kIkCandidate);
     }
     auto p = run.Ik(cand.X_WT_pre, g->q, rng);
     if (!p) {
-      rep.failure = "no IK solution for the pre-grasp";
-      return done();
+      return run.Stop(stops::kIkPregrasp);
     }
     q_grasp = g->q;
     q_pre = p->q;
@@ -715,8 +724,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     if (retreat) break;
   }
   if (!retreat) {
-    rep.failure = "no IK solution for the retreat";
-    return done();
+    return run.Stop(stops::kIkRetreat);
   }
   if (fault.kind != FaultKind::kBlockedMotion && fault.kind != FaultKind::kMissedPick) {
     // retreat, transfer to the pre-grasp and approach as one motion, through its corners
@@ -725,8 +733,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     auto motion = run.PlanMotion({q_pre}, static_cast<std::uint64_t>(cand.id),
                                  {run.commanded, retreat->q}, {q_grasp});
     if (!motion) {
-      rep.failure = "planning failed: " + motion.error().message;
-      return done();
+      return run.Stop(stops::kPlanningFailed, motion.error().message);
     }
     run.Track(*motion->trajectory, -1, Transit{true, true, true});
   } else {
@@ -735,8 +742,7 @@ ExecutionReport Executor::ExecuteRegrasp(sim::Sim& sim, Arm which,
     auto motion =
         run.PlanMotion({q_pre}, static_cast<std::uint64_t>(cand.id), {}, {}, /*blend=*/false);
     if (!motion) {
-      rep.failure = "planning failed: " + motion.error().message;
-      return done();
+      return run.Stop(stops::kPlanningFailed, motion.error().message);
     }
     if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
     // the approach stops short
@@ -785,14 +791,12 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
   const grasp::ToolInfo* tool = nullptr;
   for (const auto& t : tools_) {
     if (PadsHold(m_, sim.data(), a, t.body)) {
-      rep.failure = "the gripper already holds " + t.name;
-      return done();
+      return run.Stop(stops::kAlreadyHolds, t.name);
     }
     if (t.slot == use_slot) tool = &t;
   }
   if (!tool) {
-    rep.failure = "no driver in slot " + std::to_string(use_slot);
-    return done();
+    return run.Stop(stops::kNoDriverInSlot, std::to_string(use_slot));
   }
   run.touch_body = tool->body;
   run.FreezeBystanders();
@@ -820,29 +824,25 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     if (grasp_q) break;
   }
   if (!grasp_q) {
-    rep.failure = "no IK solution for the pick";
-    return done();
+    return run.Stop(stops::kIkPick);
   }
   auto pre = run.Ik(X_grasp * Translate(Vec3(0, 0, -opt_.tool_approach_distance)), grasp_q->q, rng);
   if (!pre) {
-    rep.failure = "no IK solution above the driver";
-    return done();
+    return run.Stop(stops::kIkAboveDriver);
   }
   run.Gripper(opt_.open_ctrl, opt_.tool_open_time);
   if (fault.kind != FaultKind::kBlockedMotion && fault.kind != FaultKind::kMissedPick) {
     // transfer and approach as one motion (blended where collision-free)
     auto motion = run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {grasp_q->q});
     if (!motion) {
-      rep.failure = "planning failed: " + motion.error().message;
-      return done();
+      return run.Stop(stops::kPlanningFailed, motion.error().message);
     }
     run.Track(*motion->trajectory, -1, Transit{true, false, true});
   } else {
     auto motion =
         run.PlanMotion({pre->q}, static_cast<std::uint64_t>(use_slot), {}, {}, /*blend=*/false);
     if (!motion) {
-      rep.failure = "planning failed: " + motion.error().message;
-      return done();
+      return run.Stop(stops::kPlanningFailed, motion.error().message);
     }
     if (!run.TrackUnlessBlocked(*motion->trajectory, fault)) return done();
     auto s = run.Ik(
@@ -863,8 +863,7 @@ ExecutionReport Executor::PickTool(sim::Sim& sim, int slot, const FaultSpec& fau
     lift = run.Ik(Translate(Vec3(0, 0, f * opt_.lift_distance)) * X_grasp, grasp_q->q, rng);
   }
   if (!lift) {
-    rep.failure = "no IK solution for the lift";
-    return done();
+    return run.Stop(stops::kIkLift);
   }
   run.attached = tool->body;
   run.MoveStraight(lift->q);
@@ -882,15 +881,13 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     if (PadsHold(m_, sim.data(), a, t.body)) run.touch_body = t.body;
   }
   if (run.touch_body < 0) {
-    rep.failure = "no driver in the gripper";
-    return done();
+    return run.Stop(stops::kNoDriverHeld);
   }
   run.attached = run.touch_body;
   run.FreezeBystanders();
   const int site = mj_name2id(m_, mjOBJ_SITE, "handover");
   if (site < 0) {
-    rep.failure = "the model has no handover site";
-    return done();
+    return run.Stop(stops::kNoHandoverSite);
   }
   // the TCP goes to the handover site; the hand keeps its orientation, tipped towards the worker
   // (about W's y axis) as far as reach needs
@@ -907,13 +904,11 @@ ExecutionReport Executor::HandOver(sim::Sim& sim, const FaultSpec& fault) {
     if (g) goals.push_back(g->q);
   }
   if (goals.empty()) {
-    rep.failure = "no IK solution at the handover pose";
-    return done();
+    return run.Stop(stops::kIkHandover);
   }
   auto motion = run.PlanMotion(goals, 1);
   if (!motion) {
-    rep.failure = "planning failed: " + motion.error().message;
-    return done();
+    return run.Stop(stops::kPlanningFailed, motion.error().message);
   }
   const VecX goal_q = motion->path.waypoints.back();
   if (!run.TrackUnlessBlocked(*motion->trajectory, fault, Transit{true, false, false})) {
@@ -944,10 +939,8 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     if (PadsHold(m_, sim.data(), a, t.body)) run.touch_body = t.body;
   }
   const int site = mj_name2id(m_, mjOBJ_SITE, ("slot_" + std::to_string(slot)).c_str());
-  if (run.touch_body < 0 || site < 0) {
-    rep.failure = run.touch_body < 0 ? "no driver in the gripper" : "no such slot";
-    return done();
-  }
+  if (run.touch_body < 0) return run.Stop(stops::kNoDriverHeld);
+  if (site < 0) return run.Stop(stops::kNoSuchSlot);
   run.attached = run.touch_body;
   run.FreezeBystanders();
   // the grip on the driver as it is now; the driver goes back upright (the hand-over pitches it
@@ -975,13 +968,11 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     if (in) break;
   }
   if (!above || !in) {
-    rep.failure = "no IK solution above the slot";
-    return done();
+    return run.Stop(stops::kIkAboveSlot);
   }
   auto motion = run.PlanMotion({above->q}, 100 + static_cast<std::uint64_t>(slot));
   if (!motion) {
-    rep.failure = "planning failed: " + motion.error().message;
-    return done();
+    return run.Stop(stops::kPlanningFailed, motion.error().message);
   }
   if (!run.TrackUnlessBlocked(*motion->trajectory, fault, Transit{true, false, false})) {
     return done();
@@ -995,8 +986,7 @@ ExecutionReport Executor::ReturnTool(sim::Sim& sim, int slot, const FaultSpec& f
     auto q = run.Ik(X, down.back(), rng);
     if (!q) {
       // the driver stays in the hand above the slot rather than dropping
-      rep.failure = "no IK solution on the descent into the slot";
-      return done();
+      return run.Stop(stops::kIkDescent);
     }
     down.push_back(q->q);
   }

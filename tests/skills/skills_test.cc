@@ -423,6 +423,7 @@ TEST(ToolTest, PickWithADriverInTheGripperStopsBeforeMoving) {
   const ExecutionReport second = exec.PickTool(s, 3);
   EXPECT_FALSE(second.completed);
   EXPECT_EQ(second.failure, "the gripper already holds driver_2_5");
+  EXPECT_EQ(second.failure_kind, FailureKind::kOther);
   EXPECT_EQ(second.physics_steps, 0);
 }
 

@@ -162,13 +162,15 @@ struct ExecutionReport {
   std::string skill;       // "regrasp", "pick_tool", "hand_over", "return_tool"
   bool completed = false;  // every phase ran (says nothing about the outcome)
   std::string failure;     // why it stopped early ("planning failed: ...")
-  FailureKind failure_kind = FailureKind::kNone;  // the same, as a value (kNone: no stop)
-  std::string fault_injected;                     // FaultKindName of the injected fault
-  int executed_candidate = -1;                    // regrasp: the id actually executed
-  int executed_slot = -1;                         // pick tool: the slot actually picked
-  std::vector<std::string> unexpected_contacts;   // "LARM_JOINT4_Link vs bench_top", ...
-  std::vector<std::string> knocked;               // bystander bodies moved > knock_distance
-  std::vector<std::string> notes;                 // relaxations applied, for the record
+  // the same, as a value: kNone when every phase ran (contacts, knocks and the injected fault
+  // are their own fields); kOther for a stop none of the other kinds names
+  FailureKind failure_kind = FailureKind::kNone;
+  std::string fault_injected;                    // FaultKindName of the injected fault
+  int executed_candidate = -1;                   // regrasp: the id actually executed
+  int executed_slot = -1;                        // pick tool: the slot actually picked
+  std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...
+  std::vector<std::string> knocked;              // bystander bodies moved > knock_distance
+  std::vector<std::string> notes;                // relaxations applied, for the record
   // MuJoCo's warnings (sim::Sim::TakeWarnings) since the last skill on this Sim, collected when
   // the skill ends: "mjWARN_BADQACC x3 (info 7)", ... Recorded, never judged.
   std::vector<std::string> physics_warnings;
