@@ -26,6 +26,14 @@ if(TARGET replanbench)
                    ${PROJECT_SOURCE_DIR})
 endif()
 
+# seeds, run's summary and signals, ablate --plan's times, exit codes: through the binary
+if(TARGET replanbench)
+  add_test(NAME integrity_cli
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integrity_cli.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(integrity_cli PROPERTIES TIMEOUT 300)
+endif()
+
 # same seed, same database whatever the load and --jobs (issue 12, item 6): a small MuJoCo grid
 # idle, under competing CPU load and with one job, compared without the volatile columns
 if(TARGET replanbench)

@@ -126,7 +126,7 @@ expect "grid: an unknown synthetic profile under --plan" 2 "at \$.vlms[0]" "gpt-
   "$bin" ablate --grid "$tmp/grid.json" --plan
 check "grid: nothing was written" "$(ls "$tmp" | grep -c gridrun)" 0
 expect "plan: a warning above --warn-hours" 0 "warning: the expected wall time" -- \
-  "$bin" ablate --grid "$src/grids/paper.json" --plan --warn-hours 1
+  "$bin" ablate --grid "$src/grids/paper.json" --plan --warn-hours 0.1
 
 # --- scenarios whose axis cannot mean anything, in both environments
 sed 's/"axis": "y"/"axis": "x"/' "$src/scenarios/table3/trial_11.json" >"$tmp/bad_axis.json"
@@ -139,7 +139,7 @@ done
 # --- option ranges and file-system faults are input errors (exit 2)
 expect "ablate --seeds: a seed twice" 2 "--seeds: seed 0 is given twice" -- \
   "$bin" ablate --grid "$src/grids/paper.json" --plan --seeds 0 0
-expect "ablate --seeds: a negative seed" 2 "--seeds: expected integers >= 0, found -1" -- \
+expect "ablate --seeds: a negative seed" 2 "--seeds: expected an unsigned 64-bit integer" "found \"-1\"" -- \
   "$bin" ablate --grid "$src/grids/paper.json" --plan --seeds -1
 expect "ablate --seeds 0: the paper's single pass" 0 "episodes 130," -- \
   "$bin" ablate --grid "$src/grids/paper.json" --plan --seeds 0

@@ -1,6 +1,9 @@
 #include "replanbench/ablate/grid.h"
 
 #include <algorithm>
+#include <charconv>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <optional>
 
@@ -94,16 +97,95 @@ Sweep ParseSweep(JsonReader& w) {
   if (sweep.values.empty()) w.Fail("values", "at least one number", "an empty array");
   RequireUnique(w.file(), w.PathOf("values"), sweep.values, "value", FormatNumber);
   for (std::size_t i = 0; i < sweep.values.size(); ++i) {
+    // each value within the parameter's range: "FILE: at $.sweep.values[i]: expected ..."
     vlm::SyntheticProfile scratch;
-    try {
-      vlm::SetProfileParameter(&scratch, sweep.parameter, sweep.values[i], "");
-    } catch (const InputError&) {
-      w.Fail(Indexed("values", i), std::string(parameter->range) + " for " + sweep.parameter,
-             FormatNumber(sweep.values[i]));
-    }
+    vlm::SetProfileParameter(&scratch, sweep.parameter, sweep.values[i],
+                             w.file() + ": at " + w.PathOf(Indexed("values", i)));
   }
   w.Finish();
   return sweep;
+}
+
+// the numbers of a grid file's top-level "seeds" array as written (a number past 2^64-1 or
+// with a fraction is kept only as a double by the parser); empty where the file is unreadable
+class SeedTexts : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  std::vector<std::string> texts;
+
+  bool null() override { return Value("null"); }
+  bool boolean(bool b) override { return Value(b ? "true" : "false"); }
+  bool number_integer(number_integer_t v) override { return Value(std::to_string(v)); }
+  bool number_unsigned(number_unsigned_t v) override { return Value(std::to_string(v)); }
+  bool number_float(number_float_t, const string_t& written) override { return Value(written); }
+  bool string(string_t& v) override { return Value("\"" + v + "\""); }
+  bool binary(binary_t&) override { return Value("binary"); }
+  bool start_object(std::size_t) override {
+    Value("an object");
+    ++depth_;
+    return true;
+  }
+  bool key(string_t& k) override {
+    if (depth_ == 1) seeds_key_ = k == "seeds";
+    return true;
+  }
+  bool end_object() override {
+    --depth_;
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    if (depth_ == 1 && seeds_key_) {
+      in_seeds_ = true;
+    } else {
+      Value("an array");
+    }
+    ++depth_;
+    return true;
+  }
+  bool end_array() override {
+    if (--depth_ == 1) in_seeds_ = false;
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;
+  }
+
+ private:
+  bool Value(std::string text) {
+    if (in_seeds_ && depth_ == 2) texts.push_back(std::move(text));
+    return true;
+  }
+  int depth_ = 0;
+  bool seeds_key_ = false;
+  bool in_seeds_ = false;
+};
+
+// seed i of the array as the file writes it, else as the parser kept it
+std::string WrittenSeed(const std::string& origin, const nlohmann::json& seeds, std::size_t i) {
+  std::ifstream in(origin, std::ios::binary);
+  if (in) {
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    SeedTexts sax;
+    if (nlohmann::json::sax_parse(text, &sax) && i < sax.texts.size()) return sax.texts[i];
+  }
+  return seeds[i].dump();
+}
+
+// "seeds": unsigned 64-bit integers written as such; a fraction, a negative or a value past
+// 2^64-1 is refused at its index with the value as written
+std::vector<std::uint64_t> ReadSeeds(JsonReader& r, const std::string& origin) {
+  const nlohmann::json& seeds = r.Raw("seeds");
+  if (!seeds.is_array()) r.Fail("seeds", "an array of seeds", DescribeJson(seeds));
+  std::vector<std::uint64_t> out;
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    const bool natural = seeds[i].is_number_unsigned() ||
+                         (seeds[i].is_number_integer() && seeds[i].get<std::int64_t>() >= 0);
+    if (!natural) {
+      r.Fail(Indexed("seeds", i), "an unsigned 64-bit integer (0 to 18446744073709551615)",
+             WrittenSeed(origin, seeds, i));
+    }
+    out.push_back(seeds[i].get<std::uint64_t>());
+  }
+  return out;
 }
 
 }  // namespace
@@ -124,12 +206,8 @@ void ValidateVlms(const Grid& grid) {
     const std::string path =
         i < first_point ? Indexed("$.vlms", i)
                         : Indexed("$.sweep.values", (i - first_point) % grid.sweep->values.size());
-    vlm::VlmConfig config;
-    try {
-      config = vlm::ParseVlmSpec(grid.vlms[i], config_file);
-    } catch (const InputError& e) {
-      throw InputError(file + ": at " + path + ": " + e.what());
-    }
+    const vlm::VlmConfig config =
+        vlm::ParseVlmSpec(grid.vlms[i], config_file, file + ": at " + path);
     if (config.provider != vlm::Provider::kSynthetic) continue;
     // the profile the synthetic backend would load, checked now (also for --plan)
     std::map<std::string, vlm::SyntheticProfile> shipped;
@@ -187,12 +265,7 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
   g.vlm_config = r.String("vlm_config", "");
   g.env = r.Enum("env", {"mujoco", "kinematic"}, "mujoco");
   g.variant = r.String("variant", "paper");
-  for (double s : r.Numbers("seeds")) {
-    if (s < 0 || s != static_cast<double>(static_cast<std::uint64_t>(s))) {
-      r.Fail("seeds", "non-negative integers", std::to_string(s));
-    }
-    g.seeds.push_back(static_cast<std::uint64_t>(s));
-  }
+  g.seeds = ReadSeeds(r, origin);
   if (g.seeds.empty()) r.Fail("seeds", "at least one seed", "an empty array");
   RequireUnique(origin, r.PathOf("seeds"), g.seeds, "seed",
                 [](std::uint64_t s) { return std::to_string(s); });
@@ -316,23 +389,23 @@ std::vector<WorkUnit> ExpandGrid(const Grid& grid, const ScenarioLibrary& librar
 }
 
 Shard ParseShard(const std::string& text) {
+  // K/N: two decimal integers and nothing else
+  auto integer = [](std::string_view digits) -> std::optional<int> {
+    int value = 0;
+    const char* end = digits.data() + digits.size();
+    const auto [ptr, ec] = std::from_chars(digits.data(), end, value);
+    if (digits.empty() || ec != std::errc() || ptr != end) return std::nullopt;
+    return value;
+  };
   const auto slash = text.find('/');
-  Shard s;
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    std::size_t used = 0;
-    s.index = std::stoi(text.substr(0, slash), &used);
-    if (used != slash) throw std::invalid_argument("index");
-    const std::string n = text.substr(slash + 1);
-    s.count = std::stoi(n, &used);
-    if (used != n.size()) throw std::invalid_argument("count");
-  } catch (const std::exception&) {
+  const std::optional<int> index =
+      slash == std::string::npos ? std::nullopt : integer(std::string_view(text).substr(0, slash));
+  const std::optional<int> count =
+      slash == std::string::npos ? std::nullopt : integer(std::string_view(text).substr(slash + 1));
+  if (!index || !count || *count < 1 || *index < 0 || *index >= *count) {
     throw InputError("--shard: expected K/N with integers 0 <= K < N, found \"" + text + "\"");
   }
-  if (s.count < 1 || s.index < 0 || s.index >= s.count) {
-    throw InputError("--shard: expected K/N with integers 0 <= K < N, found \"" + text + "\"");
-  }
-  return s;
+  return Shard{*index, *count};
 }
 
 std::vector<WorkUnit> SelectShard(const std::vector<WorkUnit>& units, const Shard& shard) {

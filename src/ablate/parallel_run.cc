@@ -20,7 +20,7 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
                                       const ModelFactoryMaker& make_models,
                                       const std::filesystem::path& out, bool resume, int jobs,
                                       std::function<void(const loop::AttemptLine&)> printer,
-                                      bool replay_changed) {
+                                      bool replay_changed, const std::atomic<bool>* stop) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   if (jobs < 1) {
@@ -61,7 +61,7 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
     try {
       if (!models) models = make_models();
       for (;;) {
-        if (failed.load()) return;
+        if (failed.load() || (stop && stop->load())) return;
         const std::size_t i = next.fetch_add(1);
         if (i >= scenarios.size()) return;
         loop::EpisodeRunner runner(config, environments, *models, &db);

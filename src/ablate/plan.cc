@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "replanbench/common/provenance.h"
 #include "replanbench/vlm/config.h"
@@ -22,6 +23,13 @@ constexpr double kImageTokens = 765;  // a 640x480 image at detail auto (OpenAI'
 constexpr double kAnswerTokens = 60;  // the visible JSON answer
 // Reasoning tokens per call when no profile says (o4-mini-like, medium effort).
 constexpr double kReasoningDefault = 1500;
+// The harness's CPU time per judged step, measured on the 2-vCPU bench host (bench/RESULTS.md,
+// 2026-12): the seed-0 paper grid in the MuJoCo cell, hybrid physics, memo on, took 124 s of
+// CPU for 1840 judged steps; full physics costs 2.5x a hybrid step (bench_step's median step
+// 0.238 s vs 0.095 s); without the memo the same grid took 350 s of CPU (2.8x); the kinematic
+// stand-in takes 4 ms a step (bench_throughput at 0 s latency).
+constexpr double kCpuStepHybrid = 0.067, kFullPhysicsFactor = 2.5, kNoReuseFactor = 2.8,
+                 kCpuStepKinematic = 0.004;
 
 struct RoleCost {
   double latency_s = 0, prompt = 0, reasoning = 0;
@@ -39,13 +47,66 @@ double ExpectedAttempts(double q, int max) {
   return e;
 }
 
+// expected attempts of a step under the checks that are on: from the profile's error and
+// detection rates (an attempt rejected by a check is retried), else the paper's average
+double AttemptsPerStep(const vlm::SyntheticProfile* profile, bool fixation, bool in, bool ex,
+                       const loop::LoopOptions& loop) {
+  if (!profile) return kPaperAttempts;
+  const double bad = fixation ? profile->p_opposite + profile->p_too_small + profile->p_out_of_set
+                              : profile->p_wrong_tool + profile->p_tool_out_of_set;
+  double q = 0, pass_bad = bad;
+  if (in) {
+    q += bad * profile->internal_detection + (1 - bad) * profile->internal_false_alarm;
+    pass_bad = bad * (1 - profile->internal_detection);
+  }
+  if (ex) {
+    const double pass = 1 - q;
+    const double fn = 1 / (1 + std::exp(-profile->fn_logit_base));
+    const double bad_share = pass > 0 ? pass_bad / pass : 0;
+    q += pass * (bad_share * (1 - profile->external_false_positive) + (1 - bad_share) * fn);
+  }
+  const int max =
+      std::max(in ? loop.max_internal_rejections : 1, ex ? loop.max_external_failures : 1);
+  return ExpectedAttempts(std::clamp(q, 0.0, 1.0), max);
+}
+
+// "42 s", "3.5 min", "2.25 h"
+std::string Span(double seconds) {
+  char buf[32];
+  if (seconds < 90) {
+    std::snprintf(buf, sizeof buf, "%.0f s", seconds);
+  } else if (seconds < 5400) {
+    std::snprintf(buf, sizeof buf, "%.1f min", seconds / 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.2f h", seconds / 3600);
+  }
+  return buf;
+}
+
+// the harness's CPU time per judged step where the run plays, and what the figure rests on
+void EstimateCpu(const PlanOptions& o, Plan* plan) {
+  if (o.env == "kinematic") {
+    plan->cpu_step_s = kCpuStepKinematic;
+    plan->cpu_basis = "kinematic stand-in, 4 ms a step";
+    return;
+  }
+  const bool full = o.physics == "full";
+  plan->cpu_step_s =
+      kCpuStepHybrid * (full ? kFullPhysicsFactor : 1.0) * (o.reuse ? 1.0 : kNoReuseFactor);
+  plan->cpu_basis = std::string("MuJoCo cell, ") + (full ? "full" : "hybrid") + " physics, memo " +
+                    (o.reuse ? "on" : "off") +
+                    "; per-step constant measured on a 2-vCPU host, bench/RESULTS.md";
+}
+
 }  // namespace
 
-Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int max_in_flight) {
+Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, const PlanOptions& options) {
   Plan plan;
-  plan.jobs = std::max(1, jobs);
-  plan.max_in_flight = std::max(0, max_in_flight);
+  plan.jobs = std::max(1, options.jobs);
+  plan.max_in_flight = std::max(0, options.max_in_flight);
   plan.concurrency = plan.max_in_flight > 0 ? std::min(plan.jobs, plan.max_in_flight) : plan.jobs;
+  plan.cpu_parallel = std::min(plan.jobs, std::max(1, options.cores));
+  EstimateCpu(options, &plan);
   const std::vector<WorkUnit> units = ExpandGrid(grid, library);
   const std::filesystem::path config_file =
       grid.vlm_config.empty()
@@ -57,6 +118,7 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
     v.vlm = name;
     v.model = config.model;
     v.synthetic = config.provider == vlm::Provider::kSynthetic;
+    v.built_in = v.synthetic || config.provider == vlm::Provider::kOracle;
     const vlm::SyntheticProfile* profile = nullptr;
     std::map<std::string, vlm::SyntheticProfile> profiles;
     if (v.synthetic) {
@@ -91,7 +153,9 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
     v.attempts_basis = profile ? "the synthetic profile's error and detection rates"
                                : "the paper's average of ~1.2 attempts per step (assumed)";
     v.latency_basis = profile ? "the synthetic profile's modelled latency (not slept)"
-                              : "the paper's 17.7 / 13 / 10 s (selection / internal / external)";
+                      : v.built_in
+                          ? "built in: no API calls"
+                          : "the paper's 17.7 / 13 / 10 s (selection / internal / external)";
     for (const WorkUnit& u : units) {
       if (u.vlm != name) continue;
       ++v.episodes;
@@ -103,7 +167,7 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
         v.prompt_tokens += calls * c.prompt;
         v.reasoning_tokens += calls * c.reasoning;
         v.completion_tokens += calls * (c.reasoning + kAnswerTokens);
-        v.model_time_s += calls * c.latency_s;
+        (v.built_in ? v.modelled_latency_s : v.api_time_s) += calls * c.latency_s;
       };
       if (s.adversarial) {  // one isolated check per step
         v.calls_min += steps;
@@ -115,29 +179,8 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
       const bool fixation = s.task == loop::TaskKind::kFixation;
       const RoleCost& sel = fixation ? fix : tools;
       v.calls_min += steps * (1 + (in ? 1 : 0) + (ex ? 1 : 0));
-      // probability that an attempt is rejected by a check (and so retried)
-      double attempts = 1;
-      if (profile && (in || ex)) {
-        const double bad = fixation
-                               ? profile->p_opposite + profile->p_too_small + profile->p_out_of_set
-                               : profile->p_wrong_tool + profile->p_tool_out_of_set;
-        double q = 0, pass_bad = bad;
-        if (in) {
-          q += bad * profile->internal_detection + (1 - bad) * profile->internal_false_alarm;
-          pass_bad = bad * (1 - profile->internal_detection);
-        }
-        if (ex) {
-          const double pass = 1 - q;
-          const double fn = 1 / (1 + std::exp(-profile->fn_logit_base));
-          const double bad_share = pass > 0 ? pass_bad / pass : 0;
-          q += pass * (bad_share * (1 - profile->external_false_positive) + (1 - bad_share) * fn);
-        }
-        const int max = std::max(in ? grid.loop.max_internal_rejections : 1,
-                                 ex ? grid.loop.max_external_failures : 1);
-        attempts = ExpectedAttempts(std::clamp(q, 0.0, 1.0), max);
-      } else if (in || ex) {
-        attempts = kPaperAttempts;
-      }
+      const double attempts =
+          (in || ex) ? AttemptsPerStep(profile, fixation, in, ex, grid.loop) : 1.0;
       add(sel, steps * attempts);
       if (in) add(internal, steps * attempts);
       if (ex) add(external, steps * attempts);
@@ -155,10 +198,15 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int ma
                    1e6;
       plan.cost_usd += v.cost_usd;
     }
-    v.wall_s = v.model_time_s / plan.concurrency;
+    // a built-in model answers at once: only a real model's calls take wall time
+    if (config.provider == vlm::Provider::kOracle) v.modelled_latency_s = 0;
+    v.wall_s = v.api_time_s / plan.concurrency;
     plan.wall_s += v.wall_s;
+    plan.steps += v.steps;
     plan.vlms.push_back(v);
   }
+  plan.cpu_s = plan.steps * plan.cpu_step_s;
+  plan.wall_s += plan.cpu_s / plan.cpu_parallel;
   return plan;
 }
 
@@ -174,9 +222,12 @@ std::string FormatPlan(const Plan& p) {
       "request(s)\n",
       p.jobs, p.max_in_flight ? std::to_string(p.max_in_flight).c_str() : "unlimited",
       p.concurrency);
+  double api_s = 0;
   for (const VlmPlan& v : p.vlms) {
     line("\n%s (model %s)%s\n", v.vlm.c_str(), v.model.c_str(),
-         v.synthetic ? " [synthetic: the API time is modelled, a run takes only CPU time]" : "");
+         v.synthetic  ? " [synthetic, built in: no API calls; the results are synthetic]"
+         : v.built_in ? " [built in: the perfect model, no API calls]"
+                      : "");
     line("  episodes %d, judged steps %d\n", v.episodes, v.steps);
     line("  model calls: min %.0f (one attempt per step), expected %.0f (%s)\n", v.calls_min,
          v.calls_expected, v.attempts_basis.c_str());
@@ -184,18 +235,31 @@ std::string FormatPlan(const Plan& p) {
          v.prompt_tokens, v.completion_tokens, v.reasoning_tokens);
     if (v.priced) {
       line("  cost expected: $%.2f (grid pricing \"%s\"%s)\n", v.cost_usd, v.price_key.c_str(),
-           v.synthetic ? "; what the real model would cost, the synthetic run is free" : "");
+           v.built_in ? "; what the real model would cost, the built-in run is free" : "");
     } else {
       line("  cost: not priced (the grid's pricing has no \"%s\", \"%s\"%s)\n", v.vlm.c_str(),
            v.model.c_str(), v.synthetic ? " or the profile name" : "");
     }
-    line("  API time %.1f h; wall at %d concurrent: %.2f h (latency: %s)\n", v.model_time_s / 3600,
-         p.concurrency, v.wall_s / 3600, v.latency_basis.c_str());
+    if (v.built_in) {
+      line("  API time: none (built in)");
+      if (v.synthetic) {
+        line("; modelled latency %s (the profile's, recorded, never slept)",
+             Span(v.modelled_latency_s).c_str());
+      }
+      line("\n");
+    } else {
+      line("  API time %s; at %d concurrent: %s (latency: %s)\n", Span(v.api_time_s).c_str(),
+           p.concurrency, Span(v.wall_s).c_str(), v.latency_basis.c_str());
+    }
+    api_s += v.wall_s;
   }
+  line("\nharness CPU: %d judged steps x %.3f s = %s (%s); at %d job(s) on %d core(s): %s\n",
+       p.steps, p.cpu_step_s, Span(p.cpu_s).c_str(), p.cpu_basis.c_str(), p.jobs, p.cpu_parallel,
+       Span(p.cpu_s / p.cpu_parallel).c_str());
   line(
-      "\ntotal: expected cost $%.2f; wall %.2f h (model latency only; the harness's own CPU "
-      "time and rate limits are not included)\n",
-      p.cost_usd, p.wall_s / 3600);
+      "total: expected cost $%.2f; wall %s (an estimate: the harness's CPU time plus real models' "
+      "API time %s; rate limits are not included)\n",
+      p.cost_usd, Span(p.wall_s).c_str(), Span(api_s).c_str());
   return out;
 }
 

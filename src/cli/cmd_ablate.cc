@@ -1,9 +1,9 @@
 // replanbench ablate: a grid of VLM configurations x correction configurations x scenario sets
 // x seeds, played into one results database.
-#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "commands.h"
@@ -24,7 +24,7 @@ struct AblateCliOptions {
   int jobs = 1;
   std::string shard = "0/1";
   std::string env;
-  std::vector<long long> seeds;
+  std::vector<std::uint64_t> seeds;
   std::string physics = "hybrid";
   bool no_reuse = false;
   std::string cassette;
@@ -36,32 +36,18 @@ struct AblateCliOptions {
   ablate::PlanLimits limits;
 };
 
-std::atomic<bool> g_stop{false};
-
-extern "C" void OnInterrupt(int) {
-  g_stop = true;
-  // a second Ctrl-C kills at once: every finished step is already committed
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-}
-
-int RunAblate(const AblateCliOptions& c) {
-  // everything a run would refuse, --plan refuses too
-  ablate::Grid grid = ablate::LoadGrid(c.grid);
+// the command line's checks, before anything is played (--plan runs them too)
+void CheckOptions(const AblateCliOptions& c, ablate::Grid* grid) {
   if (!c.seeds.empty()) {
-    std::vector<std::uint64_t> seeds;
-    for (long long s : c.seeds) {
-      if (s < 0) throw InputError("--seeds: expected integers >= 0, found " + std::to_string(s));
-      for (std::uint64_t t : seeds) {
-        if (t == static_cast<std::uint64_t>(s)) {
-          throw InputError("--seeds: seed " + std::to_string(s) + " is given twice");
+    for (std::size_t i = 0; i < c.seeds.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (c.seeds[j] == c.seeds[i]) {
+          throw InputError("--seeds: seed " + std::to_string(c.seeds[i]) + " is given twice");
         }
       }
-      seeds.push_back(static_cast<std::uint64_t>(s));
     }
-    grid.seeds = seeds;
+    grid->seeds = c.seeds;
   }
-  const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
   if (c.max_in_flight < 0) {
     throw InputError("--max-in-flight: expected an integer >= 0, found " +
                      std::to_string(c.max_in_flight));
@@ -75,18 +61,27 @@ int RunAblate(const AblateCliOptions& c) {
   if (!(c.limits.warn_cost_usd >= 0) || !(c.limits.warn_hours >= 0)) {
     throw InputError("--warn-cost-usd / --warn-hours: expected numbers >= 0");
   }
-  const ablate::Shard shard = ablate::ParseShard(c.shard);
-  if (c.plan) {
-    const ablate::Plan plan = ablate::MakePlan(grid, library, c.jobs, c.max_in_flight);
-    std::printf("%s", ablate::FormatPlan(plan).c_str());
-    for (const std::string& w : ablate::PlanWarnings(plan, c.limits)) {
-      std::printf("%s\n", w.c_str());
-      std::fprintf(stderr, "%s\n", w.c_str());
-    }
-    return 0;
+}
+
+Exit PrintPlan(const AblateCliOptions& c, const ablate::Grid& grid,
+               const ablate::ScenarioLibrary& library) {
+  ablate::PlanOptions options;
+  options.jobs = c.jobs;
+  options.max_in_flight = c.max_in_flight;
+  options.env = c.env.empty() ? grid.env : c.env;
+  options.physics = c.physics;
+  options.reuse = !c.no_reuse;
+  options.cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const ablate::Plan plan = ablate::MakePlan(grid, library, options);
+  std::printf("%s", ablate::FormatPlan(plan).c_str());
+  for (const std::string& w : ablate::PlanWarnings(plan, c.limits)) {
+    std::printf("%s\n", w.c_str());
+    std::fprintf(stderr, "%s\n", w.c_str());
   }
-  if (c.out.empty()) throw InputError("--out: required unless --plan");
-  vlm::SetMaxInFlight(c.max_in_flight);
+  return Exit::kDone;
+}
+
+ablate::AblateOptions MakeAblateOptions(const AblateCliOptions& c, const ablate::Shard& shard) {
   ablate::AblateOptions o;
   o.out = c.out;
   o.resume = c.resume;
@@ -104,9 +99,60 @@ int RunAblate(const AblateCliOptions& c) {
                        c.record_mode + "\"");
     }
   }
-  o.stop = &g_stop;
-  std::signal(SIGINT, OnInterrupt);
-  std::signal(SIGTERM, OnInterrupt);
+  return o;
+}
+
+Exit PrintAblateSummary(const AblateCliOptions& c, const ablate::AblateSummary& s) {
+  std::printf(
+      "ablate: %d episode(s) played, %d skipped (complete), %d continued from their "
+      "first open step, %d replayed (inputs changed), %d infrastructure error(s); steps "
+      "%d, successful %d; wall %s\n",
+      s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
+      s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
+  if (s.executions_run + s.executions_reused > 0) {
+    std::printf(
+        "ablate: executions: %ld played, %ld taken over from the same trial under another "
+        "configuration (same start state, selection, fault and seeds; --no-reuse plays "
+        "each)\n",
+        s.executions_run, s.executions_reused);
+    std::printf(
+        "ablate: captures: %ld rendered, %ld taken over (same state, lighting, camera and "
+        "target)\n",
+        s.captures_made, s.captures_reused);
+  }
+  if (s.interrupted) {
+    std::printf(
+        "ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
+        "  replanbench ablate --grid %s --out %s --resume\n",
+        c.out.c_str(), c.grid.c_str(), c.out.c_str());
+    return Exit::kInterrupted;
+  }
+  std::printf("ablate: database %s/run.sqlite; tables: replanbench report --db %s --out DIR\n",
+              c.out.c_str(), c.out.c_str());
+  if (s.infra_errors > 0) {
+    std::fprintf(stderr,
+                 "ablate: %d episode(s) ended in infrastructure errors; they are not results "
+                 "(the report leaves them out) and --resume plays them again:\n",
+                 s.infra_errors);
+    for (const auto& [why, n] : s.infra_reasons) {
+      std::fprintf(stderr, "  %d x %s\n", n, why.c_str());
+    }
+    return Exit::kInfrastructure;
+  }
+  return Exit::kDone;
+}
+
+Exit RunAblate(const AblateCliOptions& c) {
+  // everything a run would refuse, --plan refuses too
+  ablate::Grid grid = ablate::LoadGrid(c.grid);
+  CheckOptions(c, &grid);
+  const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
+  const ablate::Shard shard = ablate::ParseShard(c.shard);
+  if (c.plan) return PrintPlan(c, grid, library);
+  if (c.out.empty()) throw InputError("--out: required unless --plan");
+  vlm::SetMaxInFlight(c.max_in_flight);
+  ablate::AblateOptions o = MakeAblateOptions(c, shard);
+  o.stop = StopOnSignals();
 
   const auto units = ablate::ExpandGrid(grid, library);
   bool synthetic = false;
@@ -133,44 +179,7 @@ int RunAblate(const AblateCliOptions& c) {
                 ablate::FormatDuration(p.eta_s).c_str());
     std::fflush(stdout);
   };
-  const ablate::AblateSummary s = ablate::RunAblation(grid, library, o, progress);
-  std::printf(
-      "ablate: %d episode(s) played, %d skipped (complete), %d continued from their "
-      "first open step, %d replayed (inputs changed), %d infrastructure error(s); steps "
-      "%d, successful %d; wall %s\n",
-      s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
-      s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
-  if (s.executions_run + s.executions_reused > 0) {
-    std::printf(
-        "ablate: executions: %ld played, %ld taken over from the same trial under another "
-        "configuration (same start state, selection, fault and seeds; --no-reuse plays "
-        "each)\n",
-        s.executions_run, s.executions_reused);
-    std::printf(
-        "ablate: captures: %ld rendered, %ld taken over (same state, lighting, camera and "
-        "target)\n",
-        s.captures_made, s.captures_reused);
-  }
-  if (s.interrupted) {
-    std::printf(
-        "ablate: interrupted; every finished step is in %s/run.sqlite. Continue with:\n"
-        "  replanbench ablate --grid %s --out %s --resume\n",
-        c.out.c_str(), c.grid.c_str(), c.out.c_str());
-    return 130;
-  }
-  std::printf("ablate: database %s/run.sqlite; tables: replanbench report --db %s --out DIR\n",
-              c.out.c_str(), c.out.c_str());
-  if (s.infra_errors > 0) {
-    std::fprintf(stderr,
-                 "ablate: %d episode(s) ended in infrastructure errors; they are not results "
-                 "(the report leaves them out) and --resume plays them again:\n",
-                 s.infra_errors);
-    for (const auto& [why, n] : s.infra_reasons) {
-      std::fprintf(stderr, "  %d x %s\n", n, why.c_str());
-    }
-    return 3;
-  }
-  return 0;
+  return PrintAblateSummary(c, ablate::RunAblation(grid, library, o, progress));
 }
 
 }  // namespace
@@ -211,9 +220,9 @@ void AddAblateCommand(CLI::App& app) {
                   "'replanbench merge'")
       ->capture_default_str();
   sub->add_option("--env", o->env, "override the grid's world backend: mujoco | kinematic");
-  sub->add_option("--seeds", o->seeds,
-                  "override the grid's seeds, e.g. --seeds 0 for the paper's single pass with a "
-                  "paid model (grids/paper.json runs seeds 0-4 for intervals over seeds)");
+  AddSeedsOption(sub, "--seeds", &o->seeds,
+                 "override the grid's seeds, e.g. --seeds 0 for the paper's single pass with a "
+                 "paid model (grids/paper.json runs seeds 0-4 for intervals over seeds)");
   sub->add_option("--physics", o->physics,
                   "mujoco: the skills' physics: hybrid (free-space transit kinematic, contact in "
                   "dynamics, resting "
@@ -223,13 +232,16 @@ void AddAblateCommand(CLI::App& app) {
                 "mujoco: play every execution, even one already played in this run from the same "
                 "start state with the same selection, fault and seeds (the results are the same; "
                 "for validation)");
-  sub->add_option("--cassette", o->cassette, "record/replay cassette for every model call");
-  sub->add_option("--record-mode", o->record_mode, "none | once | new_episodes | all")
-      ->capture_default_str();
+  auto* cassette =
+      sub->add_option("--cassette", o->cassette, "record/replay cassette for every model call");
+  sub->add_option("--record-mode", o->record_mode,
+                  "none | once | new_episodes | all (needs --cassette)")
+      ->capture_default_str()
+      ->needs(cassette);
   sub->add_option("--dump-requests", o->dump_requests,
                   "write each request body as sent (without secrets) into this folder");
   sub->add_flag("--quiet", o->quiet, "one progress line per 50 episodes");
-  sub->callback([o] { ExitCode() = RunAblate(*o); });
+  sub->callback([o] { CommandExit() = RunAblate(*o); });
 }
 
 }  // namespace replanbench::cli

@@ -21,7 +21,7 @@ struct CandidatesOptions {
   std::string save;
 };
 
-int RunCandidates(const CandidatesOptions& o) {
+Exit RunCandidates(const CandidatesOptions& o) {
   RequireRange("samples", o.samples, 1, 1000000);
   robot::Arm arm;
   if (!robot::ParseArm(o.arm, &arm)) {
@@ -37,7 +37,7 @@ int RunCandidates(const CandidatesOptions& o) {
   if (!o.save.empty()) grasp::SaveCandidateSet(set, o.save);
   if (o.json) {
     std::printf("%s\n", grasp::CandidateSetToJson(set, !o.all).c_str());
-    return 0;
+    return Exit::kDone;
   }
   const auto& f = set.funnel;
   std::printf("piece %s held by the %s arm, seed %llu\n", set.piece.c_str(), set.arm.c_str(),
@@ -54,7 +54,7 @@ int RunCandidates(const CandidatesOptions& o) {
                 grasp::StageName(c.stage), c.s, c.face, c.p_I.x(), c.p_I.y(), c.p_I.z(),
                 c.rejection.c_str());
   }
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -68,12 +68,12 @@ void AddCandidatesCommand(CLI::App& app) {
   sub->add_option("--model", o->model, "MJCF file (default: models/cell.xml)");
   sub->add_option("--keyframe", o->keyframe, "start state")->capture_default_str();
   sub->add_option("--arm", o->arm, "left or right")->capture_default_str();
-  sub->add_option("--seed", o->seed, "sampling and planning seed")->capture_default_str();
+  AddSeedOption(sub, "--seed", &o->seed, "sampling and planning seed");
   sub->add_option("--samples", o->samples, "grasps to sample")->capture_default_str();
   sub->add_flag("--json", o->json, "print the candidate set as JSON");
   sub->add_flag("--all", o->all, "include rejected samples with their reasons");
   sub->add_option("--save", o->save, "write the whole candidate set (JSON) to this file");
-  sub->callback([o] { ExitCode() = RunCandidates(*o); });
+  sub->callback([o] { CommandExit() = RunCandidates(*o); });
 }
 
 }  // namespace replanbench::cli

@@ -52,7 +52,7 @@ nlohmann::json ToJson(const loop::EpisodeCertificate& c) {
           {"steps", steps}};
 }
 
-int Certify(const CertifyOptions& o) {
+Exit Certify(const CertifyOptions& o) {
   // the seeds: those given, and every seed of every grid (default: the committed grids)
   std::set<std::uint64_t> seeds(o.seeds.begin(), o.seeds.end());
   std::vector<std::string> grids = o.grids;
@@ -117,7 +117,7 @@ int Certify(const CertifyOptions& o) {
     f << out.dump(1) << "\n";
   }
   std::fflush(stdout);
-  return infeasible == 0 ? 0 : 1;
+  return infeasible == 0 ? Exit::kDone : Exit::kFailed;
 }
 
 }  // namespace
@@ -135,14 +135,14 @@ void AddCertifyCommand(CLI::App& app) {
                   "scenario file or folder (repeatable; default: scenarios/)");
   sub->add_option("--grid", opts->grids,
                   "grid whose seeds to certify (repeatable; default: grids/*.json unless --seed)");
-  sub->add_option("--seed", opts->seeds, "run seed to certify (repeatable)");
+  AddSeedsOption(sub, "--seed", &opts->seeds, "run seed to certify (repeatable)");
   sub->add_option("--env", opts->envs, "kinematic | mujoco (repeatable; default: both)");
   sub->add_option("--min-valid", opts->min_valid,
                   "satisfying candidates a fixation step must offer")
       ->capture_default_str();
   sub->add_option("--json", opts->json, "write every step's certificate to this JSON file");
   sub->add_flag("--quiet", opts->quiet, "print only infeasible steps and the summaries");
-  sub->callback([opts] { ExitCode() = Certify(*opts); });
+  sub->callback([opts] { CommandExit() = Certify(*opts); });
 }
 
 }  // namespace replanbench::cli

@@ -74,7 +74,7 @@ void WriteWebcam([[maybe_unused]] const sim::World& world, [[maybe_unused]] cons
 #endif
 }
 
-int RunExecute(const ExecuteOptions& o) {
+Exit RunExecute(const ExecuteOptions& o) {
   if (o.out.empty()) throw InputError("--out: a directory is required");
   skills::FaultSpec fault;
   if (!skills::ParseFaultKind(o.fault, &fault.kind)) {
@@ -182,7 +182,7 @@ int RunExecute(const ExecuteOptions& o) {
   }
   std::ofstream f(std::filesystem::path(o.out) / "verdict.json");
   f << out.dump(2) << "\n";
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -196,7 +196,7 @@ void AddExecuteCommand(CLI::App& app) {
   sub->add_option("--model", o->model, "MJCF file (default: models/cell.xml)");
   sub->add_option("--keyframe", o->keyframe, "start state (default fixation, tools with --tool)");
   sub->add_option("--arm", o->arm, "left or right")->capture_default_str();
-  sub->add_option("--seed", o->seed, "candidate and planning seed")->capture_default_str();
+  AddSeedOption(sub, "--seed", &o->seed, "candidate and planning seed");
   sub->add_option("--candidate", o->candidate, "grasp candidate id (from 'candidates')");
   sub->add_option("--tool", o->tool, "tool stand slot 0..5");
   sub->add_option("--axis", o->axis, "instruction axis: x (left/right) or y (up/down)")
@@ -211,7 +211,7 @@ void AddExecuteCommand(CLI::App& app) {
          "bystanders frozen) or full (dynamics throughout, for validation)")
       ->capture_default_str();
   sub->add_option("--out", o->out, "output directory")->required();
-  sub->callback([o] { ExitCode() = RunExecute(*o); });
+  sub->callback([o] { CommandExit() = RunExecute(*o); });
 }
 
 }  // namespace replanbench::cli

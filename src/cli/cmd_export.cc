@@ -1,8 +1,11 @@
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "commands.h"
+#include "replanbench/common/error.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::cli {
@@ -15,15 +18,12 @@ struct ExportOptions {
   std::string format = "csv";
 };
 
-int RunExport(const ExportOptions& o) {
+Exit RunExport(const ExportOptions& o) {
   store::Store s = store::Store::OpenReadOnly(o.db);
   if (o.format == "canonical") {
     // every table in key order without the volatile columns: what two equal runs share
     auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
-    if (!dump) {
-      std::fprintf(stderr, "export: %s\n", dump.error().ToString().c_str());
-      return 1;
-    }
+    if (!dump) throw StoreError("export: " + dump.error().ToString());
     std::error_code ec;
     std::filesystem::create_directories(o.out, ec);
     const std::filesystem::path file = std::filesystem::path(o.out) / "canonical.txt";
@@ -31,20 +31,17 @@ int RunExport(const ExportOptions& o) {
     out << *dump;
     out.flush();
     if (ec || !out) {
-      std::fprintf(stderr, "export: cannot write %s\n", file.c_str());
-      return 1;
+      const int err = ec ? ec.value() : errno;
+      throw StoreError("export: cannot write " + file.string() + ": " + std::strerror(err));
     }
     std::printf("%s\n", file.c_str());
-    return 0;
+    return Exit::kDone;
   }
   const auto format = o.format == "csv" ? store::ExportFormat::kCsv : store::ExportFormat::kJsonl;
   auto files = store::ExportTables(s.db(), o.out, format);
-  if (!files) {
-    std::fprintf(stderr, "export: %s\n", files.error().ToString().c_str());
-    return 1;
-  }
+  if (!files) throw StoreError("export: " + files.error().ToString());
   for (const auto& f : *files) std::printf("%s\n", f.c_str());
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -62,7 +59,7 @@ void AddExportCommand(CLI::App& app) {
   sub->add_option("--format", opts->format, "csv, jsonl or canonical")
       ->check(CLI::IsMember({"csv", "jsonl", "canonical"}))
       ->capture_default_str();
-  sub->callback([opts] { ExitCode() = RunExport(*opts); });
+  sub->callback([opts] { CommandExit() = RunExport(*opts); });
 }
 
 }  // namespace replanbench::cli

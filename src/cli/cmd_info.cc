@@ -27,7 +27,7 @@ const char* JointType(int t) {
   }
 }
 
-int RunInfo(const InfoOptions& o) {
+Exit RunInfo(const InfoOptions& o) {
   const std::string model = o.model.empty() ? DataPath("models/cell.xml").string() : o.model;
   auto world = sim::World::Load(model);
   const mjModel* m = world->model();
@@ -67,7 +67,7 @@ int RunInfo(const InfoOptions& o) {
     std::printf("  %-14s %s\n", name.c_str(), version.c_str());
   }
   std::printf("  mj_versionString() %s\n", mj_versionString());
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -77,7 +77,7 @@ void AddInfoCommand(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "info", "List the cell's bodies (masses), joints, actuators, cameras and library versions");
   sub->add_option("--model", opts->model, "MJCF scene (default: models/cell.xml)");
-  sub->callback([opts] { ExitCode() = RunInfo(*opts); });
+  sub->callback([opts] { CommandExit() = RunInfo(*opts); });
 }
 
 }  // namespace replanbench::cli

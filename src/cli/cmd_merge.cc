@@ -14,17 +14,14 @@ struct MergeOptions {
   std::vector<std::string> inputs;
 };
 
-int RunMerge(const MergeOptions& o) {
+Exit RunMerge(const MergeOptions& o) {
   std::vector<std::filesystem::path> inputs(o.inputs.begin(), o.inputs.end());
   Result<int> episodes = store::MergeRuns(inputs, o.out);
-  if (!episodes) {
-    std::fprintf(stderr, "merge: %s\n", episodes.error().ToString().c_str());
-    return 1;
-  }
+  if (!episodes) throw StoreError("merge: " + episodes.error().ToString());
   std::printf("merge: %zu shard run(s) -> %s/%s: %d episode(s)\n", inputs.size(), o.out.c_str(),
               store::kDatabaseFile, *episodes);
   std::printf("merge: tables: replanbench report --db %s --out DIR\n", o.out.c_str());
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -40,7 +37,7 @@ void AddMergeCommand(CLI::App& app) {
   sub->add_option("shards", o->inputs, "shard run directories (or their run.sqlite)")
       ->required()
       ->check(CLI::ExistingPath);
-  sub->callback([o] { ExitCode() = RunMerge(*o); });
+  sub->callback([o] { CommandExit() = RunMerge(*o); });
 }
 
 }  // namespace replanbench::cli

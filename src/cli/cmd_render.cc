@@ -25,7 +25,7 @@ struct RenderCommandOptions {
   double light_scale = 1.0;
 };
 
-int RunRender(const RenderCommandOptions& o) {
+Exit RunRender(const RenderCommandOptions& o) {
   RequireRange("width", o.width, 1, kMaxImageSide);
   RequireRange("height", o.height, 1, kMaxImageSide);
   const render::Quality quality = render::ParseQuality(o.quality);
@@ -44,7 +44,7 @@ int RunRender(const RenderCommandOptions& o) {
     WritePng(seg.ToColorImage(), o.segmentation);
     std::printf("wrote %s (per-body false colours)\n", o.segmentation.c_str());
   }
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -68,7 +68,7 @@ void AddRenderCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--light-scale", opts->light_scale, "scale every light's intensity")
       ->capture_default_str();
-  sub->callback([opts] { ExitCode() = RunRender(*opts); });
+  sub->callback([opts] { CommandExit() = RunRender(*opts); });
 }
 
 }  // namespace replanbench::cli

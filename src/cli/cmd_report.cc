@@ -15,7 +15,7 @@ struct ReportCommandOptions {
   bool quiet = false;
 };
 
-int RunReport(const ReportCommandOptions& o) {
+Exit RunReport(const ReportCommandOptions& o) {
   store::Store s = store::Store::OpenReadOnly(o.db);
   const auto files = report::WriteReport(s, o.out, o.report);
   if (!o.quiet) {
@@ -27,7 +27,7 @@ int RunReport(const ReportCommandOptions& o) {
   }
   std::printf("report: wrote %zu files to %s (open %s/report.html)\n", files.size(), o.out.c_str(),
               o.out.c_str());
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -53,7 +53,7 @@ void AddReportCommand(CLI::App& app) {
                   "width in pixels of the inlined before/after images")
       ->capture_default_str();
   sub->add_flag("--quiet", opts->quiet, "do not print Table 3 and the paper comparison");
-  sub->callback([opts] { ExitCode() = RunReport(*opts); });
+  sub->callback([opts] { CommandExit() = RunReport(*opts); });
 }
 
 }  // namespace replanbench::cli

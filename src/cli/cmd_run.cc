@@ -1,4 +1,5 @@
 // replanbench run: plays scenarios through Algorithm 1 and writes a results database.
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -47,6 +48,7 @@ struct RunOptions {
   bool quiet = false;
   int jobs = 1;
   int max_in_flight = 0;
+  std::string command_line;  // as given, for the resume hint
 };
 
 std::uintmax_t TreeBytes(const std::filesystem::path& dir) {
@@ -69,8 +71,8 @@ E ParseOption(const std::string& flag, const std::string& value,
 }
 
 // infrastructure errors are not results: say how many and why, and exit 3
-int ReportInfrastructureErrors(const std::vector<loop::EpisodeResult>& episodes,
-                               const std::string& out) {
+Exit ReportInfrastructureErrors(const std::vector<loop::EpisodeResult>& episodes,
+                                const std::string& out) {
   std::map<std::string, int> why;
   int n = 0;
   for (const loop::EpisodeResult& e : episodes) {
@@ -83,11 +85,11 @@ int ReportInfrastructureErrors(const std::vector<loop::EpisodeResult>& episodes,
                "report leaves them out) and 'run ... --out %s --resume' plays them again:\n",
                n, out.c_str());
   for (const auto& [text, count] : why) std::fprintf(stderr, "  %d x %s\n", count, text.c_str());
-  return 3;
+  return Exit::kInfrastructure;
 }
 
-int Run(const RunOptions& o) {
-  namespace fs = std::filesystem;
+// the loop's options, each parsed at the edge
+loop::RunConfig MakeRunConfig(const RunOptions& o) {
   loop::RunConfig config;
   config.seed = o.seed;
   config.variant = o.variant;
@@ -104,15 +106,11 @@ int Run(const RunOptions& o) {
   config.loop.annotate_images = o.annotate_images;
   config.loop.shuffle_candidates = o.shuffle_candidates;
   config.loop.occlusion_free_render = o.occlusion_free;
+  return config;
+}
 
-  // scenarios: a file or a folder; the set is named after the folder
-  const fs::path scenario_path(o.scenario);
-  const std::vector<loop::Scenario> scenarios = loop::LoadScenarios(scenario_path);
-  fs::path set_dir = fs::is_directory(scenario_path) ? scenario_path : scenario_path.parent_path();
-  config.scenario_set = fs::weakly_canonical(set_dir).filename().string();
-  if (config.scenario_set.empty()) config.scenario_set = "scenarios";
-
-  // models
+// the model clients' options: the cassette, its record mode and the request limit
+vlm::ClientOptions MakeClientOptions(const RunOptions& o) {
   vlm::ClientOptions client_options;
   client_options.seed = o.seed;
   if (!o.cassette.empty()) {
@@ -122,7 +120,6 @@ int Run(const RunOptions& o) {
                        o.record_mode + "\"");
     }
   }
-  const vlm::VlmConfig vlm_config = vlm::ParseVlmSpec(o.vlm, o.vlm_config);
   if (o.jobs > 1 && !o.cassette.empty() && client_options.record_mode != vlm::RecordMode::kNone) {
     throw InputError("--jobs " + std::to_string(o.jobs) +
                      ": a cassette that is being recorded needs --jobs 1 (one writer); replay "
@@ -132,29 +129,98 @@ int Run(const RunOptions& o) {
     throw InputError("--max-in-flight: expected an integer >= 0, found " +
                      std::to_string(o.max_in_flight));
   }
+  return client_options;
+}
+
+// the world: the simulated cell, or the physics-free stand-in
+std::unique_ptr<loop::EnvironmentFactory> MakeEnvironments(const RunOptions& o) {
+  if (o.env == "mujoco") {
+    loop::MujocoEnvironmentOptions mo;
+    mo.high_quality = o.high_quality;
+    mo.physics = o.physics;
+    mo.reuse_executions = !o.no_reuse;
+    return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
+  }
+  if (o.env == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
+  throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + o.env + "\"");
+}
+
+// the console summary: result steps apart from the steps of infrastructure-error episodes
+Exit PrintSummary(const loop::RunSummary& summary, const RunOptions& o, bool interrupted) {
+  std::map<std::string, int> outcomes;
+  int steps = 0, success = 0, attempts = 0, calls = 0, episodes = 0, infra = 0, infra_steps = 0;
+  int not_begun = 0, resumed_steps = 0;
+  for (const loop::EpisodeResult& e : summary.episodes) {
+    if (e.episode_key.empty()) ++not_begun;
+    if (e.skipped || e.episode_key.empty()) continue;
+    ++episodes;
+    attempts += e.attempts;
+    calls += e.model_calls;
+    resumed_steps += e.resumed_steps;
+    if (e.outcome == store::Outcome::kInfraError) {
+      ++infra;
+      infra_steps += e.steps;
+      continue;
+    }
+    steps += e.steps;
+    success += e.steps_success;
+    for (const auto& [name, n] : e.step_outcomes) outcomes[name] += n;
+  }
+  std::printf(
+      "summary: %d episode(s) played, %d skipped (complete), %d continued from their "
+      "first open step (%d after an infrastructure error), %d replayed (inputs changed)\n",
+      episodes, summary.skipped, summary.continued, summary.retried, summary.replayed_changed);
+  if (not_begun > 0) std::printf("  %d episode(s) not begun (interrupted)\n", not_begun);
+  if (resumed_steps > 0) {
+    std::printf("  %d finished step(s) rebuilt from the database without model calls\n",
+                resumed_steps);
+  }
+  std::printf("  steps %d, task success %d (%.1f%%; Algorithm 1 Success and the judge agrees)",
+              steps, success, steps ? 100.0 * success / steps : 0.0);
+  if (infra > 0) {
+    std::printf("; %d step(s) ended in infrastructure errors (%d episode(s); not results)",
+                infra_steps, infra);
+  }
+  std::printf("\n  step outcomes:");
+  for (const auto& [name, n] : outcomes) std::printf(" %s %d", name.c_str(), n);
+  std::printf("\n  attempts %d, model calls %d, infrastructure errors %d\n", attempts, calls,
+              infra);
+  const std::uintmax_t bytes = TreeBytes(o.out);
+  std::printf("  wall %.2f s; database %s: %.1f KiB (%.1f KiB per step)\n", summary.wall_s,
+              o.out.c_str(), bytes / 1024.0, steps ? bytes / 1024.0 / steps : 0.0);
+  if (interrupted) {
+    std::printf(
+        "run: interrupted; every finished step is in %s/run.sqlite. Continue with the same "
+        "command and --resume:\n  %s%s\n",
+        o.out.c_str(), o.command_line.c_str(), o.resume ? "" : " --resume");
+    return Exit::kInterrupted;
+  }
+  if (infra > 0) return ReportInfrastructureErrors(summary.episodes, o.out);
+  return Exit::kDone;
+}
+
+Exit Run(const RunOptions& o) {
+  namespace fs = std::filesystem;
+  loop::RunConfig config = MakeRunConfig(o);
+  // scenarios: a file or a folder; the set is named after the folder
+  const fs::path scenario_path(o.scenario);
+  const std::vector<loop::Scenario> scenarios = loop::LoadScenarios(scenario_path);
+  fs::path set_dir = fs::is_directory(scenario_path) ? scenario_path : scenario_path.parent_path();
+  config.scenario_set = fs::weakly_canonical(set_dir).filename().string();
+  if (config.scenario_set.empty()) config.scenario_set = "scenarios";
+
+  // models: one model factory (and so one client) per worker thread
+  const vlm::ClientOptions client_options = MakeClientOptions(o);
+  const vlm::VlmConfig vlm_config = vlm::ParseVlmSpec(o.vlm, o.vlm_config);
   vlm::SetMaxInFlight(o.max_in_flight);
   const vlm::PromptSet prompts = vlm::PromptSet::Load();
-  // one model factory (and so one client) per worker thread
   auto make_models = [&]() -> std::unique_ptr<loop::ModelFactory> {
     return std::make_unique<loop::VlmModelFactory>(
         o.vlm, vlm::MakeClient(vlm_config, client_options), prompts);
   };
   const bool synthetic = vlm_config.provider == vlm::Provider::kSynthetic;
 
-  // the world: the simulated cell, or the physics-free stand-in
-  std::unique_ptr<loop::EnvironmentFactory> environments_owner;
-  if (o.env == "mujoco") {
-    loop::MujocoEnvironmentOptions mo;
-    mo.high_quality = o.high_quality;
-    mo.physics = o.physics;
-    mo.reuse_executions = !o.no_reuse;
-    environments_owner =
-        std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
-  } else if (o.env == "kinematic") {
-    environments_owner = std::make_unique<loop::KinematicEnvironmentFactory>();
-  } else {
-    throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + o.env + "\"");
-  }
+  const std::unique_ptr<loop::EnvironmentFactory> environments_owner = MakeEnvironments(o);
   const loop::EnvironmentFactory& environments = *environments_owner;
   // what every episode's results depend on besides its scenario and the prompts (resume.h)
   config.inputs = loop::VlmInputs(o.vlm, o.vlm_config);
@@ -169,6 +235,7 @@ int Run(const RunOptions& o) {
       synthetic ? " (synthetic: results are synthetic)" : "", o.corrections.c_str(),
       environments.Backend().c_str(), static_cast<unsigned long long>(o.seed), o.jobs,
       o.out.c_str());
+  std::fflush(stdout);
   auto printer = [&](const loop::AttemptLine& l) {
     if (o.quiet) return;
     std::printf("%s s%d a%d | %s | choice %s | internal %s | external %s | judge %s\n",
@@ -176,44 +243,12 @@ int Run(const RunOptions& o) {
                 l.internal.c_str(), l.external.c_str(), l.judge.c_str());
     std::fflush(stdout);
   };
+  // SIGINT / SIGTERM: the episodes in progress finish, no other begins
+  const std::atomic<bool>* stop = StopOnSignals();
   const loop::RunSummary summary =
       ablate::RunScenariosParallel(scenarios, config, environments, make_models, o.out, o.resume,
-                                   o.jobs, printer, o.replay_changed);
-
-  // the summary
-  std::map<std::string, int> outcomes;
-  int steps = 0, success = 0, attempts = 0, calls = 0, episodes = 0, infra = 0;
-  for (const loop::EpisodeResult& e : summary.episodes) {
-    if (e.skipped) continue;
-    ++episodes;
-    steps += e.steps;
-    success += e.steps_success;
-    attempts += e.attempts;
-    calls += e.model_calls;
-    if (e.outcome == store::Outcome::kInfraError) ++infra;
-    for (const auto& [name, n] : e.step_outcomes) outcomes[name] += n;
-  }
-  const std::uintmax_t bytes = TreeBytes(o.out);
-  std::printf(
-      "summary: %d episode(s) played, %d skipped (complete), %d continued from their "
-      "first open step (%d after an infrastructure error), %d replayed (inputs changed)\n",
-      episodes, summary.skipped, summary.continued, summary.retried, summary.replayed_changed);
-  int resumed_steps = 0;
-  for (const loop::EpisodeResult& e : summary.episodes) resumed_steps += e.resumed_steps;
-  if (resumed_steps > 0) {
-    std::printf("  %d finished step(s) rebuilt from the database without model calls\n",
-                resumed_steps);
-  }
-  std::printf("  steps %d, task success %d (%.1f%%; Algorithm 1 Success and the judge agrees)\n",
-              steps, success, steps ? 100.0 * success / steps : 0.0);
-  std::printf("  step outcomes:");
-  for (const auto& [name, n] : outcomes) std::printf(" %s %d", name.c_str(), n);
-  std::printf("\n  attempts %d, model calls %d, infrastructure errors %d\n", attempts, calls,
-              infra);
-  std::printf("  wall %.2f s; database %s: %.1f KiB (%.1f KiB per step)\n", summary.wall_s,
-              o.out.c_str(), bytes / 1024.0, steps ? bytes / 1024.0 / steps : 0.0);
-  if (infra > 0) return ReportInfrastructureErrors(summary.episodes, o.out);
-  return 0;
+                                   o.jobs, printer, o.replay_changed, stop);
+  return PrintSummary(summary, o, stop->load());
 }
 
 }  // namespace
@@ -244,11 +279,14 @@ void AddRunCommand(CLI::App& app) {
                   "VLM configuration file (configs/vlm.json); not needed for synthetic:PROFILE");
   sub->add_option("--corrections", opts->corrections, "none | internal | external | full")
       ->capture_default_str();
-  sub->add_option("--cassette", opts->cassette, "record/replay cassette file (JSON lines)");
-  sub->add_option("--record-mode", opts->record_mode, "none | once | new_episodes | all")
-      ->capture_default_str();
+  auto* cassette =
+      sub->add_option("--cassette", opts->cassette, "record/replay cassette file (JSON lines)");
+  sub->add_option("--record-mode", opts->record_mode,
+                  "none | once | new_episodes | all (needs --cassette)")
+      ->capture_default_str()
+      ->needs(cassette);
   sub->add_option("--out", opts->out, "run directory (run.sqlite + images/)")->required();
-  sub->add_option("--seed", opts->seed, "run seed")->capture_default_str();
+  AddSeedOption(sub, "--seed", &opts->seed, "run seed (an unsigned 64-bit integer)");
   sub->add_flag("--resume", opts->resume,
                 "continue an interrupted run in OUT: complete episodes are skipped, incomplete "
                 "ones (interrupted, or ended in an infrastructure error) continue from their "
@@ -290,7 +328,10 @@ void AddRunCommand(CLI::App& app) {
                   "process-wide limit on concurrent model requests (0 = no limit); per-"
                   "configuration limits are the VLM configuration's max_concurrent, rpm, tpm")
       ->capture_default_str();
-  sub->callback([opts] { ExitCode() = Run(*opts); });
+  sub->callback([opts] {
+    opts->command_line = CommandLine();
+    CommandExit() = Run(*opts);
+  });
 }
 
 }  // namespace replanbench::cli

@@ -19,7 +19,7 @@ void AddVersionCommand(CLI::App& app) {
     for (const auto& [name, version] : p.library_versions) {
       std::printf("%-14s%s\n", name.c_str(), version.c_str());
     }
-    ExitCode() = 0;
+    CommandExit() = Exit::kDone;
   });
 }
 

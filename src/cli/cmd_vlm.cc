@@ -116,7 +116,7 @@ std::shared_ptr<const Image> LoadImage(const std::string& file) {
   return std::make_shared<const Image>(std::move(*img));
 }
 
-int RunAsk(const AskOptions& o) {
+Exit RunAsk(const AskOptions& o) {
   Role role;
   if (!ParseRole(o.role, &role)) {
     throw InputError(
@@ -210,12 +210,12 @@ int RunAsk(const AskOptions& o) {
   std::printf("http           status %d, attempts %d\n", r.http_status, r.http_attempts);
   if (!r.cassette_key.empty()) std::printf("cassette key   %s\n", r.cassette_key.c_str());
   std::printf("raw text       %s\n", r.raw_text.c_str());
-  return r.ok() ? 0 : 1;
+  return r.ok() ? Exit::kDone : Exit::kFailed;
 }
 
 std::atomic<bool> g_stop{false};
 
-int RunServe(const std::string& cassette_file, double seconds) {
+Exit RunServe(const std::string& cassette_file, double seconds) {
   auto cassette = std::make_shared<Cassette>(Cassette::Load(cassette_file));
   LoopbackServer server(LoopbackServer::ServeCassette(cassette));
   std::printf("serving %zu recorded calls from %s at %s\n", cassette->entries().size(),
@@ -230,7 +230,7 @@ int RunServe(const std::string& cassette_file, double seconds) {
        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < seconds)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  return 0;
+  return Exit::kDone;
 }
 
 }  // namespace
@@ -260,15 +260,17 @@ void AddVlmCommand(CLI::App& app) {
                   "feedback, proposal {ids, tool, reason}, oracle (synthetic only)");
   ask->add_option("--image", opts->images,
                   "PNG: the current image (selection, internal) or before and after (external)");
-  ask->add_option("--cassette", opts->cassette, "record/replay cassette (JSON lines)");
-  ask->add_option("--record-mode", opts->record_mode, "none | once | new_episodes | all")
-      ->capture_default_str();
+  auto* cassette_option =
+      ask->add_option("--cassette", opts->cassette, "record/replay cassette (JSON lines)");
+  ask->add_option("--record-mode", opts->record_mode,
+                  "none | once | new_episodes | all (needs --cassette)")
+      ->capture_default_str()
+      ->needs(cassette_option);
   ask->add_option("--dump-requests", opts->dump_requests,
                   "write each request body as sent (no secrets) into this directory");
   ask->add_option("--prompts", opts->prompts, "prompt template directory (default: prompts/)");
-  ask->add_option("--seed", opts->seed, "seed for synthetic sampling and retry jitter")
-      ->capture_default_str();
-  ask->callback([opts] { ExitCode() = RunAsk(*opts); });
+  AddSeedOption(ask, "--seed", &opts->seed, "seed for synthetic sampling and retry jitter");
+  ask->callback([opts] { CommandExit() = RunAsk(*opts); });
 
   auto prompts_dir = std::make_shared<std::string>();
   auto* hashes = vlm->add_subcommand("prompts", "Print each prompt template's SHA-256");
@@ -278,7 +280,7 @@ void AddVlmCommand(CLI::App& app) {
     for (const auto& [name, hash] : set.hashes()) {
       std::printf("%-20s %s\n", name.c_str(), hash.c_str());
     }
-    ExitCode() = 0;
+    CommandExit() = Exit::kDone;
   });
 
   auto cassette = std::make_shared<std::string>();
@@ -287,7 +289,7 @@ void AddVlmCommand(CLI::App& app) {
       "serve", "Serve a cassette as an OpenAI-compatible server on 127.0.0.1 (a free port)");
   serve->add_option("--cassette", *cassette, "cassette file")->required();
   serve->add_option("--seconds", *seconds, "stop after this long (0 = until interrupted)");
-  serve->callback([cassette, seconds] { ExitCode() = RunServe(*cassette, *seconds); });
+  serve->callback([cassette, seconds] { CommandExit() = RunServe(*cassette, *seconds); });
 }
 
 }  // namespace replanbench::cli

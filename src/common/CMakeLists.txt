@@ -1,6 +1,7 @@
 rb_module(common
   SOURCES
     error.cc
+    exit_code.cc
     hash.cc
     image.cc
     image_evidence.cc

@@ -28,17 +28,17 @@ std::string FormatProfileLabel(const ProfileLabel& label) {
   return out + "}";
 }
 
-std::optional<ProfileLabel> ParseProfileLabel(const std::string& name, const std::string& where) {
+Result<std::optional<ProfileLabel>> ReadProfileLabel(const std::string& name) {
   const std::size_t open = name.find('{');
-  if (open == std::string::npos) return std::nullopt;
-  const std::string expected = "BASE{PARAMETER=NUMBER,...}";
+  if (open == std::string::npos) return std::optional<ProfileLabel>();
   auto fail = [&](const std::string& why) {
-    return InputError(where + ": expected " + expected + ", found \"" + name + "\" (" + why + ")");
+    return MakeError(ErrorCode::kParse,
+                     "expected BASE{PARAMETER=NUMBER,...}, found \"" + name + "\" (" + why + ")");
   };
-  if (name.back() != '}') throw fail("no closing brace at the end");
+  if (name.back() != '}') return fail("no closing brace at the end");
   ProfileLabel label;
   label.base = name.substr(0, open);
-  if (label.base.empty()) throw fail("no configuration name before the brace");
+  if (label.base.empty()) return fail("no configuration name before the brace");
   const std::string body = name.substr(open + 1, name.size() - open - 2);
   std::size_t at = 0;
   while (at <= body.size()) {
@@ -46,22 +46,28 @@ std::optional<ProfileLabel> ParseProfileLabel(const std::string& name, const std
     if (comma == std::string::npos) comma = body.size();
     const std::string item = body.substr(at, comma - at);
     const std::size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) throw fail("\"" + item + "\" is not PARAMETER=NUMBER");
+    if (eq == std::string::npos || eq == 0) return fail("\"" + item + "\" is not PARAMETER=NUMBER");
     const std::string key = item.substr(0, eq), text = item.substr(eq + 1);
     char* end = nullptr;
     errno = 0;
     const double value = std::strtod(text.c_str(), &end);
     if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE ||
         !std::isfinite(value)) {
-      throw fail("the value of " + key + " is not a number");
+      return fail("the value of " + key + " is not a number");
     }
     for (const auto& [k, v] : label.overrides) {
-      if (k == key) throw fail(key + " given twice");
+      if (k == key) return fail(key + " given twice");
     }
     label.overrides.emplace_back(key, value);
     at = comma + 1;
   }
-  return label;
+  return std::optional<ProfileLabel>(std::move(label));
+}
+
+std::optional<ProfileLabel> ParseProfileLabel(const std::string& name, const std::string& where) {
+  Result<std::optional<ProfileLabel>> label = ReadProfileLabel(name);
+  if (!label) throw InputError(where + ": " + label.error().message);
+  return *label;
 }
 
 }  // namespace replanbench

@@ -32,13 +32,10 @@ int RowIndex(CorrectionMode mode) {
 // the single parameter a configuration name sets, or nullopt
 std::optional<std::pair<std::string, std::pair<std::string, double>>> SweepOf(
     const std::string& vlm) {
-  try {
-    const auto label = ParseProfileLabel(vlm, vlm);
-    if (!label || label->overrides.size() != 1) return std::nullopt;
-    return std::make_pair(label->base, label->overrides.front());
-  } catch (const InputError&) {
-    return std::nullopt;  // a name with braces that is no label: not a sweep point
-  }
+  // a name with braces that is no label is not a sweep point either
+  const Result<std::optional<ProfileLabel>> label = ReadProfileLabel(vlm);
+  if (!label || !*label || (*label)->overrides.size() != 1) return std::nullopt;
+  return std::make_pair((*label)->base, (*label)->overrides.front());
 }
 
 std::string Label(const std::string& vlm, bool synthetic) {

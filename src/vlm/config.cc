@@ -108,7 +108,12 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
   return out;
 }
 
-VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file) {
+VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file,
+                       const std::string& where) {
+  // the errors name `where` (a grid's file and path) when given
+  auto fail = [&where](const std::string& message) {
+    return InputError(where.empty() ? message : where + ": " + message);
+  };
   if (spec == "oracle") {
     VlmConfig c;
     c.name = spec;
@@ -123,19 +128,19 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
     c.provider = Provider::kSynthetic;
     c.source = "--vlm " + spec;
     c.profile = spec.substr(10);
-    if (auto label = ParseProfileLabel(spec, c.source)) {
+    if (auto label = ParseProfileLabel(spec, where.empty() ? c.source : where)) {
       c.profile = label->base.substr(10);
       c.profile_overrides = label->overrides;
       for (const auto& [name, value] : c.profile_overrides) {
         if (!FindProfileParameter(name)) {
-          throw InputError(c.source + ": expected a synthetic-profile parameter (" +
-                           ProfileParameterNames() + "), found \"" + name + "\"");
+          throw fail(c.source + ": expected a synthetic-profile parameter (" +
+                     ProfileParameterNames() + "), found \"" + name + "\"");
         }
       }
     }
     c.model = "synthetic/" + c.profile;
     if (c.profile.empty()) {
-      throw InputError("--vlm " + spec + ": expected synthetic:PROFILE, found no profile name");
+      throw fail("--vlm " + spec + ": expected synthetic:PROFILE, found no profile name");
     }
     return c;
   }
@@ -146,8 +151,8 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
   if (it == all.end()) {
     std::string names;
     for (const auto& [n, c] : all) names += (names.empty() ? "" : ", ") + n;
-    throw InputError(file.string() + ": no configuration named \"" + spec + "\" (found: " + names +
-                     "; or use synthetic:PROFILE, or oracle)");
+    throw fail(file.string() + ": no configuration named \"" + spec + "\" (found: " + names +
+               "; or use synthetic:PROFILE, or oracle)");
   }
   return it->second;
 }

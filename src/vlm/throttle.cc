@@ -45,6 +45,18 @@ class Slots {
   int in_flight_ = 0;
 };
 
+// a slot acquired before construction, released at destruction
+class SlotHeld {
+ public:
+  explicit SlotHeld(Slots* slots) : slots_(slots) {}
+  SlotHeld(const SlotHeld&) = delete;
+  SlotHeld& operator=(const SlotHeld&) = delete;
+  ~SlotHeld() { slots_->Release(); }
+
+ private:
+  Slots* slots_;
+};
+
 struct Global {
   std::mutex mu;
   int max_in_flight = 0;
@@ -105,15 +117,11 @@ class ThrottledClient : public Client {
       g.stats.peak_in_flight = std::max(g.stats.peak_in_flight, g.slots.in_flight());
     }
     Response r;
-    try {
+    {
+      // both slots are given back however the call ends
+      const SlotHeld global(&g.slots), own(&limits_->slots);
       r = inner_->Call(request);
-    } catch (...) {
-      g.slots.Release();
-      limits_->slots.Release();
-      throw;
     }
-    g.slots.Release();
-    limits_->slots.Release();
     // settle the token bucket with what the server reported
     if (limits_->tpm && r.usage.total_tokens > 0) {
       limits_->tpm->Settle(static_cast<double>(r.usage.total_tokens) - tokens);

@@ -46,7 +46,7 @@ struct AblateOptions {
   bool reuse_executions = true;    // mujoco: loop::MujocoEnvironmentOptions::reuse_executions
   vlm::ClientOptions client;       // cassette, record mode, request dumps
   // Set from another thread or a signal handler to stop after the episodes in progress.
-  std::atomic<bool>* stop = nullptr;
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // One finished episode, for progress output.

@@ -8,6 +8,7 @@
 // Errors: as loop::RunScenarios; --jobs < 1 is an InputError.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -21,13 +22,15 @@ using ModelFactoryMaker = std::function<std::unique_ptr<loop::ModelFactory>()>;
 
 // Episodes come back in scenario order whatever the number of jobs. `printer` is called under a
 // lock (attempt lines of parallel episodes interleave). An exception in one worker stops the
-// others after their current episode and is rethrown.
+// others after their current episode and is rethrown. When `stop` turns true, no episode is
+// begun after those in progress (the episodes never begun keep an empty episode_key).
 loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenarios,
                                       const loop::RunConfig& config,
                                       const loop::EnvironmentFactory& environments,
                                       const ModelFactoryMaker& make_models,
                                       const std::filesystem::path& out, bool resume, int jobs,
                                       std::function<void(const loop::AttemptLine&)> printer = {},
-                                      bool replay_changed = false);
+                                      bool replay_changed = false,
+                                      const std::atomic<bool>* stop = nullptr);
 
 }  // namespace replanbench::ablate

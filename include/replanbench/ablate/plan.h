@@ -1,13 +1,14 @@
 // `replanbench ablate --grid FILE --plan`: what a grid will cost before it runs. Per VLM
 // configuration: model calls (minimum: one attempt per step; expected: from the synthetic
-// profile's rates, else the paper's ~1.2 attempts per step), expected prompt / completion /
-// reasoning tokens (estimated: prompt characters / 4 plus tokens per image), cost from the
-// grid's `pricing`, and the expected wall time at the given --jobs / --max-in-flight from the
-// per-role latency (the profile's modelled latency, else the paper's 17.7 s selection, 13 s
-// internal, 10 s external for o4-mini). Estimates, labelled so; nothing is run.
+// profile's rates, else the paper's ~1.2 attempts per step), expected tokens, cost from the
+// grid's `pricing`, and time kept apart by kind: a real model's API time (the paper's per-role
+// latency), a synthetic profile's modelled latency (never slept), none for a built-in model.
+// The wall time is the harness's CPU time (a per-step constant for the environment, physics
+// mode and memo, measured on the bench host) over min(--jobs, cores) plus the real models' API
+// time over the request concurrency. Estimates, labelled so; nothing is run.
 //
-// Units: tokens, US dollars, seconds. Pure function of the grid and options: thread-safe; the
-// grid's errors are its loader's (grid.h).
+// Units: tokens, US dollars, seconds. Pure function of its arguments: thread-safe; the grid's
+// errors are its loader's (grid.h).
 #pragma once
 
 #include <string>
@@ -33,20 +34,37 @@ struct VlmPlan {
   bool priced = false;
   std::string price_key;  // the pricing entry used (VLM name, model id or profile)
   double cost_usd = 0;
-  double model_time_s = 0;  // sum of the expected latencies of every call
-  double wall_s = 0;        // model_time_s / effective concurrency
+  bool built_in = false;          // oracle or synthetic: no API call is made
+  double modelled_latency_s = 0;  // synthetic: the profile's latencies, summed (never slept)
+  double api_time_s = 0;          // a real model: the expected latencies of every call
+  double wall_s = 0;              // api_time_s / request concurrency (0 when built in)
+};
+
+// Where the run plays and how many cores it has: the harness's CPU time per judged step.
+struct PlanOptions {
+  int jobs = 1;
+  int max_in_flight = 0;
+  std::string env = "mujoco";  // the grid's, or --env
+  std::string physics = "hybrid";
+  bool reuse = true;  // the execution and capture memo (--no-reuse turns it off)
+  int cores = 1;      // cores the workers share (the host's)
 };
 
 struct Plan {
   std::vector<VlmPlan> vlms;
   int jobs = 1;
   int max_in_flight = 0;
-  int concurrency = 1;  // min(jobs, max_in_flight or jobs)
-  double wall_s = 0;    // the VLM configurations one after another in one process
+  int concurrency = 1;    // min(jobs, max_in_flight or jobs)
+  int cpu_parallel = 1;   // min(jobs, cores)
+  int steps = 0;          // judged steps of every episode
+  double cpu_step_s = 0;  // the harness's CPU time per judged step (constant, see cpu_basis)
+  std::string cpu_basis;
+  double cpu_s = 0;   // steps * cpu_step_s
+  double wall_s = 0;  // cpu_s / cpu_parallel + the real models' API time / concurrency
   double cost_usd = 0;
 };
 
-Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, int jobs, int max_in_flight);
+Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, const PlanOptions& options);
 std::string FormatPlan(const Plan& plan);
 
 // Thresholds above which a plan is worth a second look before it runs.

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "replanbench/common/error.h"
+
 namespace replanbench {
 
 struct ProfileLabel {
@@ -28,7 +30,9 @@ std::string FormatProfileLabel(const ProfileLabel& label);
 
 // The label of `name`: nullopt when `name` has no "{...}" suffix (a plain configuration name).
 // A malformed suffix (no closing brace, an empty name, a value that is not a number, a name given
-// twice) is an InputError "WHERE: expected ..., found ..." naming `where`.
+// twice) is an Error (kParse) "expected ..., found ...".
+[[nodiscard]] Result<std::optional<ProfileLabel>> ReadProfileLabel(const std::string& name);
+// The same for user input: a malformed suffix is an InputError "WHERE: expected ..., found ...".
 std::optional<ProfileLabel> ParseProfileLabel(const std::string& name, const std::string& where);
 
 }  // namespace replanbench

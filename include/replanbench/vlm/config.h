@@ -87,7 +87,9 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
 // harness's ceiling); any other NAME is looked up in `config_file`. A synthetic name may set
 // profile parameters, "synthetic:o4-mini{fn_logit_base=-1.5}" (a sweep point; the name is kept
 // whole as the configuration's name). Throws InputError when the name or file is unknown,
-// listing the names that exist, or when a parameter is unknown or out of its range.
-VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file = {});
+// listing the names that exist, or when a parameter is unknown or out of its range; its
+// message starts with `where` when given.
+VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file = {},
+                       const std::string& where = {});
 
 }  // namespace replanbench::vlm
