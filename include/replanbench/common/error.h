@@ -1,23 +1,13 @@
-// Errors by kind (house style, practice 3; the rule is docs/ARCHITECTURE.md#errors).
-//
-// - Broken invariants (a bug): RB_CHECK in check.h aborts with file and line.
-// - Exceptions, for a failure that ends the unit of work it happens in, which no caller in
-//   between can act on:
-//     InputError  bad user input (CLI, scenario, model file, config, run directory): ends the
-//                 run; the message names the file, the path inside it, what was found and what
-//                 was expected. The CLI exits 2.
-//     SimError    the simulator failed (MuJoCo's error hook, the planner's wall-clock safety
-//                 net, the GL context): ends the episode as InfraError; the CLI exits 3 when
-//                 it happens outside an episode.
-//     StoreError  the results database could not be written or read: ends the episode as
-//                 InfraError; the CLI exits 4 when it happens outside an episode.
-// - Expected run-time outcomes a caller decides on (IK without solution, planner timeout, HTTP
-//   failure, unparsable answer, a store write refused): Result<T>, an expected value or an
-//   Error whose code says whether a retry makes sense. A caller that cannot go on converts it
-//   into the exception of its kind (the episode runner turns a failed store write into a
-//   StoreError).
-// Exceptions are caught in exactly two places: the episode runner (SimError and StoreError end
-// that episode, the others keep running) and main (exit code).
+// Errors by kind (the rule and where each is caught: docs/ARCHITECTURE.md#errors). A bug is
+// RB_CHECK (check.h). An exception ends the unit of work it happens in: InputError (bad user
+// input; the message names the file, the path inside it, what was found and what was
+// expected; exit 2), SimError (the simulator failed: the episode ends as InfraError; exit 3
+// outside an episode), StoreError (the results database or an output file could not be written
+// or read: the episode ends as InfraError; exit 4 outside an episode). An expected run-time
+// outcome its caller decides on (IK without solution, a timeout, an HTTP failure, an
+// unparsable answer) is a Result<T> whose Error code says whether a retry makes sense; a caller
+// that cannot go on converts it into the exception of its kind. Exceptions are caught by the
+// episode runner and by main (exit_code.h); the other catch clauses are boundaries.
 #pragma once
 
 #include <stdexcept>
