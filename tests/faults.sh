@@ -43,8 +43,9 @@ check "two writers: the first writer's steps are all there" \
 "${run[@]}" --scenario "$set_dir" --out "$tmp/done" >/dev/null
 chmod -R a-w "$tmp/done"
 reader=()
-[[ $(id -u) -eq 0 ]] && reader=(setpriv --reuid=65534 --regid=65534 --clear-groups)
-chmod a+rx "$tmp"
+# as root: the same user without its capabilities, so the permission bits hold for it (another
+# user could not enter a checkout that only its owner may enter)
+[[ $(id -u) -eq 0 ]] && reader=(setpriv --bounding-set=-all --inh-caps=-all)
 expect "read-only run: report" 0 "report: wrote" -- \
   "${reader[@]}" "$bin" report --db "$tmp/done" --out "/tmp/rb_faults_report.$$" --quiet
 expect "read-only run: export" 0 "episodes.csv" -- \
