@@ -27,12 +27,19 @@ include(RbDependencies)
 include(RbModule)
 
 # modules, in dependency order; each one is src/<module> with its own CMakeLists.txt
-set(RB_MODULES common sim render robot grasp plan skills vlm loop store report ablate cli)
+set(RB_MODULES common sim render robot grasp plan skills vlm loop store report ablate video cli)
 foreach(module IN LISTS RB_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})
   endif()
 endforeach()
+
+# cmake --install build --prefix P: P/bin/replanbench and its data in P/share/replanbench, where
+# the installed binary finds them (common/provenance.h, SourceRoot)
+install(FILES models/cell.xml models/cell_objects.xml models/keyframes.xml models/nextage.xml
+              models/robotiq_2f140.xml
+        DESTINATION share/replanbench/models)
+install(DIRECTORY prompts configs scenarios grids DESTINATION share/replanbench)
 
 if(RB_BUILD_TESTS)
   enable_testing()

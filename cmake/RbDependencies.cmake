@@ -13,6 +13,8 @@ find_package(SQLite3 REQUIRED)
 find_package(mujoco REQUIRED)
 find_package(fcl REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# FFmpeg 5.1 (libavcodec-dev libavformat-dev libavutil-dev libswscale-dev): WebM videos
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 
 # OMPL 1.5.2 exports variables, not a target, and its pkg-config file is broken on Debian 12:
 # wrap them in an imported target. OMPL_LIBRARIES also names the unversioned boost .so files

@@ -20,3 +20,8 @@ target_link_libraries(replanbench PRIVATE rb::vlm)
 target_sources(replanbench PRIVATE cmd_report.cc cmd_export.cc)
 target_sources(replanbench PRIVATE cmd_merge.cc)
 target_link_libraries(replanbench PRIVATE rb::store rb::report)
+target_sources(replanbench PRIVATE cmd_video.cc)
+target_link_libraries(replanbench PRIVATE rb::video)
+
+# the installed binary reads its data from ../share/replanbench (see the top CMakeLists.txt)
+install(TARGETS replanbench RUNTIME DESTINATION bin)

@@ -3,7 +3,9 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "replanbench/common/error.h"
@@ -12,6 +14,8 @@
 #include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
+#include "replanbench/video/motion.h"
+#include "replanbench/video/webm.h"
 #ifdef RB_HAVE_RENDER
 #include "replanbench/render/renderer.h"
 #endif
@@ -36,7 +40,20 @@ struct ExecuteOptions {
   std::string physics = "hybrid";
   std::string out;
   int width = 640, height = 360;
+  std::string video;  // --video FILE.webm: the skills' motion
+  int video_width = 320, video_height = 240, fps = 10;
 };
+
+// Writes the recorded motion as a WebM video (--video).
+void WriteVideo(const sim::World& world, std::vector<video::MotionSample> samples,
+                const ExecuteOptions& o) {
+  const std::vector<Image> frames =
+      video::RenderMotion(world, samples, "webcam", o.video_width, o.video_height);
+  video::WebmWriter writer(o.video, o.video_width, o.video_height, o.fps);
+  for (const Image& f : frames) writer.Add(f);
+  writer.Close();
+  std::printf("%s: %d frames at %d fps\n", o.video.c_str(), writer.frames(), o.fps);
+}
 
 nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
   return {{"skill", r.skill},
@@ -74,7 +91,8 @@ void WriteWebcam([[maybe_unused]] const sim::World& world, [[maybe_unused]] cons
 #endif
 }
 
-Exit RunExecute(const ExecuteOptions& o) {
+// The options checked; the fault they name.
+skills::FaultSpec CheckOptions(const ExecuteOptions& o) {
   if (o.out.empty()) throw InputError("--out: a directory is required");
   skills::FaultSpec fault;
   if (!skills::ParseFaultKind(o.fault, &fault.kind)) {
@@ -87,10 +105,16 @@ Exit RunExecute(const ExecuteOptions& o) {
   if (o.tool != kUnset) RequireRange("tool", o.tool, 0, 5);
   RequireRange("width", o.width, 1, kMaxImageSide);
   RequireRange("height", o.height, 1, kMaxImageSide);
-  const bool tool_mode = o.tool != kUnset;
-  if (!tool_mode && o.candidate == kUnset) {
+  if (!o.video.empty()) RequireRange("fps", o.fps, 1, 60);
+  if (o.tool == kUnset && o.candidate == kUnset) {
     throw InputError("--candidate ID or --tool SLOT is required");
   }
+  return fault;
+}
+
+Exit RunExecute(const ExecuteOptions& o) {
+  skills::FaultSpec fault = CheckOptions(o);
+  const bool tool_mode = o.tool != kUnset;
   std::filesystem::create_directories(o.out);
   auto world = o.model.empty() ? sim::World::LoadCell() : sim::World::Load(o.model);
   sim::Sim sim(world);
@@ -108,6 +132,13 @@ Exit RunExecute(const ExecuteOptions& o) {
   out["physics"] = o.physics;
   WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "before.png", o);
   Rng rng(DeriveSeed(o.seed, 0, "cli.execute"));
+  // --video: the positions every 1/fps s of simulated time while the skills run
+  video::MotionRecorder recorder(1.0 / o.fps);
+  std::optional<sim::ScopedStepObserver> observe;
+  if (!o.video.empty()) {
+    observe.emplace(&recorder);
+    recorder.Start(sim);
+  }
 
   if (tool_mode) {
     if (o.tool > 5)
@@ -115,6 +146,7 @@ Exit RunExecute(const ExecuteOptions& o) {
     if (fault.kind == skills::FaultKind::kWrongCandidate) fault.substitute_slot = (o.tool + 1) % 6;
     const auto pick = exec.PickTool(sim, o.tool, fault);
     const auto hand = pick.completed ? exec.HandOver(sim) : skills::ExecutionReport{};
+    recorder.Stop();
     WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "after.png", o);
     const auto j = judge::JudgeToolStep(sim, o.tool);
     out["pick"] = ReportJson(pick);
@@ -154,6 +186,7 @@ Exit RunExecute(const ExecuteOptions& o) {
       fault.substitute = skills::PickWrongCandidate(set, c->id, rng);
     }
     const auto rep = exec.ExecuteRegrasp(sim, arm, *c, fault);
+    recorder.Stop();
     WriteWebcam(*world, sim.data(), std::filesystem::path(o.out) / "after.png", o);
     const auto e = judge::MakeFixationExpectation(set, dir);
     const auto j = judge::JudgeFixationStep(before, sim, e, &rep);
@@ -180,6 +213,8 @@ Exit RunExecute(const ExecuteOptions& o) {
         j.success ? "SUCCESS" : "FAILURE", j.reason.c_str(), j.displacement * 1e3,
         e.travel_range * 1e3);
   }
+  observe.reset();
+  if (!o.video.empty()) WriteVideo(*world, recorder.Take(), o);
   std::ofstream f(std::filesystem::path(o.out) / "verdict.json");
   f << out.dump(2) << "\n";
   return Exit::kDone;
@@ -211,6 +246,14 @@ void AddExecuteCommand(CLI::App& app) {
          "bystanders frozen) or full (dynamics throughout, for validation)")
       ->capture_default_str();
   sub->add_option("--out", o->out, "output directory")->required();
+  sub->add_option("--video", o->video,
+                  "also write the motion of the regrasp (pick and hand-over) as a WebM video");
+  sub->add_option("--video-width", o->video_width, "video frame width, px (even)")
+      ->capture_default_str();
+  sub->add_option("--video-height", o->video_height, "video frame height, px (even)")
+      ->capture_default_str();
+  sub->add_option("--fps", o->fps, "video frames per second of simulated time")
+      ->capture_default_str();
   sub->callback([o] { CommandExit() = RunExecute(*o); });
 }
 

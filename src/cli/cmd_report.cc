@@ -1,8 +1,14 @@
+#include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.h"
+#include "replanbench/common/hash.h"
 #include "replanbench/report/report.h"
+#include "replanbench/store/reader.h"
 #include "replanbench/store/store.h"
+#include "replanbench/video/replay.h"
+#include "replanbench/video/webm.h"
 
 namespace replanbench::cli {
 
@@ -13,10 +19,54 @@ struct ReportCommandOptions {
   std::string out;
   report::ReportOptions report;
   bool quiet = false;
+  bool videos = false;
 };
 
-Exit RunReport(const ReportCommandOptions& o) {
+// --videos: every executed attempt of the timeline's episodes, replayed, as a WebM video and a
+// motion strip under <out>/videos/. An episode whose replay does not end in the stored state
+// gets no video (the error is printed): never a different motion.
+void WriteTimelineMedia(store::Store& s, const std::filesystem::path& out,
+                        report::ReportOptions* options) {
+  namespace fs = std::filesystem;
+  const auto start = std::chrono::steady_clock::now();
+  const report::RunData run = report::LoadRun(s);
+  const store::StoredRun stored = store::ReadRun(s);
+  fs::create_directories(out / "videos");
+  int videos = 0, failed = 0;
+  for (const std::string& key : report::TimelineEpisodes(run, *options)) {
+    video::ReplayRequest request;
+    request.episode = key;
+    std::vector<video::AttemptMotion> motions;
+    try {
+      motions = video::ReplayEpisode(s, stored, request);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "report: no video for %s: %s\n", key.c_str(), e.what());
+      ++failed;
+      continue;
+    }
+    const std::string stem = Sha256Hex(key).substr(0, 16);
+    for (const video::AttemptMotion& m : motions) {
+      const std::string name =
+          "videos/" + stem + "_s" + std::to_string(m.step) + "_a" + std::to_string(m.attempt);
+      video::WebmWriter writer(out / (name + ".webm"), request.width, request.height,
+                               static_cast<int>(request.fps));
+      for (const Image& f : m.frames) writer.Add(f);
+      writer.Close();
+      WritePng(video::MotionStrip(m.frames, 5, 160), out / (name + ".png"));
+      options->media[report::AttemptMediaKey(key, m.step, m.attempt)] = {name + ".webm",
+                                                                         name + ".png"};
+      ++videos;
+    }
+  }
+  const double s_taken =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("report: %d attempt videos in %s/videos (%d episodes without), %.1f s\n", videos,
+              out.string().c_str(), failed, s_taken);
+}
+
+Exit RunReport(ReportCommandOptions o) {
   store::Store s = store::Store::OpenReadOnly(o.db);
+  if (o.videos) WriteTimelineMedia(s, o.out, &o.report);
   const auto files = report::WriteReport(s, o.out, o.report);
   if (!o.quiet) {
     const report::RunData run = report::LoadRun(s);
@@ -53,6 +103,9 @@ void AddReportCommand(CLI::App& app) {
                   "width in pixels of the inlined before/after images")
       ->capture_default_str();
   sub->add_flag("--quiet", opts->quiet, "do not print Table 3 and the paper comparison");
+  sub->add_flag("--videos", opts->videos,
+                "replay the timeline's episodes and play each executed attempt's motion in "
+                "report.html (videos/*.webm beside it; motion strips in report.md)");
   sub->callback([opts] { CommandExit() = RunReport(*opts); });
 }
 

@@ -50,5 +50,6 @@ void AddVlmCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
 void AddMergeCommand(CLI::App& app);
+void AddVideoCommand(CLI::App& app);
 
 }  // namespace replanbench::cli

@@ -121,6 +121,7 @@ int main(int argc, char** argv) {
   cli::AddReportCommand(app);
   cli::AddExportCommand(app);
   cli::AddMergeCommand(app);
+  cli::AddVideoCommand(app);
   // the one place that catches: every command's exceptions become exit codes here
   try {
     app.parse(argc, argv);

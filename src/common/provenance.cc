@@ -36,10 +36,22 @@ std::string RunCommand(const std::string& cmd) {
   return out;
 }
 
+// the data installed beside the binary: <prefix>/bin/replanbench reads <prefix>/share/replanbench
+std::filesystem::path InstalledRoot() {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const fs::path root = exe.parent_path().parent_path() / "share" / "replanbench";
+  return fs::exists(root / "models" / "cell.xml", ec) ? root : fs::path();
+}
+
 }  // namespace
 
 std::filesystem::path SourceRoot() {
   if (const char* env = std::getenv("REPLANBENCH_ROOT"); env && *env) return env;
+  static const std::filesystem::path installed = InstalledRoot();
+  if (!installed.empty()) return installed;
   return RB_SOURCE_DIR;
 }
 

@@ -56,6 +56,8 @@ div.shots { display: flex; gap: 6px; }
 div.shots figure { margin: 0; }
 div.shots figcaption { font-size: 11px; color: #666; }
 img.shot { width: 240px; border: 1px solid #bbb; }
+video.motion { border: 1px solid #bbb; background: #000; }
+img.strip { max-width: 100%; }
 div.verdicts { font-size: 13px; }
 div.verdicts p { margin: 2px 0; }
 .reason { color: #444; font-style: italic; }
@@ -63,7 +65,10 @@ div.verdicts p { margin: 2px 0; }
 
 const char* kScript = R"js(
 window.addEventListener('load', function () {
-  var imgs = Array.prototype.slice.call(document.images);
+  // a motion strip inside a <video> is its fallback, drawn only where the video cannot play
+  var imgs = Array.prototype.slice.call(document.images).filter(function (i) {
+    return !i.closest('video');
+  });
   var ok = imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; });
   document.body.setAttribute('data-images-total', String(imgs.length));
   document.body.setAttribute('data-images-rendered', String(ok.length));
@@ -76,7 +81,59 @@ window.addEventListener('load', function () {
   });
   document.body.setAttribute('data-tables', String(tables.length));
   document.body.setAttribute('data-table-rows', String(rows));
+  CheckVideos();
 });
+
+// Each timeline video: playable when it has a duration and its first and last frames differ
+// (data-videos-total, -checked, -playable on the body; a browser that will not let a page read
+// a local video's pixels leaves them unchecked).
+function CheckVideos() {
+  var videos = Array.prototype.slice.call(document.querySelectorAll('video.motion'));
+  var checked = 0, playable = 0;
+  document.body.setAttribute('data-videos-total', String(videos.length));
+  function Done(ok) {
+    checked += 1;
+    if (ok) playable += 1;
+    document.body.setAttribute('data-videos-checked', String(checked));
+    document.body.setAttribute('data-videos-playable', String(playable));
+  }
+  function Pixels(v) {
+    var c = document.createElement('canvas');
+    c.width = 32;
+    c.height = 24;
+    var g = c.getContext('2d');
+    g.drawImage(v, 0, 0, 32, 24);
+    return g.getImageData(0, 0, 32, 24).data;
+  }
+  videos.forEach(function (v) {
+    var first = null, finished = false;
+    function Finish(ok) { if (!finished) { finished = true; Done(ok); } }
+    v.addEventListener('error', function () { Finish(false); });
+    v.addEventListener('seeked', function () {
+      try {
+        if (first === null) {
+          first = Pixels(v);
+          v.currentTime = Math.max(0, v.duration - 0.01);
+          return;
+        }
+        var last = Pixels(v), differ = 0;
+        for (var i = 0; i < last.length; i += 4) {
+          if (Math.abs(last[i] - first[i]) + Math.abs(last[i + 1] - first[i + 1]) > 24) differ++;
+        }
+        v.setAttribute('data-differing-pixels', String(differ));
+        Finish(v.duration > 0 && differ > 0);
+      } catch (e) {
+        v.setAttribute('data-check-error', String(e));
+        Finish(false);
+      }
+    });
+    function Start() {
+      v.setAttribute('data-duration', String(v.duration));
+      v.currentTime = 0.001;
+    }
+    if (v.readyState >= 2) Start(); else v.addEventListener('loadeddata', Start);
+  });
+}
 )js";
 
 std::string Esc(const std::string& s) { return EscapeHtml(s); }
@@ -287,13 +344,33 @@ int EpisodePriority(const EpisodeRow& e) {
   return score;
 }
 
-std::string Timeline(const RunData& run, const ReportOptions& options) {
-  std::ostringstream out;
+// the timeline's episodes: failures and corrections first
+std::vector<const EpisodeRow*> TimelineOrder(const RunData& run) {
   std::vector<const EpisodeRow*> order;
   for (const EpisodeRow& e : run.episodes) order.push_back(&e);
   std::stable_sort(order.begin(), order.end(), [](const EpisodeRow* a, const EpisodeRow* b) {
     return EpisodePriority(*a) > EpisodePriority(*b);
   });
+  return order;
+}
+
+// the attempt's video (its motion strip inside, shown where the video cannot play)
+std::string MediaTag(const ReportOptions& options, const std::string& episode, int step,
+                     int attempt) {
+  const auto it = options.media.find(AttemptMediaKey(episode, step, attempt));
+  if (it == options.media.end() || it->second.video.empty()) return "";
+  const AttemptMedia& m = it->second;
+  const std::string strip =
+      m.strip.empty() ? "motion video"
+                      : "<img class=\"strip\" alt=\"motion strip\" src=\"" + Esc(m.strip) + "\">";
+  return "<figure><video class=\"motion\" controls muted loop preload=\"auto\" width=\"" +
+         std::to_string(options.thumbnail_width) + "\" src=\"" + Esc(m.video) + "\">" + strip +
+         "</video><figcaption>motion (replayed)</figcaption></figure>";
+}
+
+std::string Timeline(const RunData& run, const ReportOptions& options) {
+  std::ostringstream out;
+  const std::vector<const EpisodeRow*> order = TimelineOrder(run);
   const int shown = std::min<int>(static_cast<int>(order.size()), options.max_timeline_episodes);
   out << "<p>" << shown << " of " << order.size()
       << " episodes, failures and corrections first (--max-timeline-episodes sets the "
@@ -317,6 +394,7 @@ std::string Timeline(const RunData& run, const ReportOptions& options) {
       for (const AttemptRow& a : s.attempts) {
         out << "<div class=\"attempt\"><div class=\"shots\">"
             << images.Tag(a.before_image, "before") << images.Tag(a.after_image, "after")
+            << MediaTag(options, e.key, s.step_index, a.attempt_index)
             << "</div><div class=\"verdicts\">\n<p><b>Attempt " << a.attempt_index
             << "</b>: selection " << Esc(nlohmann::json(a.selection).dump())
             << (a.format_valid ? "" : " <span class=\"bad\">(format invalid)</span>") << "</p>\n";
@@ -376,6 +454,19 @@ std::string PhysicsBanner(const RunData& run) {
 }
 
 }  // namespace
+
+std::string AttemptMediaKey(const std::string& episode, int step, int attempt) {
+  return episode + "|" + std::to_string(step) + "|" + std::to_string(attempt);
+}
+
+std::vector<std::string> TimelineEpisodes(const RunData& run, const ReportOptions& options) {
+  std::vector<std::string> keys;
+  for (const EpisodeRow* e : TimelineOrder(run)) {
+    if (static_cast<int>(keys.size()) >= options.max_timeline_episodes) break;
+    keys.push_back(e->key);
+  }
+  return keys;
+}
 
 std::string RenderHtml(const RunData& run, const ReportTables& tables,
                        const ReportOptions& options) {

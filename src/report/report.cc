@@ -71,6 +71,27 @@ nlohmann::json SummaryJson(const RunData& run) {
   return j;
 }
 
+// report.md's motion strips of the timeline's attempts (those with media)
+std::string MotionStrips(const RunData& run, const ReportOptions& options) {
+  if (options.media.empty()) return "";
+  std::string md = "## Motion of the timeline's attempts\n\n";
+  for (const std::string& key : TimelineEpisodes(run, options)) {
+    for (const EpisodeRow& e : run.episodes) {
+      if (e.key != key) continue;
+      for (const StepRow& s : e.steps) {
+        for (const AttemptRow& a : s.attempts) {
+          const auto it = options.media.find(AttemptMediaKey(e.key, s.step_index, a.attempt_index));
+          if (it == options.media.end() || it->second.strip.empty()) continue;
+          md += "- `" + e.key + "` step " + std::to_string(s.step_index) + " attempt " +
+                std::to_string(a.attempt_index) + " ([video](" + it->second.video + "))\n\n  ![](" +
+                it->second.strip + ")\n\n";
+        }
+      }
+    }
+  }
+  return md;
+}
+
 }  // namespace
 
 std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
@@ -89,6 +110,7 @@ std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
     WriteText(out_dir / (t->id + ".json"), ToJson(*t).dump(2) + "\n", &written);
     all_md += ToMarkdown(*t) + "\n";
   }
+  all_md += MotionStrips(run, options);
   WriteText(out_dir / "report.md", all_md, &written);
   nlohmann::json summary = SummaryJson(Rescore(run, Scoring::kEpisodeEnds));
   summary["harness_checks"] = HarnessChecksJson(ComputeCellChecks(run));  // every attempt played

@@ -231,6 +231,16 @@ void Sim::ResetToKeyframe(std::string_view keyframe) {
   CollectWarnings();
 }
 
+namespace {
+thread_local StepObserver* t_step_observer = nullptr;
+}  // namespace
+
+ScopedStepObserver::ScopedStepObserver(StepObserver* observer) : previous_(t_step_observer) {
+  t_step_observer = observer;
+}
+
+ScopedStepObserver::~ScopedStepObserver() { t_step_observer = previous_; }
+
 void Sim::Step(int n) {
   mjData* d = data_.get();
   const std::vector<int>& dofs = world_->compensated_dofs();
@@ -252,6 +262,7 @@ void Sim::Step(int n) {
           // the groups touched wake: the next step uses the variant of those still frozen
           touched = WakeTouched();
         }
+        if (StepObserver* observer = t_step_observer) observer->OnStep(*this);
       }
     });
     if (!error.empty()) {
@@ -279,6 +290,7 @@ void Sim::AdvanceKinematic(double dt, const mjModel* collision_model) {
   });
   if (!frozen_.empty()) WakeTouched();
   CollectWarnings();
+  if (StepObserver* observer = t_step_observer) observer->OnStep(*this);
 }
 
 void Sim::Freeze(std::vector<int> bodies) { FreezeGroups({std::move(bodies)}); }

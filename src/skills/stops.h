@@ -31,8 +31,7 @@ inline constexpr StopReason kIkAboveDriver{FailureKind::kIk, "no IK solution abo
 inline constexpr StopReason kIkLift{FailureKind::kIk, "no IK solution for the lift"};
 // hand over, return tool
 inline constexpr StopReason kNoDriverHeld{FailureKind::kNoHold, "no driver in the gripper"};
-inline constexpr StopReason kNoHandoverSite{FailureKind::kOther,
-                                            "the model has no handover site"};
+inline constexpr StopReason kNoHandoverSite{FailureKind::kOther, "the model has no handover site"};
 inline constexpr StopReason kIkHandover{FailureKind::kIk, "no IK solution at the handover pose"};
 inline constexpr StopReason kNoSuchSlot{FailureKind::kOther, "no such slot"};
 inline constexpr StopReason kIkAboveSlot{FailureKind::kIk, "no IK solution above the slot"};
@@ -40,10 +39,9 @@ inline constexpr StopReason kIkDescent{FailureKind::kIk,
                                        "no IK solution on the descent into the slot"};
 
 inline constexpr std::array kAll{
-    kNoPieceHeld,    kIkCandidate, kIkPregrasp,    kIkRetreat,      kPlanningFailed,
-    kMotionBlocked,  kAlreadyHolds, kNoDriverInSlot, kIkPick,       kIkAboveDriver,
-    kIkLift,         kNoDriverHeld, kNoHandoverSite, kIkHandover,   kNoSuchSlot,
-    kIkAboveSlot,    kIkDescent};
+    kNoPieceHeld,    kIkCandidate,    kIkPregrasp, kIkRetreat,     kPlanningFailed, kMotionBlocked,
+    kAlreadyHolds,   kNoDriverInSlot, kIkPick,     kIkAboveDriver, kIkLift,         kNoDriverHeld,
+    kNoHandoverSite, kIkHandover,     kNoSuchSlot, kIkAboveSlot,   kIkDescent};
 }  // namespace stops
 
 }  // namespace replanbench::skills

@@ -13,7 +13,7 @@ trap 'rm -rf "$tmp"' EXIT
 source "$(dirname "$0")/../lib.sh"
 
 # every subcommand explains itself (cmd_*.cc)
-for cmd in version info render candidates execute run certify ablate vlm report export merge; do
+for cmd in version info render candidates execute run certify ablate vlm report export merge video; do
   expect "$cmd --help" 0 "Usage" -- "$bin" "$cmd" --help
 done
 expect "no subcommand: the list of them" 0 "Subcommands" -- "$bin" --help

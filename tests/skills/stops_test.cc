@@ -1,5 +1,7 @@
 // Every way a skill stops early reports its FailureKind beside its text, and the kind agrees with
 // the words of the text (a reader of either sees the same cause).
+#include "stops.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
-#include "stops.h"
 
 namespace replanbench::skills {
 namespace {
@@ -132,8 +133,8 @@ TEST(StopsTest, AnInjectedBlockedMotionIsCollision) {
   FaultSpec fault;
   fault.kind = FaultKind::kBlockedMotion;
   Executor exec(Cell()->model());
-  const ExecutionReport rep = exec.ExecuteRegrasp(f.sim, Arm::kLeft, *f.set.Feasible().front(),
-                                                  fault);
+  const ExecutionReport rep =
+      exec.ExecuteRegrasp(f.sim, Arm::kLeft, *f.set.Feasible().front(), fault);
   ExpectStop(rep, stops::kMotionBlocked);
   EXPECT_EQ(rep.fault_injected, "blocked_motion");
 }

@@ -12,8 +12,11 @@
 
 namespace replanbench {
 
-// The project's source root: $REPLANBENCH_ROOT when set, else the source tree this binary was
-// built from. Models, prompts and scenarios are found below it by default.
+// The project's data root, where models/, prompts/, configs/, scenarios/ and grids/ are found
+// by default: $REPLANBENCH_ROOT when set; else, for an installed binary (cmake --install), the
+// data installed beside it (<prefix>/share/replanbench when the binary is <prefix>/bin/...,
+// found through /proc/self/exe, so a moved prefix still works); else the source tree this
+// binary was built from (the build tree's binary and the tests).
 std::filesystem::path SourceRoot();
 // SourceRoot() / relative.
 std::filesystem::path DataPath(const std::filesystem::path& relative);

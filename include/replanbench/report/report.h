@@ -11,6 +11,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -70,10 +71,26 @@ struct ReportTables {
 
 ReportTables BuildTables(const RunData& run);
 
+// The motion of one executed attempt beside its report (video::ReplayEpisode makes them):
+// files relative to the report folder.
+struct AttemptMedia {
+  std::string video;  // WebM, played in report.html's timeline
+  std::string strip;  // PNG motion strip: report.md, and where the video cannot play
+};
+
 struct ReportOptions {
   int max_timeline_episodes = 24;  // the timeline shows failures first, then successes
   int thumbnail_width = 240;       // pixels; images are downscaled before inlining
+  // by AttemptMediaKey; attempts without an entry show their before/after images only
+  std::map<std::string, AttemptMedia> media;
 };
+
+// "<episode key>|<step>|<attempt>" (1-based), the key of ReportOptions::media.
+std::string AttemptMediaKey(const std::string& episode, int step, int attempt);
+
+// The keys of the episodes the HTML timeline shows, in its order (failures and corrections
+// first, at most max_timeline_episodes).
+std::vector<std::string> TimelineEpisodes(const RunData& run, const ReportOptions& options);
 
 // Writes every table in every format plus report.md and report.html into `out_dir`; returns
 // the files written.

@@ -100,6 +100,32 @@ struct State {
   std::array<int, mjNWARNING> warning_counts{};
 };
 
+class Sim;
+
+// An observer of stepping on one thread (video::MotionRecorder records motion with it): while
+// one is installed (ScopedStepObserver), every Sim on that thread calls OnStep after each
+// physics step and each kinematic advance, with the state that step left. It reads the Sim,
+// never writes it, and must not throw (it runs inside MuJoCo's error guard), so a run with an
+// observer has the results of one without. A kinematic advance that the caller rolls back (a
+// transit stride that met a contact) has been observed all the same.
+class StepObserver {
+ public:
+  virtual ~StepObserver() = default;
+  virtual void OnStep(const Sim& sim) noexcept = 0;
+};
+
+// Installs an observer on the calling thread for its lifetime (the previous one afterwards).
+class ScopedStepObserver {
+ public:
+  explicit ScopedStepObserver(StepObserver* observer);
+  ~ScopedStepObserver();
+  ScopedStepObserver(const ScopedStepObserver&) = delete;
+  ScopedStepObserver& operator=(const ScopedStepObserver&) = delete;
+
+ private:
+  StepObserver* previous_;
+};
+
 class Sim {
  public:
   explicit Sim(std::shared_ptr<const World> world);
