@@ -33,6 +33,11 @@ Exit RunVideo(VideoOptions o) {
   o.request.fps = o.fps;
   store::Store db = store::Store::OpenReadOnly(o.db);
   const std::vector<video::AttemptMotion> motions = video::ReplayEpisode(db, o.request);
+  if (motions.empty()) {
+    throw InputError(o.db + ": episode " + o.request.episode + ": no executed attempt" +
+                     (o.request.step ? " in step " + std::to_string(o.request.step) : "") +
+                     (o.request.attempt ? " numbered " + std::to_string(o.request.attempt) : ""));
+  }
   // the attempts one after another (a whole step or episode)
   const std::filesystem::path out(o.out);
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());

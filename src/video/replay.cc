@@ -1,5 +1,6 @@
 #include "replanbench/video/replay.h"
 
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <set>
@@ -73,7 +74,6 @@ struct Recording {
   MotionRecorder recorder;
   std::map<std::pair<int, int>, std::vector<MotionSample>> motions;  // (step, attempt) 1-based
   std::map<std::pair<int, int>, std::shared_ptr<const Image>> after;
-  std::pair<int, int> executed{0, 0};  // the attempt whose after image comes next
   explicit Recording(double period) : recorder(period) {}
   bool Wanted(int step, int attempt) const {
     return (request->step == 0 || request->step == step) &&
@@ -88,7 +88,6 @@ class RecordingEnvironment : public Environment {
       : inner_(std::move(inner)), capture_(capture) {}
   loop::ExecutionResult Execute(const loop::ExecuteRequest& r) override {
     const std::pair<int, int> key{r.step + 1, r.attempt + 1};
-    capture_->executed = key;
     if (r.attempt < 0 || !capture_->Wanted(key.first, key.second)) return inner_->Execute(r);
     capture_->recorder.StartOnNextStep();
     loop::ExecutionResult result = inner_->Execute(r);
@@ -96,10 +95,15 @@ class RecordingEnvironment : public Environment {
     capture_->motions[key] = capture_->recorder.Take();
     return result;
   }
+  // after images by their label: "step<s>.attempt<a>.after" (0-based, algorithm.cc) or an
+  // adversarial check's "forged.after" (its one step and attempt)
   loop::Frame Capture(int index, const std::string& label) override {
     loop::Frame f = inner_->Capture(index, label);
-    if (label.size() > 6 && label.compare(label.size() - 6, 6, ".after") == 0) {
-      capture_->after[capture_->executed] = f.image;
+    int step = 0, attempt = 0;
+    if (label == "forged.after") {
+      capture_->after[{1, 1}] = f.image;
+    } else if (std::sscanf(label.c_str(), "step%d.attempt%d.after", &step, &attempt) == 2) {
+      capture_->after[{step + 1, attempt + 1}] = f.image;
     }
     return f;
   }
@@ -116,11 +120,33 @@ class RecordingEnvironment : public Environment {
   int LastFrame() const override { return inner_->LastFrame(); }
   const loop::PromptFacts* prompt_facts() const override { return inner_->prompt_facts(); }
   const loop::OracleFacts* oracle_facts() const override { return inner_->oracle_facts(); }
-  loop::Forger* forger() override { return inner_->forger(); }
+  loop::Forger* forger() override {
+    if (!inner_->forger()) return nullptr;
+    forger_.inner = inner_->forger();
+    forger_.capture = capture_;
+    return &forger_;
+  }
 
  private:
+  // an adversarial check's forged execution is its one step's one attempt
+  struct RecordingForger : loop::Forger {
+    loop::Forger* inner = nullptr;
+    Recording* capture = nullptr;
+    loop::Selection ForgeSelection(const std::string& inject) override {
+      return inner->ForgeSelection(inject);
+    }
+    loop::ExecutionResult ForgeExecution(const std::string& inject) override {
+      if (!capture->Wanted(1, 1)) return inner->ForgeExecution(inject);
+      capture->recorder.StartOnNextStep();
+      loop::ExecutionResult result = inner->ForgeExecution(inject);
+      capture->recorder.Stop();
+      capture->motions[{1, 1}] = capture->recorder.Take();
+      return result;
+    }
+  };
   std::unique_ptr<Environment> inner_;
   Recording* capture_;
+  RecordingForger forger_;
 };
 
 class RecordingFactory : public loop::EnvironmentFactory {
@@ -276,14 +302,10 @@ std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRu
   // the frames of the attempts asked for
   std::vector<AttemptMotion> out;
   for (auto& [key, samples] : capture.motions) {
+    if (samples.size() < 2) continue;  // nothing stepped (a forged execution that moves nothing)
     out.push_back(AttemptMotion{
         key.first, key.second,
         RenderMotion(*world, samples, request.camera, request.width, request.height)});
-  }
-  if (out.empty()) {
-    throw InputError(dir + ": episode " + e.key + ": no executed attempt" +
-                     (request.step ? " in step " + std::to_string(request.step) : "") +
-                     (request.attempt ? " numbered " + std::to_string(request.attempt) : ""));
   }
   return out;
 }

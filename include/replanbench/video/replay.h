@@ -52,7 +52,8 @@ class ReplayMismatch : public InputError {
 };
 
 // Replays the episode of `db` and returns the motion of each executed attempt asked for, in
-// order (steps, then attempts). An attempt asked for that did not execute is an InputError.
+// order (steps, then attempts; an adversarial check's forged execution is step 1 attempt 1):
+// empty when none of them executed (or moved anything).
 std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const ReplayRequest& request);
 // The same with the run already read (store::ReadRun of `db`), for several episodes.
 std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRun& run,
