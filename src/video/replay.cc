@@ -95,14 +95,11 @@ class RecordingEnvironment : public Environment {
     capture_->motions[key] = capture_->recorder.Take();
     return result;
   }
-  // after images by their label: "step<s>.attempt<a>.after" (0-based, algorithm.cc) or an
-  // adversarial check's "forged.after" (its one step and attempt)
+  // after images by their label: "step<s>.attempt<a>.after" (0-based, algorithm.cc)
   loop::Frame Capture(int index, const std::string& label) override {
     loop::Frame f = inner_->Capture(index, label);
     int step = 0, attempt = 0;
-    if (label == "forged.after") {
-      capture_->after[{1, 1}] = f.image;
-    } else if (std::sscanf(label.c_str(), "step%d.attempt%d.after", &step, &attempt) == 2) {
+    if (std::sscanf(label.c_str(), "step%d.attempt%d.after", &step, &attempt) == 2) {
       capture_->after[{step + 1, attempt + 1}] = f.image;
     }
     return f;
@@ -120,33 +117,11 @@ class RecordingEnvironment : public Environment {
   int LastFrame() const override { return inner_->LastFrame(); }
   const loop::PromptFacts* prompt_facts() const override { return inner_->prompt_facts(); }
   const loop::OracleFacts* oracle_facts() const override { return inner_->oracle_facts(); }
-  loop::Forger* forger() override {
-    if (!inner_->forger()) return nullptr;
-    forger_.inner = inner_->forger();
-    forger_.capture = capture_;
-    return &forger_;
-  }
+  loop::Forger* forger() override { return inner_->forger(); }
 
  private:
-  // an adversarial check's forged execution is its one step's one attempt
-  struct RecordingForger : loop::Forger {
-    loop::Forger* inner = nullptr;
-    Recording* capture = nullptr;
-    loop::Selection ForgeSelection(const std::string& inject) override {
-      return inner->ForgeSelection(inject);
-    }
-    loop::ExecutionResult ForgeExecution(const std::string& inject) override {
-      if (!capture->Wanted(1, 1)) return inner->ForgeExecution(inject);
-      capture->recorder.StartOnNextStep();
-      loop::ExecutionResult result = inner->ForgeExecution(inject);
-      capture->recorder.Stop();
-      capture->motions[{1, 1}] = capture->recorder.Take();
-      return result;
-    }
-  };
   std::unique_ptr<Environment> inner_;
   Recording* capture_;
-  RecordingForger forger_;
 };
 
 class RecordingFactory : public loop::EnvironmentFactory {
@@ -271,6 +246,11 @@ std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRu
                      " did not run in the simulated cell (--env mujoco): it has no motion");
   }
   const loop::Scenario scenario = ScenarioOf(e, inputs, dir);
+  if (scenario.adversarial) {
+    // the runner finishes a recorded isolated check as recorded: nothing would be played
+    throw InputError(dir + ": episode " + e.key +
+                     " is an isolated adversarial check (a forged input): it is not replayed");
+  }
   loop::MujocoEnvironmentOptions mo;
   std::tie(mo.width, mo.height) = StoredImageSize(e);
   mo.physics = physics == inputs.end() ? "hybrid" : physics->second;
@@ -302,7 +282,7 @@ std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRu
   // the frames of the attempts asked for
   std::vector<AttemptMotion> out;
   for (auto& [key, samples] : capture.motions) {
-    if (samples.size() < 2) continue;  // nothing stepped (a forged execution that moves nothing)
+    if (samples.size() < 2) continue;  // nothing stepped
     out.push_back(AttemptMotion{
         key.first, key.second,
         RenderMotion(*world, samples, request.camera, request.width, request.height)});

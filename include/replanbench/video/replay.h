@@ -52,8 +52,8 @@ class ReplayMismatch : public InputError {
 };
 
 // Replays the episode of `db` and returns the motion of each executed attempt asked for, in
-// order (steps, then attempts; an adversarial check's forged execution is step 1 attempt 1):
-// empty when none of them executed (or moved anything).
+// order (steps, then attempts): empty when none of them executed (or moved anything). An
+// isolated adversarial check (a forged input, loop/adversarial.h) is not replayed (InputError).
 std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const ReplayRequest& request);
 // The same with the run already read (store::ReadRun of `db`), for several episodes.
 std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRun& run,
