@@ -23,11 +23,11 @@ constexpr double kImageTokens = 765;  // a 640x480 image at detail auto (OpenAI'
 constexpr double kAnswerTokens = 60;  // the visible JSON answer
 // Reasoning tokens per call when no profile says (o4-mini-like, medium effort).
 constexpr double kReasoningDefault = 1500;
-// The harness's CPU time per judged step, measured on the 2-vCPU bench host (bench/RESULTS.md,
-// 2026-12): the seed-0 paper grid in the MuJoCo cell, hybrid physics, memo on, took 124 s of
-// CPU for 1840 judged steps; full physics costs 2.5x a hybrid step (bench_step's median step
-// 0.238 s vs 0.095 s); without the memo the same grid took 350 s of CPU (2.8x); the kinematic
-// stand-in takes 4 ms a step (bench_throughput at 0 s latency).
+// The harness's CPU time per judged step on the 2-vCPU bench host (bench/RESULTS.md, 2026-12):
+// the seed-0 paper grid (1840 judged steps, a fifth of the five-seed grid's 9200) took 124 s of
+// CPU in the MuJoCo cell, hybrid physics, memo on, and 350 s without the memo (2.8x); full
+// physics costs 2.5x a hybrid step (bench_step's median step 0.238 s vs 0.095 s). The
+// kinematic stand-in is a stated constant, 4 ms a step (a latency-free bench_throughput run).
 constexpr double kCpuStepHybrid = 0.067, kFullPhysicsFactor = 2.5, kNoReuseFactor = 2.8,
                  kCpuStepKinematic = 0.004;
 
@@ -87,7 +87,7 @@ std::string Span(double seconds) {
 void EstimateCpu(const PlanOptions& o, Plan* plan) {
   if (o.env == "kinematic") {
     plan->cpu_step_s = kCpuStepKinematic;
-    plan->cpu_basis = "kinematic stand-in, 4 ms a step";
+    plan->cpu_basis = "kinematic stand-in; a stated constant of 4 ms a step";
     return;
   }
   const bool full = o.physics == "full";

@@ -49,8 +49,36 @@ TEST(GridTest, ShardsPartitionTheGrid) {
   for (int s : seen) EXPECT_EQ(s, 1);
 }
 
+TEST(GridTest, SeedsAreUnsigned64BitIntegers) {
+  const std::string head = R"({"name": "x", "vlms": ["synthetic:o4-mini"], "env": "kinematic",
+      "experiments": [{"scenarios": "scenarios/table3/trial_01.json", "corrections": ["full"]}],
+      "seeds": )";
+  const Grid g =
+      ParseGrid(ParseJson(head + "[9223372036854775807, 9007199254740993, 9007199254740992, "
+                                 "18446744073709551615]}",
+                          "g.json"),
+                "g.json");
+  EXPECT_EQ(g.seeds, (std::vector<std::uint64_t>{9223372036854775807ull, 9007199254740993ull,
+                                                 9007199254740992ull, 18446744073709551615ull}));
+  // a fraction, a negative, a value past 2^64-1: refused at its index with the value
+  // (a file's seed is quoted as written, tests/integrity_cli.sh; parsed JSON as it is kept)
+  for (const std::string bad : {"1.5", "-1", "true"}) {
+    const std::string e = ErrorOf(head + "[0, " + bad + "]}");
+    EXPECT_NE(e.find("g.json: at $.seeds[1]: expected an unsigned 64-bit integer"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("found " + bad), std::string::npos) << e;
+  }
+  EXPECT_NE(ErrorOf(head + "[1e3]}").find("at $.seeds[0]"), std::string::npos);
+  EXPECT_NE(ErrorOf(head + "[18446744073709551616]}").find("at $.seeds[0]"), std::string::npos);
+}
+
 TEST(GridTest, BadShardAndBadGridsAreClearErrors) {
+  EXPECT_EQ(ParseShard("2/3").index, 2);
+  EXPECT_EQ(ParseShard("2/3").count, 3);
   EXPECT_THROW(ParseShard("3/3"), InputError);
+  EXPECT_THROW(ParseShard("1/3x"), InputError);
+  EXPECT_THROW(ParseShard("-1/3"), InputError);
   EXPECT_THROW(ParseShard("a/b"), InputError);
   EXPECT_THROW(ParseShard("1"), InputError);
   const std::string base =
