@@ -9,6 +9,20 @@
 
 namespace replanbench {
 
+VlmSpecName SplitVlmSpec(std::string_view spec) {
+  VlmSpecName out;
+  if (spec == kOracleSpec) {
+    out.kind = VlmSpecKind::kOracle;
+  } else if (spec.starts_with(kSyntheticPrefix)) {
+    out.kind = VlmSpecKind::kSynthetic;
+    spec.remove_prefix(kSyntheticPrefix.size());
+  }
+  out.profile = std::string(spec);
+  out.base = out.kind == VlmSpecKind::kSynthetic ? out.profile.substr(0, out.profile.find('{'))
+                                                 : out.profile;
+  return out;
+}
+
 std::string FormatNumber(double v) {
   char buf[40];
   for (int precision = 1; precision <= 17; ++precision) {

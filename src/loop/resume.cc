@@ -6,6 +6,7 @@
 #include "replanbench/common/error.h"
 #include "replanbench/common/hash.h"
 #include "replanbench/common/json_strict.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/common/provenance.h"
 
 namespace replanbench::loop {
@@ -139,10 +140,9 @@ InputHashes ScenarioInputs(const Scenario& scenario) {
 }
 
 InputHashes VlmInputs(const std::string& vlm, const fs::path& vlm_config) {
-  if (vlm.rfind("synthetic:", 0) == 0) {
+  if (const VlmSpecName spec = SplitVlmSpec(vlm); spec.kind == VlmSpecKind::kSynthetic) {
     // a sweep point, "synthetic:o4-mini{p=v}", depends on its base profile's entry
-    std::string profile = vlm.substr(10);
-    profile = profile.substr(0, profile.find('{'));
+    const std::string& profile = spec.base;
     const std::string sha = EntrySha256(DataPath("configs/synthetic_profiles.json"), profile);
     return sha.empty() ? InputHashes{} : InputHashes{{"profile:" + profile, sha}};
   }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "replanbench/common/profile_label.h"
+
 namespace replanbench::report {
 
 namespace {
@@ -12,7 +14,7 @@ CellKey KeyOf(const ConfigRow& c) {
 
 std::string Label(const std::string& vlm, bool synthetic) {
   if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
-  std::string name = vlm.rfind("synthetic:", 0) == 0 ? vlm.substr(10) : vlm;
+  const std::string name = SplitVlmSpec(vlm).profile;
   return synthetic ? name + " [synthetic]" : name;
 }
 

@@ -9,6 +9,7 @@
 
 #include "replanbench/common/hash.h"
 #include "replanbench/common/image.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/report/checks.h"
 #include "replanbench/report/report.h"
 #include "replanbench/report/sweep.h"
@@ -222,7 +223,7 @@ std::string Chart(const BarChart& chart, const std::string& caption) {
 
 std::string VlmLabel(const std::string& vlm, bool synthetic) {
   if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
-  std::string name = vlm.rfind("synthetic:", 0) == 0 ? vlm.substr(10) : vlm;
+  const std::string name = SplitVlmSpec(vlm).profile;
   return synthetic ? name + " [synthetic]" : name;
 }
 

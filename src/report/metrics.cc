@@ -7,6 +7,7 @@
 
 #include "replanbench/common/check.h"
 #include "replanbench/common/enum_names.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/common/rng.h"
 
 namespace replanbench::report {
@@ -88,8 +89,7 @@ bool StepSelectionSuccess(const StepRow& s) {
 std::string PaperColumn(const std::string& vlm_config) {
   // a sweep point (sweep.h) sets a profile parameter: it is no column of the paper
   if (vlm_config.find('{') != std::string::npos) return "";
-  std::string n = Lower(vlm_config);
-  if (n.rfind("synthetic:", 0) == 0) n = n.substr(10);
+  const std::string n = SplitVlmSpec(Lower(vlm_config)).profile;
   if (n.find("o4-mini") != std::string::npos) return "o4-mini";
   if (n.find("5.4-mini") != std::string::npos || n.find("5-4-mini") != std::string::npos) {
     if (n.find("medium") != std::string::npos) return "5.4-mini (medium)";

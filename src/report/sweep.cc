@@ -39,7 +39,7 @@ std::optional<std::pair<std::string, std::pair<std::string, double>>> SweepOf(
 }
 
 std::string Label(const std::string& vlm, bool synthetic) {
-  std::string name = vlm.rfind("synthetic:", 0) == 0 ? vlm.substr(10) : vlm;
+  const std::string name = SplitVlmSpec(vlm).profile;
   return synthetic ? name + " [synthetic]" : name;
 }
 

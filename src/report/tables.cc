@@ -6,6 +6,7 @@
 
 #include "replanbench/common/enum_names.h"
 #include "replanbench/common/json_strict.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/report/calibration.h"
 #include "replanbench/report/causes.h"
@@ -75,8 +76,7 @@ std::string CountCell(const ClusteredProportion& cp) {
 
 std::string VlmName(const std::string& vlm, bool synthetic) {
   if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
-  std::string name = vlm;
-  if (name.rfind("synthetic:", 0) == 0) name = name.substr(10);
+  const std::string name = SplitVlmSpec(vlm).profile;
   return synthetic ? name + " [synthetic]" : name;
 }
 
@@ -493,8 +493,9 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
   auto basis_of = [&](const std::string& vlm, bool synthetic, CorrectionMode mode,
                       const std::string& metric) -> std::string {
     if (!synthetic) return "measured (no calibration)";
-    if (vlm.rfind("synthetic:", 0) != 0) return "predicted";
-    return CellBasis(declarations, vlm.substr(10), mode, metric);
+    const VlmSpecName spec = SplitVlmSpec(vlm);
+    if (spec.kind != VlmSpecKind::kSynthetic) return "predicted";
+    return CellBasis(declarations, spec.profile, mode, metric);
   };
   for (const PaperValue& pv : PaperValues()) {
     std::vector<Cell> row;

@@ -18,6 +18,25 @@ std::string ErrorOf(const std::string& name) {
   return "";
 }
 
+TEST(ProfileLabelTest, SplitVlmSpecNamesTheKindAndProfile) {
+  const VlmSpecName oracle = SplitVlmSpec("oracle");
+  EXPECT_EQ(oracle.kind, VlmSpecKind::kOracle);
+  EXPECT_EQ(oracle.profile, "oracle");
+  const VlmSpecName plain = SplitVlmSpec("synthetic:o4-mini");
+  EXPECT_EQ(plain.kind, VlmSpecKind::kSynthetic);
+  EXPECT_EQ(plain.profile, "o4-mini");
+  EXPECT_EQ(plain.base, "o4-mini");
+  const VlmSpecName sweep = SplitVlmSpec("synthetic:o4-mini{fn_logit_base=-1.5}");
+  EXPECT_EQ(sweep.kind, VlmSpecKind::kSynthetic);
+  EXPECT_EQ(sweep.profile, "o4-mini{fn_logit_base=-1.5}");
+  EXPECT_EQ(sweep.base, "o4-mini");
+  const VlmSpecName configured = SplitVlmSpec("gpt-5.4-mini{x}");
+  EXPECT_EQ(configured.kind, VlmSpecKind::kConfigured);
+  EXPECT_EQ(configured.profile, "gpt-5.4-mini{x}");
+  EXPECT_EQ(configured.base, "gpt-5.4-mini{x}");
+  EXPECT_EQ(SplitVlmSpec("synthetic:").profile, "");
+}
+
 TEST(ProfileLabelTest, NumbersReadBackExactly) {
   EXPECT_EQ(FormatNumber(-1.5), "-1.5");
   EXPECT_EQ(FormatNumber(0.1), "0.1");

@@ -10,12 +10,29 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include "replanbench/common/error.h"
 
 namespace replanbench {
+
+// What a --vlm spec names: the built-in perfect model ("oracle"), a synthetic profile
+// ("synthetic:PROFILE", optionally with a "{...}" label suffix) or an entry of a VLM
+// configuration file (any other name).
+enum class VlmSpecKind { kOracle, kSynthetic, kConfigured };
+inline constexpr std::string_view kOracleSpec = "oracle";
+inline constexpr std::string_view kSyntheticPrefix = "synthetic:";
+
+struct VlmSpecName {
+  VlmSpecKind kind = VlmSpecKind::kConfigured;
+  std::string profile;  // synthetic: the spec after the prefix ("o4-mini{p=1}"); else the spec
+  std::string base;     // `profile` up to a "{" ("o4-mini"); the spec itself when not synthetic
+};
+
+// The kind and profile of `spec`, the one place the "synthetic:" prefix is taken apart.
+VlmSpecName SplitVlmSpec(std::string_view spec);
 
 struct ProfileLabel {
   std::string base;                                       // "synthetic:o4-mini"
