@@ -30,7 +30,8 @@ set_target_properties(bench_physics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJEC
 pkg_check_modules(RB_BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(bench_throughput bench_throughput.cc)
 target_compile_options(bench_throughput PRIVATE ${RB_WARNINGS})
-target_link_libraries(bench_throughput PRIVATE rb::ablate rb::loop rb::vlm PkgConfig::RB_BENCH_HTTPLIB
+target_link_libraries(bench_throughput PRIVATE rb::ablate rb::loop rb::vlm rb::vlm_loopback
+                      PkgConfig::RB_BENCH_HTTPLIB
                       benchmark::benchmark)
 target_compile_definitions(bench_throughput PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_throughput PROPERTIES RUNTIME_OUTPUT_DIRECTORY
@@ -49,6 +50,6 @@ set_target_properties(bench_step PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_B
 # the parser and the cassette key
 add_executable(bench_vlm bench_vlm.cc)
 target_compile_options(bench_vlm PRIVATE ${RB_WARNINGS})
-target_link_libraries(bench_vlm PRIVATE rb::vlm PkgConfig::RB_BENCH_HTTPLIB benchmark::benchmark)
+target_link_libraries(bench_vlm PRIVATE rb::vlm rb::vlm_loopback PkgConfig::RB_BENCH_HTTPLIB benchmark::benchmark)
 target_compile_definitions(bench_vlm PRIVATE RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(bench_vlm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

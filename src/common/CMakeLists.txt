@@ -18,7 +18,6 @@ rb_module(common
     opencv_core opencv_imgproc opencv_imgcodecs
     PNG::PNG
     OpenSSL::Crypto
-    CURL::libcurl
 )
 target_compile_definitions(rb_common PRIVATE
   RB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -1,6 +1,5 @@
 #include "replanbench/common/provenance.h"
 
-#include <curl/curlver.h>
 #include <openssl/opensslv.h>
 #include <unistd.h>
 
@@ -95,7 +94,6 @@ Provenance CollectProvenance() {
                                         std::to_string(NLOHMANN_JSON_VERSION_MINOR) + "." +
                                         std::to_string(NLOHMANN_JSON_VERSION_PATCH);
   p.library_versions["openssl"] = OPENSSL_VERSION_TEXT;
-  p.library_versions["libcurl"] = LIBCURL_VERSION;
   return p;
 }
 

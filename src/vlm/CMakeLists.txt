@@ -10,10 +10,11 @@ rb_module(vlm
     client.cc
     config.cc
     http_backend.cc
-    loopback_server.cc
+    lexicon.cc
     perfect_model.cc
     prompts.cc
     synthetic.cc
+    synthetic_profile.cc
     throttle.cc
     types.cc
     wire.cc
@@ -22,7 +23,18 @@ rb_module(vlm
     nlohmann_json::nlohmann_json
   PRIVATE_DEPS
     CURL::libcurl
-    PkgConfig::RB_CPP_HTTPLIB
     Threads::Threads
 )
 target_include_directories(rb_vlm SYSTEM PRIVATE ${RB_MUSTACHE_INCLUDE})
+
+# the loopback server (loopback_server.h): test support and `replanbench vlm serve` only, so
+# that cpp-httplib stays out of every other user of rb_vlm
+rb_module(vlm_loopback
+  SOURCES
+    loopback_server.cc
+  PUBLIC_DEPS
+    rb::vlm
+  PRIVATE_DEPS
+    PkgConfig::RB_CPP_HTTPLIB
+    Threads::Threads
+)

@@ -15,12 +15,15 @@
 namespace replanbench::vlm::internal {
 namespace {
 
+// the libcurl version in the provenance of every run of a program that links the HTTP client
+[[maybe_unused]] const bool kCurlVersionRegistered = [] {
+  RegisterLibraryVersion("libcurl", LIBCURL_VERSION);
+  return true;
+}();
+
 void GlobalInit() {
   static std::once_flag once;
-  std::call_once(once, [] {
-    curl_global_init(CURL_GLOBAL_DEFAULT);
-    RegisterLibraryVersion("libcurl", curl_version_info(CURLVERSION_NOW)->version);
-  });
+  std::call_once(once, [] { curl_global_init(CURL_GLOBAL_DEFAULT); });
 }
 
 // one move-only owner per C handle

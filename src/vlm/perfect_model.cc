@@ -10,6 +10,8 @@
 #include <regex>
 #include <sstream>
 
+#include "replanbench/vlm/lexicon.h"
+
 namespace replanbench::vlm {
 namespace {
 
@@ -22,21 +24,6 @@ constexpr double kRoundingMargin = 0.0015;  // m
 std::string Lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
-}
-
-std::vector<std::string> Words(const std::string& text) {
-  std::vector<std::string> out;
-  std::string w;
-  for (char c : Lower(text)) {
-    if (std::isalpha(static_cast<unsigned char>(c))) {
-      w += c;
-    } else if (!w.empty()) {
-      out.push_back(w);
-      w.clear();
-    }
-  }
-  if (!w.empty()) out.push_back(w);
-  return out;
 }
 
 std::vector<std::string> Lines(const std::string& text) {
@@ -184,13 +171,6 @@ struct ToolRead {
   double size_mm = 0;
 };
 
-std::optional<double> SizeMm(const std::string& text) {
-  static const std::regex re(R"(([0-9]+(?:\.[0-9]+)?)\s*mm\b)");
-  std::smatch m;
-  if (!std::regex_search(text, m, re)) return std::nullopt;
-  return std::stod(m[1]);
-}
-
 PerfectChoice SelectTool(const PromptText& t) {
   PerfectChoice c;
   // the candidate names from the user message, their characteristics from the system prompt
@@ -205,7 +185,8 @@ PerfectChoice SelectTool(const PromptText& t) {
     ToolRead tool{name, 0};
     for (const std::string& line : Lines(t.system)) {
       const std::string prefix = "- " + name + ":";
-      if (line.rfind(prefix, 0) == 0) tool.size_mm = SizeMm(line.substr(prefix.size())).value_or(0);
+      if (line.rfind(prefix, 0) == 0)
+        tool.size_mm = ReadSizeMm(line.substr(prefix.size())).value_or(0);
     }
     tools.push_back(tool);
   }
@@ -220,7 +201,7 @@ PerfectChoice SelectTool(const PromptText& t) {
   const std::string instruction = Field(t.user, "Instruction").value_or("");
   const std::string text = Lower(instruction);
   // a named bit size
-  if (auto size = SizeMm(text)) {
+  if (auto size = ReadSizeMm(text)) {
     for (const ToolRead& x : tools) {
       if (std::abs(x.size_mm - *size) < 1e-6) {
         c.ids = {x.name};
@@ -233,14 +214,9 @@ PerfectChoice SelectTool(const PromptText& t) {
     return c;
   }
   // comparatives: relative to the tool held
-  auto count = [&](const char* w) {
-    int n = 0;
-    for (std::size_t p = text.find(w); p != std::string::npos; p = text.find(w, p + 1)) ++n;
-    return n;
-  };
-  const int smaller = count("smaller") + count("too big") + count("too large") + count("tinier");
-  const int bigger = count("bigger") + count("larger") + count("too small") + count("too tiny");
-  if (smaller == bigger || held_it == tools.end()) {
+  const int comparative = ReadComparative(instruction);
+  const bool bigger = comparative > 0;
+  if (comparative == 0 || held_it == tools.end()) {
     c.reason = held_it == tools.end() ? "a comparative, but no tool is held"
                                       : "no size and no comparative in the instruction";
     return c;
@@ -248,18 +224,17 @@ PerfectChoice SelectTool(const PromptText& t) {
   const double hs = held_it->size_mm;
   const ToolRead* best = nullptr;
   for (const ToolRead& x : tools) {
-    const bool fits = bigger > smaller ? x.size_mm > hs : x.size_mm < hs;
+    const bool fits = bigger ? x.size_mm > hs : x.size_mm < hs;
     if (fits && (!best || std::abs(x.size_mm - hs) < std::abs(best->size_mm - hs))) best = &x;
   }
   if (!best) {
-    c.reason =
-        std::string("no tool is ") + (bigger > smaller ? "bigger" : "smaller") + " than " + held;
+    c.reason = std::string("no tool is ") + (bigger ? "bigger" : "smaller") + " than " + held;
     return c;
   }
   c.ids = {best->name};
   c.solved = true;
-  c.reason = std::string("the nearest tool ") + (bigger > smaller ? "bigger" : "smaller") +
-             " than " + held + " is " + best->name;
+  c.reason = std::string("the nearest tool ") + (bigger ? "bigger" : "smaller") + " than " + held +
+             " is " + best->name;
   return c;
 }
 
@@ -299,45 +274,6 @@ json ContentFor(const Request& r) {
 }
 
 }  // namespace
-
-ReadDirection ReadInstructionDirection(const std::string& instruction,
-                                       const std::string& convention_text) {
-  ReadDirection out;
-  static const std::regex re(R"(\b(Front|Back|Left|Right|Up|Down)\s*=\s*([+-])\s*([xyz])\b)");
-  std::map<std::string, std::pair<int, int>> convention;
-  for (auto it = std::sregex_iterator(convention_text.begin(), convention_text.end(), re);
-       it != std::sregex_iterator(); ++it) {
-    const std::smatch& m = *it;
-    convention[m[1].str()] = {m[3].str()[0] - 'x', m[2].str() == "+" ? 1 : -1};
-  }
-  static const std::map<std::string, std::string> kWords = {
-      {"left", "Left"},      {"right", "Right"}, {"up", "Up"},         {"upward", "Up"},
-      {"upwards", "Up"},     {"higher", "Up"},   {"raise", "Up"},      {"lift", "Up"},
-      {"above", "Up"},       {"down", "Down"},   {"downward", "Down"}, {"downwards", "Down"},
-      {"lower", "Down"},     {"below", "Down"},  {"front", "Front"},   {"forward", "Front"},
-      {"forwards", "Front"}, {"back", "Back"},   {"backward", "Back"}, {"backwards", "Back"}};
-  const std::vector<std::string> w = Words(instruction);
-  for (std::size_t i = 0; i < w.size(); ++i) {
-    auto k = kWords.find(w[i]);
-    if (k == kWords.end()) continue;
-    if (w[i] == "left" || w[i] == "right") {
-      // an arm, not a direction: "the left hand", "Shift the right slightly ..."
-      const std::string next = i + 1 < w.size() ? w[i + 1] : "";
-      if (next == "hand" || next == "arm" || next == "gripper") continue;
-      const std::string prev = i >= 1 ? w[i - 1] : "";
-      const std::string before = i >= 2 ? w[i - 2] : "";
-      const bool towards = before == "to" || before == "toward" || before == "towards" ||
-                           before == "on" || before == "at";
-      if ((prev == "the" || prev == "your") && !towards) continue;
-    }
-    auto c = convention.find(k->second);
-    if (c == convention.end()) continue;
-    out.axis = c->second.first;
-    out.sign = c->second.second;
-    out.word = k->second;
-  }
-  return out;
-}
 
 PerfectChoice PerfectSelection(const Request& request) {
   const PromptText t = TextOf(request);

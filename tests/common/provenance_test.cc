@@ -28,7 +28,7 @@ TEST(ProvenanceTest, CollectsBuildFactsAndRegisteredLibraries) {
   EXPECT_NE(p.compiler, "unknown");
   EXPECT_FALSE(p.build_type.empty());
   EXPECT_EQ(p.library_versions.at("testlib"), "1.2.3");
-  for (const char* lib : {"opencv", "nlohmann_json", "openssl", "libcurl"}) {
+  for (const char* lib : {"opencv", "nlohmann_json", "openssl"}) {
     EXPECT_FALSE(p.library_versions.at(lib).empty()) << lib;
   }
 }

@@ -5,13 +5,15 @@ rb_test(vlm_test
     client_test.cc
     config_test.cc
     http_backend_test.cc
+    lexicon_test.cc
     loopback_server_test.cc
     perfect_model_test.cc
     prompts_test.cc
     synthetic_test.cc
+    synthetic_profile_test.cc
     types_test.cc
     wire_test.cc
-  DEPS rb::vlm
+  DEPS rb::vlm rb::vlm_loopback
   LABELS vlm)
 target_compile_definitions(vlm_test PRIVATE RB_VLM_TEST=1)
 # loopback_server_test talks to the server with cpp-httplib's own client

@@ -1,11 +1,10 @@
-#include "replanbench/vlm/config.h"
-
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "replanbench/common/error.h"
 #include "replanbench/vlm/client.h"
+#include "replanbench/vlm/config.h"
 #include "replanbench/vlm/synthetic.h"
 
 namespace replanbench::vlm {
@@ -121,67 +120,6 @@ TEST(VlmConfigTest, UnknownNameListsTheKnownOnes) {
   EXPECT_NE(e.find("gpt-9"), std::string::npos);
   EXPECT_NE(e.find("o4-mini"), std::string::npos);
   EXPECT_EQ(ParseVlmSpec("5.4-mini-none", kConfigs).name, "5.4-mini-none");
-}
-
-TEST(SyntheticProfilesTest, ShippedProfilesLoad) {
-  const auto p = LoadSyntheticProfiles();
-  ASSERT_EQ(p.size(), 3u);
-  EXPECT_GT(p.at("5.4-mini-none").p_opposite, p.at("o4-mini").p_opposite);
-  EXPECT_EQ(p.at("5.4-mini-none").p_out_of_set, 0.0);
-  EXPECT_GT(p.at("o4-mini").p_out_of_set, 0.0);
-  EXPECT_DOUBLE_EQ(p.at("o4-mini").latency.at(Role::kSelectFixation).mean_s, 17.7);
-  EXPECT_DOUBLE_EQ(p.at("5.4-mini-medium").latency.at(Role::kSelectFixation).mean_s, 19.5);
-  EXPECT_DOUBLE_EQ(p.at("5.4-mini-none").latency.at(Role::kSelectFixation).mean_s, 3.59);
-  // o4-mini's external checker: false negatives grow strongly with occlusion
-  Oracle clear, occluded;
-  occluded.visible_fraction_after = 0.4;
-  EXPECT_GT(p.at("o4-mini").ExternalFalseNegative(occluded),
-            3 * p.at("o4-mini").ExternalFalseNegative(clear));
-  EXPECT_LT(p.at("5.4-mini-medium").ExternalFalseNegative(clear), 0.01);
-}
-
-TEST(SyntheticProfilesTest, StrictLoading) {
-  const std::string base = std::string(
-      R"({"p": {"selection": {"p_opposite": 0.1, "p_too_small": 0.1, "p_out_of_set": 0.1,
-        "p_fallback_invalid": 0.1}, "tools": {"p_wrong_tool": 0, "p_out_of_set": 0},
-        "internal": {"detection": 1, "false_alarm": 0},
-        "external": {"fn_logit_base": -3, "fn_logit_occlusion": 1, "fn_logit_lighting": 1,
-                     "false_positive": 0},
-        "format": {"p_code_fence": 0, "p_prose_wrap": 0, "p_plain_text": 0, "p_truncated": 0,
-                   "p_wrong_keys": 0},
-        "latency": {"select_fixation": {"mean_s": 1, "sigma": 0.3},
-                    "select_tools": {"mean_s": 1, "sigma": 0.3},
-                    "internal": {"mean_s": 1, "sigma": 0.3},
-                    "external": {"mean_s": 1, "sigma": 0.3}},
-        "tokens": {"reasoning_tokens_median": 0, "reasoning_tokens_sigma": 0.5,
-                   "tokens_per_image": 765}}})");
-  EXPECT_EQ(LoadSyntheticProfiles(WriteTemp("prof_ok.json", base)).size(), 1u);
-  auto with = [&](const std::string& from, const std::string& to) {
-    std::string s = base;
-    s.replace(s.find(from), from.size(), to);
-    return s;
-  };
-  std::string e = ErrorOf([&] {
-    LoadSyntheticProfiles(
-        WriteTemp("prof_a.json", with("\"p_opposite\": 0.1", "\"p_opposite\": 1.5")));
-  });
-  EXPECT_NE(e.find("$.p.selection.p_opposite"), std::string::npos) << e;
-  e = ErrorOf([&] {
-    LoadSyntheticProfiles(
-        WriteTemp("prof_b.json", with("\"false_alarm\": 0", "\"false_alarm\": 0, \"bias\": 1")));
-  });
-  EXPECT_NE(e.find("bias"), std::string::npos) << e;
-  e = ErrorOf([&] {
-    LoadSyntheticProfiles(
-        WriteTemp("prof_c.json", with("\"p_too_small\": 0.1", "\"p_too_small\": 0.95")));
-  });
-  EXPECT_NE(e.find("summing"), std::string::npos) << e;
-  e = ErrorOf([&] {
-    LoadSyntheticProfiles(
-        WriteTemp("prof_d.json", with("\"external\": {\"mean_s\": 1, \"sigma\": 0.3}",
-                                      "\"extern\": {\"mean_s\": 1, \"sigma\": 0.3}")));
-  });
-  EXPECT_NE(e.find("external"), std::string::npos) << e;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "replanbench/common/error.h"
+#include "replanbench/common/provenance.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/loopback_server.h"
 #include "replanbench/vlm/prompts.h"
@@ -306,6 +307,11 @@ TEST_F(HttpTest, MissingKeyNamesTheVariableOnly) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("RB_VLM_SURELY_UNSET_KEY"), std::string::npos);
   }
+}
+
+TEST(HttpBackendTest, ProvenanceNamesTheLinkedLibcurl) {
+  // the HTTP client registers its library's version; common itself does not link libcurl
+  EXPECT_FALSE(CollectProvenance().library_versions["libcurl"].empty());
 }
 
 }  // namespace

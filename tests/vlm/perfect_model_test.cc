@@ -12,63 +12,6 @@ namespace {
 
 const char* kConvention = "- Front = -z, Back = +z, Left = +x, Right = -x, Up = +y, Down = -y";
 
-struct Case {
-  const char* text;
-  int axis;
-  int sign;
-};
-
-// every phrasing of scripts/gen_scenarios.py, with both arm words
-TEST(PerfectModelTest, ReadsTheLibraryPhrasings) {
-  const Case cases[] = {
-      {"Move a little more to the left", 0, 1},
-      {"Shift the left slightly to the left", 0, 1},
-      {"Shift the right slightly to the left", 0, 1},
-      {"A bit further to the left", 0, 1},
-      {"Slide the grip a little to the left", 0, 1},
-      {"Go a touch more to the left", 0, 1},
-      {"Move the left hand left a bit", 0, 1},
-      {"Move the right hand left a bit", 0, 1},
-      {"Move a little more to the right", 0, -1},
-      {"Shift the left slightly to the right", 0, -1},
-      {"A bit further to the right", 0, -1},
-      {"Slide the grip a little to the right", 0, -1},
-      {"Go a touch more to the right", 0, -1},
-      {"Move the left hand right a bit", 0, -1},
-      {"Raise the right a bit higher", 1, 1},
-      {"Raise the left a bit higher", 1, 1},
-      {"A little higher, please", 1, 1},
-      {"Move it up slightly", 1, 1},
-      {"Lift the grip a touch", 1, 1},
-      {"Go up a bit", 1, 1},
-      {"Raise it a little", 1, 1},
-      {"Hold it a bit higher up", 1, 1},
-      {"Slide your hand up a little", 1, 1},
-      {"A touch lower", 1, -1},
-      {"Lower the right a little", 1, -1},
-      {"Lower the left a little", 1, -1},
-      {"Move it down a bit", 1, -1},
-      {"Bring the grip down slightly", 1, -1},
-      {"A little lower, please", 1, -1},
-      {"Bring the right hand down a bit", 1, -1},
-      {"Hold it a bit further down", 1, -1},
-      {"Slide your hand down a little", 1, -1},
-  };
-  for (const Case& c : cases) {
-    const ReadDirection d = ReadInstructionDirection(c.text, kConvention);
-    EXPECT_EQ(d.axis, c.axis) << c.text;
-    EXPECT_EQ(d.sign, c.sign) << c.text;
-  }
-  EXPECT_EQ(ReadInstructionDirection("Task Done", kConvention).axis, -1);
-}
-
-TEST(PerfectModelTest, FollowsTheConventionOfThePrompt) {
-  const ReadDirection d = ReadInstructionDirection("Move to the left", "Left = -x, Right = +x");
-  EXPECT_EQ(d.axis, 0);
-  EXPECT_EQ(d.sign, -1);
-  EXPECT_EQ(ReadInstructionDirection("Move to the left", "no convention").axis, -1);
-}
-
 // candidates 1 cm apart along x; the current grasp at 0.12; range 0.14 (0.05..0.19)
 Request FixationRequest(const std::string& instruction) {
   PromptInputs in = testing::FixationInputs();

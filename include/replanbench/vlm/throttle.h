@@ -1,19 +1,9 @@
 // Concurrency and rate limits for latency-bound models: a Client decorator that every live
-// (HTTP) client made by MakeClient wears.
-//
-//   - a process-wide limit on model requests in flight across every client and thread
-//     (SetMaxInFlight, the CLI's --max-in-flight; 0 = no limit);
-//   - per configuration (shared by every client made from the configuration of that name in
-//     the process): max_concurrent requests in flight, rpm requests per minute and tpm tokens
-//     per minute, the last two as token buckets holding one minute's allowance. A request
-//     reserves its estimated prompt tokens (EstimatePromptTokens) before it is sent and the
-//     bucket is settled with the total usage the server reports afterwards (completion and
-//     reasoning tokens included), so later requests wait for the overdraft.
-//
-// Waiting for a rate limit happens before a concurrency slot is taken, so a throttled
-// configuration does not hold slots others could use. A 429 that still arrives is retried by the
-// HTTP backend (retry-after); one that outlasts the retries is an http_error outcome, which the
-// loop records as the step's infrastructure error (no step is lost or silently retried).
+// (HTTP) client made by MakeClient wears: a process-wide limit on requests in flight
+// (SetMaxInFlight, --max-in-flight; 0 = no limit) and, per configuration name, max_concurrent,
+// rpm and tpm (token buckets of one minute; a request reserves EstimatePromptTokens and is
+// settled with the reported usage). Rate waits come before a slot is taken; a 429 past the
+// retries is an http_error outcome (docs/ARCHITECTURE.md, vlm).
 //
 // Threads: the limits are process-wide and thread-safe (locked); the decorated Client itself
 // stays one per thread. Units: requests, tokens, seconds. Errors: none of its own.
