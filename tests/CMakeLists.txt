@@ -19,6 +19,14 @@ if(TARGET replanbench)
                    ${PROJECT_SOURCE_DIR})
 endif()
 
+# the model layer's inputs through the binary: cassettes, configurations, --image (loopback only)
+if(TARGET replanbench)
+  add_test(NAME integrity_vlm
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integrity_vlm.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(integrity_vlm PROPERTIES LABELS vlm TIMEOUT 300)
+endif()
+
 # the subcommands of the CLI (src/cli/cmd_<name>.cc), each once through the binary
 if(TARGET replanbench)
   add_test(NAME cli

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <thread>
 
@@ -111,6 +112,9 @@ void ReadCandidates(const std::string& file, PromptInputs* in, std::optional<Ora
 }
 
 std::shared_ptr<const Image> LoadImage(const std::string& file) {
+  if (std::filesystem::is_directory(file)) {
+    throw InputError("--image " + file + ": expected a PNG file, found a directory");
+  }
   auto img = ReadPng(file);
   if (!img) throw InputError(file + ": cannot read PNG: " + img.error().message);
   return std::make_shared<const Image>(std::move(*img));

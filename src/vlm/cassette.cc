@@ -1,9 +1,12 @@
 #include "replanbench/vlm/cassette.h"
 
+#include <algorithm>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 
 #include "replanbench/common/error.h"
+#include "replanbench/common/hash.h"
 
 namespace replanbench::vlm {
 namespace {
@@ -71,6 +74,11 @@ Cassette Cassette::Load(const std::filesystem::path& file) {
         fail("version " + std::to_string(kVersion),
              j.contains("version") ? j["version"].dump() : "no version");
       }
+      for (auto it = j.begin(); it != j.end(); ++it) {
+        if (it.key() != "format" && it.key() != "version") {
+          fail("only the keys format, version in the header", "\"" + it.key() + "\"");
+        }
+      }
       continue;
     }
     // each member by type, so an error names its JSON path
@@ -90,13 +98,29 @@ Cassette Cassette::Load(const std::filesystem::path& file) {
       const json* v = member(obj, path, key, required, &json::is_string, "a string");
       return v ? v->get<std::string>() : std::string();
     };
+    // strict: a key the format does not know is refused, as in scenarios and grids
+    auto only = [&](const json& obj, const std::string& path,
+                    std::initializer_list<const char*> keys) {
+      for (auto it = obj.begin(); it != obj.end(); ++it) {
+        if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; })) {
+          std::string names;
+          for (const char* k : keys) names += (names.empty() ? "" : ", ") + std::string(k);
+          fail("only the keys " + names + " at " + path, "\"" + it.key() + "\"");
+        }
+      }
+    };
+    only(j, "$", {"key", "role", "template_name", "template_hash", "request", "response"});
     CassetteEntry e;
+    e.line = number;
     e.key = text(j, "$", "key", true);
     e.role = text(j, "$", "role", false);
     e.template_name = text(j, "$", "template_name", false);
     e.template_hash = text(j, "$", "template_hash", false);
     e.request = *member(j, "$", "request", true, &json::is_object, "an object");
+    e.request_sha256 = Sha256Hex(e.request.dump());
     const json& r = *member(j, "$", "response", true, &json::is_object, "an object");
+    only(r, "$.response",
+         {"status", "body", "duration_s", "attempts", "model", "system_fingerprint"});
     e.response.status =
         member(r, "$.response", "status", true, &json::is_number_integer, "an integer")->get<int>();
     e.response.body = text(r, "$.response", "body", true);
@@ -122,7 +146,13 @@ const CassetteEntry* Cassette::Next(const std::string& key) {
   if (it == by_key_.end()) return nullptr;
   std::size_t& cursor = cursor_[key];
   if (cursor >= it->second.size()) return nullptr;
-  return &entries_[it->second[cursor++]];
+  const CassetteEntry& e = entries_[it->second[cursor++]];
+  if (e.request_sha256 != e.key) {
+    throw InputError(file_.string() + ":" + std::to_string(e.line) + ": the entry for key " +
+                     e.key + " records a request whose hash is " + e.request_sha256 +
+                     ": it answers another request (re-record it, --record-mode all)");
+  }
+  return &e;
 }
 
 void Cassette::Append(CassetteEntry entry) {
@@ -132,17 +162,19 @@ void Cassette::Append(CassetteEntry entry) {
   if (!out) throw InputError(file_.string() + ": cannot write cassette");
   if (fresh) out << json{{"format", kFormat}, {"version", kVersion}}.dump() << "\n";
   out << EntryToJson(entry).dump() << "\n";
+  entry.request_sha256 = Sha256Hex(entry.request.dump());
+  entry.line = entries_.size() + 2;  // after the header and the entries before it
   by_key_[entry.key].push_back(entries_.size());
   // a recorded entry counts as replayed for this session (it was just served)
   cursor_[entry.key] = by_key_[entry.key].size();
   entries_.push_back(std::move(entry));
 }
 
-bool Cassette::Recordable(const WireResponse& r) {
-  if (r.status == 0) return false;
-  if (r.status == 408 || r.status == 409 || r.status == 429) return false;
-  if (r.status >= 500) return false;
-  return true;
+bool Cassette::Recordable(const WireResponse& wire, const Response& decoded) {
+  // an answer is a 2xx body that decoded as the provider's response shape; an HTTP error, a
+  // transport failure or a body that is no response would be replayed as if it were one
+  if (wire.status < 200 || wire.status >= 300) return false;
+  return decoded.outcome != Outcome::kTransport && decoded.outcome != Outcome::kHttpError;
 }
 
 std::string Cassette::DescribeMiss(const json& canonical, std::size_t max_lines) const {

@@ -114,7 +114,7 @@ class BackendClient : public Client {
     Response r = DecodeWireResponse(api, w, request);
     r.latency_modelled = backend_->modelled();
     r.cassette_key = key;
-    if (cassette_ && record_ && Cassette::Recordable(w)) {
+    if (cassette_ && record_ && Cassette::Recordable(w, r)) {
       CassetteEntry e;
       e.key = key;
       e.request = std::move(canonical);

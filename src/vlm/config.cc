@@ -11,6 +11,25 @@
 namespace replanbench::vlm {
 namespace {
 
+// whether the authority of an http(s) URL has no port or a port in 1-65535
+bool PortOk(const std::string& url) {
+  const std::size_t start = url.find("://") + 3;
+  std::string authority = url.substr(start, url.find_first_of("/?#", start) - start);
+  authority =
+      authority.substr(authority.rfind('@') == std::string::npos ? 0 : authority.rfind('@') + 1);
+  // an IPv6 literal "[::1]:8000" keeps its colons inside the brackets
+  const std::size_t close = authority.rfind(']');
+  const std::size_t colon = authority.rfind(':');
+  if (colon == std::string::npos || (close != std::string::npos && colon < close)) return true;
+  const std::string port = authority.substr(colon + 1);
+  if (port.empty() || port.size() > 5 ||
+      port.find_first_not_of("0123456789") != std::string::npos) {
+    return false;
+  }
+  const int n = std::stoi(port);
+  return n >= 1 && n <= 65535;
+}
+
 const std::vector<std::string> kEfforts = {"none", "minimal", "low", "medium", "high", "xhigh"};
 
 VlmConfig ReadOne(JsonReader& r, const std::string& name) {
@@ -32,6 +51,9 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
     if (!c.base_url.starts_with("http://") && !c.base_url.starts_with("https://")) {
       r.Fail("base_url", "an http:// or https:// URL", "\"" + c.base_url + "\"");
     }
+    if (!PortOk(c.base_url)) {
+      r.Fail("base_url", "a URL whose port is in 1-65535", "\"" + c.base_url + "\"");
+    }
     c.model = r.String("model");
   }
   c.api = *ParseApi(r.Enum("api", AllNames(kApiNames), "chat"));
@@ -48,10 +70,12 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
   }
   c.api_key_env = r.String("api_key_env", "");
   c.timeout_s = r.Number("timeout_s", c.timeout_s);
-  if (c.timeout_s <= 0.0) r.Fail("timeout_s", "a positive number of seconds", "<= 0");
+  if (!(c.timeout_s > 0.0)) {
+    r.Fail("timeout_s", "a positive number of seconds", FormatNumber(c.timeout_s));
+  }
   c.connect_timeout_s = r.Number("connect_timeout_s", c.connect_timeout_s);
-  if (c.connect_timeout_s <= 0.0) {
-    r.Fail("connect_timeout_s", "a positive number of seconds", "<= 0");
+  if (!(c.connect_timeout_s > 0.0)) {
+    r.Fail("connect_timeout_s", "a positive number of seconds", FormatNumber(c.connect_timeout_s));
   }
   c.max_retries = static_cast<int>(r.Int("max_retries", c.max_retries));
   if (c.max_retries < 0 || c.max_retries > 10) {
@@ -63,9 +87,13 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
     r.Fail("max_concurrent", "an integer >= 0 (0 = no limit)", std::to_string(c.max_concurrent));
   }
   c.rpm = r.OptionalNumber("rpm");
-  if (c.rpm && *c.rpm <= 0.0) r.Fail("rpm", "a positive number of requests per minute", "<= 0");
+  if (c.rpm && !(*c.rpm > 0.0)) {
+    r.Fail("rpm", "a positive number of requests per minute", FormatNumber(*c.rpm));
+  }
   c.tpm = r.OptionalNumber("tpm");
-  if (c.tpm && *c.tpm <= 0.0) r.Fail("tpm", "a positive number of tokens per minute", "<= 0");
+  if (c.tpm && !(*c.tpm > 0.0)) {
+    r.Fail("tpm", "a positive number of tokens per minute", FormatNumber(*c.tpm));
+  }
   if (!synthetic && r.Has("profile")) {
     r.Fail("profile", "no \"profile\" key (it is for provider \"synthetic\")", "one");
   }
@@ -100,6 +128,13 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
       top.Raw(name);
       continue;
     }
+    // a name the --vlm resolver takes before any file would never reach the entry
+    if (SplitVlmSpec(name).kind != VlmSpecKind::kConfigured) {
+      top.Fail(name,
+               "a configuration name other than \"oracle\" and not starting with "
+               "\"synthetic:\" (those are built in)",
+               "\"" + name + "\"");
+    }
     JsonReader r = top.Object(name);
     out.emplace(name, ReadOne(r, name));
   }
@@ -114,7 +149,11 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
   auto fail = [&where](const std::string& message) {
     return InputError(where.empty() ? message : where + ": " + message);
   };
-  if (spec == "oracle") {
+  const VlmSpecName parts = SplitVlmSpec(spec);
+  // a file given explicitly is read whatever the spec names, so an entry the built-in names
+  // would shadow is refused instead of silently ignored
+  if (!config_file.empty() && parts.kind != VlmSpecKind::kConfigured) LoadVlmConfigs(config_file);
+  if (parts.kind == VlmSpecKind::kOracle) {
     VlmConfig c;
     c.name = spec;
     c.provider = Provider::kOracle;
@@ -122,14 +161,13 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
     c.source = "--vlm oracle";
     return c;
   }
-  if (spec.starts_with("synthetic:")) {
+  if (parts.kind == VlmSpecKind::kSynthetic) {
     VlmConfig c;
     c.name = spec;
     c.provider = Provider::kSynthetic;
     c.source = "--vlm " + spec;
-    c.profile = spec.substr(10);
+    c.profile = parts.base;
     if (auto label = ParseProfileLabel(spec, where.empty() ? c.source : where)) {
-      c.profile = label->base.substr(10);
       c.profile_overrides = label->overrides;
       for (const auto& [name, value] : c.profile_overrides) {
         if (!FindProfileParameter(name)) {

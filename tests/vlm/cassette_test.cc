@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "replanbench/common/error.h"
+#include "replanbench/common/hash.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/loopback_server.h"
@@ -212,6 +213,96 @@ TEST_F(CassetteTest, TransientFailuresAreNeverRecorded) {
   const Cassette c = Cassette::Load(cassette);
   ASSERT_EQ(c.entries().size(), 1u);
   EXPECT_EQ(c.entries()[0].response.status, 200);
+}
+
+// an answer is a 2xx body in the provider's response shape: a 200 with an HTML page or a JSON
+// object that is no response, and a non-transient 4xx, are not recorded either, so a later run
+// asks the server again instead of replaying the failure
+TEST_F(CassetteTest, OnlyAnswersAreRecorded) {
+  const fs::path cassette = dir_ / "a.jsonl";
+  auto n = std::make_shared<std::atomic<int>>(0);
+  LoopbackServer server([n](const LoopbackServer::HttpRequest&) {
+    LoopbackServer::HttpReply r;
+    const int i = (*n)++;
+    r.status = i == 2 ? 400 : 200;
+    r.body = i == 0   ? "<html>502 Bad Gateway</html>"
+             : i == 1 ? R"({"unexpected": true})"
+             : i == 2 ? R"({"error": {"message": "bad request", "type": "invalid_request_error"}})"
+                      : ChatBody(R"({"new_grasp_1": 9, "new_grasp_2": 10, "new_grasp_3": 11,
+                                    "reason": "ok"})");
+    return r;
+  });
+  for (RecordMode mode : {RecordMode::kOnce, RecordMode::kNewEpisodes}) {
+    fs::remove(cassette);
+    *n = 0;
+    ClientOptions o;
+    o.cassette = cassette;
+    o.record_mode = mode;
+    for (int i = 0; i < 3; ++i) {
+      // each call a fresh client, as a resumed run makes
+      EXPECT_EQ(MakeClient(Config(server.base_url()), o)->Call(Fixation("left")).outcome,
+                Outcome::kHttpError)
+          << i;
+      EXPECT_FALSE(fs::exists(cassette)) << i;
+    }
+    const Response ok = MakeClient(Config(server.base_url()), o)->Call(Fixation("left"));
+    EXPECT_TRUE(ok.ok());
+    EXPECT_FALSE(ok.replayed);
+    ASSERT_EQ(Cassette::Load(cassette).entries().size(), 1u);
+  }
+}
+
+// the key is the hash of the recorded request: an entry edited so that they differ is refused
+// when it is replayed, naming its line and both hashes; unknown keys are refused on loading
+TEST_F(CassetteTest, EntriesAreCheckedAgainstTheirRequest) {
+  const fs::path cassette = dir_ / "h.jsonl";
+  auto server = CountingServer();
+  ClientOptions o;
+  o.cassette = cassette;
+  o.record_mode = RecordMode::kOnce;
+  MakeClient(Config(server->base_url()), o)->Call(Fixation("left"));
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(cassette);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_EQ(lines.size(), 2u);
+  const json entry = json::parse(lines[1]);
+  const std::string key = entry["key"];
+  auto write = [&](const json& e) {
+    std::ofstream(cassette) << lines[0] << "\n" << e.dump() << "\n";
+  };
+  json tampered = entry;
+  tampered["request"]["body"]["model"] = "another-model";
+  write(tampered);
+  Cassette c = Cassette::Load(cassette);
+  try {
+    c.Next(key);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("h.jsonl:2: the entry for key " + key), std::string::npos) << what;
+    EXPECT_NE(what.find("whose hash is " + Sha256Hex(tampered["request"].dump())),
+              std::string::npos)
+        << what;
+  }
+  for (const char* where : {"", "response"}) {
+    json extra = entry;
+    (*where ? extra[where] : extra)["note"] = "hand-edited";
+    write(extra);
+    try {
+      Cassette::Load(cassette);
+      FAIL() << where;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("h.jsonl:2: expected only the keys"), std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find("found \"note\""), std::string::npos) << e.what();
+    }
+  }
+  write(entry);
+  Cassette good = Cassette::Load(cassette);
+  ASSERT_NE(good.Next(key), nullptr);
+  EXPECT_EQ(good.entries()[0].line, 2u);
 }
 
 TEST_F(CassetteTest, NewEpisodesReplaysKnownAndRecordsNew) {

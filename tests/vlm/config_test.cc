@@ -1,10 +1,11 @@
+#include "replanbench/vlm/config.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "replanbench/common/error.h"
 #include "replanbench/vlm/client.h"
-#include "replanbench/vlm/config.h"
 #include "replanbench/vlm/synthetic.h"
 
 namespace replanbench::vlm {
@@ -79,6 +80,18 @@ TEST(VlmConfigTest, BadValuesAreErrorsNamingThePath) {
           "max_retries": 50}})",
        "max_retries"},
       {R"({"m": {"provider": "synthetic"}})", "profile"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://x/v1", "model": "x",
+          "timeout_s": -5}})",
+       "$.m.timeout_s: expected a positive number of seconds, found -5"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://x/v1", "model": "x",
+          "connect_timeout_s": 0}})",
+       "expected a positive number of seconds, found 0"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://127.0.0.1:99999/v1", "model": "x"}})",
+       "a URL whose port is in 1-65535, found \"http://127.0.0.1:99999/v1\""},
+      {R"({"m": {"provider": "vllm", "base_url": "http://127.0.0.1:0/v1", "model": "x"}})",
+       "a URL whose port is in 1-65535"},
+      {R"({"m": {"provider": "vllm", "base_url": "http://127.0.0.1:/v1", "model": "x"}})",
+       "a URL whose port is in 1-65535"},
   };
   int i = 0;
   for (const auto& c : cases) {
@@ -88,8 +101,33 @@ TEST(VlmConfigTest, BadValuesAreErrorsNamingThePath) {
   }
 }
 
+TEST(VlmConfigTest, PortsInRangeAndIpv6LiteralsAreAccepted) {
+  const auto f = WriteTemp("ports_ok.json", R"({
+      "a": {"provider": "vllm", "base_url": "http://127.0.0.1:65535/v1", "model": "x"},
+      "b": {"provider": "vllm", "base_url": "http://[::1]:8000/v1", "model": "x"},
+      "c": {"provider": "vllm", "base_url": "https://example.org/v1", "model": "x"}})");
+  EXPECT_EQ(LoadVlmConfigs(f).size(), 3u);
+}
+
+// the --vlm resolver takes "oracle" and "synthetic:..." before any file: such an entry could
+// never be reached, so the file is refused naming the key
+TEST(VlmConfigTest, ReservedNamesAreRefused) {
+  for (const char* name : {"oracle", "synthetic:o4-mini", "synthetic:"}) {
+    const auto f = WriteTemp("reserved.json", std::string(R"({")") + name +
+                                                  R"(": {"provider": "vllm",
+        "base_url": "http://127.0.0.1:8000/v1", "model": "x"}})");
+    const std::string e = ErrorOf([&] { LoadVlmConfigs(f); });
+    EXPECT_NE(e.find("reserved.json"), std::string::npos) << e;
+    EXPECT_NE(e.find("$." + std::string(name)), std::string::npos) << e;
+    EXPECT_NE(e.find("built in"), std::string::npos) << e;
+    // also when the spec names the built-in model: the file is not silently shadowed
+    const std::string shadowed = ErrorOf([&] { ParseVlmSpec("oracle", f); });
+    EXPECT_NE(shadowed.find("reserved.json"), std::string::npos) << shadowed;
+  }
+}
+
 TEST(VlmConfigTest, SyntheticSpecNeedsNoFile) {
-  const VlmConfig c = ParseVlmSpec("synthetic:5.4-mini-none", "/nonexistent/vlm.json");
+  const VlmConfig c = ParseVlmSpec("synthetic:5.4-mini-none");
   EXPECT_EQ(c.provider, Provider::kSynthetic);
   EXPECT_EQ(c.profile, "5.4-mini-none");
   EXPECT_NE(ErrorOf([] { ParseVlmSpec("synthetic:"); }), "");

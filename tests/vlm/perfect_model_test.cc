@@ -10,8 +10,6 @@
 namespace replanbench::vlm {
 namespace {
 
-const char* kConvention = "- Front = -z, Back = +z, Left = +x, Right = -x, Up = +y, Down = -y";
-
 // candidates 1 cm apart along x; the current grasp at 0.12; range 0.14 (0.05..0.19)
 Request FixationRequest(const std::string& instruction) {
   PromptInputs in = testing::FixationInputs();

@@ -1,16 +1,14 @@
 // Cassettes: versioned JSON-lines recordings of model calls, for replay without a network.
 //
-// Line 1 is a header {"format": "replanbench-vlm-cassette", "version": 1}; every further line
-// is one call: {"key", "request" (canonical, images as pixel hashes), "response" {"status",
-// "body", "duration_s", "model", "system_fingerprint"}, "role", "template_name",
-// "template_hash"}. Keys are CassetteKey() (wire.h): SHA-256 of the canonical request, so they
-// ignore base_url, headers and PNG encoding. Identical requests replay in recorded order. Only
-// final non-transient responses are recorded: transport failures, 408/409/429 and 5xx never are,
-// so they are never replayed as answers. Headers (and so the Authorization key) never are.
+// Line 1 is {"format": "replanbench-vlm-cassette", "version": 1}; every further line is one
+// call: {"key", "request", "response" {"status", "body", "duration_s", "attempts", "model",
+// "system_fingerprint"}, "role", "template_name", "template_hash"}, no other keys. "key" is the
+// SHA-256 of the canonical "request" (wire.h, CassetteKey): it ignores base_url, headers and PNG
+// encoding; identical requests replay in recorded order. Only answers are recorded (Recordable).
 //
-// Threads: a Cassette belongs to one client (record with one writer, --jobs 1). Errors: a bad
-// header or line, or a file that cannot be read or written, is an InputError naming the file (and
-// the line); a miss in `none` mode is the client's InputError with a diff to the nearest request.
+// Threads: a Cassette belongs to one client. Errors: InputError naming the file and line for a
+// bad header or line, an unknown key, a file that cannot be read or written, and (on replay) an
+// entry whose request does not hash to its key.
 #pragma once
 
 #include <cstddef>
@@ -33,6 +31,8 @@ struct CassetteEntry {
   std::string role;
   std::string template_name;
   std::string template_hash;
+  std::size_t line = 0;        // the entry's line in the file (for errors)
+  std::string request_sha256;  // SHA-256 of request.dump(), checked against `key` on replay
 };
 
 class Cassette {
@@ -45,7 +45,8 @@ class Cassette {
   // unsupported version or a malformed line.
   static Cassette Load(const std::filesystem::path& file);
 
-  // The next unreplayed entry for `key` in recorded order, or nullptr.
+  // The next unreplayed entry for `key` in recorded order, or nullptr. Throws InputError (file,
+  // line, both hashes) when that entry's recorded request does not hash to `key`.
   const CassetteEntry* Next(const std::string& key);
   // Appends an entry to memory and to the file (creating it with its header).
   void Append(CassetteEntry entry);
@@ -53,8 +54,9 @@ class Cassette {
   // two canonical requests (at most `max_lines` lines).
   std::string DescribeMiss(const nlohmann::json& canonical, std::size_t max_lines = 40) const;
 
-  // Whether a response may be recorded and replayed as an answer (not transient).
-  static bool Recordable(const WireResponse& r);
+  // Whether a response may be recorded and replayed as an answer: a 2xx body that `decoded`
+  // (DecodeWireResponse of it) read as the provider's response shape.
+  static bool Recordable(const WireResponse& wire, const Response& decoded);
 
   const std::vector<CassetteEntry>& entries() const { return entries_; }
   const std::filesystem::path& file() const { return file_; }

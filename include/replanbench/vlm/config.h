@@ -1,17 +1,13 @@
 // VLM configurations: a JSON file that maps a name to settings (configs/vlm.json), loaded
-// strictly (unknown keys are errors naming the key), so the paper's three columns are data.
+// strictly, so the paper's three columns are data. Keys: provider (openai | vllm | ollama |
+// llamacpp | lmstudio | synthetic), base_url, api (chat | responses), model, reasoning_effort,
+// temperature, max_output_tokens, api_key_env, timeout_s, connect_timeout_s, max_retries,
+// image_detail, profile and profiles_file (synthetic), max_concurrent, rpm, tpm (throttle.h).
+// Names the --vlm resolver takes first ("oracle", "synthetic:...") are refused as keys.
 //
-//   {"o4-mini": {"provider": "openai", "base_url": "https://api.openai.com/v1", "api": "chat",
-//                "model": "o4-mini-2025-04-16", "reasoning_effort": "medium",
-//                "max_output_tokens": 100000, "api_key_env": "OPENAI_API_KEY"}}
-//
-// Keys: provider (openai | vllm | ollama | llamacpp | lmstudio | synthetic), base_url, api
-// (chat | responses), model, reasoning_effort, temperature, max_output_tokens, api_key_env,
-// timeout_s, connect_timeout_s, max_retries, image_detail, and for synthetic models profile and
-// profiles_file. Throughput limits (throttle.h), optional: max_concurrent, rpm, tpm.
-//
-// Units: seconds (timeout_s, connect_timeout_s). Configurations are plain values (thread-safe to
-// read). Errors: InputError naming the file and JSON path for a bad file, an unknown name or key.
+// Units: seconds (timeouts). Configurations are plain values (thread-safe to read). Errors:
+// InputError naming the file and JSON path for a bad file, an unknown name or key, a
+// non-positive timeout (with its value) or a base_url port outside 1-65535.
 #pragma once
 
 #include <cstdint>
