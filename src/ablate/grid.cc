@@ -82,7 +82,7 @@ Sweep ParseSweep(JsonReader& w) {
   if (sweep.vlms.empty()) w.Fail("vlms", "at least one synthetic:PROFILE name", "an empty array");
   for (std::size_t i = 0; i < sweep.vlms.size(); ++i) {
     const std::string& v = sweep.vlms[i];
-    if (!v.starts_with("synthetic:") || v.find('{') != std::string::npos) {
+    if (SplitVlmSpec(v).kind != VlmSpecKind::kSynthetic || v.find('{') != std::string::npos) {
       w.Fail(Indexed("vlms", i), "a synthetic:PROFILE name without overrides", Quoted(v));
     }
   }

@@ -11,6 +11,7 @@
 #include "replanbench/ablate/grid.h"
 #include "replanbench/ablate/plan.h"
 #include "replanbench/common/error.h"
+#include "replanbench/common/profile_label.h"
 #include "replanbench/vlm/throttle.h"
 
 namespace replanbench::cli {
@@ -156,7 +157,7 @@ Exit RunAblate(const AblateCliOptions& c) {
 
   const auto units = ablate::ExpandGrid(grid, library);
   bool synthetic = false;
-  for (const auto& v : grid.vlms) synthetic |= v.rfind("synthetic:", 0) == 0;
+  for (const auto& v : grid.vlms) synthetic |= SplitVlmSpec(v).kind == VlmSpecKind::kSynthetic;
   std::printf(
       "ablate: grid %s (%s): %zu VLM configuration(s) x %zu experiment(s) x %zu seed(s) "
       "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",

@@ -13,8 +13,10 @@ CellKey KeyOf(const ConfigRow& c) {
 }
 
 std::string Label(const std::string& vlm, bool synthetic) {
-  if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
-  const std::string name = SplitVlmSpec(vlm).profile;
+  const VlmSpecName spec = SplitVlmSpec(vlm);
+  // the built-in perfect model: the ceiling
+  if (spec.kind == VlmSpecKind::kOracle) return "oracle [oracle]";
+  const std::string& name = spec.profile;
   return synthetic ? name + " [synthetic]" : name;
 }
 

@@ -75,8 +75,10 @@ std::string CountCell(const ClusteredProportion& cp) {
 }
 
 std::string VlmName(const std::string& vlm, bool synthetic) {
-  if (vlm == "oracle") return "oracle [oracle]";  // the built-in perfect model: the ceiling
-  const std::string name = SplitVlmSpec(vlm).profile;
+  const VlmSpecName spec = SplitVlmSpec(vlm);
+  // the built-in perfect model: the ceiling
+  if (spec.kind == VlmSpecKind::kOracle) return "oracle [oracle]";
+  const std::string& name = spec.profile;
   return synthetic ? name + " [synthetic]" : name;
 }
 
@@ -403,8 +405,8 @@ Table BuildFindings(const RunData& run, const std::vector<CellMetrics>& cells) {
   t.align = "llccll";
   const std::string variant = PaperVariant(run, "table3");
   auto proportion = [&](const FindingCell& c) -> const ClusteredProportion* {
-    const CellMetrics* m =
-        FindCell(cells, "synthetic:" + c.profile, "table3", variant, c.corrections);
+    const CellMetrics* m = FindCell(cells, std::string(kSyntheticPrefix) + c.profile, "table3",
+                                    variant, c.corrections);
     if (m == nullptr) return nullptr;
     const ClusteredProportion* cp = c.metric == "task" ? &m->task : &m->selection;
     return cp->n > 0 ? cp : nullptr;
