@@ -1,6 +1,7 @@
 rb_module(grasp
   SOURCES
     candidates.cc
+    candidates_json.cc
     tools.cc
   PUBLIC_DEPS
     rb::common

@@ -2,6 +2,7 @@ rb_module(plan
   SOURCES
     collision_world.cc
     planner.cc
+    trajectory.cc
   PUBLIC_DEPS
     rb::common
     rb::robot

@@ -2,6 +2,9 @@ rb_module(skills
   SOURCES
     executor.cc
     judge.cc
+    motion.cc
+    tracking.cc
+    transit.cc
   PUBLIC_DEPS
     rb::common
     rb::sim

@@ -92,36 +92,6 @@ TEST(CandidatesTest, SameSeedGivesIdenticalCandidates) {
   EXPECT_NE(other.all[0].s, set.all[0].s);
 }
 
-TEST(CandidatesTest, JsonRoundTripAndStrictLoading) {
-  const CandidateSet& set = FixationSet();
-  const auto file = std::filesystem::temp_directory_path() / "rb_candidates_test.json";
-  SaveCandidateSet(set, file);
-  const CandidateSet back = LoadCandidateSet(file);
-  EXPECT_EQ(back.all.size(), set.all.size());
-  EXPECT_EQ(back.funnel.plannable, set.funnel.plannable);
-  for (std::size_t i = 0; i < set.all.size(); ++i) {
-    EXPECT_EQ(back.all[i].stage, set.all[i].stage);
-    EXPECT_NEAR((back.all[i].X_WT.translation() - set.all[i].X_WT.translation()).norm(), 0, 1e-12);
-    EXPECT_NEAR(AngleBetween(Quat(back.all[i].X_WT.linear()), Quat(set.all[i].X_WT.linear())), 0,
-                1e-9);
-  }
-  // an unknown key is an error naming the file and the path
-  std::string text = CandidateSetToJson(set);
-  text.insert(text.find("\"arm\""), "\"colour\": \"red\", ");
-  try {
-    ParseCandidateSet(text, "frozen.json");
-    FAIL() << "expected an InputError";
-  } catch (const InputError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("frozen.json"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("colour"), std::string::npos) << msg;
-  }
-  std::string bad = CandidateSetToJson(set);
-  bad.replace(bad.find("\"left\""), 6, "\"middle\"");
-  EXPECT_THROW(ParseCandidateSet(bad, "frozen.json"), InputError);
-  std::filesystem::remove(file);
-}
-
 // The instruction-frame mapping is pinned: moving the grasp to the robot's left/right/up/down
 // comes out with the sign of the paper's convention (Left = +x, Up = +y).
 TEST(CandidatesTest, InstructionFramePins) {

@@ -1,7 +1,6 @@
 rb_test(skills_test
-  SOURCES skills_test.cc
+  SOURCES executor_test.cc judge_test.cc motion_test.cc stops_test.cc tracking_test.cc
+          transit_test.cc
   DEPS rb::skills rb::grasp rb::sim)
-rb_test(stops_test
-  SOURCES stops_test.cc
-  DEPS rb::skills rb::grasp rb::sim)
-target_include_directories(stops_test PRIVATE ${PROJECT_SOURCE_DIR}/src/skills)
+# the skills' internal headers (src/skills/*.h)
+target_include_directories(skills_test PRIVATE ${PROJECT_SOURCE_DIR}/src/skills)

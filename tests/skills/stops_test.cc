@@ -11,16 +11,14 @@
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/sim/world.h"
 #include "replanbench/skills/executor.h"
+#include "skills_fixture.h"
 
 namespace replanbench::skills {
 namespace {
 
 using grasp::GraspCandidate;
 
-std::shared_ptr<const sim::World> Cell() {
-  static auto world = sim::World::LoadCell();
-  return world;
-}
+using testing::Cell;
 
 // The cause the words of a stopped skill's text name, first match wins: the reading the
 // failure-causes table gives a text with no kind beside it.

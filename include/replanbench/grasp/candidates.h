@@ -1,31 +1,15 @@
 // Object-fixation Action Targets: grasp candidates on the extrusion an arm holds, and the
-// funnel that filters them (the paper's GraspGen + collision + MoveIt feasibility, rebuilt).
+// funnel that filters them (the paper's GraspGen + collision + MoveIt feasibility, rebuilt):
+// sampled -> collision-free (the open gripper alone) -> reachable (IK) -> plannable
+// (RRT-Connect from the retreat configuration). docs/ARCHITECTURE.md (grasp) gives the sampling
+// and each stage. Candidate ids are the sampling indices, stable whatever the filters remove.
 //
-// Sampling (seeded, 100 by default): a grasp puts the TCP on the piece's centre line at
-// position s along its axis (uniform over the free length: the length minus a pad half-width
-// and a margin at each end), with the closing direction x_T along one of the two face normals
-// (an antipodal grip across a pair of 40 mm faces), the approach z_T along the other face normal
-// from one of its two sides (four approach directions around the profile, two finger
-// orientations each), tilted about x_T by up to +-10 degrees, the TCP 5 mm off the centre line
-// towards the approach side (so the 30 mm pads sit on the upper part of the faces of a piece
-// lying on the bench, as in the fixation keyframe). The pre-grasp is the grasp backed off along
-// -z_T by FunnelOptions::pregrasp_distance.
-//
-// Funnel, in order, each stage on the survivors of the previous one:
-//   sampled -> collision-free: the open gripper alone (FCL, 1 mm padding) at the pre-grasp and
-//              at the grasp, against everything but its own arm;
-//           -> reachable: IK for grasp and pre-grasp within limits (several seeds);
-//           -> plannable: the approach segment is free and RRT-Connect finds a path from the
-//              retreat configuration (the current grasp backed off) to the pre-grasp, checked
-//              best-first (closest pre-grasp in joint space first) with a small budget each.
-// Candidate ids are the sampling indices (0..N-1): stable whatever the filters remove.
-// Frames: X_WT is the TCP pose in W; p_I/q_I the same grasp in the instruction frame.
-//
-// Units: m, rad. Threads: GenerateCandidates builds its own collision world, planner and IK data
-// for the call and only reads the model and the mjData: calls on different threads are
-// independent. Errors: an arm that holds no piece, a body without a box geom and a bad candidate
-// file (strict JSON) are InputErrors; a feasibility plan that hits the wall-clock safety net is a
-// SimError; IK and planning failures are each candidate's recorded rejection, never an error.
+// Frames: X_WT is the TCP pose in W; p_I/q_I the same grasp in the instruction frame. Units: m,
+// rad. Threads: GenerateCandidates builds its own collision world, planner and IK data per call
+// and only reads the model and the mjData. Errors: an arm that holds no piece, a body without a
+// box geom and a bad candidate file (strict JSON) are InputErrors; a feasibility plan that hits
+// the wall-clock safety net is a SimError; IK and planning failures are each candidate's
+// recorded rejection, never an error.
 #pragma once
 
 #include <mujoco/mujoco.h>

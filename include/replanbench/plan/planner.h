@@ -1,22 +1,12 @@
-// Joint-space motion planning for one arm: OMPL RRT-Connect against a CollisionWorld, with
-// MoveIt-like defaults, explicit PlannerStatus mapping, deterministic simplification, and
-// feasibility checks over candidate goals best-first with early exits.
+// Joint-space motion planning for one arm: OMPL RRT-Connect against a CollisionWorld, explicit
+// PlannerStatus mapping, deterministic simplification. Every Plan() seeds its own sampler,
+// planner and simplifier, so the same (seed, start, goal, world) gives the same path while the
+// iteration budget ends the search (docs/ARCHITECTURE.md, plan). Trajectories: trajectory.h.
 //
-// Determinism: OMPL 1.5.2 seeds every RNG it creates from one process-wide generator, so the
-// plans of a process would depend on how many planners ran before. Every Plan() call therefore
-// builds a fresh state space, planner and simplifier and seeds each RNG they use with
-// setLocalSeed(DeriveSeed(options.seed, call_seed, ...)): the state sampler (a RealVector
-// sampler whose RNG is re-seeded), RRT-Connect's own RNG and the path simplifier's RNG; the
-// nearest-neighbour structure is the deterministic linear one (trees stay small). The same
-// (seed, start, goal, world) gives the same path, as long as the iteration budget and not the
-// wall-clock limit ends the search (the default budgets are set so).
-//
-// Not thread-safe: one JointPlanner per thread (it uses its CollisionWorld).
-//
-// Units: rad, rad/s, rad/s^2, s. Errors: Plan returns a Result: kNoSolution (invalid start or
-// goal, approximate solution, no path within the iteration budget), kTimeout when the wall-clock
-// safety net ended it (callers turn that into a SimError); trajectory helpers RB_CHECK their
-// inputs (at least one waypoint, a blend fraction in (0, 1]).
+// Units: rad. Not thread-safe: one JointPlanner per thread (it uses its CollisionWorld).
+// Errors: Plan returns a Result: kNoSolution (invalid start or goal, approximate solution, no
+// path within the iteration budget), kTimeout when the wall-clock safety net ended it (callers
+// turn that into a SimError).
 #pragma once
 
 #include <cstdint>
@@ -111,59 +101,4 @@ class JointPlanner {
 // Seeds OMPL's process-wide generator once (before any OMPL object exists in this process) and
 // silences its console log. Called by JointPlanner's constructor; safe to call again.
 void InitOmpl();
-
-// A joint trajectory over [0, Duration()]: position and velocity at time t (clamped).
-class Trajectory {
- public:
-  virtual ~Trajectory() = default;
-  virtual double Duration() const = 0;
-  virtual VecX Position(double t) const = 0;
-  virtual VecX Velocity(double t) const = 0;
-};
-
-// A time-parameterised joint trajectory. Each path segment gets a synchronised trapezoidal
-// profile in its path parameter that starts and ends at rest, within every joint's velocity and
-// acceleration limit (a simple, conservative parameterisation: the arm stops at each waypoint).
-struct TimedTrajectory : Trajectory {
-  std::vector<VecX> waypoints;
-  std::vector<double> times;    // arrival time of each waypoint, s; times[0] = 0
-  std::vector<double> sd_max;   // per segment: peak ds/dt of the path parameter s in [0, 1]
-  std::vector<double> sdd_max;  // per segment: ds/dt^2 limit
-  double Duration() const override { return times.empty() ? 0.0 : times.back(); }
-  VecX Position(double t) const override;
-  VecX Velocity(double t) const override;
-};
-
-// Linear segments with parabolic blends through the interior waypoints (LSPB): each segment is
-// crossed at constant velocity within every joint's limit, and at each interior waypoint the
-// velocity changes over a blend at the acceleration limit, so the arm does not stop there; it
-// starts and ends at rest on the first and last waypoint. A blend cuts its waypoint's corner
-// (the curve stays within the triangle of the two half-segments, at most |dv| t_b / 8 from the
-// waypoint) and spans at most `max_blend_fraction` of each adjacent segment, so the end segments'
-// first and last parts are followed exactly (a grasp's retreat and approach stay straight there).
-// Segments are slowed where blends would overlap. The caller checks the curve for collisions.
-struct BlendedTrajectory : Trajectory {
-  std::vector<VecX> waypoints;  // q_0 .. q_n
-  std::vector<double> tau;      // when the segment lines meet at each waypoint, s
-  std::vector<VecX> velocity;   // n + 2: rest, each segment's velocity, rest
-  std::vector<double> blend;    // n + 1: blend duration at each waypoint, s
-  double Duration() const override { return tau.empty() ? 0.0 : tau.back() + 0.5 * blend.back(); }
-  VecX Position(double t) const override;
-  VecX Velocity(double t) const override;
-  // Bound on how far the curve passes from interior waypoint k (per joint, rad): |dv| t_b / 8.
-  double CornerCut(std::size_t k) const {
-    return (velocity[k + 1] - velocity[k]).cwiseAbs().maxCoeff() * blend[k] / 8.0;
-  }
-};
-
-BlendedTrajectory BlendThrough(const std::vector<VecX>& waypoints, const VecX& max_velocity,
-                               const VecX& max_acceleration, double max_blend_fraction = 0.5);
-
-// Scalar limits for every joint (rad/s, rad/s^2).
-TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, double max_velocity = 1.0,
-                                 double max_acceleration = 1.5);
-// Per-joint limits.
-TimedTrajectory TimeParameterize(const std::vector<VecX>& waypoints, const VecX& max_velocity,
-                                 const VecX& max_acceleration);
-
 }  // namespace replanbench::plan

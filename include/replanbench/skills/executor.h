@@ -1,43 +1,14 @@
 // Executing Action Targets in the simulator: regrasp, pick tool, hand over, return tool, with
-// configurable fault injection.
-//
-// Every skill plans with plan::JointPlanner (RRT-Connect + FCL against the current simulator
-// state), time-parameterises the path (<= 1.0 rad/s, 1.5 rad/s^2; planned motions blend through
-// their waypoints where the blends are collision-free, else stop at each) and tracks it with
-// the arm's position actuators, one setpoint per physics step (the model's timestep, 2 ms in
-// the cell; sim::Sim::Step gravity-compensates the joints). Gripper phases and settles end once
-// the joints are still, at most the times in ExecutorOptions. Every step is monitored with
-// MuJoCo's own contacts: a contact of the moving arm against anything but the part it is meant
-// to touch, and a bystander object moved by more than 1 cm, are execution faults. MuJoCo's
-// physics warnings go into the report (recorded with the attempt, never judged).
-//
-// Physics modes (ExecutorOptions::physics). kFull steps MuJoCo's dynamics through every phase:
-// the reference, kept for validation. kHybrid (the default) follows the free-space part of each
-// planned motion (a regrasp's retreat-transfer-approach, a pick's transfer and approach, the
-// hand-over, the return's transfer) kinematically: the arm's qpos and qvel are set along the
-// time-parameterised path, a carried driver moves rigidly with the hand, and only kinematics
-// and contacts are computed (sim::Sim::AdvanceKinematic, every kinematic_stride_time of the
-// trajectory), the rest of the world held still.
-// A transit starts only while nothing the arm is made of or carries touches anything (but the
-// carried part its gripper), every other dof is at rest (rest_speed) and the arm tracks within
-// max_kinematic_entry_error; it stays in dynamics within dynamic_distance (at the TCP) of where
-// a regrasp leaves its released piece and of where a regrasp or a pick meets the part it
-// grasps; and the first contact of the arm or its load with anything hands the motion back to
-// dynamics from the state before that stride, for the rest of that motion, where the contact plays
-// out and is judged as in kFull (transit_handbacks counts them). Opening, closing, the last
-// approach, lifting, the return's descent, releasing and every settle run in dynamics; so does the
-// whole skill under a blocked-motion or missed-pick fault. kHybrid also freezes
-// (sim::Sim::FreezeGroups), for the duration of the skill, what the skill neither moves nor
-// touches: the bodies that can move, other than the arm, the torso it hangs from and the part it
-// handles, form groups joined by the kinematic tree and by contacts (the other arm with the part
-// it holds, the head, each resting part); a group at rest that touches nothing awake, even
-// through a chain of contacts, freezes, and wakes alone when touched. bench/bench_physics
-// measures the agreement of the two modes.
+// configurable fault injection. Every skill plans (plan::JointPlanner against the current
+// state), time-parameterises and tracks its motions with the arm's position actuators, one
+// setpoint per physics step, and monitors MuJoCo's contacts on every step; ExecutorOptions
+// chooses full dynamics or the hybrid mode (kinematic free-space transits, resting bystanders
+// frozen). docs/ARCHITECTURE.md (skills) gives the design.
 //
 // Units: m, rad, s (ExecutorOptions says each). Not thread-safe: one Executor per thread; the
 // model is only read. Errors: a skill that fails (no IK, no plan, a lost hold, a contact)
-// returns a report saying why, never throws; a MuJoCo error or the planner's wall-clock safety
-// net is a SimError (the episode's InfraError).
+// returns a report saying why, as text and as a FailureKind, never throws; a MuJoCo error or the
+// planner's wall-clock safety net is a SimError (the episode's InfraError).
 #pragma once
 
 #include <cstdint>
@@ -56,6 +27,8 @@
 namespace replanbench::skills {
 
 using robot::Arm;
+
+struct ExecutorScratch;
 
 enum class FaultKind {
   kNone,
@@ -87,7 +60,7 @@ std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSe
                                                         int selected_id, Rng& rng);
 
 struct ExecutorOptions {
-  PhysicsMode physics = PhysicsMode::kHybrid;  // see the header comment
+  PhysicsMode physics = PhysicsMode::kHybrid;  // docs/ARCHITECTURE.md, skills
   bool freeze_resting = true;                  // kHybrid: freeze resting bystanders, other arm
   // kHybrid: every dof other than the moving arm's (and a carried part's) slower than this
   // (m/s, rad/s) counts as at rest; the arm within this of its setpoint (rad) may go kinematic
@@ -101,7 +74,7 @@ struct ExecutorOptions {
   // state-check resolution), not every timestep; a stride that would end within
   // dynamic_distance is one timestep
   double kinematic_stride_time = 0.01;
-  double max_velocity = 1.0;       // rad/s (capped per joint by force_margin, see Run)
+  double max_velocity = 1.0;       // rad/s (per joint at most force_margin x force / damping)
   double force_margin = 0.8;       // share of an actuator's force limit a cruise may use
   double max_acceleration = 1.5;   // rad/s^2
   double retreat_distance = 0.10;  // m, back along the approach axis after opening
@@ -211,14 +184,11 @@ class Executor {
 
  private:
   struct Run;
-  // the scratch data every skill reuses (IK and transit kinematics per arm, the planning
-  // worlds): an mjData costs more to make than a skill's IK
-  struct Scratch;
   const mjModel* m_;
   ExecutorOptions opt_;
   robot::ArmModel left_, right_;
   std::vector<grasp::ToolInfo> tools_;
-  std::unique_ptr<Scratch> scratch_;
+  std::unique_ptr<ExecutorScratch> scratch_;  // what every skill reuses (IK, planning)
 };
 
 // Both pads of `arm`'s gripper touch `body` (MuJoCo contacts of the current data, within 1 mm).

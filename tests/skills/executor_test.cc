@@ -1,3 +1,5 @@
+#include "replanbench/skills/executor.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,8 +9,8 @@
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/sim/frames.h"
 #include "replanbench/sim/world.h"
-#include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
+#include "skills_fixture.h"
 
 namespace replanbench::skills {
 namespace {
@@ -16,10 +18,7 @@ namespace {
 using grasp::CandidateSet;
 using grasp::GraspCandidate;
 
-std::shared_ptr<const sim::World> Cell() {
-  static auto world = sim::World::LoadCell();
-  return world;
-}
+using testing::Cell;
 
 struct Fixation {
   sim::Sim sim{Cell()};
@@ -450,38 +449,6 @@ TEST(RightArmRegraspTest, ConsecutiveRegraspsOfTheStandingPieceKeepTheHold) {
         << "step " << k << ", candidate " << c.id;
     EXPECT_FALSE(rep.Faulted()) << "step " << k << ", candidate " << c.id;
   }
-}
-
-TEST(SelectionValidityTest, DirectionAndDistanceRule) {
-  CandidateSet set;
-  set.arm = "left";
-  set.piece = "p";
-  set.p_I_current = Vec3(0, 0, 0);
-  auto add = [&](int id, double x_I) {
-    GraspCandidate c;
-    c.id = id;
-    c.stage = grasp::Stage::kPlannable;
-    c.X_WT = Pose::Identity();
-    c.X_WT.translation() = Vec3(0, x_I, 0);  // y_W = x_I (robot's left)
-    set.all.push_back(c);
-  };
-  add(0, 0.10);
-  add(1, 0.005);
-  add(2, -0.10);
-  add(3, 0.08);
-  const auto e = judge::MakeFixationExpectation(set, Direction::kLeft);
-  EXPECT_NEAR(e.travel_range, 0.20, 1e-12);
-  auto r = judge::SelectionValidity(set, {0, 3, 1}, e);
-  EXPECT_TRUE(r.verdicts[0].valid);
-  EXPECT_TRUE(r.verdicts[1].valid);
-  EXPECT_FALSE(r.verdicts[2].valid);  // 5 mm < 10 % of 200 mm
-  EXPECT_FALSE(r.all_valid);
-  r = judge::SelectionValidity(set, {0, 3, 99}, e);
-  EXPECT_FALSE(r.verdicts[2].exists);
-  EXPECT_FALSE(r.all_valid);
-  const auto right = judge::MakeFixationExpectation(set, Direction::kRight);
-  EXPECT_TRUE(judge::SelectionValidity(set, {2}, right).all_valid);
-  EXPECT_FALSE(judge::SelectionValidity(set, {0}, right).all_valid);
 }
 
 }  // namespace
