@@ -1,21 +1,12 @@
-// An FCL collision world built generically from a MuJoCo model's geoms and kept in step with a
-// configuration through a private mjData.
+// An FCL collision world built from a MuJoCo model's geoms (box, sphere, capsule, cylinder,
+// ellipsoid as FCL primitives; a plane as a 20 mm slab; a mesh as a BVH of its triangles;
+// visual-only geoms left out) and kept in step with a configuration through a private mjData.
+// Which pairs are checked is an explicit PairList (BuildPairs: MuJoCo's own filters plus the
+// caller's exclusions). docs/ARCHITECTURE.md (plan) gives the details.
 //
-// Shapes: box, sphere, capsule, cylinder, ellipsoid map to the FCL primitive of the same size;
-// a plane becomes a 20 mm slab below its surface (a bounded box when the plane has a size, else
-// 10 m square); a mesh becomes a BVH of its triangles (MuJoCo collides the convex hull, so a
-// concave mesh can disagree: documented in docs/ARCHITECTURE.md). Geoms with contype and
-// conaffinity both zero (visual only) are left out, as MuJoCo leaves them out.
-//
-// Which pairs are checked is an explicit PairList, built by BuildPairs with MuJoCo's own pair
-// filters (contype/conaffinity, same weld body, parent-child) plus caller exclusions (adjacent
-// links, the held object against its gripper). FCL 0.7 returns zero contacts for shape pairs it
-// does not support, so tests/plan checks every pair type created here with a colliding case.
-//
-// Not thread-safe: one CollisionWorld per thread. The model is only read.
-//
-// Units: m (padding, distances). Errors: none thrown; misuse (a geom index without a shape) is a
-// broken invariant (RB_CHECK).
+// Units: m (padding, distances). Not thread-safe: one CollisionWorld per thread; the model is
+// only read. Errors: none thrown; misuse (a geom index without a shape) is a broken invariant
+// (RB_CHECK).
 #pragma once
 
 #include <mujoco/mujoco.h>

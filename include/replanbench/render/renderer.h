@@ -1,17 +1,13 @@
-// Off-screen rendering of a sim::World with OSMesa (software GL, no display, no GPU).
+// Off-screen rendering of a sim::World with OSMesa (software GL, no display, no GPU). A Renderer
+// owns one OSMesa context and buffer, MuJoCo's mjvScene and mjrContext (freed in reverse order
+// while the GL context is current); make one per thread and reuse it for every frame. Not
+// thread-safe. Every call takes an mjData whose kinematics are current (after Sim::Forward, Step
+// or ResetToKeyframe) and only reads it.
 //
-// A Renderer owns one OSMesa context and its buffer, MuJoCo's mjvScene and mjrContext (one
-// move-free owner per C handle, freed in reverse order while the GL context is current). Create
-// one Renderer per thread and reuse it for every frame: creating a context costs far more than a
-// frame. A Renderer is not thread-safe; different threads use different Renderers.
-//
-// Images are top row first. Every call takes an mjData whose kinematics are current (after
-// Sim::Forward, Sim::Step or Sim::ResetToKeyframe); the data is read, never modified.
-//
-// Units: depth in metres along the camera's viewing axis; segmentation holds body ids (-1 where
-// nothing is drawn). Errors: an OSMesa context or framebuffer that cannot be made, or MuJoCo
-// failing to make its render context, is a SimError; a frame size outside (0, max] or an unknown
-// quality name is an InputError.
+// Images are top row first; depth in metres along the camera's viewing axis; segmentation holds
+// body ids (-1 where nothing is drawn). Errors: an OSMesa context or framebuffer that cannot be
+// made, or MuJoCo failing to make its render context, is a SimError; a frame size outside
+// (0, max] or an unknown quality name is an InputError.
 #pragma once
 
 #include <mujoco/mujoco.h>

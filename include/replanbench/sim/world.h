@@ -1,16 +1,14 @@
-// The loaded cell (constant model) and the per-episode simulation state (mutable data).
+// The loaded cell (constant model) and the per-episode simulation state (mutable data). A World
+// wraps one mjModel, is constant after Load and may be shared by any number of threads through
+// std::shared_ptr<const World>; a Sim owns one mjData for one episode on one thread (move-only,
+// not thread-safe).
 //
-// House style practice 1: a World wraps one mjModel, is constant after Load and may be shared
-// by any number of threads through std::shared_ptr<const World>. A Sim owns one mjData for one
-// episode on one thread; it is move-only and not thread-safe.
-//
-// Frames: the world frame is the robot's WAIST frame (x towards the worker, y to the robot's
-// left, z up); the floor is at z = -0.97 m. Units: m, rad, kg, s, N.
-//
-// Errors: a missing file, a model MuJoCo cannot compile and a name lookup that finds nothing
-// are InputErrors naming the file (and the name); a MuJoCo error while making, resetting,
-// stepping or restoring the data is a SimError (Step resets the data before it throws, so a broken
-// mjData is never reused). Physics warnings are not errors: Sim::TakeWarnings collects them.
+// Frames: W is the robot's WAIST frame (x towards the worker, y to the robot's left, z up); the
+// floor is at z = -0.97 m. Units: m, rad, kg, s, N. Errors: a missing file, a model MuJoCo cannot
+// compile and a name lookup that finds nothing are InputErrors naming the file (and the name); a
+// MuJoCo error while making, resetting, stepping or restoring the data is a SimError (Step resets
+// the data first, so a broken mjData is never reused). Physics warnings are not errors:
+// Sim::TakeWarnings collects them.
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -91,8 +89,8 @@ class World {
   mutable std::map<std::vector<int>, std::unique_ptr<mjModel, ModelDeleter>> variants_;
 };
 
-// A snapshot of everything that determines the future of a Sim (house style: MuJoCo 2.2.2 has
-// no mj_getState). Restoring a State and stepping reproduces the original run bit for bit.
+// A snapshot of everything that determines the future of a Sim (MuJoCo 2.2.2 has no
+// mj_getState). Restoring a State and stepping reproduces the original run bit for bit.
 struct State {
   double time = 0;
   std::vector<mjtNum> qpos, qvel, act, ctrl, qacc_warmstart, qfrc_applied, xfrc_applied;

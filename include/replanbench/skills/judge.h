@@ -1,12 +1,8 @@
 // Ground-truth judges: the simulator's own verdict on a step, from simulator state only (never
-// a model). The benchmark scores the models' verdicts against these.
-//
-// Fixation rule (the paper's): the grasp point (the TCP of the arm that regrasps) moves along
-// the instruction's axis in the instruction frame with the instructed sign, by at least 10 % of
-// the travel range, without an unexpected contact, and the piece is still held.
-// Travel range: the extent along that axis (instruction frame) of the grasp points of the
-// feasible set O and the current grasp, on that piece; floored at kMinTravelRange (50 mm) so an
-// axis along which the piece offers no travel (up/down on a lying piece) still needs 5 mm.
+// a model); the benchmark scores the models' verdicts against these. The fixation rule (the
+// paper's): the TCP of the regrasping arm moves along the instruction's axis with its sign by at
+// least 10 % of the travel range (floored at kMinTravelRange), without an unexpected contact,
+// the piece still held (docs/ARCHITECTURE.md, skills).
 //
 // Units: m, instruction frame (common/pose.h). The judges read the simulators passed in (which
 // belong to the caller's thread) and keep no state. Errors: none thrown for a failed step (the
@@ -39,7 +35,8 @@ struct FixationExpectation {
 
 // The expectation for "move the grasp towards `direction`" on the set's piece.
 FixationExpectation MakeFixationExpectation(const grasp::CandidateSet& set, Direction direction);
-// The travel range of a set along an instruction axis (see the header comment).
+// The travel range of a set along an instruction axis: the extent of the grasp points of the
+// feasible set O and the current grasp, floored at kMinTravelRange.
 double TravelRange(const grasp::CandidateSet& set, int axis,
                    const InstructionFrame& frame = InstructionFrame());
 
