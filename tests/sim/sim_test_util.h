@@ -1,5 +1,5 @@
 // Shared helpers for the sim tests: the cell, loaded once per test binary, and a fixture that
-// fails a test on any MuJoCo warning (house style, practice 12).
+// fails a test on any MuJoCo warning.
 #pragma once
 
 #include <gtest/gtest.h>

@@ -1,4 +1,6 @@
 // Off-screen rendering of the cell: non-blank images, segmentation, depth, visibility.
+#include "replanbench/render/renderer.h"
+
 #include <gtest/gtest.h>
 #include <link.h>
 
@@ -10,7 +12,6 @@
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/image.h"
-#include "replanbench/render/renderer.h"
 #include "replanbench/sim/mujoco_guard.h"
 #include "replanbench/sim/world.h"
 

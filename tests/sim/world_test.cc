@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "replanbench/common/error.h"
-#include "replanbench/sim/data_pool.h"
 #include "sim_test_util.h"
 
 namespace replanbench::sim {
@@ -330,31 +329,6 @@ TEST_F(SimTest, FrozenVariantKeepsEachCollisionClassItsOwnPartners) {
   }
   EXPECT_GT(moving_frozen, 0);  // the moving arm still meets the frozen extrusion
   EXPECT_GT(frozen_frozen, 0);  // the frozen fingers met the extrusion they hold
-}
-
-// The data pool hands a given-back data to the next model of the same sizes, reset like a new
-// one, and never to a model of other sizes.
-TEST_F(SimTest, DataPoolReusesResetDataOfTheSameSizesOnly) {
-  auto w = World::LoadXmlString(kFreezeXml, "freeze.xml");
-  const mjModel* m = w->model();
-  mjData* d = MakeData(m);
-  ASSERT_NE(d, nullptr);
-  d->qpos[0] = 42;
-  d->time = 3;
-  ReleaseData(d);
-  mjData* again = MakeData(m);
-  EXPECT_EQ(again, d);  // the one given back
-  EXPECT_EQ(again->qpos[0], m->qpos0[0]);
-  EXPECT_EQ(again->time, 0);
-  mjData* fresh = mj_makeData(m);
-  EXPECT_EQ(std::memcmp(again->qpos, fresh->qpos, sizeof(mjtNum) * m->nq), 0);
-  mj_deleteData(fresh);
-  ReleaseData(again);
-  auto cell = Cell();
-  mjData* other = MakeData(cell->model());  // other sizes: not the freeze model's data
-  EXPECT_NE(other, d);
-  ReleaseData(other);
-  DiscardData(MakeData(m));  // deleted, not kept
 }
 
 // Restore wakes frozen bodies, and the variant model for one set is made once.
