@@ -23,10 +23,9 @@ struct CandidatesOptions {
 
 Exit RunCandidates(const CandidatesOptions& o) {
   RequireRange("samples", o.samples, 1, 1000000);
-  robot::Arm arm;
-  if (!robot::ParseArm(o.arm, &arm)) {
-    throw InputError("--arm: expected left or right, found '" + o.arm + "'");
-  }
+  const auto parsed_arm = robot::ParseArm(o.arm);
+  if (!parsed_arm) throw InputError("--arm: expected left or right, found '" + o.arm + "'");
+  const robot::Arm arm = *parsed_arm;
   auto world = o.model.empty() ? sim::World::LoadCell() : sim::World::Load(o.model);
   sim::Sim sim(world);
   sim.ResetToKeyframe(o.keyframe);

@@ -95,12 +95,14 @@ void WriteWebcam([[maybe_unused]] const sim::World& world, [[maybe_unused]] cons
 skills::FaultSpec CheckOptions(const ExecuteOptions& o) {
   if (o.out.empty()) throw InputError("--out: a directory is required");
   skills::FaultSpec fault;
-  if (!skills::ParseFaultKind(o.fault, &fault.kind)) {
+  const auto fault_kind = skills::ParseFaultKind(o.fault);
+  if (!fault_kind) {
     throw InputError(
         "--fault: expected none, grasp_slip, missed_pick, blocked_motion or "
         "wrong_candidate, found '" +
         o.fault + "'");
   }
+  fault.kind = *fault_kind;
   if (o.candidate != kUnset) RequireRange("candidate", o.candidate, 0, 1 << 30);
   if (o.tool != kUnset) RequireRange("tool", o.tool, 0, 5);
   RequireRange("width", o.width, 1, kMaxImageSide);
@@ -123,9 +125,11 @@ Exit RunExecute(const ExecuteOptions& o) {
   before.Restore(sim.Save());
   skills::ExecutorOptions eo;
   eo.seed = o.seed;
-  if (!skills::ParsePhysicsMode(o.physics, &eo.physics)) {
+  const auto physics = skills::ParsePhysicsMode(o.physics);
+  if (!physics) {
     throw InputError("--physics: expected \"full\" or \"hybrid\", found \"" + o.physics + "\"");
   }
+  eo.physics = *physics;
   skills::Executor exec(world->model(), eo);
   nlohmann::ordered_json out;
   out["synthetic"] = "simulated cell; judge = simulator ground truth";
@@ -161,8 +165,9 @@ Exit RunExecute(const ExecuteOptions& o) {
                 hand.completed ? "completed" : hand.failure.c_str(),
                 j.success ? "SUCCESS" : "FAILURE", j.reason.c_str());
   } else {
-    robot::Arm arm;
-    if (!robot::ParseArm(o.arm, &arm)) throw InputError("--arm: expected left or right");
+    const auto parsed_arm = robot::ParseArm(o.arm);
+    if (!parsed_arm) throw InputError("--arm: expected left or right");
+    const robot::Arm arm = *parsed_arm;
     Direction dir;
     if (o.axis == "x" && (o.sign == "+" || o.sign == "-")) {
       dir = o.sign == "+" ? Direction::kLeft : Direction::kRight;

@@ -429,7 +429,11 @@ class MujocoEnvironment : public Environment,
   ExecutionResult Play(const ExecuteRequest& request) {
     const std::string fault_name = FaultAt(request);
     skills::FaultSpec fault;
-    if (!fault_name.empty()) RB_CHECK(skills::ParseFaultKind(fault_name, &fault.kind));
+    if (!fault_name.empty()) {
+      const auto kind = skills::ParseFaultKind(fault_name);
+      RB_CHECK(kind.has_value());
+      fault.kind = *kind;
+    }
     const std::string& target = request.selection->ids.front();
     ExecutionResult r;
     if (scenario_.task == TaskKind::kFixation) {
@@ -550,7 +554,9 @@ class MujocoEnvironment : public Environment,
                                                     const std::string& physics) {
     skills::ExecutorOptions o;
     o.seed = seed;
-    RB_CHECK(skills::ParsePhysicsMode(physics, &o.physics));  // checked by the factory
+    const auto mode = skills::ParsePhysicsMode(physics);
+    RB_CHECK(mode.has_value());  // checked by the factory
+    o.physics = *mode;
     return o;
   }
 
@@ -712,8 +718,7 @@ MujocoEnvironmentFactory::MujocoEnvironmentFactory(std::shared_ptr<const sim::Wo
       options_(std::move(options)),
       funnels_(std::make_shared<FunnelCache>()),
       memo_(options_.reuse_executions ? std::make_shared<EpisodeMemo>() : nullptr) {
-  skills::PhysicsMode mode;
-  if (!skills::ParsePhysicsMode(options_.physics, &mode)) {
+  if (!skills::ParsePhysicsMode(options_.physics)) {
     throw InputError("--physics: expected \"full\" or \"hybrid\", found \"" + options_.physics +
                      "\"");
   }

@@ -18,7 +18,7 @@ static_assert(CoversEnum(kArmNames));
 
 const char* ArmName(Arm arm) { return NameOf(kArmNames, arm); }
 
-bool ParseArm(const std::string& s, Arm* out) { return ParseNameInto(kArmNames, s, out); }
+std::optional<Arm> ParseArm(std::string_view s) { return ParseName(kArmNames, s); }
 
 Arm OtherArm(Arm arm) { return arm == Arm::kLeft ? Arm::kRight : Arm::kLeft; }
 

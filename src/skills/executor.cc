@@ -48,12 +48,12 @@ const char* FaultKindName(FaultKind k) { return NameOf(kFaultKindNames, k, "none
 
 const char* PhysicsModeName(PhysicsMode mode) { return NameOf(kPhysicsModeNames, mode); }
 
-bool ParsePhysicsMode(const std::string& s, PhysicsMode* out) {
-  return ParseNameInto(kPhysicsModeNames, s, out);
+std::optional<PhysicsMode> ParsePhysicsMode(std::string_view s) {
+  return ParseName(kPhysicsModeNames, s);
 }
 
-bool ParseFaultKind(const std::string& s, FaultKind* out) {
-  return ParseNameInto(kFaultKindNames, s, out);
+std::optional<FaultKind> ParseFaultKind(std::string_view s) {
+  return ParseName(kFaultKindNames, s);
 }
 
 std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSet& set,

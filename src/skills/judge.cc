@@ -27,7 +27,7 @@ double TravelRange(const grasp::CandidateSet& set, int axis, const InstructionFr
 
 FixationExpectation MakeFixationExpectation(const grasp::CandidateSet& set, Direction direction) {
   FixationExpectation e;
-  robot::ParseArm(set.arm, &e.arm);
+  if (const auto arm = robot::ParseArm(set.arm)) e.arm = *arm;
   e.piece = set.piece;
   e.axis = DirectionAxis(direction);
   e.sign = DirectionSign(direction);

@@ -15,7 +15,9 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "replanbench/common/error.h"
@@ -26,8 +28,8 @@ namespace replanbench::robot {
 
 enum class Arm { kLeft, kRight };
 const char* ArmName(Arm arm);  // "left" / "right"
-// Parses "left"/"right"; false when unknown.
-bool ParseArm(const std::string& s, Arm* out);
+// Parses "left"/"right"; nullopt when unknown.
+std::optional<Arm> ParseArm(std::string_view s);
 Arm OtherArm(Arm arm);
 
 // Names an arm in a model: its joints (in chain order) and the TCP site.

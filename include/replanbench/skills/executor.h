@@ -15,6 +15,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "replanbench/common/failure_kind.h"
@@ -38,13 +39,13 @@ enum class FaultKind {
   kWrongCandidate,  // FaultSpec::substitute is executed instead of the selected candidate
 };
 const char* FaultKindName(FaultKind k);
-// "none", "grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"; false if unknown.
-bool ParseFaultKind(const std::string& s, FaultKind* out);
+// "none", "grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"; nullopt if unknown.
+std::optional<FaultKind> ParseFaultKind(std::string_view s);
 
 enum class PhysicsMode { kFull, kHybrid };
-// "full", "hybrid"; false if unknown.
+// "full", "hybrid"; nullopt if unknown.
 const char* PhysicsModeName(PhysicsMode mode);
-bool ParsePhysicsMode(const std::string& s, PhysicsMode* out);
+std::optional<PhysicsMode> ParsePhysicsMode(std::string_view s);
 
 struct FaultSpec {
   FaultKind kind = FaultKind::kNone;
