@@ -68,3 +68,12 @@ endif()
 if(RB_PYTHON3)
   add_test(NAME source_sizes COMMAND ${RB_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_sizes.py)
 endif()
+
+# the results database taken on no trust: damaged databases, partial outputs, incomplete runs,
+# the canonical export across --jobs
+if(TARGET replanbench)
+  add_test(NAME integrity_store
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integrity_store.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(integrity_store PROPERTIES TIMEOUT 300)
+endif()

@@ -88,10 +88,15 @@ expect "ablate --record-mode without --cassette is refused" 2 "--record-mode req
   "$bin" ablate --grid "$tmp/big.json" --out "$tmp/rec2" --record-mode all
 
 # --- an output that cannot be written: exit 4 with the system's reason
-mkdir -p "$tmp/full"
-ln -s /dev/full "$tmp/full/canonical.txt"
-expect "export to a full disk: exit 4 with the errno text" 4 "No space left on device" -- \
-  "$bin" export --db "$tmp/big" --out "$tmp/full" --format canonical
+# (a file size limit stands in for a full disk: write() fails with EFBIG; the copy is out of WAL
+# mode so that reading it writes no -shm file; outputs are renamed into place, so a symlink to
+# /dev/full would only be replaced)
+cp -r "$tmp/big" "$tmp/big_copy"
+sqlite3 "$tmp/big_copy/run.sqlite" "PRAGMA journal_mode = DELETE;" >/dev/null
+expect "export to a full disk: exit 4 with the errno text" 4 "File too large" -- \
+  bash -c 'trap "" XFSZ; ulimit -f 1; exec "$@"' _ "$bin" export --db "$tmp/big_copy" \
+  --out "$tmp/full" --format canonical
+check "export to a full disk: no partial file" "$(ls -A "$tmp/full" 2>/dev/null | wc -l)" 0
 expect "export where no folder can be made: exit 4 with the reason" 4 "No such file or directory" -- \
   "$bin" export --db "$tmp/big" --out /proc/self/no/such
 

@@ -1,11 +1,8 @@
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 
 #include "commands.h"
 #include "replanbench/common/error.h"
+#include "replanbench/common/output_files.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::cli {
@@ -21,25 +18,17 @@ struct ExportOptions {
 Exit RunExport(const ExportOptions& o) {
   store::Store s = store::Store::OpenReadOnly(o.db);
   if (o.format == "canonical") {
-    // every table in key order without the volatile columns: what two equal runs share
+    // every table in key order without what does not change a result: what two equal runs share
     auto dump = store::CanonicalDump(s.db(), /*ignore_volatile=*/true);
-    if (!dump) throw StoreError("export: " + dump.error().ToString());
-    std::error_code ec;
-    std::filesystem::create_directories(o.out, ec);
-    const std::filesystem::path file = std::filesystem::path(o.out) / "canonical.txt";
-    std::ofstream out(file, std::ios::binary);
-    out << *dump;
-    out.flush();
-    if (ec || !out) {
-      const int err = ec ? ec.value() : errno;
-      throw StoreError("export: cannot write " + file.string() + ": " + std::strerror(err));
-    }
-    std::printf("%s\n", file.c_str());
+    if (!dump) throw StoreError(o.db + ": " + dump.error().message);
+    OutputFiles out(o.out);
+    out.Add("canonical.txt", *dump);
+    for (const auto& f : out.Commit()) std::printf("%s\n", f.c_str());
     return Exit::kDone;
   }
   const auto format = o.format == "csv" ? store::ExportFormat::kCsv : store::ExportFormat::kJsonl;
   auto files = store::ExportTables(s.db(), o.out, format);
-  if (!files) throw StoreError("export: " + files.error().ToString());
+  if (!files) throw StoreError(o.db + ": " + files.error().message);
   for (const auto& f : *files) std::printf("%s\n", f.c_str());
   return Exit::kDone;
 }

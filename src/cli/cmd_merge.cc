@@ -17,7 +17,7 @@ struct MergeOptions {
 Exit RunMerge(const MergeOptions& o) {
   std::vector<std::filesystem::path> inputs(o.inputs.begin(), o.inputs.end());
   Result<int> episodes = store::MergeRuns(inputs, o.out);
-  if (!episodes) throw StoreError("merge: " + episodes.error().ToString());
+  if (!episodes) throw StoreError("merge: " + episodes.error().message);
   std::printf("merge: %zu shard run(s) -> %s/%s: %d episode(s)\n", inputs.size(), o.out.c_str(),
               store::kDatabaseFile, *episodes);
   std::printf("merge: tables: replanbench report --db %s --out DIR\n", o.out.c_str());

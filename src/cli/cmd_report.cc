@@ -4,6 +4,7 @@
 
 #include "commands.h"
 #include "replanbench/common/hash.h"
+#include "replanbench/report/completeness.h"
 #include "replanbench/report/report.h"
 #include "replanbench/store/reader.h"
 #include "replanbench/store/store.h"
@@ -20,6 +21,7 @@ struct ReportCommandOptions {
   report::ReportOptions report;
   bool quiet = false;
   bool videos = false;
+  bool require_complete = false;
 };
 
 // --videos: every executed attempt of the timeline's episodes, replayed, as a WebM video and a
@@ -68,16 +70,18 @@ Exit RunReport(ReportCommandOptions o) {
   store::Store s = store::Store::OpenReadOnly(o.db);
   if (o.videos) WriteTimelineMedia(s, o.out, &o.report);
   const auto files = report::WriteReport(s, o.out, o.report);
+  const report::RunData run = report::LoadRun(s);
+  const std::string incomplete = report::CompletenessMarkdown(run);
   if (!o.quiet) {
-    const report::RunData run = report::LoadRun(s);
     const report::ReportTables tables = report::BuildTables(run);
     std::printf("%s\n%s\n%s\n", report::ToMarkdown(tables.table3).c_str(),
                 report::ToMarkdown(tables.comparison).c_str(),
                 report::ToMarkdown(tables.findings).c_str());
   }
-  std::printf("report: wrote %zu files to %s (open %s/report.html)\n", files.size(), o.out.c_str(),
-              o.out.c_str());
-  return Exit::kDone;
+  std::printf("%sreport: wrote %zu files to %s (open %s/report.html)\n", incomplete.c_str(),
+              files.size(), o.out.c_str(), o.out.c_str());
+  // a verdict on the run, as certify gives one
+  return o.require_complete && !incomplete.empty() ? Exit::kFailed : Exit::kDone;
 }
 
 }  // namespace
@@ -106,6 +110,9 @@ void AddReportCommand(CLI::App& app) {
   sub->add_flag("--videos", opts->videos,
                 "replay the timeline's episodes and play each executed attempt's motion in "
                 "report.html (videos/*.webm beside it; motion strips in report.md)");
+  sub->add_flag("--require-complete", opts->require_complete,
+                "exit 1 when the run has incomplete or missing episodes (the report is still "
+                "written, with the warning)");
   sub->callback([opts] { CommandExit() = RunReport(*opts); });
 }
 

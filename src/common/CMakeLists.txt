@@ -6,6 +6,7 @@ rb_module(common
     image.cc
     image_evidence.cc
     json_strict.cc
+    output_files.cc
     pose.cc
     profile_label.cc
     provenance.cc

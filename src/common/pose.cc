@@ -54,8 +54,8 @@ static_assert(CoversEnum(kDirectionNames));
 
 const char* DirectionName(Direction d) { return NameOf(kDirectionNames, d); }
 
-bool ParseDirection(const std::string& s, Direction* out) {
-  return ParseNameInto(kDirectionNames, s, out);
+std::optional<Direction> ParseDirection(std::string_view s) {
+  return ParseName(kDirectionNames, s);
 }
 
 int DirectionAxis(Direction d) {

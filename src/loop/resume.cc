@@ -239,9 +239,7 @@ ResumePlan PlanResume(store::Store& db, const std::vector<store::EpisodeRecord>&
 std::optional<std::vector<store::StepRecord>> ContinuationOf(
     store::Store& db, const std::map<std::string, int>& continued, const std::string& key) {
   if (!continued.count(key)) return std::nullopt;
-  Result<std::vector<store::StepRecord>> steps = db.ReadSteps(key);
-  if (!steps) throw StoreError(db.dir().string() + ": " + steps.error().ToString());
-  return std::move(*steps);
+  return db.ReadSteps(key);
 }
 
 ReplayedModels ReplayModels(Selector* live_selector, InternalChecker* live_internal,

@@ -9,7 +9,11 @@ rb_module(report
     calibration.cc
     checks.cc
     sweep.cc
+    completeness.cc
     tables.cc
+    paper_tables.cc
+    comparison.cc
+    diagnostics.cc
     plot.cc
     html.cc
     report.cc

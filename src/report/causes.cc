@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 
 #include "replanbench/common/enum_names.h"
 
@@ -29,37 +28,8 @@ constexpr auto kCauseNames = std::to_array<EnumName<FailureCause>>({
 });
 static_assert(CoversEnum(kCauseNames));
 
-constexpr auto kFaultNames = std::to_array<EnumName<ExecutionFault>>({
-    {ExecutionFault::kNone, ""},
-    {ExecutionFault::kNoHold, "no_hold"},
-    {ExecutionFault::kDrop, "drop"},
-    {ExecutionFault::kCollision, "collision"},
-    {ExecutionFault::kIk, "ik"},
-    {ExecutionFault::kNoPlan, "no_plan"},
-    {ExecutionFault::kWrongCandidate, "wrong_candidate"},
-    {ExecutionFault::kOffTarget, "off_target"},
-    {ExecutionFault::kOther, "other"},
-});
-static_assert(CoversEnum(kFaultNames));
-
 // The selection size of the grasp task: a step whose candidate set is smaller cannot succeed.
 constexpr int kGraspSelectionSize = 3;
-
-bool Contains(const std::string& text, const char* needle) {
-  return text.find(needle) != std::string::npos;
-}
-
-// The skill's account of an execution ("regrasp stopped: no IK solution ...", "fault
-// grasp_slip injected"), lower-cased; "" when the attempt recorded none.
-std::string ExecutionText(const AttemptRow& a) {
-  const auto detail = nlohmann::json::parse(a.judge_detail_json, nullptr, false);
-  std::string text;
-  if (detail.is_object() && detail.contains("execution") && detail["execution"].is_string()) {
-    text = detail["execution"].get<std::string>();
-  }
-  for (char& c : text) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return text;
-}
 
 bool RejectedByInternal(const AttemptRow& a) {
   return a.internal_verdict == InternalVerdict::kRejectConsistency ||
@@ -153,34 +123,20 @@ Infeasibility StepInfeasibility(const EpisodeRow& e, const StepRow& s) {
 }
 
 const char* FailureCauseName(FailureCause c) { return NameOf(kCauseNames, c); }
-const char* ExecutionFaultName(ExecutionFault f) { return NameOf(kFaultNames, f); }
 
 std::string StepCauseName(const StepCause& c) {
   std::string name = FailureCauseName(c.cause);
   if (c.cause == FailureCause::kExecutionFailed) {
     name += ':';  // appended in two steps: GCC 12 warns (-Wrestrict) on ":" + std::string
-    name += ExecutionFaultName(c.fault);
+    name += FailureKindName(c.fault);
   }
   return name;
 }
 
-ExecutionFault AttemptFault(const AttemptRow& a) {
-  const std::string text = ExecutionText(a);
-  // the reason the skill stopped comes first, then the fault it reports, then contacts
-  if (Contains(text, "no ik")) return ExecutionFault::kIk;
-  if (Contains(text, "planning failed")) return ExecutionFault::kNoPlan;
-  if (Contains(text, "grasp_slip") || Contains(text, "dropped")) return ExecutionFault::kDrop;
-  if (Contains(text, "missed_pick") || Contains(text, "holds no") ||
-      Contains(text, "no driver in the gripper") || Contains(text, "nothing picked")) {
-    return ExecutionFault::kNoHold;
-  }
-  if (Contains(text, "wrong_candidate")) return ExecutionFault::kWrongCandidate;
-  if (Contains(text, "unexpected contact") || Contains(text, "blocked") ||
-      Contains(text, "knocked") || Contains(text, "collision")) {
-    return ExecutionFault::kCollision;
-  }
-  if (a.execution_ok.value_or(false)) return ExecutionFault::kOffTarget;
-  return ExecutionFault::kOther;
+FailureKind AttemptFault(const AttemptRow& a) {
+  if (a.failure_kind != FailureKind::kNone) return a.failure_kind;
+  // the skill named no fault: the motion either completed off target or stopped
+  return a.execution_ok.value_or(false) ? FailureKind::kOffTarget : FailureKind::kOther;
 }
 
 std::optional<StepCause> RootCause(const EpisodeRow& e, const StepRow& s) {

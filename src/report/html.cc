@@ -11,6 +11,7 @@
 #include "replanbench/common/image.h"
 #include "replanbench/common/profile_label.h"
 #include "replanbench/report/checks.h"
+#include "replanbench/report/completeness.h"
 #include "replanbench/report/report.h"
 #include "replanbench/report/sweep.h"
 
@@ -456,6 +457,23 @@ std::string PhysicsBanner(const RunData& run) {
   return out.str();
 }
 
+// A banner when episodes are incomplete or missing, with the counts per configuration.
+std::string CompletenessBanner(const RunData& run) {
+  const Completeness c = CheckCompleteness(run);
+  if (c.Complete()) return "";
+  std::ostringstream out;
+  out << "<div class=\"banner incomplete\" id=\"incomplete-banner\"><b>INCOMPLETE RUN.</b> "
+      << c.incomplete << " incomplete and " << c.missing
+      << " missing episode(s), left out of every table; the cells they belong to are marked "
+         "(incomplete):";
+  for (const CellCompleteness& cell : c.cells) {
+    out << " " << Esc(cell.config_key) << ": " << cell.complete << " complete, " << cell.incomplete
+        << " incomplete, " << cell.missing << " missing;";
+  }
+  out << " resume the run to complete it.</div>\n";
+  return out.str();
+}
+
 }  // namespace
 
 std::string AttemptMediaKey(const std::string& episode, int step, int attempt) {
@@ -480,7 +498,7 @@ std::string RenderHtml(const RunData& run, const ReportTables& tables,
   out << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>replanbench "
          "report: "
       << Esc(run_id) << "</title>\n<style>" << kCss << "</style></head>\n<body>\n";
-  out << "<h1>replanbench report</h1>\n";
+  out << "<h1>replanbench report</h1>\n" << CompletenessBanner(run);
   if (synthetic) {
     out << "<div class=\"banner\" id=\"synthetic-banner\"><b>Synthetic results.</b> Columns "
            "marked [synthetic] come from synthetic model profiles: simulated model behaviour "

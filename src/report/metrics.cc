@@ -105,6 +105,7 @@ RunData LoadRun(store::Store& s) {
   run.runs = std::move(stored.runs);
   run.pricing = std::move(stored.pricing);
   run.incomplete_episodes = stored.incomplete_episodes;
+  run.statuses = std::move(stored.statuses);
   for (const auto& [key, stored_config] : stored.configs) {
     const store::ConfigRecord& r = stored_config.record;
     ConfigRow c;
@@ -327,6 +328,7 @@ RunData Rescore(const RunData& run, Scoring scoring) {
   out.runs = run.runs;
   out.configs = run.configs;
   out.incomplete_episodes = run.incomplete_episodes;
+  out.statuses = run.statuses;
   out.pricing = run.pricing;
   for (const EpisodeRow& e : run.episodes) {
     const bool continued = run.configs.at(e.config_key).continues_after_failure;

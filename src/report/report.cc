@@ -1,23 +1,14 @@
 #include "replanbench/report/report.h"
 
-#include <fstream>
-#include <system_error>
-
+#include "replanbench/common/output_files.h"
 #include "replanbench/report/checks.h"
+#include "replanbench/report/completeness.h"
 
 namespace replanbench::report {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-void WriteText(const fs::path& file, const std::string& text, std::vector<fs::path>* written) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-  out.flush();
-  if (!out) throw InputError(file.string() + ": cannot write the report file");
-  written->push_back(file);
-}
 
 nlohmann::json ProportionJson(const ClusteredProportion& cp) {
   return {{"successes", cp.successes},
@@ -96,27 +87,25 @@ std::string MotionStrips(const RunData& run, const ReportOptions& options) {
 
 std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
                                   const ReportOptions& options) {
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) throw InputError(out_dir.string() + ": cannot create the report folder: " + ec.message());
   const RunData run = LoadRun(store);
   const ReportTables tables = BuildTables(run);
-  std::vector<fs::path> written;
-  std::string all_md = "# replanbench report\n\n";
+  // every file is written in full before any lands in out_dir
+  OutputFiles files(out_dir);
+  std::string all_md = "# replanbench report\n\n" + CompletenessMarkdown(run);
   for (const Table* t : tables.All()) {
-    WriteText(out_dir / (t->id + ".md"), ToMarkdown(*t), &written);
-    WriteText(out_dir / (t->id + ".csv"), ToCsv(*t), &written);
-    WriteText(out_dir / (t->id + ".tex"), ToLatex(*t), &written);
-    WriteText(out_dir / (t->id + ".json"), ToJson(*t).dump(2) + "\n", &written);
+    files.Add(t->id + ".md", ToMarkdown(*t));
+    files.Add(t->id + ".csv", ToCsv(*t));
+    files.Add(t->id + ".tex", ToLatex(*t));
+    files.Add(t->id + ".json", ToJson(*t).dump(2) + "\n");
     all_md += ToMarkdown(*t) + "\n";
   }
   all_md += MotionStrips(run, options);
-  WriteText(out_dir / "report.md", all_md, &written);
+  files.Add("report.md", all_md);
   nlohmann::json summary = SummaryJson(Rescore(run, Scoring::kEpisodeEnds));
   summary["harness_checks"] = HarnessChecksJson(ComputeCellChecks(run));  // every attempt played
-  WriteText(out_dir / "summary.json", summary.dump(2) + "\n", &written);
-  WriteText(out_dir / "report.html", RenderHtml(run, tables, options), &written);
-  return written;
+  files.Add("summary.json", summary.dump(2) + "\n");
+  files.Add("report.html", RenderHtml(run, tables, options));
+  return files.Commit();
 }
 
 }  // namespace replanbench::report

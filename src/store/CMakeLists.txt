@@ -7,6 +7,7 @@ rb_module(store
     store_resume.cc
     export.cc
     reader.cc
+    decode.cc
   PUBLIC_DEPS
     rb::common
     nlohmann_json::nlohmann_json

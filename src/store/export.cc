@@ -6,6 +6,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "replanbench/common/output_files.h"
 #include "replanbench/store/store.h"
 #include "store_impl.h"
 
@@ -21,6 +22,15 @@ bool IsVolatile(const std::string& table, const std::string& column) {
                                                   "wall_s"};
   if (kAnyTable.count(column)) return true;
   return table == "model_calls" && column == "http_attempts";
+}
+
+// Provenance fields that do not change a result: the thread count and the host.
+std::string StableProvenance(const std::string& json_text) {
+  nlohmann::json j = nlohmann::json::parse(json_text, nullptr, false);
+  if (!j.is_object()) return json_text;
+  j.erase("threads");
+  j.erase("host");
+  return j.dump();
 }
 
 std::string CellText(const Statement& st, int col) {
@@ -88,7 +98,8 @@ Result<std::string> CanonicalDump(Database& db, bool ignore_volatile) {
         }
         if (!first) out << " | ";
         first = false;
-        out << name << "=" << CellText(st, c);
+        const bool stable = ignore_volatile && table == "runs" && name == "provenance_json";
+        out << name << "=" << (stable ? StableProvenance(st.Text(c)) : CellText(st, c));
       }
       out << "\n";
     }
@@ -98,18 +109,12 @@ Result<std::string> CanonicalDump(Database& db, bool ignore_volatile) {
 
 Result<std::vector<fs::path>> ExportTables(Database& db, const fs::path& out_dir,
                                            ExportFormat format) {
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec)
-    return MakeError(ErrorCode::kIo, "cannot create " + out_dir.string() + ": " + ec.message());
   RB_TRY_ASSIGN(tables, db.Tables());
-  std::vector<fs::path> written;
+  OutputFiles files(out_dir);
   for (const std::string& table : tables) {
     RB_TRY_ASSIGN(order, OrderBy(db, table));
     RB_TRY_ASSIGN(st, db.Prepare("SELECT * FROM " + QuoteIdentifier(table) + order));
-    const fs::path file = out_dir / (table + (format == ExportFormat::kCsv ? ".csv" : ".jsonl"));
-    std::ofstream out(file, std::ios::binary);
-    if (!out) return MakeError(ErrorCode::kIo, "cannot write " + file.string());
+    std::ostringstream out;
     const int n = st.ColumnCount();
     if (format == ExportFormat::kCsv) {
       for (int c = 0; c < n; ++c) out << (c ? "," : "") << CsvQuote(st.ColumnName(c));
@@ -150,10 +155,9 @@ Result<std::vector<fs::path>> ExportTables(Database& db, const fs::path& out_dir
       }
       out << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     }
-    if (!out) return MakeError(ErrorCode::kIo, "cannot write " + file.string());
-    written.push_back(file);
+    files.Add(table + (format == ExportFormat::kCsv ? ".csv" : ".jsonl"), out.str());
   }
-  return written;
+  return files.Commit();
 }
 
 Result<int> MergeRuns(const std::vector<fs::path>& inputs, const fs::path& output) {

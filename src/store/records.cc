@@ -48,26 +48,26 @@ static_assert(CoversEnum(kExternalNames));
 }  // namespace
 
 const char* CorrectionModeName(CorrectionMode mode) { return NameOf(kCorrectionNames, mode); }
-bool ParseCorrectionMode(std::string_view name, CorrectionMode* out) {
-  return ParseNameInto(kCorrectionNames, name, out);
+std::optional<CorrectionMode> ParseCorrectionMode(std::string_view name) {
+  return ParseName(kCorrectionNames, name);
 }
 CorrectionMode ParseCorrectionModeOrThrow(std::string_view name, std::string_view where) {
   return ParseNameOrThrow(kCorrectionNames, name, where);
 }
 
 const char* OutcomeName(Outcome outcome) { return NameOf(kOutcomeNames, outcome); }
-bool ParseOutcome(std::string_view name, Outcome* out) {
-  return ParseNameInto(kOutcomeNames, name, out);
+std::optional<Outcome> ParseOutcome(std::string_view name) {
+  return ParseName(kOutcomeNames, name);
 }
 
 const char* InternalVerdictName(InternalVerdict v) { return NameOf(kInternalNames, v); }
-bool ParseInternalVerdict(std::string_view name, InternalVerdict* out) {
-  return ParseNameInto(kInternalNames, name, out);
+std::optional<InternalVerdict> ParseInternalVerdict(std::string_view name) {
+  return ParseName(kInternalNames, name);
 }
 
 const char* ExternalVerdictName(ExternalVerdict v) { return NameOf(kExternalNames, v); }
-bool ParseExternalVerdict(std::string_view name, ExternalVerdict* out) {
-  return ParseNameInto(kExternalNames, name, out);
+std::optional<ExternalVerdict> ParseExternalVerdict(std::string_view name) {
+  return ParseName(kExternalNames, name);
 }
 
 std::string NowUtcIso() {

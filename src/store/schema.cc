@@ -1,11 +1,14 @@
-// Schema version 2 of run.sqlite. docs/results-schema.md documents every column; keep the two
+// Schema version 3 of run.sqlite. docs/results-schema.md documents every column; keep the two
 // in step (tests/store/store_test.cc checks that every column is documented).
+#include <string>
+
 #include "replanbench/store/store.h"
 
 namespace replanbench::store {
 
-const char* SchemaSql() {
-  return R"sql(
+namespace {
+
+constexpr const char* kRunsTable = R"sql(
 CREATE TABLE runs (
   run_id TEXT PRIMARY KEY,
   created_utc TEXT NOT NULL,
@@ -16,7 +19,9 @@ CREATE TABLE runs (
   provenance_json TEXT NOT NULL CHECK (json_valid(provenance_json)),
   config_json TEXT NOT NULL CHECK (json_valid(config_json))
 ) STRICT;
+)sql";
 
+constexpr const char* kConfigsTable = R"sql(
 CREATE TABLE configs (
   config_key TEXT PRIMARY KEY,
   vlm_config TEXT NOT NULL,
@@ -27,7 +32,9 @@ CREATE TABLE configs (
   synthetic INTEGER NOT NULL CHECK (synthetic IN (0, 1)),
   options_json TEXT NOT NULL CHECK (json_valid(options_json))
 ) STRICT;
+)sql";
 
+constexpr const char* kEpisodesTable = R"sql(
 CREATE TABLE episodes (
   episode_key TEXT PRIMARY KEY,
   run_id TEXT NOT NULL REFERENCES runs (run_id),
@@ -49,7 +56,9 @@ CREATE TABLE episodes (
   wall_s REAL,
   UNIQUE (config_key, scenario_id, trial)
 ) STRICT;
+)sql";
 
+constexpr const char* kStepsTable = R"sql(
 CREATE TABLE steps (
   episode_key TEXT NOT NULL REFERENCES episodes (episode_key) ON DELETE CASCADE,
   step_index INTEGER NOT NULL CHECK (step_index >= 1),
@@ -77,14 +86,18 @@ CREATE TABLE steps (
   wall_s REAL NOT NULL,
   PRIMARY KEY (episode_key, step_index)
 ) STRICT;
+)sql";
 
+constexpr const char* kImagesTable = R"sql(
 CREATE TABLE images (
   sha256 TEXT PRIMARY KEY,
   width INTEGER NOT NULL,
   height INTEGER NOT NULL,
   kind TEXT NOT NULL
 ) STRICT;
+)sql";
 
+constexpr const char* kAttemptsTable = R"sql(
 CREATE TABLE attempts (
   episode_key TEXT NOT NULL,
   step_index INTEGER NOT NULL,
@@ -109,11 +122,16 @@ CREATE TABLE attempts (
   initial_image TEXT REFERENCES images (sha256),
   error TEXT NOT NULL,
   physics_warnings_json TEXT NOT NULL CHECK (json_valid(physics_warnings_json)),
+  failure_kind TEXT NOT NULL CHECK (failure_kind IN
+      ('', 'no_hold', 'drop', 'collision', 'ik', 'no_plan', 'wrong_candidate', 'off_target',
+       'other')),
   PRIMARY KEY (episode_key, step_index, attempt_index),
   FOREIGN KEY (episode_key, step_index) REFERENCES steps (episode_key, step_index)
       ON DELETE CASCADE
 ) STRICT;
+)sql";
 
+constexpr const char* kModelCallsTable = R"sql(
 CREATE TABLE model_calls (
   episode_key TEXT NOT NULL,
   step_index INTEGER NOT NULL,
@@ -139,17 +157,35 @@ CREATE TABLE model_calls (
   FOREIGN KEY (episode_key, step_index, attempt_index)
       REFERENCES attempts (episode_key, step_index, attempt_index) ON DELETE CASCADE
 ) STRICT;
+)sql";
 
+constexpr const char* kEpisodeInputsTable = R"sql(
 CREATE TABLE episode_inputs (
   episode_key TEXT NOT NULL REFERENCES episodes (episode_key) ON DELETE CASCADE,
   input TEXT NOT NULL,
   sha256 TEXT NOT NULL,
   PRIMARY KEY (episode_key, input)
 ) STRICT;
+)sql";
 
+constexpr const char* kIndexes = R"sql(
 CREATE INDEX episodes_by_config ON episodes (config_key, status);
 CREATE INDEX calls_by_role ON model_calls (role);
 )sql";
+
+}  // namespace
+
+const char* SchemaSql() {
+  static const std::string sql = [] {
+    std::string all;
+    for (const char* part : {kRunsTable, kConfigsTable, kEpisodesTable, kStepsTable, kImagesTable,
+                             kAttemptsTable, kModelCallsTable, kEpisodeInputsTable, kIndexes}) {
+      all += part;
+      all += "\n";
+    }
+    return all;
+  }();
+  return sql.c_str();
 }
 
 }  // namespace replanbench::store

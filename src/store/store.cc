@@ -56,6 +56,24 @@ T OrThrow(Result<T> r, const std::string& what) {
   if constexpr (!std::is_void_v<T>) return std::move(*r);
 }
 
+// SQLite's quick check (every page and index, without comparing indexes to tables): a damaged
+// database is a StoreError with SQLite's findings, before anything reads or writes it
+void QuickCheck(Database& db, const fs::path& file) {
+  Result<Statement> st = db.Prepare("PRAGMA quick_check(8);");
+  std::string findings = st ? "" : st.error().message;
+  while (st) {
+    const Result<bool> row = st->Step();
+    if (!row) findings = row.error().message;
+    if (!row || !*row) break;
+    const std::string line = st->Text(0);
+    if (line != "ok") findings += (findings.empty() ? "" : "; ") + line;
+  }
+  if (!findings.empty()) {
+    throw StoreError(file.string() + ": the results database is damaged (SQLite's quick_check: " +
+                     findings + "); nothing was read or written");
+  }
+}
+
 std::string HostName() {
   char host[256] = {0};
   if (gethostname(host, sizeof(host) - 1) != 0) return "unknown";
@@ -183,6 +201,7 @@ Store Store::Open(const fs::path& dir) {
   impl->lock.emplace(impl->dir.empty() ? fs::path(".") : impl->dir);
   impl->writable = true;
   impl->db = OrThrow(Database::Open(file, Database::Mode::kReadWrite), file.string());
+  QuickCheck(impl->db, file);
   OrThrow(CheckSchemaVersion(impl->db), file.string());
   OrThrow(impl->db.Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"), file.string());
   OrThrow(impl->PrepareWrites(), file.string());
@@ -205,6 +224,7 @@ Store Store::OpenReadOnly(const fs::path& dir) {
   const auto mode =
       finished && read_only_dir ? Database::Mode::kImmutable : Database::Mode::kReadOnly;
   impl->db = OrThrow(Database::Open(file, mode), file.string());
+  QuickCheck(impl->db, file);
   OrThrow(CheckSchemaVersion(impl->db), file.string());
   return Store(std::move(impl));
 }
@@ -350,6 +370,7 @@ Result<void> Store::CommitStep(const StepRecord& s) {
     }
     m.insert_attempt.Bind(21, a.error);
     m.insert_attempt.Bind(22, JsonArray(a.physics_warnings));
+    m.insert_attempt.Bind(23, FailureKindName(a.failure_kind));
     if (auto r = m.insert_attempt.Run(); !r) {
       return MakeError(ErrorCode::kInvalid, where + " attempt " + std::to_string(a.attempt_index) +
                                                 ": " + r.error().message);

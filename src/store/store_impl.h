@@ -130,8 +130,8 @@ struct Store::Impl {
                 "execution_ok, external_verdict, external_reason, judge_task_success, "
                 "judge_selection_valid, judge_detail_json, truth_selection_consistent, "
                 "truth_execution_succeeded, before_image, after_image, initial_image, error, "
-                "physics_warnings_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
-                "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22)"));
+                "physics_warnings_json, failure_kind) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, "
+                "?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23)"));
     RB_TRY(prep(&insert_call,
                 "INSERT INTO model_calls (episode_key, step_index, attempt_index, call_index, "
                 "role, backend, model_id, request_hash, prompt_template_hash, latency_s, "

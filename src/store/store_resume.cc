@@ -1,8 +1,9 @@
 // The Store's resume queries and edits (store.h): which episodes are complete, the stored
 // episodes with their inputs, discarding, reopening and truncating an episode, and reading its
-// steps back as records.
+// steps back as records (through the tables' decoders, decode.h).
 #include <nlohmann/json.hpp>
 
+#include "decode.h"
 #include "replanbench/common/check.h"
 #include "replanbench/store/store.h"
 #include "store_impl.h"
@@ -28,23 +29,6 @@ Result<void> DeleteOrphans(Database& db) {
               "SELECT after_image FROM attempts WHERE after_image IS NOT NULL UNION "
               "SELECT initial_image FROM attempts WHERE initial_image IS NOT NULL);"));
   return db.Exec("DELETE FROM configs WHERE config_key NOT IN (SELECT config_key FROM episodes);");
-}
-
-std::vector<std::string> StringArray(const std::string& json_text) {
-  const nlohmann::json j = nlohmann::json::parse(json_text, nullptr, false);
-  std::vector<std::string> out;
-  if (!j.is_array()) return out;
-  for (const auto& v : j) {
-    if (v.is_string()) out.push_back(v.get<std::string>());
-  }
-  return out;
-}
-
-std::optional<bool> OptBoolOf(const Statement& st, int col) { return st.OptBool(col); }
-
-std::optional<int> OptIntOf(const Statement& st, int col) {
-  if (st.IsNull(col)) return std::nullopt;
-  return static_cast<int>(st.Int(col));
 }
 
 }  // namespace
@@ -175,102 +159,60 @@ Result<void> Store::TruncateSteps(const std::string& episode_key, int keep) {
   return {};
 }
 
-Result<std::vector<StepRecord>> Store::ReadSteps(const std::string& episode_key) const {
+std::vector<StepRecord> Store::ReadSteps(const std::string& episode_key) const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   Database& db = impl_->db;
-  auto st = db.Prepare(
-      "SELECT step_index, instruction, category, expectation_json, outcome, "
-      "internal_rejections, external_rejections, final_selection_json, judge_task_success, "
-      "judge_selection_valid, funnel_sampled, funnel_collision_free, funnel_reachable, "
-      "funnel_plannable, context_json, error, started_utc, finished_utc, wall_s FROM steps "
-      "WHERE episode_key = ?1 ORDER BY step_index");
-  if (!st) return tl::unexpected(st.error());
-  st->Bind(1, episode_key);
+  const std::string of_episode = " WHERE episode_key = ?1";
+  internal::ImageIndex images;
+  {
+    Statement st =
+        internal::Select(db, "images",
+                         " WHERE sha256 IN (SELECT before_image FROM attempts" + of_episode +
+                             " UNION SELECT after_image FROM attempts" + of_episode +
+                             " UNION SELECT initial_image FROM attempts" + of_episode + ")");
+    st.Bind(1, episode_key);
+    internal::Row row = internal::RowsOf(st, db, "images");
+    while (row.Next()) {
+      ImageRef ref = internal::DecodeImage(row);
+      images[ref.sha256] = std::move(ref);
+    }
+  }
   std::vector<StepRecord> steps;
   std::map<int, std::size_t> by_index;
-  RB_TRY(ForEachRow(*st, [&] {
-    StepRecord r;
-    r.episode_key = episode_key;
-    r.step_index = static_cast<int>(st->Int(0));
-    r.instruction = st->Text(1);
-    r.category = st->Text(2);
-    r.expectation_json = st->Text(3);
-    ParseOutcome(st->Text(4), &r.outcome);
-    r.internal_rejections = static_cast<int>(st->Int(5));
-    r.external_rejections = static_cast<int>(st->Int(6));
-    r.final_selection = StringArray(st->Text(7));
-    r.judge_task_success = OptBoolOf(*st, 8);
-    r.judge_selection_valid = OptBoolOf(*st, 9);
-    r.funnel =
-        FunnelCounts{OptIntOf(*st, 10), OptIntOf(*st, 11), OptIntOf(*st, 12), OptIntOf(*st, 13)};
-    r.context_json = st->Text(14);
-    r.error = st->Text(15);
-    r.started_utc = st->Text(16);
-    r.finished_utc = st->Text(17);
-    r.wall_s = st->Real(18);
-    by_index[r.step_index] = steps.size();
-    steps.push_back(std::move(r));
-  }));
-  auto at = db.Prepare(
-      "SELECT step_index, attempt_index, selection_json, selection_reason, format_valid, "
-      "internal_verdict, internal_reason, executed, execution_ok, external_verdict, "
-      "external_reason, judge_task_success, judge_selection_valid, judge_detail_json, "
-      "truth_selection_consistent, truth_execution_succeeded, error FROM attempts WHERE "
-      "episode_key = ?1 ORDER BY step_index, attempt_index");
-  if (!at) return tl::unexpected(at.error());
-  at->Bind(1, episode_key);
-  RB_TRY(ForEachRow(*at, [&] {
-    AttemptRecord a;
-    a.attempt_index = static_cast<int>(at->Int(1));
-    a.selection = StringArray(at->Text(2));
-    a.selection_reason = at->Text(3);
-    a.format_valid = at->Int(4) != 0;
-    ParseInternalVerdict(at->Text(5), &a.internal_verdict);
-    a.internal_reason = at->Text(6);
-    a.executed = at->Int(7) != 0;
-    a.execution_ok = OptBoolOf(*at, 8);
-    ParseExternalVerdict(at->Text(9), &a.external_verdict);
-    a.external_reason = at->Text(10);
-    a.judge_task_success = OptBoolOf(*at, 11);
-    a.judge_selection_valid = OptBoolOf(*at, 12);
-    a.judge_detail_json = at->Text(13);
-    a.truth_selection_consistent = OptBoolOf(*at, 14);
-    a.truth_execution_succeeded = OptBoolOf(*at, 15);
-    a.error = at->Text(16);
-    auto it = by_index.find(static_cast<int>(at->Int(0)));
-    if (it != by_index.end()) steps[it->second].attempts.push_back(std::move(a));
-  }));
-  auto calls = db.Prepare(
-      "SELECT step_index, attempt_index, call_index, role, backend, model_id, request_hash, "
-      "prompt_template_hash, latency_s, latency_modelled, prompt_tokens, completion_tokens, "
-      "reasoning_tokens, raw_answer, parsed_json, outcome_class, error, http_attempts FROM "
-      "model_calls WHERE episode_key = ?1 ORDER BY step_index, attempt_index, call_index");
-  if (!calls) return tl::unexpected(calls.error());
-  calls->Bind(1, episode_key);
-  RB_TRY(ForEachRow(*calls, [&] {
-    ModelCallRecord c;
-    c.call_index = static_cast<int>(calls->Int(2));
-    c.role = calls->Text(3);
-    c.backend = calls->Text(4);
-    c.model_id = calls->Text(5);
-    c.request_hash = calls->Text(6);
-    c.prompt_template_hash = calls->Text(7);
-    c.latency_s = calls->Real(8);
-    c.latency_modelled = calls->Int(9) != 0;
-    c.prompt_tokens = calls->OptInt(10);
-    c.completion_tokens = calls->OptInt(11);
-    c.reasoning_tokens = calls->OptInt(12);
-    c.raw_answer = calls->Text(13);
-    c.parsed_json = calls->Text(14);
-    c.outcome_class = calls->Text(15);
-    c.error = calls->Text(16);
-    c.http_attempts = static_cast<int>(calls->Int(17));
-    auto it = by_index.find(static_cast<int>(calls->Int(0)));
-    if (it == by_index.end()) return;
-    for (AttemptRecord& a : steps[it->second].attempts) {
-      if (a.attempt_index == calls->Int(1)) a.calls.push_back(std::move(c));
+  {
+    Statement st = internal::Select(db, "steps", of_episode + " ORDER BY step_index");
+    st.Bind(1, episode_key);
+    internal::Row row = internal::RowsOf(st, db, "steps");
+    while (row.Next()) {
+      by_index[row.Int32("step_index")] = steps.size();
+      steps.push_back(internal::DecodeStep(row));
     }
-  }));
+  }
+  std::map<std::pair<int, int>, AttemptRecord*> attempts;
+  {
+    Statement st =
+        internal::Select(db, "attempts", of_episode + " ORDER BY step_index, attempt_index");
+    st.Bind(1, episode_key);
+    internal::Row row = internal::RowsOf(st, db, "attempts");
+    while (row.Next()) {
+      auto it = by_index.find(row.Int32("step_index"));
+      if (it == by_index.end()) row.Fail("step_index", "a steps row", "none");
+      StepRecord& step = steps[it->second];
+      step.attempts.push_back(internal::DecodeAttempt(row, images));
+    }
+  }
+  for (StepRecord& step : steps) {
+    for (AttemptRecord& a : step.attempts) attempts[{step.step_index, a.attempt_index}] = &a;
+  }
+  Statement st = internal::Select(db, "model_calls",
+                                  of_episode + " ORDER BY step_index, attempt_index, call_index");
+  st.Bind(1, episode_key);
+  internal::Row row = internal::RowsOf(st, db, "model_calls");
+  while (row.Next()) {
+    auto it = attempts.find({row.Int32("step_index"), row.Int32("attempt_index")});
+    if (it == attempts.end()) row.Fail("attempt_index", "an attempts row", "none");
+    it->second->calls.push_back(internal::DecodeCall(row));
+  }
   return steps;
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace replanbench {
 namespace {
@@ -12,11 +13,24 @@ TEST(RngTest, SameSeedSameStream) {
   for (int i = 0; i < 100; ++i) EXPECT_EQ(a.NextU64(), b.NextU64());
 }
 
-TEST(RngTest, Mt19937_64IsTheStandardEngine) {
-  // the standard fixes the 10000th output of a default-seeded mt19937_64
-  std::mt19937_64 e;
-  e.discard(9999);
-  EXPECT_EQ(e(), 9981545732273789042ULL);
+TEST(RngTest, TheProjectsStreamsArePinned) {
+  // golden values of the project's own seeding and distributions: a change to Mix64,
+  // HashString, DeriveSeed or a distribution changes every result, and fails here first
+  EXPECT_EQ(Mix64(1), 10451216379200822465ULL);
+  EXPECT_EQ(HashString("grasp"), 3666649355390414084ULL);
+  EXPECT_EQ(DeriveSeed(0, 0, "grasp"), 5248922500103499429ULL);
+  EXPECT_EQ(DeriveSeed(7, 3, "planner"), 5771342917730585653ULL);
+  Rng r(DeriveSeed(0, 0, "grasp"));
+  EXPECT_EQ(r.NextU64(), 18001774029004533833ULL);
+  EXPECT_EQ(r.Uniform(), 0.27447401987047992);  // 53 bits of the engine, exact
+  EXPECT_EQ(r.UniformInt(6), 4u);
+  // through libm's log and cos: equal to within rounding on any toolchain
+  EXPECT_NEAR(r.Normal(), 0.3843827689738773, 1e-12);
+  EXPECT_NEAR(r.LogNormal(2.0, 0.5), 0.80377185261093664, 1e-12);
+  EXPECT_TRUE(r.Bernoulli(0.5));
+  std::vector<int> v{0, 1, 2, 3, 4, 5};
+  r.Shuffle(v);
+  EXPECT_EQ(v, (std::vector<int>{4, 5, 0, 1, 3, 2}));
 }
 
 TEST(RngTest, DerivedSeedsAreIndependentOfOtherStreams) {

@@ -11,16 +11,16 @@ using store::InternalVerdict;
 using store::Outcome;
 
 AttemptRow Executed(bool selection_valid, bool execution_succeeded, ExternalVerdict external,
-                    const std::string& execution = "regrasp completed") {
+                    FailureKind kind = FailureKind::kNone, bool completed = true) {
   AttemptRow a;
   a.format_valid = true;
   a.executed = true;
-  a.execution_ok = execution.find("completed") != std::string::npos;
+  a.execution_ok = completed;
+  a.failure_kind = kind;
   a.judge_selection_valid = a.truth_selection_consistent = selection_valid;
   a.truth_execution_succeeded = execution_succeeded;
   a.judge_task_success = execution_succeeded && selection_valid;
   a.external_verdict = external;
-  a.judge_detail_json = nlohmann::json{{"execution", execution}}.dump();
   return a;
 }
 
@@ -99,20 +99,18 @@ TEST(CausesTest, SelectionFailures) {
 
 TEST(CausesTest, ExecutionFailures) {
   // one successful execution rejected is enough: accepting it would have passed the step
-  EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure,
-                         {Executed(true, false, ExternalVerdict::kNo,
-                                   "regrasp stopped: motion "
-                                   "blocked"),
-                          Executed(true, true, ExternalVerdict::kNo),
-                          Executed(true, false, ExternalVerdict::kNo)},
-                         false)),
-            "external_false_negative");
+  EXPECT_EQ(
+      CauseOf(Step(
+          Outcome::kExecutionFailure,
+          {Executed(true, false, ExternalVerdict::kNo, FailureKind::kCollision, false),
+           Executed(true, true, ExternalVerdict::kNo), Executed(true, false, ExternalVerdict::kNo)},
+          false)),
+      "external_false_negative");
   // every rejection was right: the last execution decides
-  EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure,
-                         {Executed(true, false, ExternalVerdict::kNo,
-                                   "regrasp stopped: no IK solution for the candidate")},
-                         false)),
-            "execution_failed:ik");
+  EXPECT_EQ(
+      CauseOf(Step(Outcome::kExecutionFailure,
+                   {Executed(true, false, ExternalVerdict::kNo, FailureKind::kIk, false)}, false)),
+      "execution_failed:ik");
   EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure, {Executed(false, false, ExternalVerdict::kNo)},
                          false)),
             "wrong_selection_executed");
@@ -125,32 +123,32 @@ TEST(CausesTest, AcceptedButWrong) {
   EXPECT_EQ(
       CauseOf(Step(Outcome::kSuccess, {Executed(false, false, ExternalVerdict::kNotRun)}, false)),
       "wrong_selection_executed");
-  EXPECT_EQ(CauseOf(Step(Outcome::kSuccess,
-                         {Executed(true, false, ExternalVerdict::kNotRun,
-                                   "regrasp completed (fault grasp_slip)")},
-                         false)),
-            "execution_failed:drop");
+  EXPECT_EQ(
+      CauseOf(Step(Outcome::kSuccess,
+                   {Executed(true, false, ExternalVerdict::kNotRun, FailureKind::kDrop)}, false)),
+      "execution_failed:drop");
   EXPECT_EQ(
       CauseOf(Step(Outcome::kSuccess, {Executed(true, true, ExternalVerdict::kYes)}, std::nullopt)),
       "unjudged");
 }
 
-TEST(CausesTest, FaultsFromTheSkillReport) {
-  const std::pair<const char*, ExecutionFault> cases[] = {
-      {"regrasp stopped: planning failed: timeout", ExecutionFault::kNoPlan},
-      {"pick_tool stopped: no IK solution for the pick", ExecutionFault::kIk},
-      {"fault missed_pick injected: nothing picked", ExecutionFault::kNoHold},
-      {"regrasp stopped: the arm holds no piece", ExecutionFault::kNoHold},
-      {"fault grasp_slip injected", ExecutionFault::kDrop},
-      {"regrasp completed (unexpected contact)", ExecutionFault::kCollision},
-      {"fault blocked_motion injected", ExecutionFault::kCollision},
-      {"fault wrong_candidate injected", ExecutionFault::kWrongCandidate},
-      {"regrasp completed", ExecutionFault::kOffTarget},
-      {"regrasp stopped: no such slot", ExecutionFault::kOther},
-  };
-  for (const auto& [text, fault] : cases) {
-    EXPECT_EQ(AttemptFault(Executed(true, false, ExternalVerdict::kNotRun, text)), fault) << text;
+TEST(CausesTest, TheFaultIsTheStoredFailureKind) {
+  // every stored kind is the fault as it is, whatever the skill's text says
+  for (const auto& [kind, name] : kFailureKindNames) {
+    if (kind == FailureKind::kNone) continue;
+    AttemptRow a = Executed(true, false, ExternalVerdict::kNotRun, kind);
+    a.judge_detail_json = nlohmann::json{{"execution", "regrasp stopped: no IK solution"}}.dump();
+    EXPECT_EQ(AttemptFault(a), kind) << name;
   }
+  // no kind stored: a completed motion is off target, a stopped one other
+  EXPECT_EQ(AttemptFault(Executed(true, false, ExternalVerdict::kNotRun)), FailureKind::kOffTarget);
+  EXPECT_EQ(
+      AttemptFault(Executed(true, false, ExternalVerdict::kNotRun, FailureKind::kNone, false)),
+      FailureKind::kOther);
+  EXPECT_EQ(CauseOf(Step(Outcome::kExecutionFailure,
+                         {Executed(true, false, ExternalVerdict::kNo, FailureKind::kNoPlan, false)},
+                         false)),
+            "execution_failed:no_plan");
 }
 
 }  // namespace

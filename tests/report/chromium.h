@@ -12,6 +12,25 @@ namespace replanbench::report::testing {
 
 inline bool HaveChromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
 
+// CI=true: the browser checks must run (scripts/setup installs chromium).
+inline bool ChromiumRequired() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && std::string(ci) == "true";
+}
+
+// Skips the browser check where chromium is absent, and fails it instead under CI=true.
+#define RB_REQUIRE_CHROMIUM()                                                               \
+  do {                                                                                      \
+    if (!::replanbench::report::testing::HaveChromium()) {                                  \
+      if (::replanbench::report::testing::ChromiumRequired()) {                             \
+        FAIL() << "chromium is not installed and CI=true: the browser check must run "      \
+                  "(scripts/setup installs it)";                                            \
+      }                                                                                     \
+      GTEST_SKIP() << "chromium is not installed (apt-get install chromium); skipping the " \
+                      "browser rendering check";                                            \
+    }                                                                                       \
+  } while (0)
+
 inline std::string ChromiumFlags(const std::filesystem::path& profile) {
   return "--headless --no-sandbox --disable-gpu --disable-background-networking "
          "--disable-component-update --disable-sync --no-first-run --user-data-dir=" +

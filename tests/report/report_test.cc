@@ -368,10 +368,9 @@ fs::path* ReportTest::out_ = nullptr;
 std::vector<fs::path>* ReportTest::files_ = nullptr;
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  for (const char* id :
-       {"table1", "table3", "table3_scoring", "adversarial", "paper_comparison", "paper_findings",
-        "metrics", "failure_causes", "confusion", "confusion_by_turn", "latency", "tokens",
-        "paired_tests", "harness_checks", "sweep"}) {
+  ASSERT_EQ(TableRegistry().size(), 15u);
+  for (const TableEntry& entry : TableRegistry()) {
+    const std::string id = entry.id;
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
       const fs::path f = *out_ / (std::string(id) + ext);
       EXPECT_TRUE(fs::exists(f)) << f;
@@ -436,15 +435,18 @@ TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {
 TEST_F(ReportTest, ScoringTableSaysWhatAnEndEpisodeRunCannotGive) {
   const auto j = nlohmann::json::parse(ReadFile(*out_ / "table3_scoring.json"));
   ASSERT_EQ(j["rows"].size(), 8u);  // two VLMs x four correction configurations
+  int found = 0;
   for (const auto& row : j["rows"]) {
     EXPECT_EQ(row["Episode continues / Task Succ."], "n/a");
     if (row["VLM"] == "o4-mini [synthetic]" && row["Corrections"] == "Full (Internal + External)") {
+      ++found;
       // "SSE.. SSSSS SSRSS": 15 steps (the episode that ended in an infrastructure error is
       // missing), the two after the ExecutionFailure not reached
       EXPECT_EQ(row["Episode ends (default) / Steps"], "15");
       EXPECT_EQ(row["Episode ends (default) / NotReached"], "2");
     }
   }
+  EXPECT_EQ(found, 1) << "the o4-mini Full row is missing";
 }
 
 TEST(ScoringTest, BothReadingsFromARunThatContinued) {
@@ -561,10 +563,11 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
   const auto j = nlohmann::json::parse(ReadFile(*out_ / "paper_comparison.json"));
   // Table 3: 12 task + 9 selection + 3 latency; Table 1: 3; adversarial: 2
   ASSERT_EQ(j["rows"].size(), 29u);
-  int with_ours = 0;
+  int with_ours = 0, found = 0;
   for (const auto& row : j["rows"]) {
     if (row["This run"] != "n/a") ++with_ours;
     if (row["Quantity"] == "o4-mini, w/o Both (Baseline), Task Succ.") {
+      ++found;
       EXPECT_EQ(row["Paper"], "94% of 100");
       EXPECT_EQ(row["Data"], "synthetic");
       // 18/20 vs the paper's 94 of 100: Newcombe's interval of the difference covers 0
@@ -574,10 +577,12 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
       EXPECT_EQ(row["Difference 95% CI"].get<std::string>().rfind("[-", 0), 0u);
     }
     if (row["Quantity"] == "o4-mini, Full (Internal + External), selection time") {
+      ++found;
       EXPECT_EQ(row["Paper"], "17.7 s");
       EXPECT_EQ(row["Difference"], "-0.7 s");
     }
   }
+  EXPECT_EQ(found, 2) << "a checked row of the comparison is missing";
   // the 5.4-mini (medium) column has no data in the fixture: 7 of its values stay n/a
   EXPECT_EQ(with_ours, 29 - 8);
 }
@@ -804,8 +809,10 @@ TEST_F(ReportTest, PairedTestsAndCost) {
   const auto paired = nlohmann::json::parse(ReadFile(*out_ / "paired_tests.json"));
   // per VLM, the 6 pairs of the four correction configurations
   EXPECT_EQ(paired["rows"].size(), 12u);
+  int found = 0;
   for (const auto& row : paired["rows"]) {
     if (row["VLM"] == "o4-mini [synthetic]" && row["A"] == "none" && row["B"] == "full") {
+      ++found;
       // none "SSWSS SSSSS SSSSW SSSSS" vs full "SSE.. SSSSS SSRSS SS(X)": trial 4 of full ended
       // in an infrastructure error, so it is missing and its five steps drop out (3 trials, 15
       // steps); none only: trial 1 steps 4, 5 (full stopped at E); full only: trial 3 step 5.
@@ -820,6 +827,7 @@ TEST_F(ReportTest, PairedTestsAndCost) {
       EXPECT_EQ(row["Test"], "exact");
     }
     if (row["VLM"] == "5.4-mini-none [synthetic]" && row["A"] == "none" && row["B"] == "internal") {
+      ++found;
       // none "SSWSS SWSWS SSSSW SSSSS" vs internal "SSRSS SRSI. SSSSR SSSSS": per trial
       // -1, 0, -1, 0; of the patterns of {1, 1}, two reach |2|: p = 0.5
       EXPECT_EQ(row["Steps"], "20");
@@ -830,6 +838,7 @@ TEST_F(ReportTest, PairedTestsAndCost) {
       EXPECT_GE(std::stod(row["Holm p"].get<std::string>()), 0.5);
     }
   }
+  EXPECT_EQ(found, 2) << "a checked pair of the paired tests is missing";
   bool holm_note = false;
   for (const auto& note : paired["notes"]) {
     holm_note = holm_note || note.get<std::string>().find(
@@ -880,10 +889,7 @@ TEST_F(ReportTest, ChartIsPlplotSvg) {
 
 // Opens report.html in headless Chromium and checks that the tables and images render.
 TEST_F(ReportTest, RendersInHeadlessChromium) {
-  if (!testing::HaveChromium()) {
-    GTEST_SKIP() << "chromium is not installed (apt-get install chromium); skipping the "
-                    "browser rendering check";
-  }
+  RB_REQUIRE_CHROMIUM();
   const fs::path shot = *dir_ / "report.png";
   const std::string flags = testing::ChromiumFlags(*dir_ / "chromium-profile");
   const std::string url = "file://" + fs::absolute(*out_ / "report.html").string();

@@ -134,10 +134,7 @@ TEST(SweepTest, PlotRendersInHeadlessChromium) {
   EXPECT_NE(html.find("<section id=\"sweep\">"), std::string::npos);
   EXPECT_NE(html.find("Task Success vs fn_logit_base: o4-mini [synthetic], table3"),
             std::string::npos);
-  if (!testing::HaveChromium()) {
-    GTEST_SKIP() << "chromium is not installed (apt-get install chromium); skipping the "
-                    "browser rendering check";
-  }
+  RB_REQUIRE_CHROMIUM();
   const fs::path dir =
       fs::temp_directory_path() / "rb_report_tests" / ("sweep." + std::to_string(::getpid()));
   std::error_code ec;

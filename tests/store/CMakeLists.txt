@@ -5,5 +5,7 @@ target_link_libraries(rb_store_fixture PUBLIC rb::store GTest::gtest)
 
 rb_test(store_test
   SOURCES store_test.cc export_test.cc reader_test.cc records_test.cc schema_test.cc
-          sqlite_test.cc store_resume_test.cc
+          sqlite_test.cc store_resume_test.cc decode_test.cc
   DEPS rb::store rb_store_fixture)
+# the decoders are private to the store: their test reads src/store/decode.h
+target_include_directories(store_test PRIVATE ${PROJECT_SOURCE_DIR}/src/store)

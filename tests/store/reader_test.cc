@@ -143,13 +143,59 @@ TEST(ReaderTest, AValueThatDoesNotParseNamesTheColumn) {
     ASSERT_TRUE(s.db().Exec("UPDATE attempts SET selection_json = '{\"ids\": [1]}';"));
   }
   Store s = Store::OpenReadOnly(dir);
+  const std::string row =
+      "table attempts, row (episode_key=" +
+      MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "trial_01", 0, 1).Key() +
+      ", step_index=1, attempt_index=1), column selection_json";
   try {
     ReadRun(s);
-    FAIL() << "expected an InputError";
-  } catch (const InputError& e) {
+    FAIL() << "expected a StoreError";
+  } catch (const StoreError& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("attempts.selection_json"), std::string::npos) << what;
-    EXPECT_NE(what.find("a JSON array of id strings"), std::string::npos) << what;
+    EXPECT_NE(what.find(row), std::string::npos) << what;
+    EXPECT_NE(what.find("a JSON array of strings"), std::string::npos) << what;
+  }
+  // resume reads the same rows through the same decoder
+  try {
+    (void)s.ReadSteps(
+        MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "trial_01", 0, 1).Key());
+    FAIL() << "expected a StoreError";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find(row), std::string::npos) << e.what();
+  }
+}
+
+TEST(ReaderTest, AFailureKindOutsideTheNamesIsAnErrorNotADefault) {
+  const auto dir = FreshDir("run");
+  const EpisodeRecord e =
+      MakeEpisode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "trial_01", 0, 1);
+  {
+    Store s = Store::Create(dir, MakeRun());
+    ASSERT_TRUE(s.BeginEpisode(e));
+    StepRecord step = MakeStep(e, 1, 1, true);
+    step.attempts[0].failure_kind = FailureKind::kNoPlan;
+    ASSERT_TRUE(s.CommitStep(step));
+    ASSERT_TRUE(s.FinishEpisode(e.Key(), Outcome::kSuccess, "", 1.0));
+  }
+  {
+    Store s = Store::OpenReadOnly(dir);
+    EXPECT_EQ(ReadRun(s).episodes.at(0).steps.at(0).attempts.at(0).failure_kind,
+              FailureKind::kNoPlan);
+    EXPECT_EQ(s.ReadSteps(e.Key()).at(0).attempts.at(0).failure_kind, FailureKind::kNoPlan);
+  }
+  {
+    // past the schema's CHECK, as a damaged or hand-edited database would be
+    Store s = Store::Open(dir);
+    ASSERT_TRUE(s.db().Exec("PRAGMA ignore_check_constraints = ON;"));
+    ASSERT_TRUE(s.db().Exec("UPDATE attempts SET failure_kind = 'gremlins';"));
+  }
+  Store s = Store::OpenReadOnly(dir);
+  try {
+    ReadRun(s);
+    FAIL() << "expected a StoreError";
+  } catch (const StoreError& err) {
+    EXPECT_NE(std::string(err.what()).find("column failure_kind"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("\"gremlins\""), std::string::npos) << err.what();
   }
 }
 

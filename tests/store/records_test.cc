@@ -10,16 +10,14 @@ namespace {
 
 template <class E>
 void ExpectRoundTrip(const std::vector<E>& values, const char* (*name)(E),
-                     bool (*parse)(std::string_view, E*)) {
+                     std::optional<E> (*parse)(std::string_view)) {
   for (E v : values) {
     EXPECT_STRNE(name(v), "?") << static_cast<int>(v);
-    E back{};
-    ASSERT_TRUE(parse(name(v), &back)) << name(v);
-    EXPECT_EQ(back, v) << name(v);
+    const std::optional<E> back = parse(name(v));
+    ASSERT_TRUE(back.has_value()) << name(v);
+    EXPECT_EQ(*back, v) << name(v);
   }
-  E untouched = values.front();
-  EXPECT_FALSE(parse("no such name", &untouched));
-  EXPECT_EQ(untouched, values.front());
+  EXPECT_FALSE(parse("no such name").has_value());
 }
 
 TEST(RecordsTest, EveryEnumValueHasANameThatParsesBack) {

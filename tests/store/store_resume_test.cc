@@ -42,11 +42,10 @@ TEST(StoreResumeTest, InfraErrorEpisodesStayIncompleteAndReopenAtTheFailedStep) 
   EXPECT_EQ((*stored)[0].steps, 4);
   EXPECT_EQ((*stored)[0].inputs, e.inputs);
   // the steps read back as they were written
-  auto steps = s.ReadSteps(e.Key());
-  ASSERT_TRUE(steps);
-  ASSERT_EQ(steps->size(), 4u);
+  const std::vector<StepRecord> steps = s.ReadSteps(e.Key());
+  ASSERT_EQ(steps.size(), 4u);
   const StepRecord want = MakeStep(e, 2, 2, true);
-  const StepRecord& got = (*steps)[1];
+  const StepRecord& got = steps[1];
   EXPECT_EQ(got.step_index, 2);
   EXPECT_EQ(got.context_json, want.context_json);
   EXPECT_EQ(got.final_selection, want.final_selection);

@@ -31,14 +31,10 @@ using testing::ReadFile;
 TEST(RecordsTest, NamesRoundTrip) {
   for (auto m : {CorrectionMode::kNone, CorrectionMode::kInternal, CorrectionMode::kExternal,
                  CorrectionMode::kFull}) {
-    CorrectionMode back;
-    ASSERT_TRUE(ParseCorrectionMode(CorrectionModeName(m), &back));
-    EXPECT_EQ(back, m);
+    EXPECT_EQ(ParseCorrectionMode(CorrectionModeName(m)), m);
   }
-  Outcome o;
-  EXPECT_TRUE(ParseOutcome("ExecutionFailure", &o));
-  EXPECT_EQ(o, Outcome::kExecutionFailure);
-  EXPECT_FALSE(ParseOutcome("execution_failure", &o));
+  EXPECT_EQ(ParseOutcome("ExecutionFailure"), Outcome::kExecutionFailure);
+  EXPECT_FALSE(ParseOutcome("execution_failure").has_value());
   EXPECT_STREQ(InternalVerdictName(InternalVerdict::kRejectConsistency), "reject");
   EXPECT_STREQ(ExternalVerdictName(ExternalVerdict::kNo), "no");
   EXPECT_TRUE(
@@ -452,13 +448,13 @@ TEST(StoreTest, MergesShardsAndRefusesMismatches) {
   EXPECT_EQ(m.Runs().size(), 3u);  // the merged row and both shards
   EXPECT_EQ(std::distance(fs::directory_iterator(merged / "images"), fs::directory_iterator()), 1);
   try {
-    MergeRuns({s1, bad}, FreshDir("merged2") / "out");
+    (void)MergeRuns({s1, bad}, FreshDir("merged2") / "out");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("grid_hash"), std::string::npos) << e.what();
   }
   try {
-    MergeRuns({s1, s1}, FreshDir("merged3") / "out");
+    (void)MergeRuns({s1, s1}, FreshDir("merged3") / "out");
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("overlap"), std::string::npos) << e.what();

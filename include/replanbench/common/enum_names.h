@@ -1,18 +1,7 @@
-// Names of enum values from one table per enum, in place of a hand-written switch for each
-// direction (value -> name, name -> value).
-//
-// A table is a constexpr std::array of {value, name} pairs, defined once next to the enum's
-// Name / Parse functions:
-//
-//   constexpr auto kOutcomeNames = std::to_array<EnumName<Outcome>>({
-//       {Outcome::kSuccess, "Success"}, {Outcome::kFailure, "Failure"}});
-//   static_assert(CoversEnum(kOutcomeNames));
-//   const char* OutcomeName(Outcome o) { return NameOf(kOutcomeNames, o); }
-//   std::optional<Outcome> ParseOutcome(std::string_view s) { return ParseName(kOutcomeNames, s); }
-//
-// Contracts: names compare exactly (case-sensitive, no trimming); the first pair with a value
-// or a name wins; CoversEnum checks at compile time that the values are 0..N-1 in any order,
-// each listed once, and that no name repeats. Everything here is pure and thread-safe.
+// Names of enum values from one constexpr {value, name} table per enum, defined beside the
+// enum: NameOf (value -> name), ParseName (name -> optional value), ParseNameOrThrow (an
+// InputError listing the names), AllNames, ExpectedNames, and CoversEnum for a static_assert
+// that the table lists each value 0..N-1 once. Names compare exactly. Pure and thread-safe.
 #pragma once
 
 #include <array>

@@ -4,10 +4,9 @@
 // expected; exit 2), SimError (the simulator failed: the episode ends as InfraError; exit 3
 // outside an episode), StoreError (the results database or an output file could not be written
 // or read: the episode ends as InfraError; exit 4 outside an episode). An expected run-time
-// outcome its caller decides on (IK without solution, a timeout, an HTTP failure, an
-// unparsable answer) is a Result<T> whose Error code says whether a retry makes sense; a caller
-// that cannot go on converts it into the exception of its kind. Exceptions are caught by the
-// episode runner and by main (exit_code.h); the other catch clauses are boundaries.
+// outcome its caller decides on is a [[nodiscard]] Result<T> whose Error code says whether a
+// retry makes sense; a caller that cannot go on converts it into the exception of its kind.
+// Exceptions are caught by the episode runner and by main (exit_code.h).
 #pragma once
 
 #include <stdexcept>
@@ -68,8 +67,14 @@ struct Error {
   std::string ToString() const;
 };
 
+// A value or an Error. [[nodiscard]]: dropping one drops the error it may hold (write
+// `(void)r;` where that is the intent).
 template <class T>
-using Result = tl::expected<T, Error>;
+class [[nodiscard]] Result : public tl::expected<T, Error> {
+ public:
+  using tl::expected<T, Error>::expected;
+  Result(tl::expected<T, Error> e) : tl::expected<T, Error>(std::move(e)) {}  // NOLINT
+};
 
 inline tl::unexpected<Error> MakeError(ErrorCode code, std::string message) {
   return tl::unexpected<Error>(Error{code, std::move(message)});

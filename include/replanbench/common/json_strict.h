@@ -3,7 +3,7 @@
 //
 // Every error is an InputError naming the file, the JSON path ("$.steps[2].axis"), what was
 // expected and what was found. Use it only at the edge: load into plain structs and pass those
-// inward (house style, practice 6).
+// inward.
 //
 // A JsonReader reads one document on one thread; nothing here is shared.
 #pragma once

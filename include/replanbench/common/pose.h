@@ -1,6 +1,6 @@
 // Rigid transforms and the paper's instruction frame.
 //
-// Monogram names (house style, practice 8): X_WG is the pose of frame G in frame W, p_WO the
+// Monogram names: X_WG is the pose of frame G in frame W, p_WO the
 // position of point O in W. The world frame W is the robot's WAIST frame: x forward towards the
 // worker, y to the robot's left, z up. Quaternions are stored as Eigen::Quaterniond; JSON and
 // prompts write them as (qx, qy, qz, qw), MuJoCo as (w, x, y, z).
@@ -11,6 +11,8 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <optional>
+#include <string_view>
 
 namespace replanbench {
 
@@ -54,8 +56,8 @@ class InstructionFrame {
 // Directions of instructions, in the instruction frame.
 enum class Direction { kLeft, kRight, kUp, kDown, kFront, kBack };
 const char* DirectionName(Direction d);
-// Parses "left", "right", "up", "down", "front", "back"; false when unknown.
-bool ParseDirection(const std::string& s, Direction* out);
+// Parses "left", "right", "up", "down", "front", "back"; nullopt when unknown.
+std::optional<Direction> ParseDirection(std::string_view s);
 // Axis index (0 = x, 1 = y, 2 = z) and sign (+1/-1) of a direction in the instruction frame.
 int DirectionAxis(Direction d);
 int DirectionSign(Direction d);

@@ -1,4 +1,4 @@
-// Provenance recorded with every result (house style, practice 5).
+// Provenance recorded with every result.
 //
 // Owns: the project's source root (SourceRoot, DataPath) and the facts every run records: git
 // revision (with "-dirty"), compiler, host, build type and library versions. Thread-safe:

@@ -1,12 +1,7 @@
-// Explicit, seeded randomness (house style, practice 4).
-//
-// Rng wraps std::mt19937_64, whose output sequence the C++ standard fixes; the distributions
-// below are written here from the engine's bits, so golden numbers match across toolchains
-// (the standard library's distributions are implementation-defined). Not thread-safe: one Rng
-// per thread or stream.
-//
-// Errors: none. DeriveSeed(run, episode, stream) makes independent streams, so adding a stream
-// changes no other.
+// Explicit, seeded randomness: Rng wraps std::mt19937_64 (its sequence is fixed by the
+// standard) with distributions written here from the engine's bits, so golden numbers match
+// across toolchains. DeriveSeed(run, episode, stream) makes independent streams. Not
+// thread-safe: one Rng per thread or stream. No errors.
 #pragma once
 
 #include <cstdint>

@@ -52,7 +52,7 @@ std::map<std::string, ProfileCalibration> LoadCalibration(const std::filesystem:
 const std::map<std::string, ProfileCalibration>& Calibration();
 
 // One of the paper's qualitative findings that the synthetic profiles must reproduce as a
-// prediction (issue 13; none of its cells is a declared target): "at_least" holds when the
+// prediction (none of its cells is a declared target): "at_least" holds when the
 // cell's rate is >= value, "below" when the cell's rate is below the other cell's. Read from
 // kCalibrationFile's "findings" (scripts/calibrate.py --predict checks the same list); the
 // report's paper_findings table evaluates them on the run's Table 3 cells.

@@ -1,33 +1,14 @@
-// The root cause of every failed step, named from the ground truth the store records: the
-// step's outcome, the selection judge and the truth columns of each attempt, the skill's own
-// account of the execution (judge_detail_json "execution"), and the candidate funnel.
-//
-// A failed step is a step that is not a Task Success (metrics.h). RootCause gives each one
-// exactly one cause, by the first rule that applies:
-//   1. infrastructure: an InfraError step, or a step after one (left out of the denominators).
-//   2. not_reached: NotReached, after an earlier failure ended the episode.
-//   3. infeasible_step: no model could pass the step (StepInfeasibility below: fewer than three
-//      candidates satisfying the instruction, or the asked-for tool missing or held).
-//   4. unexecutable_selection: the step ended Unexecutable (fail_step option), or, in rule 8,
-//      nothing was executed because the last selection's format was invalid (no_op option).
-//   5. SelectionFailure: selection_failure_valid_rejected when at least one rejected selection
-//      was valid (truth_selection_consistent: an internal false negative), else
-//      selection_failure_invalid_rejected (every rejected selection was invalid).
-//   6. ExecutionFailure: external_false_negative when at least one execution the External
-//      Correction Model rejected had succeeded (truth_execution_succeeded); else by the last
-//      executed attempt, as in rule 8.
-//   7. Success that the judge does not confirm, with the External Correction Model's YES on a
-//      failed execution: external_false_positive.
-//   8. Otherwise, by the last executed attempt: wrong_selection_executed when its selection was
-//      invalid (judge_selection_valid false), else execution_failed with the skill's fault
-//      (ExecutionFault). A step with no verdict to go by is unjudged.
-//
+// The root cause of every failed step (one per step, by the first rule that applies: the rules
+// are listed in docs/ARCHITECTURE.md, report), from what the store records: the outcome, the
+// judge and truth columns of each attempt, its stored failure kind, and the candidate funnel;
+// and the infeasible-step rule the harness checks share.
 // Pure functions of the recorded rows: thread-safe; no errors.
 #pragma once
 
 #include <optional>
 #include <string>
 
+#include "replanbench/common/failure_kind.h"
 #include "replanbench/report/metrics.h"
 
 namespace replanbench::report {
@@ -48,24 +29,9 @@ enum class FailureCause {
 // "infrastructure", "not_reached", "infeasible_step", ..., "unjudged".
 const char* FailureCauseName(FailureCause c);
 
-// What went wrong in an execution of a valid selection, from the skill's report text.
-enum class ExecutionFault {
-  kNone,            // not an execution failure
-  kNoHold,          // nothing held: missed pick, no piece / driver in the gripper
-  kDrop,            // the grip slipped: the piece or tool was dropped
-  kCollision,       // unexpected contact, a knocked body, a blocked motion
-  kIk,              // no IK solution
-  kNoPlan,          // the motion planner failed
-  kWrongCandidate,  // another candidate than the selected one was executed
-  kOffTarget,       // the motion completed, yet the judge says the instruction is not met
-  kOther,           // none of the above could be read from the report
-};
-// "", "no_hold", "drop", "collision", "ik", "no_plan", "wrong_candidate", "off_target", "other".
-const char* ExecutionFaultName(ExecutionFault f);
-
 struct StepCause {
   FailureCause cause = FailureCause::kUnjudged;
-  ExecutionFault fault = ExecutionFault::kNone;  // set for kExecutionFailed only
+  FailureKind fault = FailureKind::kNone;  // set for kExecutionFailed only
   auto Tie() const { return std::tie(cause, fault); }
   bool operator<(const StepCause& o) const { return Tie() < o.Tie(); }
   bool operator==(const StepCause& o) const { return Tie() == o.Tie(); }
@@ -73,9 +39,9 @@ struct StepCause {
 // "execution_failed:no_plan" for an execution failure, else the cause's name.
 std::string StepCauseName(const StepCause& c);
 
-// The fault of an executed attempt, read from its judge_detail_json "execution" text and
-// execution_ok.
-ExecutionFault AttemptFault(const AttemptRow& a);
+// The fault of an executed attempt: its stored failure kind (attempts.failure_kind); where none
+// is stored, off_target when the motion completed (execution_ok), else other.
+FailureKind AttemptFault(const AttemptRow& a);
 
 // Why no model could pass a step, from what the store records (the one rule for rule 3 above
 // and for the report's infeasible-step counts, checks.h):

@@ -1,29 +1,10 @@
-// Metrics computed from a results database only (the report never reruns anything).
-//
-// Definitions (docs/ARCHITECTURE.md, section report, says the same for users):
-//   - Task Success of a step: Algorithm 1 ended the step with Success AND the simulator judge
-//     says the final state fulfils the instruction. Steps the episode never reached
-//     (NotReached, or missing rows up to episodes.num_steps) count as failures.
-//   - Selection Success of a step (the paper's strict metric): the judge says every candidate
-//     of the final executed selection is valid, and the step did not end in SelectionFailure
-//     or Unexecutable. Counted over reached steps only (a NotReached step selected nothing).
-//   - Infrastructure errors (InfraError steps, and the NotReached steps after an episode that
-//     ended in InfraError) are left out of both denominators and counted apart.
-//   - Checker confusion matrices: positive = the action really is fine (the ground truth
-//     truth_selection_consistent / truth_execution_succeeded), predicted positive = accept /
-//     YES. A false negative is a correct action rejected (the paper's external false
-//     negatives); a false positive is a faulty action let through. Only attempts where the
-//     checker ran and the truth is known count.
-//   - Intervals: ClusteredWilson (stats.h), clusters = episodes (trials).
-//   - Paired tests: Task Success between two correction configurations of the same VLM
-//     configuration, scenario set and variant, steps paired on (scenario, trial, seed, step);
-//     a trial-level sign-flip permutation test (stats.h) on the per-trial differences, so the
-//     steps of one trial stay together, with Holm's adjustment over the family of tests.
-//   - Scoring: every metric takes the run as Rescore(run, Scoring::kEpisodeEnds) gives it
-//     unless a table says otherwise.
-//
-// Threads: pure functions of a RunData (thread-safe); LoadRun reads through store::ReadRun.
-// Errors: a database whose rows do not parse is an InputError naming the file, table and column.
+// Metrics computed from a results database only (definitions in docs/ARCHITECTURE.md, report):
+// Task Success (Success and the judge agrees; unreached steps fail), strict Selection Success
+// over reached steps, infrastructure errors out of both denominators, checker confusion against
+// ground truth, clustered Wilson intervals, paired tests; every metric under
+// Rescore(run, kEpisodeEnds) unless a table says otherwise.
+// Threads: pure functions of a RunData; LoadRun reads through store::ReadRun.
+// Errors: a database whose rows do not parse is a StoreError naming the file, table and column.
 #pragma once
 
 #include <filesystem>
@@ -80,8 +61,9 @@ struct RunData {
   std::vector<store::RunRecord> runs;
   std::map<std::string, ConfigRow> configs;
   std::vector<EpisodeRow> episodes;  // complete episodes, ordered by key
-  int incomplete_episodes = 0;       // status 'running': left out of every metric
-  store::Pricing pricing;            // runs[0].config_json.pricing, typed
+  int incomplete_episodes = 0;       // status 'running' or 'failed': left out of every metric
+  std::vector<store::EpisodeStatus> statuses;  // every episode row (completeness.h)
+  store::Pricing pricing;                      // runs[0].config_json.pricing, typed
 };
 
 // Reads the run through store::ReadRun (complete episodes only) and fills the unreached steps.

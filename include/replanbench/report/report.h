@@ -66,8 +66,18 @@ struct ReportTables {
   Table paired;           // clustered paired tests between correction configurations
   Table harness_checks;   // physics warnings and infeasible steps per cell (checks.h)
   Table sweep;            // sensitivity sweeps of a synthetic-profile parameter (sweep.h)
+  // Every table, in the registry's order.
   std::vector<const Table*> All() const;
 };
+
+// One table of the report: its id (the files' stem, the HTML anchor) and its member of
+// ReportTables. The registry lists every table once, in report order; report.html's table list,
+// WriteReport's files and the tests' expected ids derive from it.
+struct TableEntry {
+  const char* id;
+  Table ReportTables::*table;
+};
+const std::vector<TableEntry>& TableRegistry();
 
 ReportTables BuildTables(const RunData& run);
 

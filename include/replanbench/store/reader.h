@@ -1,15 +1,8 @@
-// Typed rows read back from a results database: the one reader of run.sqlite's tables for the
-// report (and anything else that needs the rows), so that no other module knows the columns.
-//
-// ReadRun returns the records the runner wrote (records.h), nested as they were written:
-// episodes hold their recorded steps in step order, steps their attempts, attempts their model
-// calls. Text columns holding enum names come back as the enums, JSON arrays of ids as vectors,
-// image columns as ImageRefs (joined with `images`); the run's pricing comes back typed. A value
-// that does not parse (an unknown outcome name, a selection that is not an array of strings) is
-// an InputError naming the database file, the table and the column.
-//
-// Columns are looked up by name, not position, so a column added to a table does not move the
-// others. Not thread-safe beyond what Store guarantees: call it on a Store no thread writes to.
+// The typed rows of a results database (records.h), read through the one decoder per table
+// (src/store/decode.h): episodes with their steps, attempts and calls nested in key order, enum
+// names as enums, JSON id arrays as vectors, images joined, pricing typed. A value that does not
+// parse, or SQLite failing, is a StoreError naming the file, table, row and column.
+// Not thread-safe beyond what Store guarantees: call it on a Store no thread writes to.
 #pragma once
 
 #include <cstdint>
@@ -59,12 +52,22 @@ struct StoredEpisode {
   std::vector<StepRecord> steps;        // the recorded steps, ordered by step_index
 };
 
+// Where an episode row stands, whatever its status (complete, running, failed).
+struct EpisodeStatus {
+  std::string key;  // episode_key
+  std::string config_key;
+  std::string scenario_id;
+  int trial = 0;
+  bool complete = false;  // status 'complete'
+};
+
 // Everything ReadRun returns.
 struct StoredRun {
   std::vector<RunRecord> runs;                  // Store::Runs()
   std::map<std::string, StoredConfig> configs;  // by config_key
   std::vector<StoredEpisode> episodes;          // ordered by episode_key
   int incomplete_episodes = 0;                  // episodes whose status is not 'complete'
+  std::vector<EpisodeStatus> statuses;          // every episode row, ordered by key
   Pricing pricing;                              // runs.front().config_json's "pricing", if any
 };
 

@@ -1,19 +1,8 @@
-// Plain records that the episode runner fills and the store writes (one row each in
-// run.sqlite; docs/results-schema.md describes every table and column).
-//
-// Keys are text built from natural fields, never auto-increment numbers, so that a resumed run
-// writes exactly the rows of an uninterrupted one and shard databases merge without renumbering:
-//   config key   "<vlm_config>|<corrections>|<scenario_set>|<seed>|<variant>"
-//   episode key  "<config key>/<scenario_id>#<trial>"
-//   step         (episode key, step_index)
-//   attempt      (episode key, step_index, attempt_index)
-//   model call   (episode key, step_index, attempt_index, call_index)
-//
-// Units: seconds for durations, tokens as the API reports them, times as ISO 8601 UTC text
-// ("2026-12-15T01:34:00.123Z", see NowUtcIso()). An unknown tri-state value is std::nullopt and
-// is stored as NULL.
-//
-// Plain values: not synchronised; no errors.
+// Plain records that the episode runner fills and the store writes, one row each in run.sqlite
+// (docs/results-schema.md). Keys are text of natural fields: config "<vlm>|<corrections>|<set>|
+// <seed>|<variant>", episode "<config>/<scenario_id>#<trial>", then step, attempt and call
+// indices. Units: seconds, tokens as the API reports them, ISO 8601 UTC text; an unknown
+// tri-state is std::nullopt (NULL). Plain values: not synchronised; no errors.
 #pragma once
 
 #include <cstdint>
@@ -36,7 +25,7 @@ enum class CorrectionMode {
 };
 // "none", "internal", "external", "full".
 const char* CorrectionModeName(CorrectionMode mode);
-bool ParseCorrectionMode(std::string_view name, CorrectionMode* out);
+std::optional<CorrectionMode> ParseCorrectionMode(std::string_view name);
 // The mode named `name`; an InputError "WHERE: expected one of "none", ... found ..." otherwise.
 CorrectionMode ParseCorrectionModeOrThrow(std::string_view name, std::string_view where);
 
@@ -58,7 +47,7 @@ enum class Outcome {
 };
 // "Success", "SelectionFailure", "ExecutionFailure", "InfraError", "NotReached", "Unexecutable".
 const char* OutcomeName(Outcome outcome);
-bool ParseOutcome(std::string_view name, Outcome* out);
+std::optional<Outcome> ParseOutcome(std::string_view name);
 
 // The Internal Correction Model's result on one attempt.
 enum class InternalVerdict {
@@ -70,13 +59,13 @@ enum class InternalVerdict {
 };
 // "not_run", "accept", "reject_format", "reject", "error".
 const char* InternalVerdictName(InternalVerdict v);
-bool ParseInternalVerdict(std::string_view name, InternalVerdict* out);
+std::optional<InternalVerdict> ParseInternalVerdict(std::string_view name);
 
 // The External Correction Model's result on one attempt.
 enum class ExternalVerdict { kNotRun, kYes, kNo, kError };
 // "not_run", "yes", "no", "error".
 const char* ExternalVerdictName(ExternalVerdict v);
-bool ParseExternalVerdict(std::string_view name, ExternalVerdict* out);
+std::optional<ExternalVerdict> ParseExternalVerdict(std::string_view name);
 
 // Current time as ISO 8601 UTC with milliseconds.
 std::string NowUtcIso();

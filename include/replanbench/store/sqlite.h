@@ -1,7 +1,5 @@
-// Thin RAII wrappers over SQLite's C API: one move-only owner per handle (house style,
-// practice 2). Database owns a sqlite3*, Statement owns a sqlite3_stmt*. Neither is
-// thread-safe; Store serialises access with its own mutex.
-//
+// Thin RAII wrappers over SQLite's C API: Database owns a sqlite3*, Statement a sqlite3_stmt*
+// (one move-only owner per handle). Neither is thread-safe; Store serialises access.
 // Errors: every statement returns a Result (kIo with SQLite's message); nothing throws.
 #pragma once
 

@@ -1,35 +1,12 @@
 // The results database of one run: <dir>/run.sqlite (SQLite, WAL) plus content-addressed PNGs
-// in <dir>/images/<sha256>.png. docs/results-schema.md describes every table and column.
-//
-// Durability contract:
-//   - BeginEpisode, CommitStep and FinishEpisode each write in ONE transaction, so a run killed
-//     at any point leaves whole episodes-in-progress, whole steps and nothing else.
-//   - An episode is complete only after FinishEpisode with a result. FinishEpisode with
-//     kInfraError marks it "failed": an infrastructure failure is not a result, and a resume
-//     plays it again. On resume the runner either continues an incomplete ("running" or
-//     "failed") episode from its first unfinished step (ReopenEpisode, ReadSteps) or discards it
-//     (DiscardEpisode, DiscardIncompleteEpisodes: every row, cascading to steps, attempts, calls,
-//     and unreferenced image rows); CompletedEpisodeKeys() tells it what to skip. A resumed run
-//     then holds exactly the rows of an uninterrupted one (CanonicalDump compares them).
-//   - Each episode row carries the content hashes of its inputs (EpisodeRecord::inputs, table
-//     episode_inputs), so a resume can tell which finished episodes a changed file affects.
-//   - Image files are written once (temporary file + atomic rename) before the step that
-//     references them commits; a file without a row is harmless and is reused.
-//
-// One writer per run directory: Create and Open take an exclusive advisory lock (flock) on
-// <dir>/run.lock for the Store's life, and write "pid <n> host <h> since <utc>" into it; a
-// second writer (another process, or a second Store in this one) gets an InputError naming the
-// holder. The kernel releases the lock when the holder exits or is killed, so a killed run can
-// be resumed at once. OpenReadOnly takes no lock.
-//
-// Errors (common/error.h): a wrong run directory (a database where none is expected, none where
-// one is, another schema version) is an InputError; SQLite or the file system failing while a
-// run is created, opened or read (Create, Open, Runs) is a StoreError. The writes return a
-// Result (kInvalid for a write the rows refuse, kIo for SQLite and the file system): the caller
-// decides; the episode runner ends the episode with it as InfraError.
-//
-// Thread safety: a Store may be shared by the episode threads of one process; every public
-// method locks an internal mutex.
+// in <dir>/images/<sha256>.png; docs/results-schema.md describes every column and
+// docs/ARCHITECTURE.md (store) the durability and resume contract. BeginEpisode, CommitStep and
+// FinishEpisode each write one transaction. One writer per run directory (an flock on
+// <dir>/run.lock). Open and OpenReadOnly run SQLite's quick check.
+// Errors: a wrong run directory is an InputError; SQLite or the file system failing while a run
+// is created, opened or read, or a damaged database, is a StoreError; the writes return a Result
+// (kInvalid: refused by the rows, kIo: SQLite or the file system).
+// Thread safety: a Store may be shared by the episode threads of one process (internal mutex).
 #pragma once
 
 #include <filesystem>
@@ -51,8 +28,8 @@ namespace replanbench::store {
 
 // PRAGMA user_version of the schema this build writes and reads.
 // 2: attempts.physics_warnings_json, steps.valid_candidates, episode_inputs, episodes.status
-// 'failed'
-inline constexpr int kSchemaVersion = 2;
+// 'failed'; 3: attempts.failure_kind
+inline constexpr int kSchemaVersion = 3;
 // File name of the database inside a run directory.
 inline constexpr const char* kDatabaseFile = "run.sqlite";
 
@@ -143,9 +120,10 @@ class Store {
   // Deletes the steps after the first `keep` of a running episode (a step-level resume whose
   // replay diverged at step keep + 1). A missing or finished episode is kInvalid.
   Result<void> TruncateSteps(const std::string& episode_key, int keep);
-  // The committed steps of an episode with their attempts and model calls, in order (images
-  // as references, funnel counts and times as stored).
-  Result<std::vector<StepRecord>> ReadSteps(const std::string& episode_key) const;
+  // The committed steps of an episode with their attempts and model calls, in order, decoded
+  // as ReadRun decodes them (reader.h). SQLite failing or a value that does not parse is a
+  // StoreError naming the table, row and column.
+  std::vector<StepRecord> ReadSteps(const std::string& episode_key) const;
 
   // Writes the image as <dir>/images/<sha256>.png once (PNG, atomic rename); sha256 is the
   // SHA-256 of the picture's size and pixels, so equal pictures share a file. The row in
@@ -170,15 +148,18 @@ class Store {
   std::unique_ptr<Impl> impl_;
 };
 
-// Every row of every table as text, ordered by primary key; with `ignore_volatile`, the
-// columns that legitimately differ between equal runs are left out (times, measured wall
-// times and measured latencies, http attempts). Two runs with equal dumps hold equal results.
+// Every row of every table as text, ordered by primary key; with `ignore_volatile`, what does
+// not change a result is left out (times, measured wall times and latencies, http attempts, and
+// the thread count and host in runs.provenance_json). Two runs with equal dumps hold equal
+// results, whatever --jobs they ran with.
 Result<std::string> CanonicalDump(Database& db, bool ignore_volatile);
 
 // Export formats of ExportTables.
 enum class ExportFormat { kCsv, kJsonl };
 // Writes one file per table into `out_dir` (<table>.csv with a header row, RFC 4180 quoting;
-// or <table>.jsonl, one JSON object per row, NULL as null). Returns the files written.
+// or <table>.jsonl, one JSON object per row, NULL as null), all or nothing (OutputFiles: a file
+// that cannot be written is a StoreError with the errno text, and none lands). Returns the
+// files written; SQLite's error as kIo.
 Result<std::vector<std::filesystem::path>> ExportTables(Database& db,
                                                         const std::filesystem::path& out_dir,
                                                         ExportFormat format);
