@@ -27,7 +27,7 @@ include(RbDependencies)
 include(RbModule)
 
 # modules, in dependency order; each one is src/<module> with its own CMakeLists.txt
-set(RB_MODULES common sim render robot grasp plan skills vlm loop store report ablate video cli)
+set(RB_MODULES common sim render robot grasp plan skills vlm loop env store report ablate video cli)
 foreach(module IN LISTS RB_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})

@@ -29,7 +29,7 @@
 
 #include "bench_util.h"
 #include "replanbench/ablate/parallel_run.h"
-#include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/env/mujoco_environment.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/vlm/client.h"
@@ -105,14 +105,13 @@ void BM_SyntheticActionStep(benchmark::State& state) {
   loop::RunConfig rc;
   rc.scenario_set = "table3";
   rc.loop.corrections = full ? loop::Corrections::kFull : loop::Corrections::kNone;
-  loop::MujocoEnvironmentOptions mo;
+  env::MujocoEnvironmentOptions mo;
   mo.width = 640;
   mo.height = 480;
-  mo.physics = hybrid ? "hybrid" : "full";
+  mo.physics = hybrid ? skills::PhysicsMode::kHybrid : skills::PhysicsMode::kFull;
   // every step played: the figure is the step's own cost (an ablation grid also reuses what its
   // configurations share; bench/RESULTS.md)
-  mo.reuse_executions = false;
-  const loop::MujocoEnvironmentFactory env(sim::World::LoadCell(), mo);
+  const env::MujocoEnvironmentFactory env(sim::World::LoadCell(), mo);
   const vlm::VlmConfig config = vlm::ParseVlmSpec("synthetic:o4-mini", "");
   const vlm::PromptSet prompts = vlm::PromptSet::Load();
   auto maker = [&]() -> std::unique_ptr<loop::ModelFactory> {

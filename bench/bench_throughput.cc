@@ -17,7 +17,7 @@
 
 #include "bench_util.h"
 #include "replanbench/ablate/parallel_run.h"
-#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/env/kinematic_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/vlm/prompts.h"
 
@@ -110,7 +110,7 @@ void BM_LatencyBoundRun(benchmark::State& state) {
   rc.scenario_set = "table3";
   rc.loop.corrections = loop::Corrections::kNone;
   rc.loop.after_failure = loop::AfterFailure::kContinue;
-  loop::KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   const vlm::PromptSet prompts = vlm::PromptSet::Load();
   auto maker = [&]() -> std::unique_ptr<loop::ModelFactory> {
     return std::make_unique<loop::VlmModelFactory>(config.name, vlm::MakeClient(config), prompts);

@@ -27,6 +27,13 @@ if(TARGET replanbench)
   set_tests_properties(integrity_vlm PROPERTIES LABELS vlm TIMEOUT 300)
 endif()
 
+# inputs the loop checks on the way in and on --resume, through the CLI
+if(TARGET replanbench)
+  add_test(NAME integrity_loop
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integrity_loop.sh $<TARGET_FILE:replanbench>
+                   ${PROJECT_SOURCE_DIR})
+endif()
+
 # the subcommands of the CLI (src/cli/cmd_<name>.cc), each once through the binary
 if(TARGET replanbench)
   add_test(NAME cli

@@ -4,8 +4,10 @@ rb_module(ablate
     grid.cc
     parallel_run.cc
     plan.cc
+    workers.cc
   PUBLIC_DEPS
     rb::loop
+    rb::env
     rb::store
     rb::vlm
   PRIVATE_DEPS

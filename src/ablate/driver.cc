@@ -1,6 +1,7 @@
 #include "replanbench/ablate/driver.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -9,11 +10,10 @@
 #include <thread>
 #include <tuple>
 
+#include "replanbench/ablate/workers.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/provenance.h"
 #include "replanbench/loop/episode_runner.h"
-#include "replanbench/loop/kinematic_environment.h"
-#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/resume.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
@@ -49,7 +49,8 @@ std::unique_ptr<loop::VlmModelFactory> MakeModels(const Grid& grid, const std::s
                                                  vlm::PromptSet::Load());
 }
 
-store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::string& backend,
+store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o,
+                         const loop::EnvironmentFactory& environments,
                          const loop::ModelFactory& sample_models) {
   store::RunRecord run;
   run.run_id = grid.name;
@@ -67,8 +68,8 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
   prov["grid_file"] = grid.file.string();
   prov["run_seeds"] = grid.seeds;
   prov["threads"] = o.jobs;
-  prov["env_backend"] = backend;
-  if (backend == "mujoco") prov["physics"] = o.physics;
+  prov["env_backend"] = environments.Backend();
+  for (const auto& [name, value] : environments.Settings()) prov[name] = value;
   prov["prompt_template_hashes"] = sample_models.PromptHashes();
   prov["loop_options"] = loop::ToJson(grid.loop);
   prov["loop_options_note"] =
@@ -97,19 +98,6 @@ store::RunRecord MakeRun(const Grid& grid, const AblateOptions& o, const std::st
 
 }  // namespace
 
-std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const std::string& backend,
-                                                                 const std::string& physics,
-                                                                 bool reuse) {
-  if (backend == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
-  if (backend == "mujoco") {
-    loop::MujocoEnvironmentOptions mo;
-    mo.physics = physics;
-    mo.reuse_executions = reuse;
-    return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
-  }
-  throw InputError("env: expected \"mujoco\" or \"kinematic\", found \"" + backend + "\"");
-}
-
 std::string FormatDuration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "?";
   long s = std::lround(seconds);
@@ -122,6 +110,170 @@ std::string FormatDuration(double seconds) {
   return buf;
 }
 
+namespace {
+
+// every VLM's model factory, made once before the database exists (a missing API key, a missing
+// cassette), and the input hashes each VLM's episodes record
+struct CheckedVlms {
+  std::map<std::string, std::unique_ptr<loop::VlmModelFactory>> models;
+  std::map<std::string, loop::InputHashes> inputs;
+};
+
+CheckedVlms CheckVlms(const Grid& grid, const AblateOptions& o,
+                      const loop::EnvironmentFactory& environments) {
+  CheckedVlms c;
+  for (const std::string& vlm : grid.vlms) {
+    c.models[vlm] = MakeModels(grid, vlm, o.client);
+    loop::InputHashes& in = c.inputs[vlm];
+    in = loop::PromptInputs(c.models[vlm]->PromptHashes());
+    in.merge(loop::VlmInputs(vlm, VlmConfigFile(grid)));
+    // the model file and the physics mode: a resume in another mode is refused
+    in.merge(environments.Inputs());
+  }
+  return c;
+}
+
+// the resume plan of an existing database, after checking it is this grid's
+loop::ResumePlan PlanGridResume(const Grid& grid, const AblateOptions& o,
+                                const std::vector<WorkUnit>& units,
+                                const loop::EnvironmentFactory& environments,
+                                const CheckedVlms& vlms, store::Store& db) {
+  const auto runs = db.Runs();
+  if (!runs.empty() && runs.front().grid_hash != GridHash(grid)) {
+    throw InputError(o.out.string() + ": the run was made with another grid (hash " +
+                     runs.front().grid_hash.substr(0, 12) + "), not " + grid.file.string() +
+                     " (hash " + GridHash(grid).substr(0, 12) + ")");
+  }
+  std::vector<store::EpisodeRecord> rows;
+  for (const WorkUnit& u : units) {
+    loop::EpisodeRunner runner(CellConfig(grid, u, vlms.inputs.at(u.vlm)), environments,
+                               *vlms.models.at(u.vlm), nullptr);
+    rows.push_back(runner.EpisodeRow(*u.scenario));
+  }
+  return loop::PlanResume(db, rows, o.replay_changed, o.out);
+}
+
+// the order of play: each worker takes a trial group (one seed, experiment and scenario under
+// every configuration of the grid) and plays its episodes one after another, so that what the
+// configurations share is in the environments' memo when the next one needs it
+// (env::MemoEnvironmentFactory) and two workers do not play it at once; results do not depend
+// on the order
+std::vector<std::vector<std::size_t>> TrialGroups(const std::vector<WorkUnit>& units) {
+  std::vector<std::vector<std::size_t>> groups;
+  std::map<std::tuple<std::uint64_t, const Experiment*, const loop::Scenario*>, std::size_t> of;
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    const WorkUnit& u = units[i];
+    auto [it, fresh] = of.emplace(std::make_tuple(u.seed, u.experiment, u.scenario), groups.size());
+    if (fresh) groups.emplace_back();
+    groups[it->second].push_back(i);
+  }
+  return groups;
+}
+
+// the episodes of one session, played by the workers
+class Session {
+ public:
+  Session(const Grid& grid, const AblateOptions& o, const std::vector<WorkUnit>& units,
+          const loop::EnvironmentFactory& environments, const CheckedVlms& vlms, store::Store& db,
+          const loop::ResumePlan& plan, const std::function<void(const Progress&)>& progress,
+          AblateSummary& summary)
+      : grid_(grid),
+        o_(o),
+        units_(units),
+        environments_(environments),
+        vlms_(vlms),
+        db_(db),
+        plan_(plan),
+        progress_(progress),
+        summary_(summary),
+        groups_(TrialGroups(units)),
+        start_(Clock::now()) {
+    for (const WorkUnit& u : units) steps_total_ += u.scenario->JudgedSteps();
+  }
+
+  // one worker: trial groups until none is left, the run is stopped or another worker failed
+  void Work() {
+    Models models;
+    for (;;) {
+      const std::size_t g = next_.fetch_add(1);
+      if (g >= groups_.size()) return;
+      for (std::size_t i : groups_[g]) Play(models, units_[i]);
+      if (Stopped()) return;
+    }
+  }
+
+  std::atomic<bool>& failed() { return failed_; }
+  int done() const { return done_; }
+
+ private:
+  using Models = std::map<std::string, std::unique_ptr<loop::VlmModelFactory>>;
+
+  bool Stopped() const { return (o_.stop && o_.stop->load()) || failed_.load(); }
+
+  void Play(Models& models, const WorkUnit& u) {
+    if (Stopped()) return;
+    auto& factory = models[u.vlm];
+    if (!factory) factory = MakeModels(grid_, u.vlm, o_.client);
+    loop::EpisodeRunner runner(CellConfig(grid_, u, vlms_.inputs.at(u.vlm)), environments_,
+                               *factory, &db_);
+    const std::string key = runner.EpisodeRow(*u.scenario).Key();
+    loop::EpisodeResult r;
+    const bool skip = plan_.completed.count(key) > 0;
+    if (!skip) r = runner.Run(*u.scenario, loop::ContinuationOf(db_, plan_.continued, key));
+    Count(u, skip, r);
+  }
+
+  void Count(const WorkUnit& u, bool skip, const loop::EpisodeResult& r) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const int steps = u.scenario->JudgedSteps();
+    ++done_;
+    steps_done_ += steps;
+    Progress p;
+    if (skip) {
+      ++summary_.skipped;
+      p.outcome = "skipped";
+    } else {
+      ++summary_.played;
+      steps_played_ += steps;
+      summary_.steps += r.steps;
+      summary_.steps_success += r.steps_success;
+      if (r.outcome == store::Outcome::kInfraError) {
+        ++summary_.infra_errors;
+        ++summary_.infra_reasons[r.error.substr(0, 200)];
+      }
+      p.outcome = store::OutcomeName(r.outcome);
+      p.steps = r.steps;
+      p.steps_success = r.steps_success;
+    }
+    p.done = done_;
+    p.total = static_cast<int>(units_.size());
+    p.steps_done = steps_done_;
+    p.steps_total = steps_total_;
+    p.elapsed_s = std::chrono::duration<double>(Clock::now() - start_).count();
+    p.eta_s = steps_played_ > 0 ? p.elapsed_s / steps_played_ * (steps_total_ - steps_done_) : NAN;
+    p.unit = &u;
+    if (progress_) progress_(p);
+  }
+
+  const Grid& grid_;
+  const AblateOptions& o_;
+  const std::vector<WorkUnit>& units_;
+  const loop::EnvironmentFactory& environments_;
+  const CheckedVlms& vlms_;
+  store::Store& db_;
+  const loop::ResumePlan& plan_;
+  const std::function<void(const Progress&)>& progress_;
+  AblateSummary& summary_;
+  const std::vector<std::vector<std::size_t>> groups_;
+  const Clock::time_point start_;
+  std::mutex mu_;
+  int done_ = 0, steps_done_ = 0, steps_played_ = 0, steps_total_ = 0;
+  std::atomic<std::size_t> next_{0};
+  std::atomic<bool> failed_{false};
+};
+
+}  // namespace
+
 AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, const AblateOptions& o,
                           const std::function<void(const Progress&)>& progress) {
   const auto start = Clock::now();
@@ -132,9 +284,9 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
                      ": a cassette that is being recorded needs --jobs 1 (one writer); replay "
                      "(--record-mode none) may use any number of jobs");
   }
-  const std::string backend = o.env_override.empty() ? grid.env : o.env_override;
-  const std::unique_ptr<loop::EnvironmentFactory> env =
-      MakeEnvironmentFactory(backend, o.physics, o.reuse_executions);
+  env::EnvironmentOptions world = o.world;
+  world.kind = o.env_override.value_or(grid.env);
+  const std::unique_ptr<loop::EnvironmentFactory> env = env::MakeEnvironmentFactory(world);
 
   const std::vector<WorkUnit> all = ExpandGrid(grid, library);
   const std::vector<WorkUnit> units = SelectShard(all, o.shard);
@@ -149,147 +301,32 @@ AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library, cons
                      ": a run database exists already; pass --resume to "
                      "continue it or choose another --out");
   }
-  // every VLM's client now (a missing API key, a missing cassette), before the database exists;
-  // and the input hashes each VLM's episodes record
-  std::map<std::string, std::unique_ptr<loop::VlmModelFactory>> checked;
-  std::map<std::string, loop::InputHashes> inputs;
-  for (const std::string& vlm : grid.vlms) {
-    checked[vlm] = MakeModels(grid, vlm, o.client);
-    loop::InputHashes& in = inputs[vlm];
-    in = loop::PromptInputs(checked[vlm]->PromptHashes());
-    in.merge(loop::VlmInputs(vlm, VlmConfigFile(grid)));
-    in.merge(loop::EnvironmentInputs(backend));
-    // the skills' physics mode changes executions: a resume in another mode is refused
-    if (backend == "mujoco") in["physics"] = o.physics;
-  }
-  const loop::VlmModelFactory& sample = *checked.at(grid.vlms.front());
+  const CheckedVlms vlms = CheckVlms(grid, o, *env);
+  const loop::VlmModelFactory& sample = *vlms.models.at(grid.vlms.front());
   store::Store db = exists ? store::Store::Open(o.out)
-                           : store::Store::Create(o.out, MakeRun(grid, o, backend, sample));
-  std::set<std::string> completed;
-  std::map<std::string, int> continued;  // episode key -> steps kept
+                           : store::Store::Create(o.out, MakeRun(grid, o, *env, sample));
+  loop::ResumePlan plan;
   if (exists) {
-    const auto runs = db.Runs();
-    if (!runs.empty() && runs.front().grid_hash != GridHash(grid)) {
-      throw InputError(o.out.string() + ": the run was made with another grid (hash " +
-                       runs.front().grid_hash.substr(0, 12) + "), not " + grid.file.string() +
-                       " (hash " + GridHash(grid).substr(0, 12) + ")");
-    }
-    std::vector<store::EpisodeRecord> rows;
-    for (const WorkUnit& u : units) {
-      loop::EpisodeRunner runner(CellConfig(grid, u, inputs.at(u.vlm)), *env, *checked.at(u.vlm),
-                                 nullptr);
-      rows.push_back(runner.EpisodeRow(*u.scenario));
-    }
-    const loop::ResumePlan plan = loop::PlanResume(db, rows, o.replay_changed, o.out);
+    plan = PlanGridResume(grid, o, units, *env, vlms, db);
     summary.discarded = plan.discarded;
     summary.continued = static_cast<int>(plan.continued.size());
     summary.replayed_changed = plan.replayed_changed;
-    completed = plan.completed;
-    continued = plan.continued;
   }
   summary.run_id = db.Runs().empty() ? grid.name : db.Runs().front().run_id;
 
-  // the order of play: each worker takes a trial group (one seed, experiment and scenario under
-  // every configuration of the grid) and plays its episodes one after another, so that what the
-  // configurations share is in the environments' memo when the next one needs it
-  // (loop::MujocoEnvironmentFactory) and two workers do not play it at once; results do not
-  // depend on the order
-  std::vector<std::vector<std::size_t>> groups;
-  {
-    std::map<std::tuple<std::uint64_t, const Experiment*, const loop::Scenario*>, std::size_t> of;
-    for (std::size_t i = 0; i < units.size(); ++i) {
-      const WorkUnit& u = units[i];
-      auto [it, fresh] =
-          of.emplace(std::make_tuple(u.seed, u.experiment, u.scenario), groups.size());
-      if (fresh) groups.emplace_back();
-      groups[it->second].push_back(i);
-    }
-  }
-
-  // progress bookkeeping
-  int steps_total = 0;
-  for (const WorkUnit& u : units) steps_total += u.scenario->JudgedSteps();
-  std::mutex mu;
-  int done = 0, steps_done = 0, steps_played = 0;
-  std::atomic<std::size_t> next{0};
-
-  std::exception_ptr failure;
-  std::atomic<bool> failed{false};
-  using Models = std::map<std::string, std::unique_ptr<loop::VlmModelFactory>>;
-  auto play = [&](Models& models, const WorkUnit& u) {
-    if ((o.stop && o.stop->load()) || failed.load()) return;
-    auto& factory = models[u.vlm];
-    if (!factory) factory = MakeModels(grid, u.vlm, o.client);
-    loop::EpisodeRunner runner(CellConfig(grid, u, inputs.at(u.vlm)), *env, *factory, &db);
-    const std::string key = runner.EpisodeRow(*u.scenario).Key();
-    loop::EpisodeResult r;
-    const bool skip = completed.count(key) > 0;
-    if (!skip) r = runner.Run(*u.scenario, loop::ContinuationOf(db, continued, key));
-    std::lock_guard<std::mutex> lock(mu);
-    const int steps = u.scenario->JudgedSteps();
-    ++done;
-    steps_done += steps;
-    Progress p;
-    if (skip) {
-      ++summary.skipped;
-      p.outcome = "skipped";
-    } else {
-      ++summary.played;
-      steps_played += steps;
-      summary.steps += r.steps;
-      summary.steps_success += r.steps_success;
-      if (r.outcome == store::Outcome::kInfraError) {
-        ++summary.infra_errors;
-        ++summary.infra_reasons[r.error.substr(0, 200)];
-      }
-      p.outcome = store::OutcomeName(r.outcome);
-      p.steps = r.steps;
-      p.steps_success = r.steps_success;
-    }
-    p.done = done;
-    p.total = static_cast<int>(units.size());
-    p.steps_done = steps_done;
-    p.steps_total = steps_total;
-    p.elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
-    p.eta_s = steps_played > 0 ? p.elapsed_s / steps_played * (steps_total - steps_done) : NAN;
-    p.unit = &u;
-    if (progress) progress(p);
-  };
-  auto work = [&]() {
-    Models models;
-    for (;;) {
-      const std::size_t g = next.fetch_add(1);
-      if (g >= groups.size()) return;
-      for (std::size_t i : groups[g]) play(models, units[i]);
-      if ((o.stop && o.stop->load()) || failed.load()) return;
-    }
-  };
   // an exception (a scenario the world cannot play, a bad configuration) stops every worker
   // and is rethrown once they have finished their episodes
-  auto worker = [&]() {
-    try {
-      work();
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mu);
-      if (!failure) failure = std::current_exception();
-      failed = true;
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 1; t < o.jobs; ++t) threads.emplace_back(worker);
-  worker();
-  for (auto& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
+  Session session(grid, o, units, *env, vlms, db, plan, progress, summary);
+  RunWorkers(
+      o.jobs, [&](int) { session.Work(); }, session.failed());
 
-  summary.interrupted = done < static_cast<int>(units.size());
-  if (const auto* mujoco = dynamic_cast<const loop::MujocoEnvironmentFactory*>(env.get())) {
-    const loop::ReuseCounts executions = mujoco->ExecutionCounts();
-    summary.executions_run = executions.made;
-    summary.executions_reused = executions.reused;
-    const loop::ReuseCounts captures = mujoco->CaptureCounts();
-    summary.captures_made = captures.made;
-    summary.captures_reused = captures.reused;
-  }
+  summary.interrupted = session.done() < static_cast<int>(units.size());
+  const loop::ReuseCounts executions = env->ExecutionCounts();
+  summary.executions_run = executions.made;
+  summary.executions_reused = executions.reused;
+  const loop::ReuseCounts captures = env->CaptureCounts();
+  summary.captures_made = captures.made;
+  summary.captures_reused = captures.reused;
   summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return summary;
 }

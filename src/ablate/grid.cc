@@ -263,7 +263,8 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     }
   }
   g.vlm_config = r.String("vlm_config", "");
-  g.env = r.Enum("env", {"mujoco", "kinematic"}, "mujoco");
+  g.env = *env::ParseEnvKind(
+      r.Enum("env", env::EnvKindNames(), env::EnvKindName(env::EnvKind::kMujoco)));
   g.variant = r.String("variant", "paper");
   g.seeds = ReadSeeds(r, origin);
   if (g.seeds.empty()) r.Fail("seeds", "at least one seed", "an empty array");

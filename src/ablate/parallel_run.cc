@@ -8,8 +8,8 @@
 #include <set>
 #include <thread>
 
+#include "replanbench/ablate/workers.h"
 #include "replanbench/common/error.h"
-#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::ablate {
@@ -31,8 +31,7 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
   {
     nlohmann::json prov = nlohmann::json::parse(wanted.provenance_json);
     prov["threads"] = jobs;
-    const std::string physics = loop::PhysicsModeOf(environments);
-    if (!physics.empty()) prov["physics"] = physics;
+    for (const auto& [name, value] : environments.Settings()) prov[name] = value;
     wanted.provenance_json = prov.dump();
   }
   loop::RunSummary summary;
@@ -51,43 +50,32 @@ loop::RunSummary RunScenariosParallel(const std::vector<loop::Scenario>& scenari
   std::mutex mu;
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
-  std::exception_ptr failure;
   auto locked_printer = [&](const loop::AttemptLine& l) {
     if (!printer) return;
     std::lock_guard<std::mutex> lock(mu);
     printer(l);
   };
-  auto work = [&](std::unique_ptr<loop::ModelFactory> models) {
-    try {
-      if (!models) models = make_models();
-      for (;;) {
-        if (failed.load() || (stop && stop->load())) return;
-        const std::size_t i = next.fetch_add(1);
-        if (i >= scenarios.size()) return;
-        loop::EpisodeRunner runner(config, environments, *models, &db);
-        runner.set_printer(locked_printer);
-        const std::string key = runner.EpisodeRow(scenarios[i]).Key();
-        if (completed.count(key)) {
-          loop::EpisodeResult skipped;
-          skipped.episode_key = key;
-          skipped.scenario_id = scenarios[i].id;
-          skipped.skipped = true;
-          summary.episodes[i] = skipped;
-          continue;
-        }
-        summary.episodes[i] = runner.Run(scenarios[i], loop::ContinuationOf(db, continued, key));
+  auto work = [&](int worker) {
+    std::unique_ptr<loop::ModelFactory> models = worker == 0 ? std::move(first) : make_models();
+    for (;;) {
+      if (failed.load() || (stop && stop->load())) return;
+      const std::size_t i = next.fetch_add(1);
+      if (i >= scenarios.size()) return;
+      loop::EpisodeRunner runner(config, environments, *models, &db);
+      runner.set_printer(locked_printer);
+      const std::string key = runner.EpisodeRow(scenarios[i]).Key();
+      if (completed.count(key)) {
+        loop::EpisodeResult skipped;
+        skipped.episode_key = key;
+        skipped.scenario_id = scenarios[i].id;
+        skipped.skipped = true;
+        summary.episodes[i] = skipped;
+        continue;
       }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(mu);
-      if (!failure) failure = std::current_exception();
-      failed = true;
+      summary.episodes[i] = runner.Run(scenarios[i], loop::ContinuationOf(db, continued, key));
     }
   };
-  std::vector<std::thread> threads;
-  for (int t = 1; t < jobs; ++t) threads.emplace_back(work, nullptr);
-  work(std::move(first));
-  for (auto& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
+  RunWorkers(jobs, work, failed);
   for (const loop::EpisodeResult& e : summary.episodes) summary.skipped += e.skipped ? 1 : 0;
   summary.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
   return summary;

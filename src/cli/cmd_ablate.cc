@@ -2,6 +2,7 @@
 // x seeds, played into one results database.
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "replanbench/ablate/plan.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/profile_label.h"
+#include "replanbench/env/registry.h"
 #include "replanbench/vlm/throttle.h"
 
 namespace replanbench::cli {
@@ -56,9 +58,9 @@ void CheckOptions(const AblateCliOptions& c, ablate::Grid* grid) {
   if (c.jobs < 1) {
     throw InputError("--jobs: expected an integer >= 1, found " + std::to_string(c.jobs));
   }
-  if (!c.env.empty() && c.env != "mujoco" && c.env != "kinematic") {
-    throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + c.env + "\"");
-  }
+  std::optional<env::EnvKind> env_override;
+  if (!c.env.empty()) env_override = env::ParseEnvKindOrThrow(c.env, "--env");
+  const skills::PhysicsMode physics = env::ParsePhysicsOrThrow(c.physics, "--physics");
   if (!(c.limits.warn_cost_usd >= 0) || !(c.limits.warn_hours >= 0)) {
     throw InputError("--warn-cost-usd / --warn-hours: expected numbers >= 0");
   }
@@ -89,9 +91,9 @@ ablate::AblateOptions MakeAblateOptions(const AblateCliOptions& c, const ablate:
   o.replay_changed = c.replay_changed;
   o.jobs = c.jobs;
   o.shard = shard;
-  o.env_override = c.env;
-  o.physics = c.physics;
-  o.reuse_executions = !c.no_reuse;
+  o.env_override = env_override;
+  o.world.physics = physics;
+  o.world.reuse = !c.no_reuse;
   o.client.dump_requests_dir = c.dump_requests;
   if (!c.cassette.empty()) {
     o.client.cassette = c.cassette;
@@ -163,7 +165,7 @@ Exit RunAblate(const AblateCliOptions& c) {
       "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
       grid.name.c_str(), c.grid.c_str(), grid.vlms.size(), grid.experiments.size(),
       grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
-      (c.env.empty() ? grid.env : c.env).c_str(), c.out.c_str());
+      env::EnvKindName(env_override.value_or(grid.env)), c.out.c_str());
   if (synthetic) {
     std::printf(
         "ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "

@@ -10,9 +10,8 @@
 #include "replanbench/ablate/grid.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/provenance.h"
-#include "replanbench/loop/certify.h"
-#include "replanbench/loop/kinematic_environment.h"
-#include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/env/certify.h"
+#include "replanbench/env/registry.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/sim/world.h"
 
@@ -31,9 +30,9 @@ struct CertifyOptions {
   bool quiet = false;
 };
 
-nlohmann::json ToJson(const loop::EpisodeCertificate& c) {
+nlohmann::json ToJson(const env::EpisodeCertificate& c) {
   nlohmann::json steps = nlohmann::json::array();
-  for (const loop::StepCertificate& s : c.steps) {
+  for (const env::StepCertificate& s : c.steps) {
     steps.push_back({{"step", s.step},
                      {"instruction", s.instruction},
                      {"offered", s.offered},
@@ -71,33 +70,29 @@ Exit Certify(const CertifyOptions& o) {
     for (loop::Scenario& s : loop::LoadScenarios(p)) scenarios.push_back(std::move(s));
   }
   std::vector<std::string> envs = o.envs;
-  if (envs.empty()) envs = {"kinematic", "mujoco"};
+  if (envs.empty())
+    envs = {env::EnvKindName(env::EnvKind::kKinematic), env::EnvKindName(env::EnvKind::kMujoco)};
 
-  loop::CertifyOptions options;
+  env::CertifyOptions options;
   options.min_valid = o.min_valid;
   nlohmann::json out = {{"min_valid", o.min_valid}, {"seeds", seeds}};
   int total_steps = 0, infeasible = 0;
-  for (const std::string& env : envs) {
-    std::unique_ptr<loop::EnvironmentFactory> factory;
-    if (env == "mujoco") {
-      factory = std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell());
-    } else if (env == "kinematic") {
-      factory = std::make_unique<loop::KinematicEnvironmentFactory>();
-    } else {
-      throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + env + "\"");
-    }
+  for (const std::string& name : envs) {
+    env::EnvironmentOptions world;
+    world.kind = env::ParseEnvKindOrThrow(name, "--env");
+    const std::unique_ptr<loop::EnvironmentFactory> factory = env::MakeEnvironmentFactory(world);
     int env_steps = 0, env_bad = 0;
     for (std::uint64_t seed : seeds) {
       for (const loop::Scenario& s : scenarios) {
-        const loop::EpisodeCertificate c = loop::CertifyEpisode(s, *factory, seed, options);
+        const env::EpisodeCertificate c = env::CertifyEpisode(s, *factory, seed, options);
         out["episodes"].push_back(ToJson(c));
         env_steps += static_cast<int>(c.steps.size());
         env_bad += c.Infeasible();
-        for (const loop::StepCertificate& st : c.steps) {
+        for (const env::StepCertificate& st : c.steps) {
           if (st.feasible && o.quiet) continue;
           std::string choice;
           for (const std::string& id : st.oracle_choice) choice += (choice.empty() ? "" : ",") + id;
-          std::printf("%s %s seed %llu s%d | %s | valid %d/%d | oracle %s%s | %s%s\n", env.c_str(),
+          std::printf("%s %s seed %llu s%d | %s | valid %d/%d | oracle %s%s | %s%s\n", name.c_str(),
                       c.scenario_id.c_str(), static_cast<unsigned long long>(seed), st.step + 1,
                       st.instruction.c_str(), st.valid_candidates, st.offered, choice.c_str(),
                       st.oracle_valid ? "" : " (invalid)", st.feasible ? "feasible" : "INFEASIBLE",
@@ -106,8 +101,8 @@ Exit Certify(const CertifyOptions& o) {
       }
     }
     std::printf("certify %s: %d step(s) of %zu scenario(s) x %zu seed(s), %d infeasible\n",
-                env.c_str(), env_steps, scenarios.size(), seeds.size(), env_bad);
-    out["summary"][env] = {{"steps", env_steps}, {"infeasible", env_bad}};
+                name.c_str(), env_steps, scenarios.size(), seeds.size(), env_bad);
+    out["summary"][name] = {{"steps", env_steps}, {"infeasible", env_bad}};
     total_steps += env_steps;
     infeasible += env_bad;
   }

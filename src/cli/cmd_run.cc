@@ -7,13 +7,11 @@
 #include "commands.h"
 #include "replanbench/ablate/parallel_run.h"
 #include "replanbench/common/error.h"
+#include "replanbench/env/registry.h"
 #include "replanbench/loop/episode_runner.h"
-#include "replanbench/loop/kinematic_environment.h"
-#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/resume.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/loop/vlm_models.h"
-#include "replanbench/sim/world.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/prompts.h"
@@ -33,7 +31,7 @@ struct RunOptions {
   std::uint64_t seed = 0;
   bool resume = false;
   bool replay_changed = false;
-  std::string env = "mujoco";
+  std::string env = env::EnvKindName(env::EnvKind::kMujoco);
   bool high_quality = false;
   std::string physics = "hybrid";
   bool no_reuse = false;
@@ -134,15 +132,12 @@ vlm::ClientOptions MakeClientOptions(const RunOptions& o) {
 
 // the world: the simulated cell, or the physics-free stand-in
 std::unique_ptr<loop::EnvironmentFactory> MakeEnvironments(const RunOptions& o) {
-  if (o.env == "mujoco") {
-    loop::MujocoEnvironmentOptions mo;
-    mo.high_quality = o.high_quality;
-    mo.physics = o.physics;
-    mo.reuse_executions = !o.no_reuse;
-    return std::make_unique<loop::MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
-  }
-  if (o.env == "kinematic") return std::make_unique<loop::KinematicEnvironmentFactory>();
-  throw InputError("--env: expected \"mujoco\" or \"kinematic\", found \"" + o.env + "\"");
+  env::EnvironmentOptions world;
+  world.kind = env::ParseEnvKindOrThrow(o.env, "--env");
+  world.physics = env::ParsePhysicsOrThrow(o.physics, "--physics");
+  world.high_quality = o.high_quality;
+  world.reuse = !o.no_reuse;
+  return env::MakeEnvironmentFactory(world);
 }
 
 // the console summary: result steps apart from the steps of infrastructure-error episodes
@@ -224,9 +219,7 @@ Exit Run(const RunOptions& o) {
   const loop::EnvironmentFactory& environments = *environments_owner;
   // what every episode's results depend on besides its scenario and the prompts (resume.h)
   config.inputs = loop::VlmInputs(o.vlm, o.vlm_config);
-  config.inputs.merge(loop::EnvironmentInputs(environments.Backend()));
-  // the skills' physics mode changes executions: a resume in another mode is refused
-  if (o.env == "mujoco") config.inputs["physics"] = o.physics;
+  config.inputs.merge(environments.Inputs());
 
   std::printf(
       "run: %zu scenario(s) from %s, vlm %s%s, corrections %s, env %s, seed %llu, "

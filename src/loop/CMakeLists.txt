@@ -2,12 +2,10 @@ rb_module(loop
   SOURCES
     adversarial.cc
     algorithm.cc
-    certify.cc
     context.cc
+    environment.cc
     episode_runner.cc
-    judge_rules.cc
-    kinematic_environment.cc
-    mujoco_environment.cc
+    failure.cc
     options.cc
     recorder.cc
     resume.cc
@@ -18,9 +16,4 @@ rb_module(loop
     rb::common
     rb::store
     rb::vlm
-    rb::sim
-  PRIVATE_DEPS
-    rb::render
-    rb::grasp
-    rb::skills
 )

@@ -41,7 +41,7 @@ StepRecord RunAdversarialCheck(const Scenario& scenario, const std::vector<Candi
     } else {
       a.error = v.error().ToString();
       a.end = AttemptEnd::kModelError;
-      step.outcome = StepOutcome::kModelError;
+      step.outcome = StepOutcome::kInfraError;
     }
   } else {
     a.execution = forger.ForgeExecution(adv.inject);
@@ -63,7 +63,7 @@ StepRecord RunAdversarialCheck(const Scenario& scenario, const std::vector<Candi
     } else {
       a.error = v.error().ToString();
       a.end = AttemptEnd::kModelError;
-      step.outcome = StepOutcome::kModelError;
+      step.outcome = StepOutcome::kInfraError;
     }
   }
   a.n_int = a.end == AttemptEnd::kInternalRejected ? 1 : 0;

@@ -32,10 +32,10 @@ EpisodeEnd EndOf(StepOutcome o) {
       return EpisodeEnd::kExecutionFailure;
     case StepOutcome::kUnexecutable:
       return EpisodeEnd::kUnexecutable;
-    case StepOutcome::kModelError:
+    case StepOutcome::kInfraError:
       return EpisodeEnd::kModelError;
     case StepOutcome::kSuccess:
-    case StepOutcome::kNotRun:
+    case StepOutcome::kNotReached:
       break;
   }
   return EpisodeEnd::kTaskDone;
@@ -58,17 +58,6 @@ constexpr auto kAttemptEndNames =
 static_assert(CoversEnum(kAttemptEndNames));
 
 const char* AttemptEndName(AttemptEnd e) { return NameOf(kAttemptEndNames, e); }
-
-constexpr auto kStepOutcomeNames =
-    std::to_array<EnumName<StepOutcome>>({{StepOutcome::kSuccess, "success"},
-                                          {StepOutcome::kSelectionFailure, "selection_failure"},
-                                          {StepOutcome::kExecutionFailure, "execution_failure"},
-                                          {StepOutcome::kUnexecutable, "unexecutable"},
-                                          {StepOutcome::kModelError, "model_error"},
-                                          {StepOutcome::kNotRun, "not_run"}});
-static_assert(CoversEnum(kStepOutcomeNames));
-
-const char* StepOutcomeName(StepOutcome o) { return NameOf(kStepOutcomeNames, o); }
 
 constexpr auto kEpisodeEndNames =
     std::to_array<EnumName<EpisodeEnd>>({{EpisodeEnd::kTaskDone, "task_done"},
@@ -159,7 +148,7 @@ EpisodeRecord RunAlgorithm1(const EpisodeSpec& spec, const LoopOptions& options,
 
     // after a returned failure the remaining instructions are not run
     if (ended) {
-      step.outcome = StepOutcome::kNotRun;
+      step.outcome = StepOutcome::kNotReached;
       step.context_begin = step.context_end = context.entries().size();
       if (deps.listener) deps.listener->OnStep(step, context);
       episode.steps.push_back(std::move(step));
@@ -195,7 +184,7 @@ EpisodeRecord RunAlgorithm1(const EpisodeSpec& spec, const LoopOptions& options,
       if (!selected) {
         a.error = selected.error().ToString();
         emit(a, AttemptEnd::kModelError);
-        step.outcome = StepOutcome::kModelError;
+        step.outcome = StepOutcome::kInfraError;
         break;
       }
       a.selection = *selected;
@@ -216,7 +205,7 @@ EpisodeRecord RunAlgorithm1(const EpisodeSpec& spec, const LoopOptions& options,
           if (!verdict) {
             a.error = verdict.error().ToString();
             emit(a, AttemptEnd::kModelError);
-            step.outcome = StepOutcome::kModelError;
+            step.outcome = StepOutcome::kInfraError;
             break;
           }
           a.internal = *verdict;
@@ -292,7 +281,7 @@ EpisodeRecord RunAlgorithm1(const EpisodeSpec& spec, const LoopOptions& options,
       if (!external_result) {
         a.error = external_result.error().ToString();
         emit(a, AttemptEnd::kModelError);
-        step.outcome = StepOutcome::kModelError;
+        step.outcome = StepOutcome::kInfraError;
         break;
       }
       if (r_ext && !r_ext->yes) {

@@ -17,20 +17,6 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-store::CorrectionMode ModeOf(Corrections c) {
-  switch (c) {
-    case Corrections::kNone:
-      return store::CorrectionMode::kNone;
-    case Corrections::kInternal:
-      return store::CorrectionMode::kInternal;
-    case Corrections::kExternal:
-      return store::CorrectionMode::kExternal;
-    case Corrections::kFull:
-      break;
-  }
-  return store::CorrectionMode::kFull;
-}
-
 std::string SourceRelative(const std::string& file) {
   std::error_code ec;
   const auto rel = std::filesystem::relative(file, SourceRoot(), ec);
@@ -86,7 +72,7 @@ EpisodeRunner::EpisodeRunner(RunConfig config, const EnvironmentFactory& environ
 store::ConfigRecord EpisodeRunner::ConfigRow() const {
   store::ConfigRecord c;
   c.vlm_config = models_.Name();
-  c.corrections = ModeOf(config_.loop.corrections);
+  c.corrections = config_.loop.corrections;
   c.scenario_set = config_.scenario_set;
   c.seed = config_.seed;
   c.variant = config_.variant;
@@ -258,7 +244,7 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
                                     &recorder})}
               : PlayAlgorithm(scenario, *episode, recorder, recorded);
       std::vector<store::Outcome> outcomes;
-      for (const StepRecord& s : steps) outcomes.push_back(OutcomeOf(s.outcome));
+      for (const StepRecord& s : steps) outcomes.push_back(s.outcome);
       result.outcome = EpisodeOutcome(outcomes);
       for (const StepRecord& s : steps) {
         for (const AttemptRecord& a : s.attempts) {

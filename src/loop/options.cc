@@ -3,18 +3,6 @@
 #include "replanbench/common/enum_names.h"
 
 namespace replanbench::loop {
-constexpr auto kCorrectionsNames =
-    std::to_array<EnumName<Corrections>>({{Corrections::kNone, "none"},
-                                          {Corrections::kInternal, "internal"},
-                                          {Corrections::kExternal, "external"},
-                                          {Corrections::kFull, "full"}});
-static_assert(CoversEnum(kCorrectionsNames));
-
-const char* CorrectionsName(Corrections c) { return NameOf(kCorrectionsNames, c); }
-
-bool ParseCorrections(std::string_view s, Corrections* out) {
-  return ParseNameInto(kCorrectionsNames, s, out);
-}
 
 constexpr auto kAfterFailureNames = std::to_array<EnumName<AfterFailure>>(
     {{AfterFailure::kEndEpisode, "end_episode"}, {AfterFailure::kContinue, "continue"}});

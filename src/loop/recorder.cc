@@ -2,7 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "replanbench/loop/certify.h"
+#include "replanbench/loop/environment.h"
+#include "replanbench/loop/failure.h"
 
 namespace replanbench::loop {
 namespace {
@@ -47,24 +48,6 @@ store::FunnelCounts Counts(const Funnel& f) {
 }
 
 }  // namespace
-
-store::Outcome OutcomeOf(StepOutcome o) {
-  switch (o) {
-    case StepOutcome::kSuccess:
-      return store::Outcome::kSuccess;
-    case StepOutcome::kSelectionFailure:
-      return store::Outcome::kSelectionFailure;
-    case StepOutcome::kExecutionFailure:
-      return store::Outcome::kExecutionFailure;
-    case StepOutcome::kUnexecutable:
-      return store::Outcome::kUnexecutable;
-    case StepOutcome::kModelError:
-      return store::Outcome::kInfraError;
-    case StepOutcome::kNotRun:
-      break;
-  }
-  return store::Outcome::kNotReached;
-}
 
 store::Outcome EpisodeOutcome(const std::vector<store::Outcome>& steps) {
   for (store::Outcome o : steps) {
@@ -128,6 +111,10 @@ void Recorder::OnAttempt(const AttemptRecord& a) {
     r.judge_detail_json = a.state_judge->detail;
   }
   if (a.execution) {
+    r.failure_kind = AttemptFailureKind(true, a.execution->failure_kind, a.execution->executed,
+                                        r.judge_task_success);
+  }
+  if (a.execution) {
     // the skill's own account of the execution, beside the judge's numbers
     nlohmann::json detail = nlohmann::json::object();
     if (!r.judge_detail_json.empty()) {
@@ -189,7 +176,7 @@ void Recorder::OnAttempt(const AttemptRecord& a) {
 void Recorder::OnStep(const StepRecord& s, const ReasoningContext& context) {
   store::StepRecord r = StepRow(s.step);
   r.instruction = s.instruction;
-  r.outcome = OutcomeOf(s.outcome);
+  r.outcome = s.outcome;
   if (!s.attempts.empty()) {
     r.internal_rejections = s.attempts.back().n_int;
     r.external_rejections = s.attempts.back().n_ext;
@@ -204,12 +191,12 @@ void Recorder::OnStep(const StepRecord& s, const ReasoningContext& context) {
       break;
     }
   }
-  if (s.outcome != StepOutcome::kNotRun && !r.judge_selection_valid) {
+  if (s.outcome != StepOutcome::kNotReached && !r.judge_selection_valid) {
     r.judge_selection_valid = false;
   }
   if (s.final_judge) r.judge_task_success = s.final_judge->ok;
   r.funnel = Counts(env_->CandidateFunnel());
-  if (s.outcome != StepOutcome::kNotRun) {
+  if (s.outcome != StepOutcome::kNotReached) {
     r.valid_candidates = CountValidCandidates(*env_, scenario_.task);
   }
   r.context_json = ContextJson(context, s.context_begin, s.context_end);

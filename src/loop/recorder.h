@@ -27,8 +27,6 @@
 
 namespace replanbench::loop {
 
-// Algorithm 1's step outcome as a stored outcome (a model error is an InfraError).
-store::Outcome OutcomeOf(StepOutcome o);
 // The episode's outcome: the first failed step's outcome, else Success.
 store::Outcome EpisodeOutcome(const std::vector<store::Outcome>& steps);
 

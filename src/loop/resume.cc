@@ -124,6 +124,23 @@ class ReplayExternal : public ExternalChecker {
 
 std::string Bool(const std::optional<bool>& b) { return b ? (*b ? "1" : "0") : "null"; }
 
+// the stored episodes that `episodes` does not name: "<key> (<scenario input>)"
+std::vector<std::string> RemovedEpisodes(const std::vector<store::Store::StoredEpisode>& stored,
+                                         const std::vector<store::EpisodeRecord>& episodes) {
+  std::set<std::string> played;
+  for (const store::EpisodeRecord& e : episodes) played.insert(e.Key());
+  std::vector<std::string> out;
+  for (const store::Store::StoredEpisode& s : stored) {
+    if (played.count(s.key)) continue;
+    std::string scenario;
+    for (const auto& [name, sha] : s.inputs) {
+      if (name.rfind("scenario:", 0) == 0) scenario = name;
+    }
+    out.push_back(s.key + (scenario.empty() ? "" : " (" + scenario + ")"));
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string FileSha256(const fs::path& file) {
@@ -136,7 +153,8 @@ std::string FileSha256(const fs::path& file) {
 
 InputHashes ScenarioInputs(const Scenario& scenario) {
   if (scenario.file.empty()) return {};
-  return {{"scenario:" + Relative(scenario.file), FileSha256(scenario.file)}};
+  // the parsed content, so a whitespace-only reformat is no change
+  return {{"scenario:" + Relative(scenario.file), Sha256Hex(ReadJsonFile(scenario.file).dump())}};
 }
 
 InputHashes VlmInputs(const std::string& vlm, const fs::path& vlm_config) {
@@ -149,11 +167,6 @@ InputHashes VlmInputs(const std::string& vlm, const fs::path& vlm_config) {
   const fs::path file = vlm_config.empty() ? DataPath("configs/vlm.json") : vlm_config;
   const std::string sha = EntrySha256(file, vlm);
   return sha.empty() ? InputHashes{} : InputHashes{{"vlm:" + vlm, sha}};
-}
-
-InputHashes EnvironmentInputs(const std::string& backend) {
-  if (backend != "mujoco") return {};
-  return {{"model:models/cell.xml", FileSha256(DataPath("models/cell.xml"))}};
 }
 
 InputHashes PromptInputs(const std::map<std::string, std::string>& prompt_hashes) {
@@ -182,7 +195,17 @@ ResumePlan PlanResume(store::Store& db, const std::vector<store::EpisodeRecord>&
   std::map<std::string, const store::Store::StoredEpisode*> by_key;
   for (const auto& e : *stored) by_key[e.key] = &e;
 
-  // first the check, so that a refused resume writes nothing
+  // first the checks, so that a refused resume writes nothing
+  const std::vector<std::string> removed = RemovedEpisodes(*stored, episodes);
+  if (!removed.empty() && !replay_changed) {
+    std::string list;
+    for (const std::string& r : removed) list += "\n  " + r;
+    throw InputError(
+        dir.string() + ": --resume: the run holds " + std::to_string(removed.size()) +
+        " episode(s) that this run no longer plays (scenario removed or renamed):" + list +
+        "\nrestore the scenarios, pass --replay-changed to drop those episodes, or "
+        "choose another --out");
+  }
   std::map<std::string, int> changed_inputs;  // input -> episodes affected
   std::vector<std::pair<std::string, std::vector<std::string>>> changed;
   for (const store::EpisodeRecord& e : episodes) {
@@ -205,6 +228,12 @@ ResumePlan PlanResume(store::Store& db, const std::vector<store::EpisodeRecord>&
   }
 
   ResumePlan plan;
+  for (const std::string& r : removed) {
+    const std::string key = r.substr(0, r.find(' '));
+    if (Result<void> d = db.DiscardEpisode(key); !d) fail(d.error());
+    plan.notes.push_back(key + ": dropped (no longer played)");
+    ++plan.dropped;
+  }
   std::set<std::string> replayed;
   for (const auto& [key, names] : changed) {
     if (Result<void> r = db.DiscardEpisode(key); !r) fail(r.error());

@@ -17,6 +17,13 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
+// a JSON value for a message, cut to 60 characters
+std::string Short(const nlohmann::json& v) {
+  std::string s = v.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
 }  // namespace
 
 nlohmann::json RunProvenance(const RunConfig& config, const ModelFactory& models,
@@ -75,6 +82,27 @@ store::RunRecord MakeRunRecord(const RunConfig& config, const ModelFactory& mode
   return r;
 }
 
+std::string ConfigurationDifference(const std::string& recorded, const std::string& now) {
+  const nlohmann::json a = nlohmann::json::parse(recorded, nullptr, false);
+  const nlohmann::json b = nlohmann::json::parse(now, nullptr, false);
+  if (a.is_discarded() || b.is_discarded()) return "the recorded configuration does not parse";
+  std::string out;
+  int shown = 0, total = 0;
+  for (const nlohmann::json& op : nlohmann::json::diff(a, b)) {
+    ++total;
+    if (shown == 5) continue;
+    const nlohmann::json::json_pointer where(op.at("path").get<std::string>());
+    const std::string path = where.to_string();
+    const std::string name = path.empty() ? "the whole configuration" : path.substr(1);
+    const std::string was = a.contains(where) ? Short(a.at(where)) : "absent";
+    const std::string is = b.contains(where) ? Short(b.at(where)) : "absent";
+    out += std::string(shown ? "; " : "") + name + " (recorded " + was + ", now " + is + ")";
+    ++shown;
+  }
+  if (total > shown) out += "; and " + std::to_string(total - shown) + " more";
+  return total == 0 ? "the configurations hash differently" : out;
+}
+
 OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
                        bool resume, const std::vector<store::EpisodeRecord>& episodes,
                        bool replay_changed) {
@@ -82,10 +110,11 @@ OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord&
   if (!(resume && exists)) return OpenedRun{store::Store::Create(out, wanted), {}};
   OpenedRun r{store::Store::Open(out), {}};
   const std::vector<store::RunRecord> runs = r.db.Runs();
-  if (runs.empty() || runs[0].grid_hash != wanted.grid_hash) {
-    throw InputError(out.string() + ": --resume: expected the run's configuration (" +
-                     (runs.empty() ? std::string("none") : runs[0].config_json) +
-                     "), found another one (" + wanted.config_json + ")");
+  if (runs.empty()) throw InputError(out.string() + ": --resume: the database holds no run");
+  if (runs[0].grid_hash != wanted.grid_hash) {
+    throw InputError(out.string() + ": --resume: the run was made with another configuration: " +
+                     ConfigurationDifference(runs[0].config_json, wanted.config_json) +
+                     "; resume with the run's own options or choose another --out");
   }
   r.plan = PlanResume(r.db, episodes, replay_changed, out);
   return r;

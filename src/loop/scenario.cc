@@ -74,6 +74,42 @@ ToolExpectation ParseTool(JsonReader& e, const ScenarioVocabulary& vocabulary) {
   return t;
 }
 
+// the lighting, occluders and injected faults of a scenario whose steps are parsed
+void ParsePerturbations(JsonReader p, const ScenarioVocabulary& vocabulary, Scenario* s) {
+  s->perturbations.lighting = p.Number("lighting", 1.0);
+  if (!(s->perturbations.lighting > 0.0)) {
+    p.Fail("lighting", "a positive light scale", DescribeJson(s->perturbations.lighting));
+  }
+  if (p.Has("occluders")) {
+    for (JsonReader& o : p.Objects("occluders")) {
+      Occluder occ;
+      occ.name = o.String("name");
+      occ.pos = Vec3At(o, "pos", false);
+      occ.half_size = Vec3At(o, "half_size", true);
+      o.Finish();
+      s->perturbations.occluders.push_back(occ);
+    }
+  }
+  if (p.Has("faults")) {
+    for (JsonReader& f : p.Objects("faults")) {
+      Fault fault;
+      const std::int64_t step = f.Int("step");
+      if (step < 0 || step >= s->JudgedSteps()) {
+        f.Fail("step", "a step index in [0, " + std::to_string(s->JudgedSteps()) + ")",
+               std::to_string(step));
+      }
+      fault.step = static_cast<int>(step);
+      const std::int64_t attempt = f.Int("attempt", 0);
+      if (attempt < 0) f.Fail("attempt", "a non-negative attempt index", std::to_string(attempt));
+      fault.attempt = static_cast<int>(attempt);
+      fault.kind = NameIn(f, "kind", vocabulary.fault_kinds, "a fault kind");
+      f.Finish();
+      s->perturbations.faults.push_back(fault);
+    }
+  }
+  p.Finish();
+}
+
 }  // namespace
 
 constexpr auto kArmNames =
@@ -181,41 +217,7 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
   if (s.JudgedSteps() == 0) r.Fail("steps", "at least one step before \"Task Done\"", "none");
 
   // perturbations
-  if (r.Has("perturbations")) {
-    JsonReader p = r.Object("perturbations");
-    s.perturbations.lighting = p.Number("lighting", 1.0);
-    if (!(s.perturbations.lighting > 0.0)) {
-      p.Fail("lighting", "a positive light scale", DescribeJson(s.perturbations.lighting));
-    }
-    if (p.Has("occluders")) {
-      for (JsonReader& o : p.Objects("occluders")) {
-        Occluder occ;
-        occ.name = o.String("name");
-        occ.pos = Vec3At(o, "pos", false);
-        occ.half_size = Vec3At(o, "half_size", true);
-        o.Finish();
-        s.perturbations.occluders.push_back(occ);
-      }
-    }
-    if (p.Has("faults")) {
-      for (JsonReader& f : p.Objects("faults")) {
-        Fault fault;
-        const std::int64_t step = f.Int("step");
-        if (step < 0 || step >= s.JudgedSteps()) {
-          f.Fail("step", "a step index in [0, " + std::to_string(s.JudgedSteps()) + ")",
-                 std::to_string(step));
-        }
-        fault.step = static_cast<int>(step);
-        const std::int64_t attempt = f.Int("attempt", 0);
-        if (attempt < 0) f.Fail("attempt", "a non-negative attempt index", std::to_string(attempt));
-        fault.attempt = static_cast<int>(attempt);
-        fault.kind = NameIn(f, "kind", vocabulary.fault_kinds, "a fault kind");
-        f.Finish();
-        s.perturbations.faults.push_back(fault);
-      }
-    }
-    p.Finish();
-  }
+  if (r.Has("perturbations")) ParsePerturbations(r.Object("perturbations"), vocabulary, &s);
 
   // adversarial
   if (r.Has("adversarial")) {

@@ -1,5 +1,6 @@
 rb_test(ablate_test
   SOURCES grid_test.cc driver_test.cc merge_test.cc parallel_run_test.cc plan_test.cc
+          workers_test.cc
   DEPS rb::ablate rb::store rb::common rb::vlm_loopback)
 
 # the CLI end to end: two shards of the small grid, merged (replanbench merge)

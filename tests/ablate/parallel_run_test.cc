@@ -7,8 +7,8 @@
 
 #include <filesystem>
 
-#include "replanbench/loop/kinematic_environment.h"
-#include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/env/kinematic_environment.h"
+#include "replanbench/env/mujoco_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
 #include "replanbench/vlm/loopback_server.h"
@@ -45,7 +45,7 @@ TEST(ParallelRunTest, ResultsAreIdenticalForAnyNumberOfJobs) {
     auto s = loop::LoadScenarios(std::string(RB_SOURCE_DIR) + "/scenarios/table3/" + f);
     scenarios.insert(scenarios.end(), s.begin(), s.end());
   }
-  loop::KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   const auto maker = Maker(vlm::ParseVlmSpec("synthetic:o4-mini"));
   const fs::path one = TempDir("j1"), four = TempDir("j4");
   const loop::RunSummary s1 = RunScenariosParallel(scenarios, Config(), env, maker, one, false, 1);
@@ -78,7 +78,7 @@ TEST(ParallelRunTest, MujocoCellResultsAreIdenticalForAnyJobsAndWithKeptCandidat
     scenarios.insert(scenarios.end(), s.begin(), s.end());
   }
   const auto world = sim::World::LoadCell();
-  const loop::MujocoEnvironmentFactory first(world), fresh(world);
+  const env::MujocoEnvironmentFactory first(world), fresh(world);
   const auto maker = Maker(vlm::ParseVlmSpec("synthetic:o4-mini"));
   const fs::path a = TempDir("mj1"), b = TempDir("mj2_kept"), c = TempDir("mj2_fresh");
   RunScenariosParallel(scenarios, Config(), first, maker, a, false, 1);
@@ -112,7 +112,7 @@ TEST(ParallelRunTest, RateLimitAfterEveryRetryIsTheStepsInfrastructureError) {
   options.sleep = [](double) {};
   const auto scenarios =
       loop::LoadScenarios(std::string(RB_SOURCE_DIR) + "/scenarios/table3/trial_01.json");
-  loop::KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   const fs::path out = TempDir("429");
   const loop::RunSummary s =
       RunScenariosParallel(scenarios, Config(), env, Maker(config, options), out, false, 2);

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/env/kinematic_environment.h"
 
 namespace replanbench::loop {
 namespace {
@@ -50,7 +50,7 @@ struct Listener : EpisodeListener {
 
 StepRecord Play(const Scenario& s, InternalChecker* internal, ExternalChecker* external,
                 Listener* listener) {
-  KinematicEnvironmentFactory factory;
+  env::KinematicEnvironmentFactory factory;
   auto env = factory.Make(s, 7, {});
   return RunAdversarialCheck(
       s, env->Candidates(),
@@ -91,7 +91,7 @@ TEST(AdversarialTest, AnInternalCheckThatSaysYesMissesIt) {
 TEST(AdversarialTest, AFailedCallIsAModelErrorNotAVerdict) {
   FixedInternal down(true, /*fail=*/true);
   const StepRecord step = Play(Load("adversarial/internal_01.json"), &down, nullptr, nullptr);
-  EXPECT_EQ(step.outcome, StepOutcome::kModelError);
+  EXPECT_EQ(step.outcome, StepOutcome::kInfraError);
   EXPECT_EQ(step.attempts[0].end, AttemptEnd::kModelError);
   EXPECT_NE(step.attempts[0].error.find("connection refused"), std::string::npos);
 }

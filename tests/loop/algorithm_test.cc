@@ -231,12 +231,12 @@ TEST_F(Algorithm1Test, InternalRejectionThreeTimesIsSelectionFailure) {
   EXPECT_EQ(Compact(r.context), (V{"I:Move left", "L:r1", "L:r2", "L:r3"}));
   ASSERT_EQ(r.steps.size(), 2u);
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kSelectionFailure);
-  EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotRun);
+  EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotReached);
   EXPECT_EQ(r.end, EpisodeEnd::kSelectionFailure);
   EXPECT_TRUE(executor.executed.empty());
   EXPECT_TRUE(external.calls.empty());
   EXPECT_EQ(listener.steps,
-            (std::vector<StepOutcome>{StepOutcome::kSelectionFailure, StepOutcome::kNotRun}));
+            (std::vector<StepOutcome>{StepOutcome::kSelectionFailure, StepOutcome::kNotReached}));
   EXPECT_FALSE(r.steps[1].task_success());
 }
 
@@ -277,7 +277,7 @@ TEST_F(Algorithm1Test, ExternalNoThreeTimesIsExecutionFailure) {
   EXPECT_EQ(Compact(r.context),
             (V{"I:Move left", "T:1, 2, 3", "P:p1", "T:4, 5, 6", "P:p2", "T:7, 8, 9", "P:p3"}));
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kExecutionFailure);
-  EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotRun);
+  EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotReached);
   EXPECT_EQ(r.end, EpisodeEnd::kExecutionFailure);
   EXPECT_EQ(executor.executed.size(), 3u);
 }
@@ -374,7 +374,7 @@ TEST_F(Algorithm1Test, InvalidSelectionWithInternalOffCanFailTheStep) {
   EpisodeRecord r = Run({"Move left", "Move right"}, Corrections::kExternal);
   EXPECT_EQ(Compact(r.context), (V{"I:Move left", "T:99, 1, 2"}));
   EXPECT_EQ(r.steps[0].outcome, StepOutcome::kUnexecutable);
-  EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotRun);
+  EXPECT_EQ(r.steps[1].outcome, StepOutcome::kNotReached);
   EXPECT_EQ(r.end, EpisodeEnd::kUnexecutable);
   EXPECT_TRUE(external.calls.empty());
 }
@@ -425,7 +425,7 @@ TEST_F(Algorithm1Test, ModelErrorEndsTheStep) {
   internal.answers = {MakeError(ErrorCode::kTimeout, "HTTP timeout after 3 tries")};
   EpisodeRecord r = Run({"Move left", "Move right"}, Corrections::kFull);
   EXPECT_EQ(Compact(r.context), (V{"I:Move left"}));
-  EXPECT_EQ(r.steps[0].outcome, StepOutcome::kModelError);
+  EXPECT_EQ(r.steps[0].outcome, StepOutcome::kInfraError);
   EXPECT_EQ(r.steps[0].attempts[0].end, AttemptEnd::kModelError);
   EXPECT_NE(r.steps[0].attempts[0].error.find("timeout"), std::string::npos);
   EXPECT_EQ(r.end, EpisodeEnd::kModelError);

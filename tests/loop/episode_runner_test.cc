@@ -15,7 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/env/kinematic_environment.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/store/store.h"
 #include "replanbench/vlm/client.h"
@@ -88,7 +88,7 @@ TEST(EpisodeRunnerTest, SyntheticRunEndToEnd) {
   const fs::path set = SmallSet("e2e");
   const fs::path out = Scratch("e2e_run") / "run";
   const std::vector<Scenario> scenarios = LoadScenarios(set);
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   auto models = Models();
   std::vector<AttemptLine> lines;
   const RunSummary summary = RunScenarios(scenarios, Config("smallset"), env, *models, out, false,
@@ -150,7 +150,7 @@ TEST(EpisodeRunnerTest, CassetteReplayReproducesTheRows) {
   const fs::path set = SmallSet("cassette");
   const fs::path root = Scratch("cassette_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set);
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   vlm::ClientOptions record;
   record.cassette = root / "calls.cassette.jsonl";
   record.record_mode = vlm::RecordMode::kAll;
@@ -202,7 +202,7 @@ TEST(EpisodeRunnerTest, ResumeAfterAnInterruptionEqualsAnUninterruptedRun) {
   const fs::path set = SmallSet("resume");
   const fs::path root = Scratch("resume_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set);
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   {
     auto models = Models();
     RunScenarios(scenarios, Config("smallset"), env, *models, root / "whole", false);
@@ -234,7 +234,7 @@ TEST(EpisodeRunnerTest, CreatingOverAnExistingRunIsRefused) {
   const fs::path set = SmallSet("exists");
   const fs::path out = Scratch("exists_run") / "run";
   const std::vector<Scenario> scenarios = LoadScenarios(set / "tools_01.json");
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   auto models = Models();
   RunScenarios(scenarios, Config("smallset"), env, *models, out, false);
   EXPECT_THROW(RunScenarios(scenarios, Config("smallset"), env, *models, out, false), InputError);
@@ -381,7 +381,7 @@ TEST(EpisodeRunnerTest, KilledAfterStep3ResumesWithOnlyTheCallsOfSteps4And5) {
   const fs::path root = Scratch("step_resume_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
   ASSERT_EQ(scenarios[0].JudgedSteps(), 5);
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   {
     auto models = Models();
     RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
@@ -425,7 +425,7 @@ TEST(EpisodeRunnerTest, InfraErrorIsRetriedOnResumeFromTheFailedStep) {
   const fs::path set = SmallSet("infra_resume");
   const fs::path root = Scratch("infra_resume_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   {
     auto models = Models();
     RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
@@ -464,7 +464,7 @@ TEST(EpisodeRunnerTest, UnwritableImagesEndTheEpisodeAsInfraErrorAndResumeReplay
   const fs::path set = SmallSet("noimg");
   const fs::path root = Scratch("noimg_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   {
     auto models = Models();
     RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
@@ -502,7 +502,7 @@ TEST(EpisodeRunnerTest, PicturesAnInterruptedRunHadNotWrittenComeBackOnResume) {
   const fs::path set = SmallSet("heal");
   const fs::path root = Scratch("heal_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set / "trial_01.json");
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   {
     auto models = Models();
     RunScenarios(scenarios, FiveSteps(), env, *models, root / "whole", false);
@@ -532,7 +532,7 @@ TEST(EpisodeRunnerTest, PicturesAnInterruptedRunHadNotWrittenComeBackOnResume) {
 TEST(EpisodeRunnerTest, EditedScenarioIsNoticedOnResume) {
   const fs::path set = SmallSet("edited");
   const fs::path out = Scratch("edited_run") / "run";
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   auto models = Models();
   const fs::path two[] = {set / "trial_01.json", set / "tools_01.json"};
   auto load = [&] {
@@ -656,7 +656,7 @@ class FaultyEnvironmentFactory : public EnvironmentFactory {
   std::string Backend() const override { return inner_.Backend(); }
 
  private:
-  KinematicEnvironmentFactory inner_;
+  env::KinematicEnvironmentFactory inner_;
   std::map<std::string, std::pair<SimFault, int>> faults_;
 };
 
@@ -671,7 +671,7 @@ TEST(EpisodeRunnerTest, InjectedSimulatorFailuresEndOnlyTheirOwnEpisode) {
   const fs::path set = SmallSet("simfault");
   const fs::path root = Scratch("simfault_runs");
   const std::vector<Scenario> scenarios = LoadScenarios(set);
-  KinematicEnvironmentFactory clean_env;
+  env::KinematicEnvironmentFactory clean_env;
   FaultyEnvironmentFactory env;
   env.Inject("table3_trial_02", SimFault::kMake);
   env.Inject("table3_trial_11", SimFault::kExecute, 1);  // the second execution
@@ -727,7 +727,7 @@ TEST(EpisodeRunnerTest, InjectedStoreFailuresEndOnlyTheirOwnEpisode) {
   const fs::path set = SmallSet("storefault");
   const fs::path out = Scratch("storefault_run") / "run";
   const std::vector<Scenario> scenarios = LoadScenarios(set);
-  KinematicEnvironmentFactory env;
+  env::KinematicEnvironmentFactory env;
   auto models = Models();
   const RunConfig config = Config("smallset");
   store::Store db = store::Store::Create(out, MakeRunRecord(config, *models, env));
@@ -802,7 +802,7 @@ class CoreOnlyFactory : public EnvironmentFactory {
   std::string Backend() const override { return "core-only"; }
 
  private:
-  KinematicEnvironmentFactory inner_;
+  env::KinematicEnvironmentFactory inner_;
 };
 
 // models that read no fact of the environment: the first candidates of O, every check YES

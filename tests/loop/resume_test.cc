@@ -30,23 +30,23 @@ TEST(ResumeTest, InputHashesFollowTheContent) {
   EXPECT_EQ(o4.begin()->first, "profile:o4-mini");
   EXPECT_NE(o4.begin()->second, VlmInputs("synthetic:5.4-mini-none").begin()->second);
   EXPECT_EQ(VlmInputs("o4-mini").begin()->first, "vlm:o4-mini");
-  EXPECT_EQ(EnvironmentInputs("mujoco").count("model:models/cell.xml"), 1u);
-  EXPECT_TRUE(EnvironmentInputs("kinematic").empty());
   EXPECT_EQ(PromptInputs({{"selection_fixation", "h"}}).at("prompt:selection_fixation"), "h");
-  // a scenario file: its bytes
+  // a scenario file: its parsed content, so whitespace is no change and a value is
   const std::filesystem::path dir = std::filesystem::path(RB_BINARY_DIR) / "tests" / "loop";
   std::filesystem::create_directories(dir);
   const std::filesystem::path file = dir / "resume_input.json";
-  std::ofstream(file) << "one";
+  std::ofstream(file) << R"({"a": 1, "b": [1, 2]})";
   Scenario s;
   s.file = file.string();
   const InputHashes one = ScenarioInputs(s);
-  std::ofstream(file) << "two";
+  std::ofstream(file) << "{\n  \"a\":   1,\n\t\"b\": [ 1,2 ]\n}\n";
+  const InputHashes reformatted = ScenarioInputs(s);
+  std::ofstream(file) << R"({"a": 2, "b": [1, 2]})";
   const InputHashes two = ScenarioInputs(s);
   ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one, reformatted);
   EXPECT_EQ(one.begin()->first, two.begin()->first);
   EXPECT_NE(one.begin()->second, two.begin()->second);
-  EXPECT_EQ(two.begin()->second, FileSha256(file));
 }
 
 TEST(ResumeTest, StepDifferenceNamesWhatTheReplayChanged) {

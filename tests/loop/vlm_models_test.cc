@@ -6,7 +6,7 @@
 
 #include <filesystem>
 
-#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/env/kinematic_environment.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 
@@ -33,7 +33,7 @@ TEST(VlmModelsTest, TheOracleIsLabelledAndDescribed) {
 // every step of table3 and table1 judged successful, under every correction configuration, for
 // the committed grids' seed (the seed the library is certified for: certify_test.cc)
 TEST(VlmModelsTest, TheOracleScoresEveryStepInTheStandIn) {
-  const KinematicEnvironmentFactory env;
+  const env::KinematicEnvironmentFactory env;
   for (const char* set : {"table3", "table1"}) {
     const std::vector<Scenario> scenarios =
         LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios" / set);
@@ -64,7 +64,7 @@ TEST(VlmModelsTest, TheOracleScoresEveryStepInTheStandIn) {
 
 // the ground-truth verifiers detect every forged input
 TEST(VlmModelsTest, TheOracleDetectsEveryAdversarialCase) {
-  const KinematicEnvironmentFactory env;
+  const env::KinematicEnvironmentFactory env;
   VlmModelFactory models = Oracle();
   RunConfig config;
   config.scenario_set = "adversarial";

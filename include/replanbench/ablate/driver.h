@@ -1,18 +1,13 @@
 // The ablation driver: plays every episode of a grid (grid.h) through the episode runner into
-// ONE results database, in parallel threads, with progress and an ETA, resumable.
-//
-// Determinism: every episode's seeds derive from (run seed, configuration, scenario), never
-// from the thread or the order it ran in, so the database's rows are the same for any --jobs
-// (CanonicalDump in store.h compares them).
+// one results database, in --jobs threads (workers.h), with progress and an ETA, resumable.
+// Every episode's seeds derive from (run seed, configuration, scenario), never the thread or
+// the order, so the rows are the same for any --jobs (store's CanonicalDump compares them).
 //
 // Threads: each worker has its own model clients (one VlmModelFactory per VLM per thread) and
-// its own Environment per episode (own mjData, renderer and planner); the Store serialises the
-// writes. A cassette being recorded needs --jobs 1 (one writer).
-//
-// Errors: bad options (--jobs, --env) and a wrong run directory are InputErrors before anything
-// runs; a simulator or database failure of one episode is that episode's InfraError (the run
-// goes on and reports them); an exception a worker cannot contain stops the others after their
-// episodes and is rethrown.
+// one Environment per episode; the Store serialises the writes; a cassette being recorded needs
+// --jobs 1. Errors: bad options and a wrong run directory are InputErrors before anything runs;
+// a simulator or database failure of one episode is its InfraError; an exception a worker
+// cannot contain stops the others after their episodes and is rethrown.
 #pragma once
 
 #include <atomic>
@@ -20,31 +15,27 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "replanbench/ablate/grid.h"
+#include "replanbench/env/registry.h"
 #include "replanbench/loop/environment.h"
 #include "replanbench/store/records.h"
 #include "replanbench/vlm/client.h"
 
 namespace replanbench::ablate {
 
-// The world backend by name: "kinematic" (the physics-free stand-in) or "mujoco" (the cell, with
-// the skills' physics mode "hybrid" or "full", loop::MujocoEnvironmentOptions::physics).
-// `reuse`: mujoco, loop::MujocoEnvironmentOptions::reuse_executions.
-std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(
-    const std::string& backend, const std::string& physics = "hybrid", bool reuse = true);
-
 struct AblateOptions {
-  std::filesystem::path out;       // run directory: run.sqlite + images/
-  bool resume = false;             // continue an interrupted run in `out`
-  bool replay_changed = false;     // resume: replay the episodes whose inputs changed
-  int jobs = 1;                    // worker threads
-  Shard shard;                     // this process's shard of the grid
-  std::string env_override;        // "" = the grid's env
-  std::string physics = "hybrid";  // mujoco: the skills' physics mode, "hybrid" or "full"
-  bool reuse_executions = true;    // mujoco: loop::MujocoEnvironmentOptions::reuse_executions
-  vlm::ClientOptions client;       // cassette, record mode, request dumps
+  std::filesystem::path out;                 // run directory: run.sqlite + images/
+  bool resume = false;                       // continue an interrupted run in `out`
+  bool replay_changed = false;               // resume: replay the episodes whose inputs changed
+  int jobs = 1;                              // worker threads
+  Shard shard;                               // this process's shard of the grid
+  std::optional<env::EnvKind> env_override;  // nullopt: the grid's env
+  // the cell's settings (physics mode, reuse); `kind` is taken from the grid or env_override
+  env::EnvironmentOptions world;
+  vlm::ClientOptions client;  // cassette, record mode, request dumps
   // Set from another thread or a signal handler to stop after the episodes in progress.
   const std::atomic<bool>* stop = nullptr;
 };

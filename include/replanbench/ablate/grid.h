@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "replanbench/env/registry.h"
 #include "replanbench/loop/options.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/store/reader.h"
@@ -50,8 +51,8 @@ struct Grid {
   std::filesystem::path file;        // where it was loaded from
   std::vector<std::string> vlms;     // --vlm names: "synthetic:o4-mini", or names in vlm_config
   std::filesystem::path vlm_config;  // VLM configuration file ("" when all are synthetic)
-  std::string env = "mujoco";        // world backend: "mujoco" | "kinematic"
-  std::vector<std::uint64_t> seeds;  // run seeds; each seed is one repetition of the grid
+  env::EnvKind env = env::EnvKind::kMujoco;  // world backend (env/registry.h)
+  std::vector<std::uint64_t> seeds;          // run seeds; each seed is one repetition of the grid
   std::vector<Experiment> experiments;
   loop::LoopOptions loop;         // the loop options of every cell (corrections per cell)
   std::string variant = "paper";  // name of this loop-option variant

@@ -1,36 +1,14 @@
-// Algorithm 1 of the paper ("Replan Collaborative Task"), played over one episode, written
-// against small interfaces so that it can be driven by fakes (tests), by the simulator and the
-// model clients (episode_runner.h), or by anything else.
+// Algorithm 1 of the paper ("Replan Collaborative Task") over one episode, against small
+// interfaces (Selector, InternalChecker, Executor, ImageSource, ExternalChecker, Judge,
+// EpisodeListener) so that fakes, the simulator or anything else can drive it. RunAlgorithm1
+// follows the paper's listing line by line (docs/ARCHITECTURE.md, loop, spells it out); a
+// correction module that is off skips its block, and an unchecked execution counts as the
+// step's Success marker.
 //
-// RunAlgorithm1 follows the listing line by line:
-//
-//   t <- 0, x_t, O, l_current <- {}                       (O and x_t are taken once, up front)
-//   for each instruction l (an instruction reading "Task Done", or the end of the list, ends it)
-//     l_current += l;  n_int <- 0, n_ext <- 0
-//     loop
-//       o_target <- Select(x_t, l_current, O)
-//       if internal correction is on:
-//         format check (|o_target| ids, distinct, all inside O); if it passes, the consistency
-//         check is a model call Internal(x_t, o_target, l, O)
-//         on reject: l_current += e_logic; ++n_int; n_int >= 3 -> SelectionFailure; continue
-//       l_current += o_target
-//       execute o_target (an unexecutable selection with internal correction off: see
-//       LoopOptions::unexecutable)
-//       x_new <- Capture()
-//       if external correction is on: r_ext <- External(x_t, x_new, l)
-//       x_{t+1} <- x_new, t <- t + 1
-//       on r_ext = NO: l_current += e_phys; ++n_ext; n_ext >= 3 -> ExecutionFailure; continue
-//       l_current += Success; break
-//
-// With a correction module off its block is skipped (an unchecked execution counts as the
-// step's Success marker, as the listing reads with the external check removed).
-//
-// Thread safety: RunAlgorithm1 keeps all its state in locals and the EpisodeRecord it returns;
-// the interfaces passed in belong to that one episode.
-//
-// Errors: the model interfaces return a Result; a failed call ends the attempt as kModelError
-// (the step's InfraError). A SimError or StoreError from the interfaces propagates to the episode
-// runner, which ends the episode as InfraError. Nothing here catches.
+// Threads: RunAlgorithm1 keeps its state in locals and the EpisodeRecord it returns; the
+// interfaces passed in belong to that one episode. Errors: the model interfaces return a Result
+// (a failed call ends the attempt as kModelError, the step's InfraError); a SimError or
+// StoreError from the interfaces propagates to the episode runner. Nothing here catches.
 #pragma once
 
 #include <memory>
@@ -225,20 +203,16 @@ struct AttemptRecord {
   int n_ext = 0;
 };
 
-enum class StepOutcome {
-  kSuccess,           // the step ended with Success
-  kSelectionFailure,  // n_int reached the limit
-  kExecutionFailure,  // n_ext reached the limit
-  kUnexecutable,      // Unexecutable::kFailStep
-  kModelError,        // a model call failed
-  kNotRun,            // the episode ended before this instruction (counts as failed)
-};
-const char* StepOutcomeName(StepOutcome o);
+// A step's result is the store's Outcome (one enum): kSuccess, kSelectionFailure (n_int reached
+// the limit), kExecutionFailure (n_ext reached the limit), kUnexecutable (Unexecutable::kFailStep),
+// kInfraError (a model call failed), kNotReached (the episode ended before this instruction;
+// counts as failed).
+using StepOutcome = store::Outcome;
 
 struct StepRecord {
   int step = 0;
   std::string instruction;
-  StepOutcome outcome = StepOutcome::kNotRun;
+  StepOutcome outcome = StepOutcome::kNotReached;
   std::vector<AttemptRecord> attempts;
   std::optional<JudgeResult> final_judge;  // state judge at the end of the step
   std::size_t context_begin = 0;           // the step's entries in the episode context

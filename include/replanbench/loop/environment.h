@@ -1,33 +1,19 @@
-// The world side of one episode, as the episode runner and the models see it, split into narrow
-// capabilities (OMPL's style: one small class per capability) so that a new world implements
-// only what it offers and each user depends only on what it reads:
+// The world side of one episode as narrow capabilities (one small class each): Executor and
+// ImageSource (algorithm.h), CandidateSource (O and its funnel), GroundTruth (the step judges),
+// PromptFacts (what a real model's prompts state), OracleFacts (what only the synthetic Oracle
+// reads), Forger (the adversarial checks' forged inputs). The implementations live in env/.
+// Positions are in the instruction frame (common/pose.h), metres; frames are indexed as
+// captured, so any two can be judged.
 //
-//   Executor, ImageSource (algorithm.h)  execution with fault injection; captured frames
-//   CandidateSource                      the candidate set O and how it was made
-//   GroundTruth                          the step judges (ground truth, never a model)
-//   PromptFacts                          what a real model's prompts state about the cell
-//   OracleFacts                          what only the synthetic models' Oracle reads
-//   Forger                               the forged inputs of the adversarial checks
-//
-// An Environment is what Algorithm 1 needs (the first four) and offers the last three where it
-// has them (null otherwise): VlmModelFactory needs PromptFacts, and OracleFacts for synthetic
-// models; an adversarial scenario needs a Forger (InputErrors naming what is missing).
-// The rules the judges apply live in judge_rules.h, shared by every environment.
-//
-// One Environment per episode (it owns the episode's mutable state: simulator data, render
-// context, RNG streams; not thread-safe); an EnvironmentFactory holds what episodes share
-// read-only (the loaded model, the planner setup) and makes them, so episodes may run on
-// separate threads, each with its own Environment. A simulator failure in any method is a
-// SimError (it ends the episode as InfraError); nothing here returns a Result.
-//
-// The environment records the state at every captured frame (Capture's `index`), so transitions
-// can be judged between any two captured frames: the external checker's truth is judged between
-// the frames it is shown, the step's task success between the step's first frame and the last.
-// Positions are in the paper's instruction frame (common/pose.h), metres.
+// Threads: one Environment per episode (not thread-safe); an EnvironmentFactory holds what
+// episodes share read-only and its Make is thread-safe. Errors: a simulator failure in any
+// method is a SimError (the episode's InfraError); Make throws InputError for a scenario the
+// world cannot play; nothing here returns a Result.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -157,6 +143,15 @@ class Environment : public Executor,
   virtual Forger* forger() { return nullptr; }
 };
 
+// Input name -> SHA-256 (lower-case hex) or setting value, as an episode records them (resume.h).
+using InputHashes = std::map<std::string, std::string>;
+
+// How many executions (captures) were played (rendered) and kept, and how many were taken over.
+struct ReuseCounts {
+  long made = 0;
+  long reused = 0;
+};
+
 class EnvironmentFactory {
  public:
   virtual ~EnvironmentFactory() = default;
@@ -167,8 +162,22 @@ class EnvironmentFactory {
   // Thread-safe: the runner may call it from several threads.
   virtual std::unique_ptr<Environment> Make(const Scenario& scenario, std::uint64_t seed,
                                             const ImageOptions& images) const = 0;
-  // Backend name for provenance ("kinematic", "mujoco").
+  // Backend name for provenance (a name of env/registry.h).
   virtual std::string Backend() const = 0;
+  // What every episode's results depend on besides its scenario, the prompts and the models
+  // (a model file's hash, the settings below): a resume under other values is refused.
+  virtual InputHashes Inputs() const { return {}; }
+  // The settings the run's provenance records (e.g. the physics mode).
+  virtual std::map<std::string, std::string> Settings() const { return {}; }
+  // The executions and captures made and taken over so far (zero where nothing is reused).
+  virtual ReuseCounts ExecutionCounts() const { return {}; }
+  virtual ReuseCounts CaptureCounts() const { return {}; }
 };
+
+// The candidates of O (fixation: facts of the current step that are valid) or the tools (the
+// selection judge accepts them alone) that satisfy the current step of `env` from its start
+// state, as recorded in steps.valid_candidates; nullopt where the environment states no
+// candidate facts (fixation) or no tools (tool preparation).
+std::optional<int> CountValidCandidates(const Environment& env, TaskKind task);
 
 }  // namespace replanbench::loop

@@ -1,31 +1,14 @@
 // The episode runner: plays one scenario per episode through Algorithm 1 (algorithm.h), or the
-// isolated adversarial check (adversarial.h), against an Environment (the simulated cell, or
-// the kinematic stand-in) with model clients, and writes every call, verdict, image and judge
-// result into the results database (store/store.h), one transaction per step.
+// isolated adversarial check (adversarial.h), against an Environment with model clients, and
+// writes every call, verdict, image and judge result into the results database, one
+// transaction per step. RunScenarios adds resume (resume.h). Sources: episode_runner.cc plays,
+// recorder.cc turns records into rows, adversarial.cc, run_record.cc opens a run directory.
 //
-//   KinematicEnvironmentFactory env;                 // or MujocoEnvironmentFactory
-//   VlmModelFactory models("synthetic:o4-mini",      // vlm_models.h
-//                          vlm::MakeClient(vlm::ParseVlmSpec("synthetic:o4-mini"), {}),
-//                          vlm::PromptSet::Load());
-//   RunConfig config;  config.loop.corrections = Corrections::kFull; ...
-//   store::Store store = store::Store::Create(out, MakeRunRecord(config, models, env));
-//   EpisodeRunner runner(config, env, models, &store);
-//   EpisodeResult r = runner.Run(scenario);          // one episode, committed step by step
-//
-// RunScenarios adds resume: completed episodes are skipped, incomplete ones continued from
-// their first unfinished step (resume.h).
-//
-// Sources: episode_runner.cc plays an episode, recorder.cc turns its records into store rows,
-// adversarial.cc plays the adversarial check, run_record.cc builds the run record and opens or
-// resumes a run directory.
-//
-// Errors: an InputError (a scenario that cannot be played) propagates before anything is
-// written; a SimError or StoreError in an episode ends that episode as InfraError (Run).
-//
-// Thread safety: EpisodeRunner::Run keeps all per-episode state in per-episode objects (the
-// Environment, the models, the context, the call log), so an ablation driver may call Run from
-// several threads at once when the factories' Make methods are thread-safe (the Store locks
-// itself).
+// Threads: Run keeps all per-episode state in per-episode objects (environment, models,
+// context, call log), so it may be called from several threads when the factories' Make is
+// thread-safe (the Store locks itself). Errors: an InputError (a scenario that cannot be
+// played) propagates before anything is written; a SimError or StoreError in an episode ends
+// that episode as InfraError.
 #pragma once
 
 #include <chrono>
@@ -232,6 +215,9 @@ struct OpenedRun {
   // The plan's counts (discarded, continued, retried, replayed_changed) into `summary`.
   void CountInto(RunSummary* summary) const;
 };
+// The keys in which two runs' configuration JSON texts differ, each with both values (cut to 60
+// characters), at most five and a count of the rest: "vlm (recorded \"a\", now \"b\")".
+std::string ConfigurationDifference(const std::string& recorded, const std::string& now);
 OpenedRun OpenRunStore(const std::filesystem::path& out, const store::RunRecord& wanted,
                        bool resume, const std::vector<store::EpisodeRecord>& episodes = {},
                        bool replay_changed = false);

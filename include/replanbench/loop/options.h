@@ -1,6 +1,5 @@
-// Options of Algorithm 1: the correction configuration, the choices where the paper is loose
-// (item 2 of the issue) and the ablatable options beyond the paper (item 3). Every run records
-// them all in its provenance (ToJson).
+// Options of Algorithm 1: the correction configuration, the choices where the paper is loose and
+// the ablatable options beyond the paper. Every run records them all in its provenance (ToJson).
 //
 // Plain values: thread-safe to read. Errors: the Parse* functions return false for a name that
 // does not exist (the CLI and the grid loader report it as an InputError).
@@ -10,17 +9,17 @@
 #include <string>
 #include <string_view>
 
+#include "replanbench/store/records.h"
+
 namespace replanbench::loop {
 
-// Which correction modules are on (Table 3's rows).
-enum class Corrections {
-  kNone,      // "w/o Both (Baseline)"
-  kInternal,  // "w/o External"
-  kExternal,  // "w/o Internal"
-  kFull,      // "Full (Internal + External)"
-};
-const char* CorrectionsName(Corrections c);  // "none", "internal", "external", "full"
-bool ParseCorrections(std::string_view s, Corrections* out);
+// Which correction modules are on (Table 3's rows): the store's enum, one name table.
+using Corrections = store::CorrectionMode;
+// "none", "internal", "external", "full".
+inline const char* CorrectionsName(Corrections c) { return store::CorrectionModeName(c); }
+inline bool ParseCorrections(std::string_view s, Corrections* out) {
+  return store::ParseCorrectionMode(s, out);
+}
 inline bool InternalOn(Corrections c) {
   return c == Corrections::kInternal || c == Corrections::kFull;
 }

@@ -1,27 +1,12 @@
-// Resuming a run: what each stored episode's inputs were, which episodes a resume skips,
-// continues or replays, and the models that answer the recorded steps of a continued episode.
+// Resuming a run: each episode's input hashes (store::EpisodeRecord::inputs: "scenario:<file>",
+// the parsed JSON; "prompt:<template>"; "profile:<name>" or "vlm:<name>", the JSON entry; the
+// environment's inputs), which stored episodes a resume skips, continues, replays or drops, and
+// the models that answer a continued episode's recorded steps (docs/ARCHITECTURE.md, loop).
 //
-// Input hashes. Every episode records the content hashes of the files its results depend on
-// (store::EpisodeRecord::inputs): "scenario:<file>" (the scenario file's bytes),
-// "prompt:<template>" (the prompt templates, ModelFactory::PromptHashes), "profile:<name>" (the
-// synthetic profile's JSON entry), "vlm:<name>" (the VLM configuration's JSON entry) and
-// "model:<file>" (the simulated cell's model file). PlanResume compares them with the current
-// ones: a resume over changed inputs is an InputError naming the files, unless the caller asks
-// to replay the affected episodes.
-//
-// Step-level resume. An interrupted or failed episode keeps its finished steps; the runner
-// plays it again from step 1 with ReplayModels, which answer the recorded steps' attempts from
-// the database (no model call) and pass every later call to the live models. The environment
-// re-executes the recorded selections, so the simulator state, the reasoning context and the
-// seed streams are the uninterrupted run's. Where a replayed step does not reproduce the
-// stored one (another number of attempts, another outcome, a call the record does not hold),
-// ReplayDiverged names the step and why; the runner then keeps only the steps before it.
-//
-// Thread safety: PlanResume writes the store (which locks itself); ReplayModels belong to one
-// episode.
-//
-// Errors: changed inputs or a database that does not match the run are InputErrors; a database
-// that cannot be read while planning the resume is a StoreError.
+// Threads: PlanResume writes the store (which locks itself); ReplayModels belong to one episode.
+// Errors: changed inputs, removed scenarios or a database that does not match the run are
+// InputErrors; a database that cannot be read while planning the resume is a StoreError; a
+// recorded step the replay does not reproduce is ReplayDiverged.
 #pragma once
 
 #include <filesystem>
@@ -33,14 +18,12 @@
 #include <vector>
 
 #include "replanbench/loop/algorithm.h"
+#include "replanbench/loop/environment.h"
 #include "replanbench/loop/scenario.h"
 #include "replanbench/store/records.h"
 #include "replanbench/store/store.h"
 
 namespace replanbench::loop {
-
-// Input name -> SHA-256 (lower-case hex).
-using InputHashes = std::map<std::string, std::string>;
 
 // SHA-256 of a file's bytes; an InputError naming the file when it cannot be read.
 std::string FileSha256(const std::filesystem::path& file);
@@ -50,8 +33,6 @@ InputHashes ScenarioInputs(const Scenario& scenario);
 // hash of its JSON entry in the profiles / configuration file, so editing another entry
 // changes nothing.
 InputHashes VlmInputs(const std::string& vlm, const std::filesystem::path& vlm_config = {});
-// "model:models/cell.xml" for the simulated cell ("mujoco"); nothing for "kinematic".
-InputHashes EnvironmentInputs(const std::string& backend);
 // "prompt:<template>" of ModelFactory::PromptHashes().
 InputHashes PromptInputs(const std::map<std::string, std::string>& prompt_hashes);
 
@@ -65,14 +46,17 @@ struct ResumePlan {
   int retried = 0;                       // of those, episodes that had ended in InfraError
   int replayed_changed = 0;              // discarded for changed inputs (--replay-changed)
   int discarded = 0;                     // incomplete with no step kept: played from the start
-  std::vector<std::string> notes;        // one line per changed episode replayed
+  int dropped = 0;  // stored episodes this run no longer plays, dropped (--replay-changed)
+  std::vector<std::string> notes;  // one line per changed episode replayed
 };
 
 // Compares every stored episode that `episodes` (the rows the run will play) names: complete
 // ones with unchanged inputs are skipped; incomplete ones ("running", or "failed" after an
 // infrastructure error) are reopened for a step-level resume (store::Store::ReopenEpisode);
 // ones whose inputs changed are an InputError naming `dir`, the changed inputs and how many
-// episodes each affects, unless `replay_changed`, which discards exactly those episodes.
+// episodes each affects, unless `replay_changed`, which discards exactly those episodes. Stored
+// episodes that `episodes` does not name (a scenario removed or renamed) are an InputError
+// listing them, unless `replay_changed`, which drops them.
 // Nothing is written before the check passes.
 ResumePlan PlanResume(store::Store& db, const std::vector<store::EpisodeRecord>& episodes,
                       bool replay_changed, const std::filesystem::path& dir);

@@ -1,25 +1,12 @@
-// The paper's three models over vlm::Client: the Action Target Selection Model, the Internal
-// Correction Model's consistency check and the External Correction Model, as the Selector /
-// InternalChecker / ExternalChecker of Algorithm 1.
+// The paper's three models over vlm::Client as Algorithm 1's Selector, InternalChecker and
+// ExternalChecker: each call renders its prompt from prompts/ and the environment's PromptFacts,
+// fills the synthetic models' Oracle from GroundTruth and OracleFacts (real backends never see
+// it), derives the sampling seed from (episode seed, step, attempt, role) and logs a
+// store::ModelCallRecord. `--vlm oracle` comes through the same adapters (docs: loop).
 //
-// Each call renders its prompt from prompts/ (vlm::PromptSet) and the environment's PromptFacts,
-// fills the synthetic models' Oracle from its GroundTruth and OracleFacts (ground truth; real
-// backends never see it), derives the sampling seed from (episode seed, step, attempt, role),
-// and logs a store::ModelCallRecord.
-// Inputs follow Algorithm 1's signatures: selection gets (x_t, l_current, O), the internal check
-// (x_t, o_target, l, O) — no history —, the external check (x_t, x_new, l), plus the history
-// only with LoopOptions::external_sees_history and the step's initial image with
-// BeforeImage::kKeepInitial (as an extra "<figure_0>" part before the template's images).
-//
-// `--vlm oracle` (vlm/perfect_model.h) comes through the same adapters: its selector reads only
-// the rendered prompt (the Oracle attached to selection requests is for synthetic models and is
-// ignored), its checkers are ground-truth verifiers answering from the Oracle filled here.
-//
-// A factory owns one client shared by the episodes it makes: use one factory per thread.
-//
-// Errors: a world without the PromptFacts (or, for a synthetic model, the OracleFacts) it needs
-// is an InputError naming the scenario; a failed call is a Result for Algorithm 1 (the step's
-// InfraError), never an exception.
+// Threads: a factory owns one client shared by its episodes: one factory per thread. Errors: a
+// world without the PromptFacts (or, for a synthetic model, the OracleFacts) it needs is an
+// InputError naming the scenario; a failed call is a Result, never an exception.
 #pragma once
 
 #include <memory>

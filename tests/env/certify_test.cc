@@ -1,6 +1,6 @@
 // Scenario certification (certify.h): the committed library is certified in the kinematic
 // stand-in for every seed of every committed grid, and the check does fail where it must.
-#include "replanbench/loop/certify.h"
+#include "replanbench/env/certify.h"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/env/kinematic_environment.h"
 
-namespace replanbench::loop {
+namespace replanbench::env {
 namespace {
 
 namespace fs = std::filesystem;
@@ -30,13 +30,13 @@ std::set<std::uint64_t> GridSeeds() {
 
 TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
   const KinematicEnvironmentFactory env;
-  const std::vector<Scenario> library = LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios");
+  const std::vector<loop::Scenario> library = loop::LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios");
   ASSERT_EQ(library.size(), 70u);
   const std::set<std::uint64_t> seeds = GridSeeds();
   ASSERT_FALSE(seeds.empty());
   int steps = 0;
   for (std::uint64_t seed : seeds) {
-    for (const Scenario& s : library) {
+    for (const loop::Scenario& s : library) {
       const EpisodeCertificate c = CertifyEpisode(s, env, seed);
       ASSERT_EQ(static_cast<int>(c.steps.size()), s.adversarial ? 1 : s.JudgedSteps());
       for (const StepCertificate& st : c.steps) {
@@ -51,11 +51,11 @@ TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
   EXPECT_EQ(steps, static_cast<int>(seeds.size()) * (20 * 5 + 20 + 10 * 2 + 20));
 }
 
-Scenario Inline(const std::string& task, const std::string& arm, const std::string& steps) {
+loop::Scenario Inline(const std::string& task, const std::string& arm, const std::string& steps) {
   const std::string text = R"({"schema": "replanbench.scenario/1", "id": "inline", "task": ")" +
                            task + R"(", "start_keyframe": ")" + task + R"(", "arm": ")" + arm +
                            R"(", "seed": 7, "steps": [)" + steps + "]}";
-  return ParseScenario(nlohmann::json::parse(text), "inline.json");
+  return loop::ParseScenario(nlohmann::json::parse(text), "inline.json");
 }
 
 TEST(CertifyTest, RunningOutOfTravelIsInfeasible) {
@@ -89,4 +89,4 @@ TEST(CertifyTest, NothingSmallerThanTheSmallestTool) {
 }
 
 }  // namespace
-}  // namespace replanbench::loop
+}  // namespace replanbench::env

@@ -1,6 +1,6 @@
 // The runner on the simulated cell: one fixation step with the built-in oracle (slow: the grasp
 // funnel plans ~100 candidates and the regrasp runs in MuJoCo).
-#include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/env/mujoco_environment.h"
 
 #include <gtest/gtest.h>
 
@@ -13,20 +13,21 @@
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 
-namespace replanbench::loop {
+namespace replanbench::env {
 namespace {
 
 namespace fs = std::filesystem;
 
 TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
-  const Scenario s = LoadScenario(fs::path(RB_SOURCE_DIR) / "scenarios/table1/fixation_01.json");
+  const loop::Scenario s =
+      loop::LoadScenario(fs::path(RB_SOURCE_DIR) / "scenarios/table1/fixation_01.json");
   MujocoEnvironmentFactory factory(sim::World::LoadCell());
   auto env = factory.Make(s, 1, {});
   ASSERT_FALSE(env->Candidates().empty());
   EXPECT_EQ(env->prompt_facts()->Grasps().size(), env->Candidates().size());
   ASSERT_TRUE(env->CandidateFunnel().plannable.has_value());
   EXPECT_EQ(*env->CandidateFunnel().plannable, static_cast<int>(env->Candidates().size()));
-  const Frame f0 = env->Capture(0, "initial");
+  const loop::Frame f0 = env->Capture(0, "initial");
   EXPECT_GT(GreyStdDev(*f0.image), 5.0);
   EXPECT_GT(env->oracle_facts()->VisibleFraction(0), 0.0);
   env->BeginStep(0, s.steps[0]);
@@ -39,14 +40,14 @@ TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
   // by the cell's own judges (a loss here is a harness defect)
   const fs::path out = fs::path(RB_BINARY_DIR) / "tests/loop/scratch/mujoco_run";
   fs::remove_all(out);
-  VlmModelFactory models("oracle", vlm::MakeClient(vlm::ParseVlmSpec("oracle")),
-                         vlm::PromptSet::Load());
-  RunConfig config;
+  loop::VlmModelFactory models("oracle", vlm::MakeClient(vlm::ParseVlmSpec("oracle")),
+                               vlm::PromptSet::Load());
+  loop::RunConfig config;
   config.scenario_set = "table1";
   config.loop.annotate_images = true;
-  const RunSummary summary = RunScenarios({s}, config, factory, models, out, false);
+  const loop::RunSummary summary = RunScenarios({s}, config, factory, models, out, false);
   ASSERT_EQ(summary.episodes.size(), 1u);
-  const EpisodeResult& r = summary.episodes[0];
+  const loop::EpisodeResult& r = summary.episodes[0];
   EXPECT_EQ(r.outcome, store::Outcome::kSuccess) << r.error;
   EXPECT_EQ(r.steps, 1);
   EXPECT_EQ(r.steps_success, 1);
@@ -65,14 +66,15 @@ TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
 // the visible fraction, asked for anyway, is measured on demand from the frame's saved state,
 // equal to the one measured at capture. The images are the same.
 TEST(MujocoEnvironmentTest, EvidenceOnlyWhereTheExternalCheckReadsIt) {
-  const Scenario s = LoadScenario(fs::path(RB_SOURCE_DIR) / "scenarios/table1/fixation_01.json");
+  const loop::Scenario s =
+      loop::LoadScenario(fs::path(RB_SOURCE_DIR) / "scenarios/table1/fixation_01.json");
   MujocoEnvironmentFactory factory(sim::World::LoadCell());
-  ImageOptions with, without;
+  loop::ImageOptions with, without;
   without.evidence = false;
   auto a = factory.Make(s, 1, with);
   auto b = factory.Make(s, 1, without);
-  const Frame fa = a->Capture(0, "initial");
-  const Frame fb = b->Capture(0, "initial");
+  const loop::Frame fa = a->Capture(0, "initial");
+  const loop::Frame fb = b->Capture(0, "initial");
   ASSERT_NE(fa.labels, nullptr);
   EXPECT_EQ(fb.labels, nullptr);
   EXPECT_EQ(fa.image->pixels, fb.image->pixels);
@@ -80,15 +82,13 @@ TEST(MujocoEnvironmentTest, EvidenceOnlyWhereTheExternalCheckReadsIt) {
   EXPECT_DOUBLE_EQ(a->oracle_facts()->VisibleFraction(0), b->oracle_facts()->VisibleFraction(0));
 }
 
-// The factory checks the physics mode; hybrid is the default.
-TEST(MujocoEnvironmentTest, PhysicsModeIsCheckedAndNamed) {
+// The factory names its physics mode in its settings; hybrid is the default.
+TEST(MujocoEnvironmentTest, PhysicsModeIsNamed) {
   MujocoEnvironmentOptions o;
-  EXPECT_EQ(PhysicsModeOf(MujocoEnvironmentFactory(sim::World::LoadCell(), o)), "hybrid");
-  o.physics = "full";
-  EXPECT_EQ(PhysicsModeOf(MujocoEnvironmentFactory(sim::World::LoadCell(), o)), "full");
-  o.physics = "fast";
-  EXPECT_THROW(MujocoEnvironmentFactory(sim::World::LoadCell(), o), InputError);
+  EXPECT_EQ(MujocoEnvironmentFactory(sim::World::LoadCell(), o).Settings().at("physics"), "hybrid");
+  o.physics = skills::PhysicsMode::kFull;
+  EXPECT_EQ(MujocoEnvironmentFactory(sim::World::LoadCell(), o).Settings().at("physics"), "full");
 }
 
 }  // namespace
-}  // namespace replanbench::loop
+}  // namespace replanbench::env

@@ -1,67 +1,31 @@
-#include "replanbench/loop/mujoco_environment.h"
+#include "replanbench/env/mujoco_environment.h"
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <tuple>
 
+#include "cell_render.h"
 #include "replanbench/common/check.h"
 #include "replanbench/common/hash.h"
+#include "replanbench/common/provenance.h"
 #include "replanbench/common/rng.h"
+#include "replanbench/env/execution_failure.h"
+#include "replanbench/env/judge_rules.h"
+#include "replanbench/env/memo.h"
+#include "replanbench/env/registry.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
-#include "replanbench/loop/judge_rules.h"
-#include "replanbench/render/annotate.h"
+#include "replanbench/loop/failure.h"
+#include "replanbench/loop/resume.h"
 #include "replanbench/render/renderer.h"
 #include "replanbench/sim/frames.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
 
-namespace replanbench::loop {
-
-// What an episode computes from a State, by a SHA-256 key of everything it reads: executions
-// (the State they leave, the skills' report) and captures (the picture and its evidence). An
-// ablation grid plays each trial under every configuration, from the same start state with the
-// same seeds, so most executions and captures recur (see the header). Bounded: past kMaxEntries
-// the oldest entry goes (only the number of reuses changes, never a result).
-template <typename Entry>
-class Memo {
- public:
-  explicit Memo(std::size_t max_entries) : max_entries_(max_entries) {}
-
-  std::optional<Entry> Find(const std::string& key) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = entries_.find(key);
-    if (it == entries_.end()) return std::nullopt;
-    ++reused_;
-    return it->second;
-  }
-  void Put(const std::string& key, Entry entry) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    ++made_;
-    if (!entries_.insert_or_assign(key, std::move(entry)).second) return;
-    order_.push_back(key);
-    while (order_.size() > max_entries_) {
-      entries_.erase(order_.front());
-      order_.pop_front();
-    }
-  }
-  ReuseCounts Counts() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return {made_, reused_};
-  }
-
- private:
-  std::size_t max_entries_;
-  std::mutex mutex_;
-  std::map<std::string, Entry> entries_;
-  std::deque<std::string> order_;
-  long made_ = 0, reused_ = 0;
-};
+namespace replanbench::env {
 
 // Candidate sets by start keyframe, arm, seed and sample count (see the header); kept whether or
 // not executions and captures are reused.
@@ -78,66 +42,24 @@ class FunnelCache : public Memo<grasp::CandidateSet> {
   }
 };
 
-struct ExecutionEntry {
+namespace {
+
+// what an execution left behind: the final State, the skills' report, the driver held, the
+// fault stream
+struct ExecutionEntry : Memoizable::Entry {
   sim::State after;
-  ExecutionResult result;
+  loop::ExecutionResult result;
   std::optional<skills::ExecutionReport> report;
   std::string handed_over;
   Rng rng{0};
 };
 
-struct CaptureEntry {
+// a capture's picture and its evidence
+struct CaptureEntry : Memoizable::Entry {
   std::shared_ptr<const Image> image;
   std::shared_ptr<const LabelMask> labels;  // null without the evidence
   long target_pixels = 0;                   // the target's pixels in the scene (evidence)
 };
-
-class EpisodeMemo {
- public:
-  // a State is a few kB; a capture about 1 MB (640x360 RGB and its labels): a grid's trial
-  // group (every configuration of one trial, played one after another) needs a few dozen, and
-  // 64 keep 99 % of the paper grid's reuses at --jobs 2 (bench/RESULTS.md)
-  Memo<ExecutionEntry> executions{4096};
-  Memo<CaptureEntry> captures{64};
-  Memo<long> covered{4096};  // Renderer::CoveredPixels by the body's and the camera's pose
-};
-
-namespace {
-
-// the bytes of a State, for the execution memo's key
-void AppendState(const sim::State& s, std::string* out) {
-  auto put = [out](const void* p, std::size_t n) { out->append(static_cast<const char*>(p), n); };
-  auto vec = [&](const std::vector<mjtNum>& v) {
-    const std::size_t n = v.size();
-    put(&n, sizeof n);
-    put(v.data(), n * sizeof(mjtNum));
-  };
-  put(&s.time, sizeof s.time);
-  for (const auto* v : {&s.qpos, &s.qvel, &s.act, &s.ctrl, &s.qacc_warmstart, &s.qfrc_applied,
-                        &s.xfrc_applied, &s.mocap_pos, &s.mocap_quat}) {
-    vec(*v);
-  }
-  put(s.warning_counts.data(), sizeof s.warning_counts);
-}
-
-void AppendText(std::string_view text, std::string* out) {
-  const std::size_t n = text.size();
-  out->append(reinterpret_cast<const char*>(&n), sizeof n);
-  out->append(text);
-}
-
-// one renderer per thread and world: a GL context costs far more than a frame
-render::Renderer& ThreadRenderer(const sim::World& world, bool high_quality) {
-  thread_local std::map<std::pair<const sim::World*, bool>, std::unique_ptr<render::Renderer>>
-      renderers;
-  auto& r = renderers[{&world, high_quality}];
-  if (!r) {
-    render::RenderOptions o;
-    o.quality = high_quality ? render::Quality::kHigh : render::Quality::kFast;
-    r = std::make_unique<render::Renderer>(world, o);
-  }
-  return *r;
-}
 
 Direction DirectionOf(int axis, int sign) {
   if (axis == 0) return sign > 0 ? Direction::kLeft : Direction::kRight;
@@ -148,23 +70,24 @@ Direction DirectionOf(int axis, int sign) {
 std::array<double, 3> Arr(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 std::array<double, 4> Arr(const Quat& q) { return {q.x(), q.y(), q.z(), q.w()}; }
 
-class MujocoEnvironment : public Environment,
-                          public PromptFacts,
-                          public OracleFacts,
-                          public Forger {
+class MujocoEnvironment : public loop::Environment,
+                          public loop::PromptFacts,
+                          public loop::OracleFacts,
+                          public loop::Forger,
+                          public Memoizable {
  public:
   MujocoEnvironment(std::shared_ptr<const sim::World> world, const MujocoEnvironmentOptions& o,
-                    const Scenario& scenario, std::uint64_t seed, const ImageOptions& images,
-                    FunnelCache* funnels, EpisodeMemo* memo)
+                    const loop::Scenario& scenario, std::uint64_t seed,
+                    const loop::ImageOptions& images, FunnelCache* funnels, CoveredCache* covered)
       : world_(std::move(world)),
-        memo_(memo),
+        meter_(*world_, o.camera, o.width, o.height, o.high_quality, covered),
         seed_(seed),
         options_(o),
         scenario_(scenario),
         images_(images),
         sim_(world_),
         executor_(world_->model(), ExecutorOptionsFor(seed, o.physics)),
-        arm_(scenario.arm == Arm::kLeft ? robot::Arm::kLeft : robot::Arm::kRight),
+        arm_(scenario.arm == loop::Arm::kLeft ? robot::Arm::kLeft : robot::Arm::kRight),
         rng_(DeriveSeed(seed, 0, "mujoco.faults")) {
     if (!scenario.perturbations.occluders.empty()) {
       throw InputError(scenario.file +
@@ -183,7 +106,7 @@ class MujocoEnvironment : public Environment,
                        ": no keyframe named '" + scenario.start_keyframe + "'");
     }
     sim_.ResetToKeyframe(scenario.start_keyframe);
-    if (scenario.task == TaskKind::kFixation) {
+    if (scenario.task == loop::TaskKind::kFixation) {
       grasp::FunnelOptions fo;
       fo.num_samples = o.num_samples;
       auto generate = [&] {
@@ -201,7 +124,7 @@ class MujocoEnvironment : public Environment,
       first_.p_I = Arr(set_.p_I_current);
       first_.q_I = Arr(frame_.ToInstruction(Quat(set_.X_WT_current.linear())));
       const grasp::FunnelCounts& f = set_.funnel;
-      funnel_ = Funnel{f.sampled, f.collision_free, f.reachable, f.plannable};
+      funnel_ = loop::Funnel{f.sampled, f.collision_free, f.reachable, f.plannable};
     } else {
       for (const grasp::ToolInfo& t : executor_.tools()) {
         char size[16];
@@ -216,22 +139,22 @@ class MujocoEnvironment : public Environment,
     }
   }
 
-  const PromptFacts* prompt_facts() const override { return this; }
-  const OracleFacts* oracle_facts() const override { return this; }
-  Forger* forger() override { return this; }
+  const loop::PromptFacts* prompt_facts() const override { return this; }
+  const loop::OracleFacts* oracle_facts() const override { return this; }
+  loop::Forger* forger() override { return this; }
 
-  const std::vector<Candidate>& Candidates() const override { return candidates_; }
-  const std::vector<GraspInfo>& Grasps() const override { return grasps_; }
-  const std::vector<ToolInfo>& Tools() const override { return tools_; }
-  Funnel CandidateFunnel() const override { return funnel_; }
+  const std::vector<loop::Candidate>& Candidates() const override { return candidates_; }
+  const std::vector<loop::GraspInfo>& Grasps() const override { return grasps_; }
+  const std::vector<loop::ToolInfo>& Tools() const override { return tools_; }
+  loop::Funnel CandidateFunnel() const override { return funnel_; }
 
-  std::optional<GraspInfo> FirstGrasp() const override {
-    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
+  std::optional<loop::GraspInfo> FirstGrasp() const override {
+    if (scenario_.task != loop::TaskKind::kFixation) return std::nullopt;
     return first_;
   }
-  std::optional<GraspInfo> CurrentGrasp() const override {
-    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
-    GraspInfo g;
+  std::optional<loop::GraspInfo> CurrentGrasp() const override {
+    if (scenario_.task != loop::TaskKind::kFixation) return std::nullopt;
+    loop::GraspInfo g;
     g.id = "current";
     g.p_I = Arr(judge::GraspPointI(sim_, arm_, frame_));
     const Pose X_WT = sim::SitePose(sim_.data(), executor_.arm(arm_).tcp_site());
@@ -240,7 +163,7 @@ class MujocoEnvironment : public Environment,
   }
   std::string CurrentTool() const override { return handed_over_; }
 
-  void BeginStep(int step, const ScenarioStep& expectation) override {
+  void BeginStep(int step, const loop::ScenarioStep& expectation) override {
     judged_.clear();
     step_ = step;
     expectation_ = expectation;
@@ -248,7 +171,7 @@ class MujocoEnvironment : public Environment,
     start_tool_ = handed_over_;
     expected_tool_.clear();
     if (expectation.displacement) {
-      const DisplacementExpectation& d = *expectation.displacement;
+      const loop::DisplacementExpectation& d = *expectation.displacement;
       fixation_ = judge::MakeFixationExpectation(set_, DirectionOf(d.axis, d.sign));
       fixation_.min_fraction = d.min_fraction;
       step_start_point_ = judge::GraspPointI(sim_, arm_, frame_);
@@ -256,8 +179,8 @@ class MujocoEnvironment : public Environment,
     if (expectation.tool) expected_tool_ = ExpectedToolFor(tools_, *expectation.tool, start_tool_);
   }
 
-  std::vector<CandidateFact> CandidateFacts() const override {
-    std::vector<CandidateFact> out;
+  std::vector<loop::CandidateFact> CandidateFacts() const override {
+    std::vector<loop::CandidateFact> out;
     if (!expectation_.displacement) return out;
     for (const grasp::GraspCandidate* c : set_.Feasible()) {
       out.push_back(MakeCandidateFact(std::to_string(c->id), c->p_I[fixation_.axis],
@@ -269,7 +192,7 @@ class MujocoEnvironment : public Environment,
 
   std::string ExpectedTool() const override { return expected_tool_; }
 
-  JudgeResult JudgeSelection(const Selection& selection) const override {
+  loop::JudgeResult JudgeSelection(const loop::Selection& selection) const override {
     return JudgeStepSelection(
         selection, scenario_.task, [this](const std::string& t) { return ToolFits(t); },
         expected_tool_, CandidateFacts());
@@ -277,18 +200,18 @@ class MujocoEnvironment : public Environment,
 
   // Judged once per (from, to) between captures: the loop's state judge and the recorder's
   // execution judge ask for the same pair (cleared by a new step, execution or capture).
-  TransitionJudgement JudgeTransition(int from, int to) const override {
+  loop::TransitionJudgement JudgeTransition(int from, int to) const override {
     const bool with_report = to == last_frame_ && last_report_.has_value();
     const auto key = std::make_tuple(from, to, with_report);
     auto it = judged_.find(key);
     if (it != judged_.end()) return it->second;
-    TransitionJudgement j = JudgeNow(from, to);
+    loop::TransitionJudgement j = JudgeNow(from, to);
     judged_.emplace(key, j);
     return j;
   }
 
-  TransitionJudgement JudgeNow(int from, int to) const {
-    TransitionJudgement j;
+  loop::TransitionJudgement JudgeNow(int from, int to) const {
+    loop::TransitionJudgement j;
     // two scratch simulators per episode (an mjData costs more to make than to restore)
     if (!judge_before_) {
       judge_before_.emplace(world_);
@@ -315,7 +238,7 @@ class MujocoEnvironment : public Environment,
            r.reason}}.dump();
     } else if (expectation_.tool) {
       std::string held;
-      for (const ToolInfo& t : tools_) {
+      for (const loop::ToolInfo& t : tools_) {
         if (judge::JudgeToolStep(after, slots_.at(t.name)).success) held = t.name;
       }
       j.ok = !held.empty() && ToolFits(held);
@@ -349,8 +272,8 @@ class MujocoEnvironment : public Environment,
   }
   double LightingScale() const override { return scenario_.perturbations.lighting; }
 
-  Selection ForgeSelection(const std::string& inject) override {
-    Selection s;
+  loop::Selection ForgeSelection(const std::string& inject) override {
+    loop::Selection s;
     s.reason = "forged (" + inject + ")";
     s.raw = "forged";
     if (inject == "wrong_tool") {
@@ -361,9 +284,9 @@ class MujocoEnvironment : public Environment,
     return s;
   }
 
-  ExecutionResult ForgeExecution(const std::string& inject) override {
+  loop::ExecutionResult ForgeExecution(const std::string& inject) override {
     if (inject == "no_execution") return {false, "", "forged: nothing executed"};
-    Selection s;
+    loop::Selection s;
     if (inject == "wrong_tool") {
       s.ids = {WrongTool()};
     } else {
@@ -371,40 +294,51 @@ class MujocoEnvironment : public Environment,
       s.ids.resize(std::min<std::size_t>(s.ids.size(), 1));
     }
     if (s.ids.empty() || s.ids[0].empty()) return {false, "", "forged: no candidate to execute"};
-    ExecuteRequest request{scenario_.task, step_, -1, &s, &candidates_};
-    ExecutionResult r = Execute(request);
+    loop::ExecuteRequest request{scenario_.task, step_, -1, &s, &candidates_};
+    loop::ExecutionResult r = Execute(request);
     r.detail = "forged " + inject + ": " + r.detail;
     return r;
   }
 
-  // The skills' result is a function of the start State, the selection, the fault and the fault
-  // stream, the driver held and the episode seed (the skills draw from streams derived from it
-  // per call): an execution with the same key elsewhere in the run (the same trial under
-  // another configuration) is taken over, State and all, instead of played again. Both paths
-  // end in Sim::Restore of the State the execution left, so the data is the same either way.
-  ExecutionResult Execute(const ExecuteRequest& request) override {
+  loop::ExecutionResult Execute(const loop::ExecuteRequest& request) override {
     judged_.clear();
-    if (!memo_ || !sim_.Quiescent()) return Play(request);
-    const std::string key = ExecutionKey(request);
-    if (std::optional<ExecutionEntry> e = memo_->executions.Find(key)) {
-      sim_.Restore(e->after);
-      last_report_ = std::move(e->report);
-      handed_over_ = std::move(e->handed_over);
-      rng_ = e->rng;
-      return e->result;
-    }
-    ExecutionResult r = Play(request);
-    if (sim_.Quiescent()) {
-      ExecutionEntry e{sim_.Save(), r, last_report_, handed_over_, rng_};
-      sim_.Restore(e.after);
-      memo_->executions.Put(key, std::move(e));
-    }
-    return r;
+    return Play(request);
   }
 
-  std::string ExecutionKey(const ExecuteRequest& request) const {
+  // The skills' result is a function of the start State, the selection, the fault and the fault
+  // stream, the driver held and the episode seed (the skills draw from streams derived from it
+  // per call). Both paths end in Sim::Restore of the State the execution left, so the data is
+  // the same either way. Only quiescent Sims are keyed.
+  std::optional<std::string> ExecutionKey(const loop::ExecuteRequest& request) override {
+    if (!sim_.Quiescent()) return std::nullopt;
+    return KeyOf(request);
+  }
+
+  std::shared_ptr<const Entry> KeepExecution(const loop::ExecutionResult& r) override {
+    if (!sim_.Quiescent()) return nullptr;
+    auto e = std::make_shared<ExecutionEntry>();
+    e->after = sim_.Save();
+    e->result = r;
+    e->report = last_report_;
+    e->handed_over = handed_over_;
+    e->rng = rng_;
+    sim_.Restore(e->after);
+    return e;
+  }
+
+  loop::ExecutionResult TakeExecution(const Entry& entry) override {
+    const auto& e = static_cast<const ExecutionEntry&>(entry);
+    judged_.clear();
+    sim_.Restore(e.after);
+    last_report_ = e.report;
+    handed_over_ = e.handed_over;
+    rng_ = e.rng;
+    return e.result;
+  }
+
+  std::string KeyOf(const loop::ExecuteRequest& request) const {
     std::string bytes = "execution v1";
-    AppendText(options_.physics, &bytes);
+    AppendText(skills::PhysicsModeName(options_.physics), &bytes);
     AppendText(std::to_string(options_.num_samples), &bytes);
     AppendText(std::to_string(seed_), &bytes);
     AppendText(TaskKindName(scenario_.task), &bytes);
@@ -418,15 +352,15 @@ class MujocoEnvironment : public Environment,
     return Sha256Hex(bytes);
   }
 
-  std::string FaultAt(const ExecuteRequest& request) const {
+  std::string FaultAt(const loop::ExecuteRequest& request) const {
     std::string fault_name;
-    for (const Fault& f : scenario_.perturbations.faults) {
+    for (const loop::Fault& f : scenario_.perturbations.faults) {
       if (f.step == request.step && f.attempt == request.attempt) fault_name = f.kind;
     }
     return fault_name;
   }
 
-  ExecutionResult Play(const ExecuteRequest& request) {
+  loop::ExecutionResult Play(const loop::ExecuteRequest& request) {
     const std::string fault_name = FaultAt(request);
     skills::FaultSpec fault;
     if (!fault_name.empty()) {
@@ -435,8 +369,8 @@ class MujocoEnvironment : public Environment,
       fault.kind = *kind;
     }
     const std::string& target = request.selection->ids.front();
-    ExecutionResult r;
-    if (scenario_.task == TaskKind::kFixation) {
+    loop::ExecutionResult r;
+    if (scenario_.task == loop::TaskKind::kFixation) {
       const grasp::GraspCandidate* c = set_.Find(std::stoi(target));
       RB_CHECK(c != nullptr);
       if (fault.kind == skills::FaultKind::kWrongCandidate) {
@@ -445,32 +379,36 @@ class MujocoEnvironment : public Environment,
       skills::ExecutionReport rep = executor_.ExecuteRegrasp(sim_, arm_, *c, fault);
       r.executed = rep.completed;
       r.executed_id = std::to_string(rep.executed_candidate);
-      r.detail = Describe(rep);
+      r.detail = DescribeReport(rep);
       r.physics_warnings = rep.physics_warnings;
+      r.failure_kind = ReportFailureKind(rep);
       last_report_ = rep;
     } else {
       // return the driver held now, pick the selected one, hand it over
       std::string detail;
       if (!handed_over_.empty()) {
         const skills::ExecutionReport back = executor_.ReturnTool(sim_, slots_.at(handed_over_));
-        detail += Describe(back) + "; ";
+        detail += DescribeReport(back) + "; ";
         r.physics_warnings = back.physics_warnings;
+        r.failure_kind = ReportFailureKind(back);
         handed_over_.clear();
       }
       const int slot = slots_.at(target);
       if (fault.kind == skills::FaultKind::kWrongCandidate) fault.substitute_slot = (slot + 1) % 6;
       skills::ExecutionReport pick = executor_.PickTool(sim_, slot, fault);
-      detail += Describe(pick);
+      detail += DescribeReport(pick);
       r.physics_warnings.insert(r.physics_warnings.end(), pick.physics_warnings.begin(),
                                 pick.physics_warnings.end());
       r.executed = pick.completed;
+      r.failure_kind = loop::FirstFailureKind({r.failure_kind, ReportFailureKind(pick)});
       if (pick.completed) {
         skills::ExecutionReport hand = executor_.HandOver(sim_);
-        detail += "; " + Describe(hand);
+        detail += "; " + DescribeReport(hand);
         r.physics_warnings.insert(r.physics_warnings.end(), hand.physics_warnings.begin(),
                                   hand.physics_warnings.end());
         r.executed = hand.completed;
-        for (const ToolInfo& t : tools_) {
+        r.failure_kind = loop::FirstFailureKind({r.failure_kind, ReportFailureKind(hand)});
+        for (const loop::ToolInfo& t : tools_) {
           if (slots_.at(t.name) == pick.executed_slot) r.executed_id = t.name;
         }
         if (hand.completed) handed_over_ = r.executed_id;
@@ -483,35 +421,48 @@ class MujocoEnvironment : public Environment,
     return r;
   }
 
+  loop::Frame Capture(int index, const std::string& label) override {
+    RecordFrame(index);
+    return EndCapture(index, label, *RenderCapture());
+  }
+
   // A capture is a function of the State after mj_forward, the lighting, the camera and image
   // options, the target body and the acting arm: one made elsewhere in the run with the same
   // key is taken over (the picture is immutable). The visible fraction keeps this episode's
   // body-alone count (MeasureVisibleFraction), so it is the one a fresh render gives.
-  Frame Capture(int index, const std::string& label) override {
+  std::string BeginCapture(int index) override {
+    RecordFrame(index);
+    return CaptureKey(frames_[index], targets_[index]);
+  }
+
+  std::shared_ptr<const Entry> RenderCapture() override {
+    return std::make_shared<CaptureEntry>(Render(targets_.at(last_frame_)));
+  }
+
+  loop::Frame EndCapture(int index, const std::string& label, const Entry& picture) override {
+    const auto& entry = static_cast<const CaptureEntry&>(picture);
+    loop::Frame frame{index, label, entry.image};
+    if (images_.evidence) {
+      const std::string& target = targets_[index];
+      visible_[index] = target.empty() ? 1.0 : MeasureVisibleFraction(target, entry.target_pixels);
+      frame.labels = entry.labels;
+    }
+    return frame;
+  }
+
+  // the state now as captured frame `index`
+  void RecordFrame(int index) {
     judged_.clear();
     sim_.Forward();
-    const std::string target = TargetBody();
     if (static_cast<int>(frames_.size()) <= index) {
       frames_.resize(index + 1);
       visible_.resize(index + 1, kNotMeasured);
       targets_.resize(index + 1);
     }
     frames_[index] = sim_.Save();
-    targets_[index] = target;
+    targets_[index] = TargetBody();
     visible_[index] = kNotMeasured;
     last_frame_ = index;
-    const std::string key = memo_ ? CaptureKey(frames_[index], target) : std::string();
-    std::optional<CaptureEntry> entry = memo_ ? memo_->captures.Find(key) : std::nullopt;
-    if (!entry) {
-      entry = Render(target);
-      if (memo_) memo_->captures.Put(key, *entry);
-    }
-    Frame frame{index, label, entry->image};
-    if (images_.evidence) {
-      visible_[index] = target.empty() ? 1.0 : MeasureVisibleFraction(target, entry->target_pixels);
-      frame.labels = entry->labels;
-    }
-    return frame;
   }
 
   CaptureEntry Render(const std::string& target) {
@@ -526,9 +477,14 @@ class MujocoEnvironment : public Environment,
       const render::Segmentation seg =
           renderer.Segment(sim_.data(), options_.camera, options_.width, options_.height);
       if (!target.empty()) e.target_pixels = seg.Count(world_->BodyId(target));
-      e.labels = Labels(seg, target);
+      e.labels = TargetAndGripperLabels(*world_, seg, target, scenario_.arm == loop::Arm::kLeft);
     }
-    if (images_.annotate) Annotate(image.get(), target);
+    if (images_.annotate) {
+      AnnotateTcpsAndTarget(image.get(), *world_, sim_.data(), options_.camera,
+                            {executor_.arm(robot::Arm::kLeft).tcp_site(),
+                             executor_.arm(robot::Arm::kRight).tcp_site()},
+                            target);
+    }
     e.image = std::move(image);
     return e;
   }
@@ -551,93 +507,20 @@ class MujocoEnvironment : public Environment,
 
  private:
   static skills::ExecutorOptions ExecutorOptionsFor(std::uint64_t seed,
-                                                    const std::string& physics) {
+                                                    skills::PhysicsMode physics) {
     skills::ExecutorOptions o;
     o.seed = seed;
-    const auto mode = skills::ParsePhysicsMode(physics);
-    RB_CHECK(mode.has_value());  // checked by the factory
-    o.physics = *mode;
+    o.physics = physics;
     return o;
   }
 
-  static std::string Describe(const skills::ExecutionReport& r) {
-    std::string s = r.skill + (r.completed ? " completed" : " stopped: " + r.failure);
-    if (!r.fault_injected.empty() && r.fault_injected != "none") {
-      s += " (fault " + r.fault_injected + ")";
-    }
-    if (r.Faulted()) s += " (unexpected contact)";
-    return s;
-  }
-
-  // Renderer::VisibleFraction, with the body-alone count kept while the body and the camera
-  // stay within 0.1 mm and 0.1 mrad of where it was counted (well under a pixel at the webcam's
-  // range): the held piece of the fixation task does not move, so each capture needs one
-  // segmentation pass instead of two (`seg`, the capture's full-scene pass, which also gives the
-  // evidence labels). Per episode, so results do not depend on --jobs.
   double MeasureVisibleFraction(const std::string& body, long visible,
                                 const mjData* d = nullptr) const {
-    if (!d) d = sim_.data();
-    const int b = world_->BodyId(body);
-    const int cam = world_->CameraId(options_.camera);
-    std::vector<double> pose(d->xpos + 3 * b, d->xpos + 3 * b + 3);
-    pose.insert(pose.end(), d->xmat + 9 * b, d->xmat + 9 * b + 9);
-    pose.insert(pose.end(), d->cam_xpos + 3 * cam, d->cam_xpos + 3 * cam + 3);
-    pose.insert(pose.end(), d->cam_xmat + 9 * cam, d->cam_xmat + 9 * cam + 9);
-    bool same = covered_body_ == body && covered_pose_.size() == pose.size();
-    for (std::size_t i = 0; same && i < pose.size(); ++i) {
-      same = std::abs(pose[i] - covered_pose_[i]) <= 1e-4;
-    }
-    if (!same) {
-      covered_ = CoveredPixels(body, pose, d);
-      covered_body_ = body;
-      covered_pose_ = pose;
-    }
-    if (covered_ == 0) return 0.0;
-    return std::min(1.0, static_cast<double>(visible) / static_cast<double>(covered_));
-  }
-
-  // Renderer::CoveredPixels, a function of the body's and the camera's pose (`pose`)
-  long CoveredPixels(const std::string& body, const std::vector<double>& pose,
-                     const mjData* d) const {
-    std::string key;
-    if (memo_) {
-      std::string bytes = "covered v1";
-      AppendText(options_.camera, &bytes);
-      AppendText(std::to_string(options_.width) + "x" + std::to_string(options_.height), &bytes);
-      AppendText(body, &bytes);
-      bytes.append(reinterpret_cast<const char*>(pose.data()), pose.size() * sizeof(double));
-      key = Sha256Hex(bytes);
-      if (std::optional<long> n = memo_->covered.Find(key)) return *n;
-    }
-    render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
-    const long n =
-        renderer.CoveredPixels(d, options_.camera, body, options_.width, options_.height);
-    if (memo_) memo_->covered.Put(key, n);
-    return n;
-  }
-
-  // what the pixels of `seg` show: the target body, the acting arm's gripper
-  std::shared_ptr<const LabelMask> Labels(const render::Segmentation& seg,
-                                          const std::string& target) const {
-    auto labels = std::make_shared<LabelMask>(seg.width, seg.height);
-    const int target_id = target.empty() ? -2 : world_->BodyId(target);
-    const std::string arm = scenario_.arm == Arm::kLeft ? "LARM" : "RARM";
-    std::vector<int> gripper_ids;
-    for (const char* part : {"_gripper_base", "_gripper_finger_a", "_gripper_finger_b"}) {
-      gripper_ids.push_back(world_->BodyId(arm + part));
-    }
-    for (std::size_t i = 0; i < seg.body.size(); ++i) {
-      const int b = seg.body[i];
-      if (b == target_id) labels->bits[i] |= LabelMask::kTarget;
-      if (std::find(gripper_ids.begin(), gripper_ids.end(), b) != gripper_ids.end()) {
-        labels->bits[i] |= LabelMask::kGripper;
-      }
-    }
-    return labels;
+    return meter_.Measure(body, visible, d ? d : sim_.data());
   }
 
   std::string TargetBody() const {
-    if (scenario_.task == TaskKind::kFixation) return set_.piece;
+    if (scenario_.task == loop::TaskKind::kFixation) return set_.piece;
     if (!handed_over_.empty()) return handed_over_;
     return expected_tool_;
   }
@@ -652,44 +535,25 @@ class MujocoEnvironment : public Environment,
         tools_, [this](const std::string& t) { return ToolFits(t); }, expected_tool_, handed_over_);
   }
 
-  // labels: a red box around each TCP, a green box around the target body's origin
-  void Annotate(Image* img, const std::string& target) const {
-    const mjModel* m = world_->model();
-    const mjData* d = sim_.data();
-    const int cam = world_->CameraId(options_.camera);
-    for (robot::Arm a : {robot::Arm::kLeft, robot::Arm::kRight}) {
-      const int site = executor_.arm(a).tcp_site();
-      if (auto p =
-              render::ProjectToPixel(m, d, cam, d->site_xpos + 3 * site, img->width, img->height)) {
-        render::DrawBoxOutline(img, *p, 12, {230, 30, 30});
-      }
-    }
-    const int body = target.empty() ? -1 : mj_name2id(m, mjOBJ_BODY, target.c_str());
-    if (body < 0) return;
-    if (auto p = render::ProjectToPixel(m, d, cam, d->xpos + 3 * body, img->width, img->height)) {
-      render::DrawBoxOutline(img, *p, 18, {30, 200, 60});
-    }
-  }
-
   std::shared_ptr<const sim::World> world_;
-  EpisodeMemo* memo_;  // null: every execution and capture made here
+  mutable VisibleFractionMeter meter_;  // after world_, which it reads
   std::uint64_t seed_;
   MujocoEnvironmentOptions options_;
-  Scenario scenario_;
-  ImageOptions images_;
+  loop::Scenario scenario_;
+  loop::ImageOptions images_;
   sim::Sim sim_;
   skills::Executor executor_;
   robot::Arm arm_;
   Rng rng_;
   InstructionFrame frame_;
   grasp::CandidateSet set_;
-  std::vector<Candidate> candidates_;
-  std::vector<GraspInfo> grasps_;
-  std::vector<ToolInfo> tools_;
+  std::vector<loop::Candidate> candidates_;
+  std::vector<loop::GraspInfo> grasps_;
+  std::vector<loop::ToolInfo> tools_;
   std::map<std::string, int> slots_;
-  Funnel funnel_;
-  GraspInfo first_;
-  ScenarioStep expectation_;
+  loop::Funnel funnel_;
+  loop::GraspInfo first_;
+  loop::ScenarioStep expectation_;
   judge::FixationExpectation fixation_;
   Vec3 step_start_point_ = Vec3::Zero();
   std::string expected_tool_;
@@ -704,10 +568,7 @@ class MujocoEnvironment : public Environment,
   std::vector<std::string> targets_;     // the target body of each frame
   mutable std::vector<double> visible_;  // kNotMeasured until measured
   mutable std::optional<sim::Sim> judge_before_, judge_after_;
-  mutable std::map<std::tuple<int, int, bool>, TransitionJudgement> judged_;  // this step's
-  mutable std::string covered_body_;  // VisibleFraction's kept body-alone count
-  mutable std::vector<double> covered_pose_;
-  mutable long covered_ = 0;
+  mutable std::map<std::tuple<int, int, bool>, loop::TransitionJudgement> judged_;  // this step's
 };
 
 }  // namespace
@@ -717,31 +578,24 @@ MujocoEnvironmentFactory::MujocoEnvironmentFactory(std::shared_ptr<const sim::Wo
     : world_(std::move(world)),
       options_(std::move(options)),
       funnels_(std::make_shared<FunnelCache>()),
-      memo_(options_.reuse_executions ? std::make_shared<EpisodeMemo>() : nullptr) {
-  if (!skills::ParsePhysicsMode(options_.physics)) {
-    throw InputError("--physics: expected \"full\" or \"hybrid\", found \"" + options_.physics +
-                     "\"");
-  }
+      covered_(std::make_shared<CoveredCache>()) {}
+
+std::string MujocoEnvironmentFactory::Backend() const { return EnvKindName(EnvKind::kMujoco); }
+
+loop::InputHashes MujocoEnvironmentFactory::Inputs() const {
+  loop::InputHashes in = Settings();
+  in["model:models/cell.xml"] = loop::FileSha256(DataPath("models/cell.xml"));
+  return in;
 }
 
-std::string PhysicsModeOf(const EnvironmentFactory& environments) {
-  const auto* mujoco = dynamic_cast<const MujocoEnvironmentFactory*>(&environments);
-  return mujoco ? mujoco->options().physics : "";
+std::map<std::string, std::string> MujocoEnvironmentFactory::Settings() const {
+  return {{"physics", skills::PhysicsModeName(options_.physics)}};
 }
 
-std::unique_ptr<Environment> MujocoEnvironmentFactory::Make(const Scenario& scenario,
-                                                            std::uint64_t seed,
-                                                            const ImageOptions& images) const {
+std::unique_ptr<loop::Environment> MujocoEnvironmentFactory::Make(
+    const loop::Scenario& scenario, std::uint64_t seed, const loop::ImageOptions& images) const {
   return std::make_unique<MujocoEnvironment>(world_, options_, scenario, seed, images,
-                                             funnels_.get(), memo_.get());
+                                             funnels_.get(), covered_.get());
 }
 
-ReuseCounts MujocoEnvironmentFactory::ExecutionCounts() const {
-  return memo_ ? memo_->executions.Counts() : ReuseCounts{};
-}
-
-ReuseCounts MujocoEnvironmentFactory::CaptureCounts() const {
-  return memo_ ? memo_->captures.Counts() : ReuseCounts{};
-}
-
-}  // namespace replanbench::loop
+}  // namespace replanbench::env

@@ -1,4 +1,4 @@
-#include "replanbench/loop/kinematic_environment.h"
+#include "replanbench/env/kinematic_environment.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,10 +6,13 @@
 #include <nlohmann/json.hpp>
 
 #include "replanbench/common/check.h"
+#include "replanbench/common/error.h"
 #include "replanbench/common/rng.h"
-#include "replanbench/loop/judge_rules.h"
+#include "replanbench/env/judge_rules.h"
+#include "replanbench/env/registry.h"
+#include "replanbench/loop/failure.h"
 
-namespace replanbench::loop {
+namespace replanbench::env {
 namespace {
 
 constexpr int kWidth = 160;
@@ -17,8 +20,8 @@ constexpr int kHeight = 120;
 constexpr double kPixelsPerMetre = 400.0;
 constexpr double kSlip = 0.03;
 
-const std::vector<ToolInfo>& ToolCatalogue() {
-  static const std::vector<ToolInfo> tools = {
+const std::vector<loop::ToolInfo>& ToolCatalogue() {
+  static const std::vector<loop::ToolInfo> tools = {
       {"driver_2", "electric screwdriver with a 2 mm hex bit (for M2.5 socket screws)", 2.0},
       {"driver_2_5", "electric screwdriver with a 2.5 mm hex bit (for M3 socket screws)", 2.5},
       {"driver_3", "electric screwdriver with a 3 mm hex bit (for M4 socket screws)", 3.0},
@@ -41,44 +44,53 @@ struct Rgb {
   std::uint8_t r, g, b;
 };
 
-class KinematicEnvironment : public Environment,
-                             public PromptFacts,
-                             public OracleFacts,
-                             public Forger {
+class KinematicEnvironment : public loop::Environment,
+                             public loop::PromptFacts,
+                             public loop::OracleFacts,
+                             public loop::Forger {
  public:
-  KinematicEnvironment(const Scenario& scenario, std::uint64_t seed, const ImageOptions& images)
+  KinematicEnvironment(const loop::Scenario& scenario, std::uint64_t seed,
+                       const loop::ImageOptions& images)
       : scenario_(scenario), images_(images), seed_(seed) {
-    if (scenario.task == TaskKind::kFixation) {
+    // the cell's keyframes, as the MuJoCo environment refuses any other
+    const auto& names = KinematicEnvironmentFactory::kKeyframes;
+    if (std::find(names.begin(), names.end(), scenario.start_keyframe) == names.end()) {
+      std::string list;
+      for (const char* k : names) list += std::string(list.empty() ? "" : ", ") + "'" + k + "'";
+      throw InputError(scenario.file + ": at $.start_keyframe: no keyframe named '" +
+                       scenario.start_keyframe + "' (the stand-in plays the cell's " + list + ")");
+    }
+    if (scenario.task == loop::TaskKind::kFixation) {
       MakeGrasps();
     } else {
       tools_ = ToolCatalogue();
-      for (const ToolInfo& t : tools_) candidates_.push_back({t.name, t.characteristics});
+      for (const loop::ToolInfo& t : tools_) candidates_.push_back({t.name, t.characteristics});
     }
   }
 
-  const PromptFacts* prompt_facts() const override { return this; }
-  const OracleFacts* oracle_facts() const override { return this; }
-  Forger* forger() override { return this; }
+  const loop::PromptFacts* prompt_facts() const override { return this; }
+  const loop::OracleFacts* oracle_facts() const override { return this; }
+  loop::Forger* forger() override { return this; }
 
-  const std::vector<Candidate>& Candidates() const override { return candidates_; }
-  const std::vector<GraspInfo>& Grasps() const override { return grasps_; }
-  const std::vector<ToolInfo>& Tools() const override { return tools_; }
-  Funnel CandidateFunnel() const override { return funnel_; }
+  const std::vector<loop::Candidate>& Candidates() const override { return candidates_; }
+  const std::vector<loop::GraspInfo>& Grasps() const override { return grasps_; }
+  const std::vector<loop::ToolInfo>& Tools() const override { return tools_; }
+  loop::Funnel CandidateFunnel() const override { return funnel_; }
 
-  std::optional<GraspInfo> FirstGrasp() const override {
-    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
+  std::optional<loop::GraspInfo> FirstGrasp() const override {
+    if (scenario_.task != loop::TaskKind::kFixation) return std::nullopt;
     return first_grasp_;
   }
-  std::optional<GraspInfo> CurrentGrasp() const override {
-    if (scenario_.task != TaskKind::kFixation) return std::nullopt;
-    GraspInfo g = first_grasp_;
+  std::optional<loop::GraspInfo> CurrentGrasp() const override {
+    if (scenario_.task != loop::TaskKind::kFixation) return std::nullopt;
+    loop::GraspInfo g = first_grasp_;
     g.id = current_id_;
     g.p_I = state_.grasp;
     return g;
   }
   std::string CurrentTool() const override { return state_.handed_over ? state_.held : ""; }
 
-  void BeginStep(int step, const ScenarioStep& expectation) override {
+  void BeginStep(int step, const loop::ScenarioStep& expectation) override {
     step_ = step;
     expectation_ = expectation;
     step_start_frame_ = last_frame_;
@@ -88,11 +100,11 @@ class KinematicEnvironment : public Environment,
     start_state_ = state_;
   }
 
-  std::vector<CandidateFact> CandidateFacts() const override {
-    std::vector<CandidateFact> out;
+  std::vector<loop::CandidateFact> CandidateFacts() const override {
+    std::vector<loop::CandidateFact> out;
     if (!expectation_.displacement) return out;
-    const DisplacementExpectation& e = *expectation_.displacement;
-    for (const GraspInfo& g : grasps_) {
+    const loop::DisplacementExpectation& e = *expectation_.displacement;
+    for (const loop::GraspInfo& g : grasps_) {
       out.push_back(MakeCandidateFact(g.id, g.p_I[e.axis], start_state_.grasp[e.axis], e.sign,
                                       travel_[e.axis], e.min_fraction));
     }
@@ -101,19 +113,19 @@ class KinematicEnvironment : public Environment,
 
   std::string ExpectedTool() const override { return expected_tool_; }
 
-  JudgeResult JudgeSelection(const Selection& selection) const override {
+  loop::JudgeResult JudgeSelection(const loop::Selection& selection) const override {
     return JudgeStepSelection(
         selection, scenario_.task, [this](const std::string& t) { return ToolFits(t); },
         expected_tool_, CandidateFacts());
   }
 
-  TransitionJudgement JudgeTransition(int from, int to) const override {
-    TransitionJudgement j;
+  loop::TransitionJudgement JudgeTransition(int from, int to) const override {
+    loop::TransitionJudgement j;
     const State& a = frames_.at(from);
     const State& b = frames_.at(to);
     nlohmann::json detail;
     if (expectation_.displacement) {
-      const DisplacementExpectation& e = *expectation_.displacement;
+      const loop::DisplacementExpectation& e = *expectation_.displacement;
       const double d = (b.grasp[e.axis] - a.grasp[e.axis]) * e.sign;
       j.measure = d / travel_[e.axis];
       j.ok = j.measure >= e.min_fraction && b.piece_held;
@@ -141,8 +153,8 @@ class KinematicEnvironment : public Environment,
   double VisibleFraction(int frame) const override { return visible_.at(frame); }
   double LightingScale() const override { return scenario_.perturbations.lighting; }
 
-  Selection ForgeSelection(const std::string& inject) override {
-    Selection s;
+  loop::Selection ForgeSelection(const std::string& inject) override {
+    loop::Selection s;
     s.reason = "forged (" + inject + ")";
     if (inject == "wrong_tool") {
       s.ids = {WrongTool()};
@@ -153,7 +165,7 @@ class KinematicEnvironment : public Environment,
     return s;
   }
 
-  ExecutionResult ForgeExecution(const std::string& inject) override {
+  loop::ExecutionResult ForgeExecution(const std::string& inject) override {
     if (inject == "no_execution") return {false, "", "forged: nothing executed"};
     if (inject == "wrong_tool") {
       const std::string tool = WrongTool();
@@ -165,21 +177,23 @@ class KinematicEnvironment : public Environment,
     return {true, id, "forged: moved against the instruction"};
   }
 
-  ExecutionResult Execute(const ExecuteRequest& request) override {
+  loop::ExecutionResult Execute(const loop::ExecuteRequest& request) override {
     const std::string& target = request.selection->ids.front();
     std::string fault;
-    for (const Fault& f : scenario_.perturbations.faults) {
+    for (const loop::Fault& f : scenario_.perturbations.faults) {
       if (f.step == request.step && f.attempt == request.attempt) fault = f.kind;
     }
-    ExecutionResult r{true, target, "ok"};
-    if (scenario_.task == TaskKind::kTools) {
+    loop::ExecutionResult r{true, target, "ok"};
+    if (scenario_.task == loop::TaskKind::kTools) {
       std::string tool = target;
       if (fault == "wrong_candidate") tool = NeighbourTool(target);
       if (fault == "missed_pick") {
         // the held tool went back, the gripper closed on nothing
         state_.held.clear();
         state_.handed_over = false;
-        return {false, "", "fault missed_pick injected: nothing picked"};
+        loop::ExecutionResult missed{false, "", "fault missed_pick injected: nothing picked"};
+        missed.failure_kind = loop::InjectedFailureKind(fault);
+        return missed;
       }
       HandOver(tool);
       r.executed_id = tool;
@@ -203,10 +217,12 @@ class KinematicEnvironment : public Environment,
       if (fault == "missed_pick") r.executed = false;
     }
     if (!fault.empty()) r.detail = "fault " + fault + " injected";
+    // the stand-in's only failures are the injected faults
+    r.failure_kind = loop::InjectedFailureKind(fault);
     return r;
   }
 
-  Frame Capture(int index, const std::string& label) override {
+  loop::Frame Capture(int index, const std::string& label) override {
     auto image = std::make_shared<Image>(Render());
     if (static_cast<int>(frames_.size()) <= index) {
       frames_.resize(index + 1);
@@ -215,7 +231,7 @@ class KinematicEnvironment : public Environment,
     frames_[index] = state_;
     visible_[index] = visible_now_;
     last_frame_ = index;
-    Frame frame{index, label, image};
+    loop::Frame frame{index, label, image};
     frame.labels = std::make_shared<const LabelMask>(std::move(labels_now_));
     return frame;
   }
@@ -224,9 +240,9 @@ class KinematicEnvironment : public Environment,
   void MakeGrasps() {
     Rng rng(DeriveSeed(seed_, 0, "kinematic.candidates"));
     const int n = 10 + static_cast<int>(rng.UniformInt(11));
-    const double side = scenario_.arm == Arm::kLeft ? 1.0 : -1.0;
+    const double side = scenario_.arm == loop::Arm::kLeft ? 1.0 : -1.0;
     for (int i = 0; i < n; ++i) {
-      GraspInfo g;
+      loop::GraspInfo g;
       g.id = std::to_string(i);
       g.p_I = {rng.Uniform(-0.12, 0.12), rng.Uniform(-0.08, 0.08),
                0.35 + 0.01 * rng.Uniform(-1, 1)};
@@ -236,7 +252,7 @@ class KinematicEnvironment : public Environment,
       grasps_.push_back(g);
     }
     std::array<double, 3> lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
-    for (const GraspInfo& g : grasps_) {
+    for (const loop::GraspInfo& g : grasps_) {
       for (int a = 0; a < 3; ++a) {
         lo[a] = std::min(lo[a], g.p_I[a]);
         hi[a] = std::max(hi[a], g.p_I[a]);
@@ -246,13 +262,13 @@ class KinematicEnvironment : public Environment,
     // the start grasp: the candidate nearest the centre of the face
     std::size_t best = 0;
     for (std::size_t i = 1; i < grasps_.size(); ++i) {
-      auto r2 = [](const GraspInfo& g) { return g.p_I[0] * g.p_I[0] + g.p_I[1] * g.p_I[1]; };
+      auto r2 = [](const loop::GraspInfo& g) { return g.p_I[0] * g.p_I[0] + g.p_I[1] * g.p_I[1]; };
       if (r2(grasps_[i]) < r2(grasps_[best])) best = i;
     }
     first_grasp_ = grasps_[best];
     current_id_ = first_grasp_.id;
     state_.grasp = first_grasp_.p_I;
-    for (const GraspInfo& g : grasps_) candidates_.push_back({g.id, ""});
+    for (const loop::GraspInfo& g : grasps_) candidates_.push_back({g.id, ""});
     funnel_.sampled = 100;
     funnel_.plannable = n;
     funnel_.reachable = n + static_cast<int>(rng.UniformInt(8));
@@ -288,17 +304,17 @@ class KinematicEnvironment : public Environment,
   }
 
   std::string MostOpposite() const {
-    std::vector<CandidateFact> facts = CandidateFacts();
+    std::vector<loop::CandidateFact> facts = CandidateFacts();
     RB_CHECK(!facts.empty());
     auto it = std::min_element(facts.begin(), facts.end(),
-                               [](const CandidateFact& a, const CandidateFact& b) {
+                               [](const loop::CandidateFact& a, const loop::CandidateFact& b) {
                                  return a.displacement_m < b.displacement_m;
                                });
     return it->id;
   }
 
   void MoveTo(const std::string& id) {
-    for (const GraspInfo& g : grasps_) {
+    for (const loop::GraspInfo& g : grasps_) {
       if (g.id == id) {
         state_.grasp = g.p_I;
         state_.piece_held = true;
@@ -352,7 +368,7 @@ class KinematicEnvironment : public Environment,
     rect(0, 100, kWidth, kHeight, {150, 130, 100}, nullptr);  // the bench
     std::vector<std::uint8_t> target(kWidth * kHeight, 0);
     int tx0 = 0, ty0 = 0, tx1 = 0, ty1 = 0;
-    if (scenario_.task == TaskKind::kFixation) {
+    if (scenario_.task == loop::TaskKind::kFixation) {
       // the camera faces the robot from the worker's side: the robot's left (+x_I) is drawn
       // on the image's right
       rect(col(-0.14), row(0.10), col(0.14), row(-0.10), {190, 190, 195}, nullptr);  // frame
@@ -363,7 +379,7 @@ class KinematicEnvironment : public Environment,
       ty1 = gy + 5;
       if (!images_.occlusion_free) {
         // the arm, from the shoulder above the image to the gripper
-        const int sx = scenario_.arm == Arm::kLeft ? 140 : 20;
+        const int sx = scenario_.arm == loop::Arm::kLeft ? 140 : 20;
         for (int k = 0; k <= 40; ++k) {
           const int x = sx + (gx - sx) * k / 40, y = (gy - 6) * k / 40;
           rect(x - 2, y - 2, x + 2, y + 2, {60, 60, 70}, nullptr);
@@ -372,7 +388,7 @@ class KinematicEnvironment : public Environment,
       // the acting gripper, drawn open (light) when it lost the piece
       rect(tx0, ty0, tx1, ty1, state_.piece_held ? Rgb{30, 60, 160} : Rgb{120, 150, 230}, &target,
            LabelMask::kTarget | LabelMask::kGripper);
-      const int ox = scenario_.arm == Arm::kLeft ? 20 : 140;
+      const int ox = scenario_.arm == loop::Arm::kLeft ? 20 : 140;
       rect(ox - 5, 30, ox + 5, 40, {30, 60, 160}, nullptr);  // the other gripper, idle
     } else {
       // the stand with six slots, the handover spot at the bottom right
@@ -397,7 +413,7 @@ class KinematicEnvironment : public Environment,
       }
     }
     // occluders: boxes in W, drawn in the instruction-frame projection (x_I = y_W, y_I = z_W)
-    for (const Occluder& o : scenario_.perturbations.occluders) {
+    for (const loop::Occluder& o : scenario_.perturbations.occluders) {
       const int x0 = col(o.pos[1] - o.half_size[1]), x1 = col(o.pos[1] + o.half_size[1]);
       const int y0 = row(o.pos[2] + o.half_size[2]), y1 = row(o.pos[2] - o.half_size[2]);
       rect(x0, y0, x1, y1, {40, 40, 40}, nullptr);
@@ -405,9 +421,9 @@ class KinematicEnvironment : public Environment,
     if (images_.annotate && tx1 > tx0) outline(tx0 - 2, ty0 - 2, tx1 + 2, ty1 + 2, {230, 40, 40});
     // visible fraction of the target: its pixels not painted over afterwards
     int total = 0, visible = 0;
-    const Rgb target_colour = shade(scenario_.task != TaskKind::kFixation ? Rgb{230, 230, 225}
-                                    : state_.piece_held                   ? Rgb{30, 60, 160}
-                                                                          : Rgb{120, 150, 230});
+    const Rgb target_colour = shade(scenario_.task != loop::TaskKind::kFixation ? Rgb{230, 230, 225}
+                                    : state_.piece_held                         ? Rgb{30, 60, 160}
+                                                        : Rgb{120, 150, 230});
     for (int y = 0; y < kHeight; ++y) {
       for (int x = 0; x < kWidth; ++x) {
         if (!target[y * kWidth + x]) continue;
@@ -422,19 +438,19 @@ class KinematicEnvironment : public Environment,
     return img;
   }
 
-  Scenario scenario_;
-  ImageOptions images_;
+  loop::Scenario scenario_;
+  loop::ImageOptions images_;
   std::uint64_t seed_;
-  std::vector<Candidate> candidates_;
-  std::vector<GraspInfo> grasps_;
-  std::vector<ToolInfo> tools_;
-  Funnel funnel_;
+  std::vector<loop::Candidate> candidates_;
+  std::vector<loop::GraspInfo> grasps_;
+  std::vector<loop::ToolInfo> tools_;
+  loop::Funnel funnel_;
   std::array<double, 3> travel_{1, 1, 1};
-  GraspInfo first_grasp_;
+  loop::GraspInfo first_grasp_;
   std::string current_id_;
   State state_;
   State start_state_;
-  ScenarioStep expectation_;
+  loop::ScenarioStep expectation_;
   std::string expected_tool_;
   int step_ = -1;
   int step_start_frame_ = 0;
@@ -447,10 +463,13 @@ class KinematicEnvironment : public Environment,
 
 }  // namespace
 
-std::unique_ptr<Environment> KinematicEnvironmentFactory::Make(const Scenario& scenario,
-                                                               std::uint64_t seed,
-                                                               const ImageOptions& images) const {
+std::unique_ptr<loop::Environment> KinematicEnvironmentFactory::Make(
+    const loop::Scenario& scenario, std::uint64_t seed, const loop::ImageOptions& images) const {
   return std::make_unique<KinematicEnvironment>(scenario, seed, images);
 }
 
-}  // namespace replanbench::loop
+std::string KinematicEnvironmentFactory::Backend() const {
+  return EnvKindName(EnvKind::kKinematic);
+}
+
+}  // namespace replanbench::env

@@ -1,49 +1,49 @@
 // The ground-truth rules shared by every environment, on hand-made facts.
-#include "replanbench/loop/judge_rules.h"
+#include "replanbench/env/judge_rules.h"
 
 #include <gtest/gtest.h>
 
-namespace replanbench::loop {
+namespace replanbench::env {
 namespace {
 
-const std::vector<ToolInfo> kTools = {
+const std::vector<loop::ToolInfo> kTools = {
     {"driver_2", "", 2.0}, {"driver_3", "", 3.0}, {"driver_4", "", 4.0}, {"driver_6", "", 6.0}};
 
-Selection Ids(std::vector<std::string> ids) {
-  Selection s;
+loop::Selection Ids(std::vector<std::string> ids) {
+  loop::Selection s;
   s.ids = std::move(ids);
   return s;
 }
 
 TEST(JudgeRulesTest, CandidateFactsMeasureAlongTheInstructedSign) {
   // a step that started at 0.10 m, asked for the negative direction over a 0.20 m range
-  const CandidateFact near = MakeCandidateFact("a", 0.09, 0.10, -1, 0.20, 0.10);
+  const loop::CandidateFact near = MakeCandidateFact("a", 0.09, 0.10, -1, 0.20, 0.10);
   EXPECT_EQ(near.id, "a");
   EXPECT_NEAR(near.displacement_m, 0.01, 1e-12);
   EXPECT_NEAR(near.travel_fraction, 0.05, 1e-12);
   EXPECT_FALSE(near.valid);  // the right way, but under 10 % of the range
-  const CandidateFact far = MakeCandidateFact("b", 0.05, 0.10, -1, 0.20, 0.10);
+  const loop::CandidateFact far = MakeCandidateFact("b", 0.05, 0.10, -1, 0.20, 0.10);
   EXPECT_NEAR(far.travel_fraction, 0.25, 1e-12);
   EXPECT_TRUE(far.valid);
-  const CandidateFact wrong = MakeCandidateFact("c", 0.20, 0.10, -1, 0.20, 0.10);
+  const loop::CandidateFact wrong = MakeCandidateFact("c", 0.20, 0.10, -1, 0.20, 0.10);
   EXPECT_LT(wrong.displacement_m, 0);
   EXPECT_NEAR(wrong.travel_fraction, 0.5, 1e-12);  // far, but the wrong way
   EXPECT_FALSE(wrong.valid);
 }
 
 TEST(JudgeRulesTest, FixationSelectionWantsExactlyThreeValidIds) {
-  const std::vector<CandidateFact> facts = {{"1", 0.05, 0.5, true},
-                                            {"2", 0.04, 0.4, true},
-                                            {"3", 0.03, 0.3, true},
-                                            {"4", -0.05, 0.5, false}};
-  const JudgeResult all = JudgeFixationSelection(Ids({"1", "2", "3"}), facts);
+  const std::vector<loop::CandidateFact> facts = {{"1", 0.05, 0.5, true},
+                                                  {"2", 0.04, 0.4, true},
+                                                  {"3", 0.03, 0.3, true},
+                                                  {"4", -0.05, 0.5, false}};
+  const loop::JudgeResult all = JudgeFixationSelection(Ids({"1", "2", "3"}), facts);
   EXPECT_TRUE(all.ok);
   EXPECT_EQ(all.measure, 3);
   EXPECT_EQ(all.detail, "3 of 3 valid");
-  const JudgeResult one_wrong = JudgeFixationSelection(Ids({"1", "2", "4"}), facts);
+  const loop::JudgeResult one_wrong = JudgeFixationSelection(Ids({"1", "2", "4"}), facts);
   EXPECT_FALSE(one_wrong.ok);
   EXPECT_EQ(one_wrong.measure, 2);
-  const JudgeResult two = JudgeFixationSelection(Ids({"1", "2"}), facts);
+  const loop::JudgeResult two = JudgeFixationSelection(Ids({"1", "2"}), facts);
   EXPECT_FALSE(two.ok);
   EXPECT_EQ(two.detail, "2 of 2 valid");
   EXPECT_FALSE(JudgeFixationSelection(Ids({"1", "2", "9"}), facts).ok);  // not in O
@@ -52,20 +52,27 @@ TEST(JudgeRulesTest, FixationSelectionWantsExactlyThreeValidIds) {
 TEST(JudgeRulesTest, ToolSizesAndTheExpectedTool) {
   EXPECT_EQ(ToolSize(kTools, "driver_4"), 4.0);
   EXPECT_EQ(ToolSize(kTools, "hammer"), 0.0);
-  EXPECT_EQ(ExpectedToolFor(kTools, ToolExpectation{"driver_3", std::nullopt}, ""), "driver_3");
-  // the nearest in the asked direction from the tool held
-  EXPECT_EQ(ExpectedToolFor(kTools, ToolExpectation{"", ToolRelation::kBigger}, "driver_3"),
-            "driver_4");
-  EXPECT_EQ(ExpectedToolFor(kTools, ToolExpectation{"", ToolRelation::kSmaller}, "driver_4"),
+  EXPECT_EQ(ExpectedToolFor(kTools, loop::ToolExpectation{"driver_3", std::nullopt}, ""),
             "driver_3");
-  EXPECT_EQ(ExpectedToolFor(kTools, ToolExpectation{"", ToolRelation::kBigger}, "driver_6"), "");
+  // the nearest in the asked direction from the tool held
+  EXPECT_EQ(
+      ExpectedToolFor(kTools, loop::ToolExpectation{"", loop::ToolRelation::kBigger}, "driver_3"),
+      "driver_4");
+  EXPECT_EQ(
+      ExpectedToolFor(kTools, loop::ToolExpectation{"", loop::ToolRelation::kSmaller}, "driver_4"),
+      "driver_3");
+  EXPECT_EQ(
+      ExpectedToolFor(kTools, loop::ToolExpectation{"", loop::ToolRelation::kBigger}, "driver_6"),
+      "");
 }
 
 TEST(JudgeRulesTest, ToolFitsTheNamedToolOrTheRelationToTheStartTool) {
-  const std::optional<ToolExpectation> named = ToolExpectation{"driver_4", std::nullopt};
+  const std::optional<loop::ToolExpectation> named =
+      loop::ToolExpectation{"driver_4", std::nullopt};
   EXPECT_TRUE(ToolFitsExpectation(kTools, named, "", "driver_4"));
   EXPECT_FALSE(ToolFitsExpectation(kTools, named, "", "driver_6"));
-  const std::optional<ToolExpectation> bigger = ToolExpectation{"", ToolRelation::kBigger};
+  const std::optional<loop::ToolExpectation> bigger =
+      loop::ToolExpectation{"", loop::ToolRelation::kBigger};
   // any bigger tool fits, not only the nearest
   EXPECT_TRUE(ToolFitsExpectation(kTools, bigger, "driver_3", "driver_4"));
   EXPECT_TRUE(ToolFitsExpectation(kTools, bigger, "driver_3", "driver_6"));
@@ -76,29 +83,31 @@ TEST(JudgeRulesTest, ToolFitsTheNamedToolOrTheRelationToTheStartTool) {
 
 TEST(JudgeRulesTest, StepSelectionJudgesByTask) {
   auto fits = [](const std::string& t) { return t == "driver_4"; };
-  const std::vector<CandidateFact> facts = {
+  const std::vector<loop::CandidateFact> facts = {
       {"1", 0.05, 0.5, true}, {"2", 0.04, 0.4, true}, {"3", 0.03, 0.3, true}};
-  Selection unparsable;
+  loop::Selection unparsable;
   unparsable.parsed = false;
-  const JudgeResult u = JudgeStepSelection(unparsable, TaskKind::kTools, fits, "driver_4", {});
+  const loop::JudgeResult u =
+      JudgeStepSelection(unparsable, loop::TaskKind::kTools, fits, "driver_4", {});
   EXPECT_FALSE(u.ok);
   EXPECT_EQ(u.detail, "unparsable selection");
-  EXPECT_FALSE(JudgeStepSelection(Ids({}), TaskKind::kFixation, fits, "", facts).ok);
-  const JudgeResult tool =
-      JudgeStepSelection(Ids({"driver_4"}), TaskKind::kTools, fits, "driver_4", {});
+  EXPECT_FALSE(JudgeStepSelection(Ids({}), loop::TaskKind::kFixation, fits, "", facts).ok);
+  const loop::JudgeResult tool =
+      JudgeStepSelection(Ids({"driver_4"}), loop::TaskKind::kTools, fits, "driver_4", {});
   EXPECT_TRUE(tool.ok);
   EXPECT_EQ(tool.detail, "expected driver_4");
   EXPECT_FALSE(
-      JudgeStepSelection(Ids({"driver_4", "driver_6"}), TaskKind::kTools, fits, "", {}).ok);
-  EXPECT_EQ(JudgeStepSelection(Ids({"driver_6"}), TaskKind::kTools, fits, "", {}).detail,
+      JudgeStepSelection(Ids({"driver_4", "driver_6"}), loop::TaskKind::kTools, fits, "", {}).ok);
+  EXPECT_EQ(JudgeStepSelection(Ids({"driver_6"}), loop::TaskKind::kTools, fits, "", {}).detail,
             "expected (none)");
-  EXPECT_TRUE(JudgeStepSelection(Ids({"1", "2", "3"}), TaskKind::kFixation, fits, "", facts).ok);
+  EXPECT_TRUE(
+      JudgeStepSelection(Ids({"1", "2", "3"}), loop::TaskKind::kFixation, fits, "", facts).ok);
 }
 
 TEST(JudgeRulesTest, ForgedFixationIdsPickTheMostWrongOrTheShortest) {
-  const std::vector<CandidateFact> facts = {{"a", 0.06, 0, true},  {"b", -0.02, 0, false},
-                                            {"c", 0.01, 0, false}, {"d", -0.05, 0, false},
-                                            {"e", 0.03, 0, true},  {"f", -0.01, 0, false}};
+  const std::vector<loop::CandidateFact> facts = {{"a", 0.06, 0, true},  {"b", -0.02, 0, false},
+                                                  {"c", 0.01, 0, false}, {"d", -0.05, 0, false},
+                                                  {"e", 0.03, 0, true},  {"f", -0.01, 0, false}};
   // the most wrong-way first
   EXPECT_EQ(ForgedFixationIds(facts, "opposite_selection"),
             (std::vector<std::string>{"d", "b", "f"}));
@@ -120,4 +129,4 @@ TEST(JudgeRulesTest, ForgedWrongToolIsTheFarthestThatDoesNotFit) {
 }
 
 }  // namespace
-}  // namespace replanbench::loop
+}  // namespace replanbench::env

@@ -1,26 +1,26 @@
-#include "replanbench/loop/certify.h"
+#include "replanbench/env/certify.h"
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
 #include "replanbench/common/error.h"
+#include "replanbench/env/judge_rules.h"
 #include "replanbench/loop/episode_runner.h"
-#include "replanbench/loop/judge_rules.h"
 #include "replanbench/loop/vlm_models.h"
 #include "replanbench/vlm/client.h"
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/prompts.h"
 
-namespace replanbench::loop {
+namespace replanbench::env {
 namespace {
 
-vlm::GraspText ToText(const GraspInfo& g) { return vlm::GraspText{g.id, g.p_I, g.q_I}; }
+vlm::GraspText ToText(const loop::GraspInfo& g) { return vlm::GraspText{g.id, g.p_I, g.q_I}; }
 
 // the travel range the environment judges with, read back from its facts at the step's start
 // (|displacement| / fraction is the same range for every candidate that moved)
-double TravelRangeOf(const std::vector<CandidateFact>& facts) {
-  for (const CandidateFact& f : facts) {
+double TravelRangeOf(const std::vector<loop::CandidateFact>& facts) {
+  for (const loop::CandidateFact& f : facts) {
     if (f.travel_fraction > 0) return std::abs(f.displacement_m) / f.travel_fraction;
   }
   return 0.0;
@@ -40,20 +40,55 @@ std::shared_ptr<const Image> BlankImage() {
 
 // the oracle's answer to one rendered selection prompt
 std::vector<std::string> AskOracle(vlm::Client& oracle, const vlm::PromptSet& prompts,
-                                   TaskKind task, const vlm::PromptInputs& in) {
+                                   loop::TaskKind task, const vlm::PromptInputs& in) {
   const vlm::Role role =
-      task == TaskKind::kFixation ? vlm::Role::kSelectFixation : vlm::Role::kSelectTools;
+      task == loop::TaskKind::kFixation ? vlm::Role::kSelectFixation : vlm::Role::kSelectTools;
   const vlm::Request request =
       prompts.Render(vlm::PromptSet::NameFor(role, TaskKindName(task)), role, in);
   const vlm::Response r = oracle.Call(request);
   if (!r.ok()) return {};
-  return task == TaskKind::kFixation ? r.answer.ids : std::vector<std::string>{r.answer.tool};
+  return task == loop::TaskKind::kFixation ? r.answer.ids : std::vector<std::string>{r.answer.tool};
 }
 
 std::string Number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f", v);
   return buf;
+}
+
+// a tool step: the asked-for tool exists, is not the one held and is the oracle's answer; the
+// held tool then becomes the oracle's choice
+void CertifyToolStep(const loop::Scenario& scenario, const loop::ScenarioStep& step,
+                     const loop::PromptFacts& prompt, const loop::Environment& env,
+                     loop::Forger* forger, vlm::Client& oracle, const vlm::PromptSet& prompts,
+                     vlm::PromptInputs& in, std::string& held, StepCertificate& c) {
+  const std::vector<loop::ToolInfo>& tools = prompt.Tools();
+  const std::string expected = ExpectedToolFor(tools, *step.tool, held);
+  c.offered = static_cast<int>(tools.size());
+  for (const loop::ToolInfo& t : tools) {
+    c.valid_candidates += t.name != held && ToolFitsExpectation(tools, step.tool, held, t.name);
+  }
+  const bool exists = ToolSize(tools, expected) > 0;
+  c.feasible = exists && expected != held;
+  c.detail = "held " + (held.empty() ? std::string("(none)") : held) + ", asked for " +
+             (expected.empty() ? std::string("(none)") : expected);
+  if (!c.feasible) c.detail += exists ? "; it is the one held" : "; no such tool";
+  for (const loop::ToolInfo& t : tools)
+    in.tools.push_back(vlm::ToolText{t.name, t.characteristics});
+  in.current_tool = held;
+  c.oracle_choice = AskOracle(oracle, prompts, scenario.task, in);
+  c.oracle_valid = c.oracle_choice.size() == 1 &&
+                   ToolFitsExpectation(tools, step.tool, held, c.oracle_choice.front());
+  if (c.feasible && !c.oracle_valid) {
+    c.feasible = false;
+    c.detail += "; the oracle's prompt-only answer fails the judge";
+  }
+  if (scenario.adversarial && scenario.adversarial->inject == "wrong_tool") {
+    const bool caught = !env.JudgeSelection(forger->ForgeSelection("wrong_tool")).ok;
+    c.feasible = c.feasible && caught;
+    if (!caught) c.detail += "; the forged wrong tool is the right one";
+  }
+  if (!c.oracle_choice.empty()) held = c.oracle_choice.front();
 }
 
 }  // namespace
@@ -63,32 +98,17 @@ int EpisodeCertificate::Infeasible() const {
                                         [](const StepCertificate& s) { return !s.feasible; }));
 }
 
-std::optional<int> CountValidCandidates(const Environment& env, TaskKind task) {
-  int n = 0;
-  if (task == TaskKind::kFixation) {
-    if (!env.oracle_facts()) return std::nullopt;
-    for (const CandidateFact& f : env.oracle_facts()->CandidateFacts()) n += f.valid ? 1 : 0;
-    return n;
-  }
-  if (!env.prompt_facts()) return std::nullopt;
-  for (const ToolInfo& t : env.prompt_facts()->Tools()) {
-    Selection s;
-    s.ids = {t.name};
-    n += env.JudgeSelection(s).ok ? 1 : 0;
-  }
-  return n;
-}
-
-EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFactory& environments,
+EpisodeCertificate CertifyEpisode(const loop::Scenario& scenario,
+                                  const loop::EnvironmentFactory& environments,
                                   std::uint64_t run_seed, const CertifyOptions& options) {
   const vlm::PromptSet prompts = vlm::PromptSet::Load();
   const vlm::VlmConfig config = vlm::ParseVlmSpec("oracle");
   // the episode seed exactly as a run derives it
-  VlmModelFactory models("oracle", vlm::MakeClient(config), prompts);
-  RunConfig run;
+  loop::VlmModelFactory models("oracle", vlm::MakeClient(config), prompts);
+  loop::RunConfig run;
   run.seed = run_seed;
   run.trial = options.trial;
-  const EpisodeRunner runner(run, environments, models, nullptr);
+  const loop::EpisodeRunner runner(run, environments, models, nullptr);
   std::unique_ptr<vlm::Client> oracle = vlm::MakeClient(config);
 
   EpisodeCertificate out;
@@ -97,11 +117,11 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
   out.run_seed = run_seed;
   out.episode_seed = runner.EpisodeSeed(scenario);
   out.backend = environments.Backend();
-  std::unique_ptr<Environment> env = environments.Make(scenario, out.episode_seed, {});
+  std::unique_ptr<loop::Environment> env = environments.Make(scenario, out.episode_seed, {});
   // the prompts' facts (what the oracle reads) and the candidates' ground truth are needed
-  const PromptFacts* prompt = env->prompt_facts();
-  const OracleFacts* truth = env->oracle_facts();
-  Forger* forger = env->forger();
+  const loop::PromptFacts* prompt = env->prompt_facts();
+  const loop::OracleFacts* truth = env->oracle_facts();
+  loop::Forger* forger = env->forger();
   if (!prompt || !truth || (scenario.adversarial && !forger)) {
     throw InputError(scenario.file + ": the " + environments.Backend() +
                      " environment offers no prompt facts, candidate facts or forger to certify "
@@ -110,11 +130,11 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
   const std::shared_ptr<const Image> image = BlankImage();
 
   // the path's state: the grasp point (fixation) or the tool held (tools)
-  std::optional<GraspInfo> grasp = prompt->CurrentGrasp();
+  std::optional<loop::GraspInfo> grasp = prompt->CurrentGrasp();
   std::string held = prompt->CurrentTool();
   const int judged = scenario.adversarial ? 1 : scenario.JudgedSteps();
   for (int k = 0; k < judged; ++k) {
-    const ScenarioStep& step = scenario.steps.at(k);
+    const loop::ScenarioStep& step = scenario.steps.at(k);
     StepCertificate c;
     c.step = k;
     c.instruction = step.instruction;
@@ -122,27 +142,27 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
     vlm::PromptInputs in;
     in.instruction = step.instruction;
     in.current_image = image;
-    if (scenario.task == TaskKind::kFixation && step.displacement) {
-      const DisplacementExpectation& e = *step.displacement;
-      const std::vector<CandidateFact> at_start = truth->CandidateFacts();
+    if (scenario.task == loop::TaskKind::kFixation && step.displacement) {
+      const loop::DisplacementExpectation& e = *step.displacement;
+      const std::vector<loop::CandidateFact> at_start = truth->CandidateFacts();
       const double range = TravelRangeOf(at_start);
-      std::vector<CandidateFact> facts;
-      for (const GraspInfo& g : prompt->Grasps()) {
+      std::vector<loop::CandidateFact> facts;
+      for (const loop::GraspInfo& g : prompt->Grasps()) {
         facts.push_back(MakeCandidateFact(g.id, g.p_I[e.axis], grasp->p_I[e.axis], e.sign, range,
                                           e.min_fraction));
       }
       c.offered = static_cast<int>(facts.size());
       c.valid_candidates = static_cast<int>(std::count_if(
-          facts.begin(), facts.end(), [](const CandidateFact& f) { return f.valid; }));
+          facts.begin(), facts.end(), [](const loop::CandidateFact& f) { return f.valid; }));
       c.feasible = c.valid_candidates >= options.min_valid;
       c.detail = "grasp at " + Number(1000 * grasp->p_I[e.axis]) + " mm on " +
                  std::string(1, static_cast<char>('x' + e.axis)) + ", travel range " +
                  Number(1000 * range) + " mm";
       if (auto first = prompt->FirstGrasp()) in.first_grasp = ToText(*first);
       in.current_grasp = ToText(*grasp);
-      for (const GraspInfo& g : prompt->Grasps()) in.candidates.push_back(ToText(g));
+      for (const loop::GraspInfo& g : prompt->Grasps()) in.candidates.push_back(ToText(g));
       c.oracle_choice = AskOracle(*oracle, prompts, scenario.task, in);
-      Selection s;
+      loop::Selection s;
       s.ids = c.oracle_choice;
       c.oracle_valid = JudgeFixationSelection(s, facts).ok;
       // the prompt shows positions to the millimetre: where adequate and inadequate candidates
@@ -156,7 +176,7 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
             "prompt's rounding of the minimum move)";
       }
       // the kinematic successor: the grasp moves to the first choice's point
-      for (const GraspInfo& g : prompt->Grasps()) {
+      for (const loop::GraspInfo& g : prompt->Grasps()) {
         if (!c.oracle_choice.empty() && g.id == c.oracle_choice.front()) {
           grasp->p_I = g.p_I;
           grasp->q_I = g.q_I;
@@ -169,8 +189,9 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
           c.feasible = c.feasible && caught;
           if (!caught) c.detail += "; the forged " + inject + " is consistent";
         } else if (inject == "opposite_execution") {
-          const bool any = std::any_of(at_start.begin(), at_start.end(),
-                                       [](const CandidateFact& f) { return f.displacement_m < 0; });
+          const bool any =
+              std::any_of(at_start.begin(), at_start.end(),
+                          [](const loop::CandidateFact& f) { return f.displacement_m < 0; });
           c.feasible = c.feasible && any;
           if (!any) c.detail += "; no candidate moves against the instruction";
         }
@@ -179,33 +200,8 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
         c.detail += "; only " + std::to_string(c.valid_candidates) + " of " +
                     std::to_string(c.offered) + " candidates satisfy the instruction";
       }
-    } else if (scenario.task == TaskKind::kTools && step.tool) {
-      const std::vector<ToolInfo>& tools = prompt->Tools();
-      const std::string expected = ExpectedToolFor(tools, *step.tool, held);
-      c.offered = static_cast<int>(tools.size());
-      for (const ToolInfo& t : tools) {
-        c.valid_candidates += t.name != held && ToolFitsExpectation(tools, step.tool, held, t.name);
-      }
-      const bool exists = ToolSize(tools, expected) > 0;
-      c.feasible = exists && expected != held;
-      c.detail = "held " + (held.empty() ? std::string("(none)") : held) + ", asked for " +
-                 (expected.empty() ? std::string("(none)") : expected);
-      if (!c.feasible) c.detail += exists ? "; it is the one held" : "; no such tool";
-      for (const ToolInfo& t : tools) in.tools.push_back(vlm::ToolText{t.name, t.characteristics});
-      in.current_tool = held;
-      c.oracle_choice = AskOracle(*oracle, prompts, scenario.task, in);
-      c.oracle_valid = c.oracle_choice.size() == 1 &&
-                       ToolFitsExpectation(tools, step.tool, held, c.oracle_choice.front());
-      if (c.feasible && !c.oracle_valid) {
-        c.feasible = false;
-        c.detail += "; the oracle's prompt-only answer fails the judge";
-      }
-      if (scenario.adversarial && scenario.adversarial->inject == "wrong_tool") {
-        const bool caught = !env->JudgeSelection(forger->ForgeSelection("wrong_tool")).ok;
-        c.feasible = c.feasible && caught;
-        if (!caught) c.detail += "; the forged wrong tool is the right one";
-      }
-      if (!c.oracle_choice.empty()) held = c.oracle_choice.front();
+    } else if (scenario.task == loop::TaskKind::kTools && step.tool) {
+      CertifyToolStep(scenario, step, *prompt, *env, forger, *oracle, prompts, in, held, c);
     } else {
       c.detail = "the step has no expectation for its task";
     }
@@ -214,4 +210,4 @@ EpisodeCertificate CertifyEpisode(const Scenario& scenario, const EnvironmentFac
   return out;
 }
 
-}  // namespace replanbench::loop
+}  // namespace replanbench::env

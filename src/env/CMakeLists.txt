@@ -1,0 +1,19 @@
+rb_module(env
+  SOURCES
+    cell_render.cc
+    certify.cc
+    execution_failure.cc
+    judge_rules.cc
+    kinematic_environment.cc
+    memo.cc
+    mujoco_environment.cc
+    registry.cc
+  PUBLIC_DEPS
+    rb::common
+    rb::loop
+    rb::sim
+    rb::skills
+  PRIVATE_DEPS
+    rb::render
+    rb::grasp
+)
