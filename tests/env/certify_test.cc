@@ -30,7 +30,8 @@ std::set<std::uint64_t> GridSeeds() {
 
 TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
   const KinematicEnvironmentFactory env;
-  const std::vector<loop::Scenario> library = loop::LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios");
+  const std::vector<loop::Scenario> library =
+      loop::LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios");
   ASSERT_EQ(library.size(), 70u);
   const std::set<std::uint64_t> seeds = GridSeeds();
   ASSERT_FALSE(seeds.empty());
