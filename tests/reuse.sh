@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reused executions and captures change no result (loop::MujocoEnvironmentFactory): a small
+# Reused executions and captures change no result (env::MemoEnvironmentFactory): a small
 # MuJoCo grid (a Table 3 trial, the same trial with a wrong-candidate and a grasp-slip fault, a
 # tool-preparation trial; the synthetic o4-mini profile and the oracle; corrections none and
 # full) is played with reuse at --jobs 2 and with --no-reuse at --jobs 1. The reuse run must

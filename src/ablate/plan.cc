@@ -85,12 +85,12 @@ std::string Span(double seconds) {
 
 // the harness's CPU time per judged step where the run plays, and what the figure rests on
 void EstimateCpu(const PlanOptions& o, Plan* plan) {
-  if (o.env == "kinematic") {
+  if (o.env == env::EnvKind::kKinematic) {
     plan->cpu_step_s = kCpuStepKinematic;
     plan->cpu_basis = "kinematic stand-in; a stated constant of 4 ms a step";
     return;
   }
-  const bool full = o.physics == "full";
+  const bool full = o.physics == skills::PhysicsMode::kFull;
   plan->cpu_step_s =
       kCpuStepHybrid * (full ? kFullPhysicsFactor : 1.0) * (o.reuse ? 1.0 : kNoReuseFactor);
   plan->cpu_basis = std::string("MuJoCo cell, ") + (full ? "full" : "hybrid") + " physics, memo " +

@@ -39,6 +39,12 @@ struct AblateCliOptions {
   ablate::PlanLimits limits;
 };
 
+// --env, when given (the grid's env otherwise)
+std::optional<env::EnvKind> EnvOverride(const AblateCliOptions& c) {
+  if (c.env.empty()) return std::nullopt;
+  return env::ParseEnvKindOrThrow(c.env, "--env");
+}
+
 // the command line's checks, before anything is played (--plan runs them too)
 void CheckOptions(const AblateCliOptions& c, ablate::Grid* grid) {
   if (!c.seeds.empty()) {
@@ -58,9 +64,8 @@ void CheckOptions(const AblateCliOptions& c, ablate::Grid* grid) {
   if (c.jobs < 1) {
     throw InputError("--jobs: expected an integer >= 1, found " + std::to_string(c.jobs));
   }
-  std::optional<env::EnvKind> env_override;
-  if (!c.env.empty()) env_override = env::ParseEnvKindOrThrow(c.env, "--env");
-  const skills::PhysicsMode physics = env::ParsePhysicsOrThrow(c.physics, "--physics");
+  EnvOverride(c);
+  env::ParsePhysicsOrThrow(c.physics, "--physics");
   if (!(c.limits.warn_cost_usd >= 0) || !(c.limits.warn_hours >= 0)) {
     throw InputError("--warn-cost-usd / --warn-hours: expected numbers >= 0");
   }
@@ -71,8 +76,8 @@ Exit PrintPlan(const AblateCliOptions& c, const ablate::Grid& grid,
   ablate::PlanOptions options;
   options.jobs = c.jobs;
   options.max_in_flight = c.max_in_flight;
-  options.env = c.env.empty() ? grid.env : c.env;
-  options.physics = c.physics;
+  options.env = EnvOverride(c).value_or(grid.env);
+  options.physics = env::ParsePhysicsOrThrow(c.physics, "--physics");
   options.reuse = !c.no_reuse;
   options.cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const ablate::Plan plan = ablate::MakePlan(grid, library, options);
@@ -91,8 +96,8 @@ ablate::AblateOptions MakeAblateOptions(const AblateCliOptions& c, const ablate:
   o.replay_changed = c.replay_changed;
   o.jobs = c.jobs;
   o.shard = shard;
-  o.env_override = env_override;
-  o.world.physics = physics;
+  o.env_override = EnvOverride(c);
+  o.world.physics = env::ParsePhysicsOrThrow(c.physics, "--physics");
   o.world.reuse = !c.no_reuse;
   o.client.dump_requests_dir = c.dump_requests;
   if (!c.cassette.empty()) {
@@ -165,7 +170,7 @@ Exit RunAblate(const AblateCliOptions& c) {
       "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
       grid.name.c_str(), c.grid.c_str(), grid.vlms.size(), grid.experiments.size(),
       grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
-      env::EnvKindName(env_override.value_or(grid.env)), c.out.c_str());
+      env::EnvKindName(o.env_override.value_or(grid.env)), c.out.c_str());
   if (synthetic) {
     std::printf(
         "ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "

@@ -1,5 +1,5 @@
 // replanbench certify: does every step of the scenarios offer enough candidates that satisfy its
-// instruction along the oracle's path, for every seed the grids use (loop/certify.h)?
+// instruction along the oracle's path, for every seed the grids use (env/certify.h)?
 #include <cstdio>
 #include <filesystem>
 #include <fstream>

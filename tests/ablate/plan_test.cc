@@ -135,10 +135,10 @@ TEST(PlanTest, TheShippedPaperGridTakesTheHarnessCpuTimeOnly) {
   EXPECT_LT(p.wall_s, 3600);
   EXPECT_EQ(p.cpu_s, p.steps * p.cpu_step_s);
   PlanOptions full = At(2, 0, 2);
-  full.physics = "full";
+  full.physics = skills::PhysicsMode::kFull;
   EXPECT_GT(MakePlan(grid, lib, full).cpu_s, p.cpu_s);
   PlanOptions kinematic = At(2, 0, 2);
-  kinematic.env = "kinematic";
+  kinematic.env = env::EnvKind::kKinematic;
   EXPECT_LT(MakePlan(grid, lib, kinematic).cpu_s, p.cpu_s);
   const std::string text = FormatPlan(p);
   EXPECT_NE(text.find("API time: none (built in)"), std::string::npos) << text;

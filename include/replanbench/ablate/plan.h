@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "replanbench/ablate/grid.h"
+#include "replanbench/env/registry.h"
 
 namespace replanbench::ablate {
 
@@ -44,8 +45,8 @@ struct VlmPlan {
 struct PlanOptions {
   int jobs = 1;
   int max_in_flight = 0;
-  std::string env = "mujoco";  // the grid's, or --env
-  std::string physics = "hybrid";
+  env::EnvKind env = env::EnvKind::kMujoco;  // the grid's, or --env
+  skills::PhysicsMode physics = skills::PhysicsMode::kHybrid;
   bool reuse = true;  // the execution and capture memo (--no-reuse turns it off)
   int cores = 1;      // cores the workers share (the host's)
 };
