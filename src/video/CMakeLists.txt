@@ -11,6 +11,7 @@ rb_module(video
     rb::store
   PRIVATE_DEPS
     rb::loop
+    rb::env
     rb::render
     PkgConfig::FFMPEG
 )

@@ -6,8 +6,9 @@
 #include <set>
 
 #include "replanbench/common/provenance.h"
+#include "replanbench/env/mujoco_environment.h"
+#include "replanbench/env/registry.h"
 #include "replanbench/loop/episode_runner.h"
-#include "replanbench/loop/mujoco_environment.h"
 #include "replanbench/loop/resume.h"
 #include "replanbench/store/reader.h"
 #include "replanbench/video/motion.h"
@@ -251,12 +252,13 @@ std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRu
     throw InputError(dir + ": episode " + e.key +
                      " is an isolated adversarial check (a forged input): it is not replayed");
   }
-  loop::MujocoEnvironmentOptions mo;
+  env::MujocoEnvironmentOptions mo;
   std::tie(mo.width, mo.height) = StoredImageSize(e);
-  mo.physics = physics == inputs.end() ? "hybrid" : physics->second;
-  mo.reuse_executions = false;  // every execution is played (and recorded)
+  if (physics != inputs.end())
+    mo.physics = env::ParsePhysicsOrThrow(physics->second, dir + ": physics");
+  // no memo around the cell: every execution is played (and recorded)
   const std::shared_ptr<const sim::World> world = sim::World::LoadCell();
-  const loop::MujocoEnvironmentFactory cell(world, mo);
+  const env::MujocoEnvironmentFactory cell(world, mo);
   Recording capture(1.0 / request.fps);
   capture.request = &request;
   const RecordingFactory recording(cell, &capture);
