@@ -363,11 +363,9 @@ class MujocoEnvironment : public loop::Environment,
   loop::ExecutionResult Play(const loop::ExecuteRequest& request) {
     const std::string fault_name = FaultAt(request);
     skills::FaultSpec fault;
-    if (!fault_name.empty()) {
-      const auto kind = skills::ParseFaultKind(fault_name);
-      RB_CHECK(kind.has_value());
-      fault.kind = *kind;
-    }
+    const auto kind = skills::ParseFaultKind(fault_name);  // "" is no fault
+    RB_CHECK(fault_name.empty() || kind.has_value());
+    if (kind) fault.kind = *kind;
     const std::string& target = request.selection->ids.front();
     loop::ExecutionResult r;
     if (scenario_.task == loop::TaskKind::kFixation) {

@@ -174,6 +174,13 @@ std::string PaperText(const PaperValue& pv) {
 
 }  // namespace
 
+// What the Basis column says of a synthetic cell.
+constexpr const char* kBasisNote =
+    "Basis (synthetic profiles), from configs/calibration.json: fitted = scripts/calibrate.py "
+    "fitted the named profile parameter to this cell (docs/calibration.md gives the fit and its "
+    "residuals); set by hand = the cell was read when a parameter was chosen by hand (the "
+    "reason follows); predicted = nothing was tuned to this cell.";
+
 Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells) {
   Table t;
   t.id = "paper_comparison";
@@ -287,11 +294,7 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
       "the paper's error where fewer steps were reached. Table 1 and the adversarial checks: "
       "the printed k/n. Latency: the paper gives no spread, so its value is taken as exact and "
       "the interval is this run's normal interval of the mean over calls minus it.");
-  t.notes.push_back(
-      "Basis (synthetic profiles), from configs/calibration.json: fitted = scripts/calibrate.py "
-      "fitted the named profile parameter to this cell (docs/calibration.md gives the fit and its "
-      "residuals); set by hand = the cell was read when a parameter was chosen by hand (the "
-      "reason follows); predicted = nothing was tuned to this cell.");
+  t.notes.push_back(kBasisNote);
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
   return t;
 }
