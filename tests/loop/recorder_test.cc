@@ -104,10 +104,9 @@ TEST_F(RecorderTest, AnExecutedAttemptAndItsStepBecomeRows) {
   EXPECT_EQ(result.steps_success, a.state_judge->ok ? 1 : 0);
   EXPECT_EQ(result.step_outcomes.at("Success"), 1);
 
-  const auto steps = db_->ReadSteps(row_.Key());
-  ASSERT_TRUE(steps) << steps.error().ToString();
-  ASSERT_EQ(steps->size(), 1u);
-  const store::StepRecord& r = steps->front();
+  const std::vector<store::StepRecord> steps = db_->ReadSteps(row_.Key());
+  ASSERT_EQ(steps.size(), 1u);
+  const store::StepRecord& r = steps.front();
   EXPECT_EQ(r.outcome, store::Outcome::kSuccess);
   EXPECT_EQ(r.final_selection, valid);
   EXPECT_EQ(r.judge_selection_valid, true);
@@ -132,10 +131,9 @@ TEST_F(RecorderTest, UnplayedStepsAreInfrastructureErrorsWithTheFunnel) {
   recorder.RecordUnplayedSteps(Funnel{100, 40, 0, 0}, "no candidate is reachable");
   EXPECT_EQ(result.steps, scenario_.JudgedSteps());
   EXPECT_EQ(result.steps_success, 0);
-  const auto steps = db_->ReadSteps(row_.Key());
-  ASSERT_TRUE(steps);
-  ASSERT_EQ(static_cast<int>(steps->size()), scenario_.JudgedSteps());
-  for (const store::StepRecord& r : *steps) {
+  const std::vector<store::StepRecord> steps = db_->ReadSteps(row_.Key());
+  ASSERT_EQ(static_cast<int>(steps.size()), scenario_.JudgedSteps());
+  for (const store::StepRecord& r : steps) {
     EXPECT_EQ(r.outcome, store::Outcome::kInfraError);
     EXPECT_EQ(r.error, "no candidate is reachable");
     EXPECT_EQ(r.funnel.sampled, 100);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -18,7 +19,9 @@ using Corrections = store::CorrectionMode;
 // "none", "internal", "external", "full".
 inline const char* CorrectionsName(Corrections c) { return store::CorrectionModeName(c); }
 inline bool ParseCorrections(std::string_view s, Corrections* out) {
-  return store::ParseCorrectionMode(s, out);
+  const std::optional<Corrections> c = store::ParseCorrectionMode(s);
+  if (c) *out = *c;
+  return c.has_value();
 }
 inline bool InternalOn(Corrections c) {
   return c == Corrections::kInternal || c == Corrections::kFull;
