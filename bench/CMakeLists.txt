@@ -1,4 +1,4 @@
-# Google Benchmark programs (house style, practice 13: benchmarks are not tests).
+# Google Benchmark programs (benchmarks are not tests).
 add_executable(bench_render bench_render.cc)
 target_compile_options(bench_render PRIVATE ${RB_WARNINGS})
 target_link_libraries(bench_render PRIVATE rb::sim rb::render PkgConfig::OSMESA

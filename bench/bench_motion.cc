@@ -1,5 +1,5 @@
 // Motion benchmarks: the grasp-candidate funnel per stage and planning per candidate on the
-// cell's fixation keyframe, and one regrasp execution. Benchmarks are not tests (practice 13).
+// cell's fixation keyframe, and one regrasp execution. Benchmarks are not tests.
 #include <benchmark/benchmark.h>
 
 #include "replanbench/grasp/candidates.h"

@@ -4,7 +4,7 @@
 // external check, the judges and the step's database transaction. Table 3 trials are played
 // through Algorithm 1 on one thread (what `replanbench run --jobs 1` does); the step times are
 // the store's own per-step wall times (steps.wall_s), NotReached steps left out. Reports the
-// median (target <= 0.08 s on the 2-core machine, issue 14), p90 and mean, the median of the steps
+// median (target <= 0.08 s on the 2-core machine), p90 and mean, the median of the steps
 // that took one attempt (with corrections a step may execute up to three times), and the
 // per-episode set-up (the candidate funnel) beside them, in both physics modes
 // (skills::PhysicsMode: full, the reference, and hybrid, the default), and the median divided by
@@ -12,7 +12,7 @@
 // 0.5): after the trials (the best of three), and, since the host's slow phases last seconds,
 // also before each trial (ratio_interleaved: the median over steps of each step divided by the
 // yardstick taken just before its trial; the trials are played one by one). Benchmarks are
-// not tests (house style, practice 13).
+// not tests.
 //
 // Run: build/bench/bench_step [--benchmark_filter=...]   (RB_BENCH_KEEP=DIR keeps the databases)
 #include <benchmark/benchmark.h>

@@ -49,7 +49,7 @@ FIT_RESULTS = os.path.join(ROOT, "results", "calibration", "fit.json")
 PREDICTIONS = os.path.join(ROOT, "results", "calibration", "predictions.json")
 DOC = os.path.join(ROOT, "docs", "calibration.md")
 
-# The paper's qualitative findings that issue 13 asks the fitted profiles to reproduce as
+# The paper's qualitative findings the fitted profiles are checked to reproduce as
 # predictions (none of these cells is a declared target), declared in configs/calibration.json
 # ("findings"; the report's paper_findings table reads the same list) as (text, kind, cell,
 # value-or-cell): "ge" holds when the first cell's rate >= value; "lt" when the first cell's

@@ -12,7 +12,7 @@ if(TARGET replanbench)
                    ${PROJECT_SOURCE_DIR})
 endif()
 
-# the faults a new user meets, through the CLI (issue 15): locks, resume checks, strict inputs
+# the faults a new user meets, through the CLI: locks, resume checks, strict inputs
 if(TARGET replanbench)
   add_test(NAME faults
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh $<TARGET_FILE:replanbench>
@@ -49,7 +49,7 @@ if(TARGET replanbench)
   set_tests_properties(integrity_cli PROPERTIES TIMEOUT 300)
 endif()
 
-# same seed, same database whatever the load and --jobs (issue 12, item 6): a small MuJoCo grid
+# same seed, same database whatever the load and --jobs: a small MuJoCo grid
 # idle, under competing CPU load and with one job, compared without the volatile columns
 if(TARGET replanbench)
   add_test(NAME determinism_load

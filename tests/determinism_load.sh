@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Same seed, same results, whatever the load and --jobs (issue 12, item 6): a small MuJoCo grid
+# Same seed, same results, whatever the load and --jobs: a small MuJoCo grid
 # (two Table 3 trials, the synthetic o4-mini profile, corrections full; trial 13 is the one whose
 # candidate set once changed on a busy machine) is played three times:
 #   idle, --jobs 2;   under competing CPU load (2 x nproc `yes` processes), --jobs 2;   idle, --jobs 1

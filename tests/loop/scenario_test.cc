@@ -270,7 +270,7 @@ TEST(ScenarioTest, SymlinkLoopIsAnInputError) {
   fs::remove_all(dir);
 }
 
-// The committed library: counts and coverage the issue asks for.
+// The committed library: the counts and coverage it promises.
 TEST(ScenarioLibraryTest, Table1) {
   const auto all = LoadScenarios(std::filesystem::path(RB_SOURCE_DIR) / "scenarios" / "table1");
   int fixation = 0, tools = 0;
