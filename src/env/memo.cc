@@ -1,20 +1,22 @@
 #include "replanbench/env/memo.h"
 
+#include "replanbench/loop/forwarding_environment.h"
+
 namespace replanbench::env {
 namespace {
 
 // forwards everything to the inner environment, taking over executions and captures
-class MemoEnvironment : public loop::Environment {
+class MemoEnvironment : public loop::ForwardingEnvironment {
  public:
   MemoEnvironment(std::unique_ptr<loop::Environment> inner, Memoizable* memoizable,
                   MemoStore* store)
-      : inner_(std::move(inner)), memoizable_(memoizable), store_(store) {}
+      : ForwardingEnvironment(std::move(inner)), memoizable_(memoizable), store_(store) {}
 
   loop::ExecutionResult Execute(const loop::ExecuteRequest& request) override {
     const std::optional<std::string> key = memoizable_->ExecutionKey(request);
-    if (!key) return inner_->Execute(request);
+    if (!key) return inner().Execute(request);
     if (auto kept = store_->executions.Find(*key)) return memoizable_->TakeExecution(**kept);
-    loop::ExecutionResult r = inner_->Execute(request);
+    loop::ExecutionResult r = inner().Execute(request);
     if (std::shared_ptr<const Memoizable::Entry> e = memoizable_->KeepExecution(r)) {
       store_->executions.Put(*key, std::move(e));
     }
@@ -31,25 +33,7 @@ class MemoEnvironment : public loop::Environment {
     return memoizable_->EndCapture(index, label, **picture);
   }
 
-  const std::vector<loop::Candidate>& Candidates() const override { return inner_->Candidates(); }
-  loop::Funnel CandidateFunnel() const override { return inner_->CandidateFunnel(); }
-  void BeginStep(int step, const loop::ScenarioStep& expectation) override {
-    inner_->BeginStep(step, expectation);
-  }
-  loop::JudgeResult JudgeSelection(const loop::Selection& selection) const override {
-    return inner_->JudgeSelection(selection);
-  }
-  loop::TransitionJudgement JudgeTransition(int from, int to) const override {
-    return inner_->JudgeTransition(from, to);
-  }
-  int StepStartFrame() const override { return inner_->StepStartFrame(); }
-  int LastFrame() const override { return inner_->LastFrame(); }
-  const loop::PromptFacts* prompt_facts() const override { return inner_->prompt_facts(); }
-  const loop::OracleFacts* oracle_facts() const override { return inner_->oracle_facts(); }
-  loop::Forger* forger() override { return inner_->forger(); }
-
  private:
-  std::unique_ptr<loop::Environment> inner_;
   Memoizable* memoizable_;
   MemoStore* store_;
 };

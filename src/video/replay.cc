@@ -9,6 +9,7 @@
 #include "replanbench/env/mujoco_environment.h"
 #include "replanbench/env/registry.h"
 #include "replanbench/loop/episode_runner.h"
+#include "replanbench/loop/forwarding_environment.h"
 #include "replanbench/loop/resume.h"
 #include "replanbench/store/reader.h"
 #include "replanbench/video/motion.h"
@@ -83,45 +84,30 @@ struct Recording {
 };
 
 // The episode's environment with the recorder around each execution asked for.
-class RecordingEnvironment : public Environment {
+class RecordingEnvironment : public loop::ForwardingEnvironment {
  public:
   RecordingEnvironment(std::unique_ptr<Environment> inner, Recording* capture)
-      : inner_(std::move(inner)), capture_(capture) {}
+      : ForwardingEnvironment(std::move(inner)), capture_(capture) {}
   loop::ExecutionResult Execute(const loop::ExecuteRequest& r) override {
     const std::pair<int, int> key{r.step + 1, r.attempt + 1};
-    if (r.attempt < 0 || !capture_->Wanted(key.first, key.second)) return inner_->Execute(r);
+    if (r.attempt < 0 || !capture_->Wanted(key.first, key.second)) return inner().Execute(r);
     capture_->recorder.StartOnNextStep();
-    loop::ExecutionResult result = inner_->Execute(r);
+    loop::ExecutionResult result = inner().Execute(r);
     capture_->recorder.Stop();
     capture_->motions[key] = capture_->recorder.Take();
     return result;
   }
   // after images by their label: "step<s>.attempt<a>.after" (0-based, algorithm.cc)
   loop::Frame Capture(int index, const std::string& label) override {
-    loop::Frame f = inner_->Capture(index, label);
+    loop::Frame f = inner().Capture(index, label);
     int step = 0, attempt = 0;
     if (std::sscanf(label.c_str(), "step%d.attempt%d.after", &step, &attempt) == 2) {
       capture_->after[{step + 1, attempt + 1}] = f.image;
     }
     return f;
   }
-  const std::vector<loop::Candidate>& Candidates() const override { return inner_->Candidates(); }
-  loop::Funnel CandidateFunnel() const override { return inner_->CandidateFunnel(); }
-  void BeginStep(int step, const loop::ScenarioStep& e) override { inner_->BeginStep(step, e); }
-  loop::JudgeResult JudgeSelection(const loop::Selection& s) const override {
-    return inner_->JudgeSelection(s);
-  }
-  loop::TransitionJudgement JudgeTransition(int from, int to) const override {
-    return inner_->JudgeTransition(from, to);
-  }
-  int StepStartFrame() const override { return inner_->StepStartFrame(); }
-  int LastFrame() const override { return inner_->LastFrame(); }
-  const loop::PromptFacts* prompt_facts() const override { return inner_->prompt_facts(); }
-  const loop::OracleFacts* oracle_facts() const override { return inner_->oracle_facts(); }
-  loop::Forger* forger() override { return inner_->forger(); }
 
  private:
-  std::unique_ptr<Environment> inner_;
   Recording* capture_;
 };
 
