@@ -157,8 +157,12 @@ TEST(CalibrationTest, TheCommittedFindingsLoad) {
     return CellBasis(d, c.profile, c.corrections, c.metric).rfind("fitted", 0) == 0;
   };
   for (const PaperFinding& x : f) {
-    if (x.test == "at_least") EXPECT_FALSE(fitted(x.cell)) << x.text;
-    if (x.test == "below") EXPECT_FALSE(fitted(x.cell) && fitted(*x.other)) << x.text;
+    if (x.test == "at_least") {
+      EXPECT_FALSE(fitted(x.cell)) << x.text;
+    }
+    if (x.test == "below") {
+      EXPECT_FALSE(fitted(x.cell) && fitted(*x.other)) << x.text;
+    }
   }
 }
 
