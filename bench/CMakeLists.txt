@@ -26,6 +26,13 @@ target_compile_options(bench_physics PRIVATE ${RB_WARNINGS})
 target_link_libraries(bench_physics PRIVATE rb::skills rb::grasp rb::sim)
 set_target_properties(bench_physics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
+# the grip against the commanded force: slip and pad force under the worker's action over the
+# gripper's force range, both arms (a plain program: deterministic numbers, a Markdown table)
+add_executable(bench_grip bench_grip.cc)
+target_compile_options(bench_grip PRIVATE ${RB_WARNINGS})
+target_link_libraries(bench_grip PRIVATE rb::skills rb::sim)
+set_target_properties(bench_grip PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
 # latency-bound throughput against a loopback server that answers after 1 s (--jobs 1, 4, 16)
 pkg_check_modules(RB_BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(bench_throughput bench_throughput.cc)

@@ -6,10 +6,11 @@ namespace replanbench::loop {
 namespace {
 
 // the priority order of the failure-causes table: why the skill stopped, then the fault it
-// reports, then contacts
-constexpr std::array<FailureKind, 6> kPriority = {
-    FailureKind::kIk,     FailureKind::kNoPlan,         FailureKind::kDrop,
-    FailureKind::kNoHold, FailureKind::kWrongCandidate, FailureKind::kCollision};
+// reports, then contacts, then what a played grip measured against its requirement
+constexpr std::array<FailureKind, 9> kPriority = {
+    FailureKind::kIk,          FailureKind::kNoPlan,         FailureKind::kDrop,
+    FailureKind::kNoHold,      FailureKind::kWrongCandidate, FailureKind::kCollision,
+    FailureKind::kGripDropped, FailureKind::kGripSlip,       FailureKind::kGripTooFirm};
 
 }  // namespace
 

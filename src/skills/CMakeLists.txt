@@ -1,6 +1,7 @@
 rb_module(skills
   SOURCES
     executor.cc
+    grip.cc
     judge.cc
     motion.cc
     tracking.cc

@@ -26,6 +26,11 @@ TEST(FailureTest, TheFirstKindInPriorityOrderWins) {
   EXPECT_EQ(FirstFailureKind({K::kCollision, K::kWrongCandidate, K::kNoHold}), K::kNoHold);
   EXPECT_EQ(FirstFailureKind({K::kCollision, K::kWrongCandidate}), K::kWrongCandidate);
   EXPECT_EQ(FirstFailureKind({K::kNone, K::kCollision}), K::kCollision);
+  // a played grip's kinds after the skills': lost before slipped before pressed too hard
+  EXPECT_EQ(FirstFailureKind({K::kGripSlip, K::kCollision}), K::kCollision);
+  EXPECT_EQ(FirstFailureKind({K::kGripTooFirm, K::kGripSlip, K::kGripDropped}), K::kGripDropped);
+  EXPECT_EQ(FirstFailureKind({K::kGripTooFirm, K::kGripSlip}), K::kGripSlip);
+  EXPECT_EQ(FirstFailureKind({K::kGripTooFirm}), K::kGripTooFirm);
   // the judge's kinds and "other" are not execution kinds
   EXPECT_EQ(FirstFailureKind({K::kOther, K::kOffTarget, K::kNone}), K::kNone);
   EXPECT_EQ(FirstFailureKind({}), K::kNone);
@@ -35,6 +40,7 @@ TEST(FailureTest, TheJudgeDecidesWhenTheExecutionNamesNoKind) {
   // an execution kind stands whatever the judge says
   EXPECT_EQ(AttemptFailureKind(true, K::kDrop, true, true), K::kDrop);
   EXPECT_EQ(AttemptFailureKind(true, K::kNoPlan, false, false), K::kNoPlan);
+  EXPECT_EQ(AttemptFailureKind(true, K::kGripSlip, true, false), K::kGripSlip);
   // no kind: the judge's verdict
   EXPECT_EQ(AttemptFailureKind(true, K::kNone, true, false), K::kOffTarget);
   EXPECT_EQ(AttemptFailureKind(true, K::kNone, false, false), K::kOther);

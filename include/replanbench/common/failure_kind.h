@@ -21,6 +21,10 @@ enum class FailureKind {
   kWrongCandidate,  // another candidate than the selected one was executed
   kOffTarget,       // the motion completed, yet the judge says the instruction is not met
   kOther,           // stopped for a reason none of the above names
+  // grip: the played setting against the step's physical requirement (env/mujoco_grip.h)
+  kGripDropped,  // the piece left the pads under the worker's action
+  kGripSlip,     // firm: it slipped further than the requirement allows
+  kGripTooFirm,  // light: the pads pressed harder than the requirement's cap
 };
 
 inline constexpr auto kFailureKindNames = std::to_array<EnumName<FailureKind>>({
@@ -33,10 +37,13 @@ inline constexpr auto kFailureKindNames = std::to_array<EnumName<FailureKind>>({
     {FailureKind::kWrongCandidate, "wrong_candidate"},
     {FailureKind::kOffTarget, "off_target"},
     {FailureKind::kOther, "other"},
+    {FailureKind::kGripDropped, "grip_dropped"},
+    {FailureKind::kGripSlip, "grip_slip"},
+    {FailureKind::kGripTooFirm, "grip_too_firm"},
 });
 static_assert(CoversEnum(kFailureKindNames));
 
-// "" for kNone, else "no_hold", "drop", ...
+// "" for kNone, else "no_hold", "drop", ..., "grip_too_firm"
 constexpr const char* FailureKindName(FailureKind k) { return NameOf(kFailureKindNames, k); }
 constexpr std::optional<FailureKind> ParseFailureKind(std::string_view s) {
   return ParseName(kFailureKindNames, s);
