@@ -64,8 +64,9 @@ int main(int argc, char** argv) {
   const mjModel* m = world->model();
   std::printf("worker's action: push %.1f N along the piece, twist %.2f N m about it, %.2f s\n\n",
               args.action.push_n, args.action.twist_nm, args.action.duration_s);
-  std::printf("| arm | piece | force N | slip mm | peak pad force N | settled pad force N | "
-              "held | ms per play |\n|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| arm | piece | force N | slip mm | peak pad force N | settled pad force N | "
+      "held | ms per play |\n|---|---|---|---|---|---|---|---|\n");
   for (const robot::Arm a : {robot::Arm::kLeft, robot::Arm::kRight}) {
     const robot::ArmModel arm = robot::ArmModel::Create(m, robot::NextageArmSpec(a), "cell");
     const char* piece_name = a == robot::Arm::kLeft ? "extrusion_300" : "extrusion_200";

@@ -156,7 +156,9 @@ GripReport PlayGrip(sim::Sim& sim, const robot::ArmModel& arm, int piece,
       sim.Forward();
       rep.held_before = PadsHold(m, d, arm, piece);
       if (!rep.held_before) break;
-      for (int k = 0; k < 2; ++k) material[k] = InBody(d, piece, Vec3(d->geom_xpos + 3 * g.pads[k]));
+      for (int k = 0; k < 2; ++k) {
+        material[k] = InBody(d, piece, Vec3(d->geom_xpos + 3 * g.pads[k]));
+      }
       axis = LongAxis(m, d, piece);
       SetAction(d, piece, axis, action, true);
     }

@@ -50,14 +50,14 @@ struct GripOptions {
 
 struct GripReport {
   bool held_before = false;    // both pads on the piece once the setting settled
-  double slip_m = 0;          // during the action
+  double slip_m = 0;           // during the action
   double peak_force_n = 0;     // largest per-pad normal force during the action
   double settled_force_n = 0;  // the two pads' mean normal force at the end of the settle
   bool held = false;
   std::string failure;  // why nothing was played ("" when it was)
   double sim_time = 0;  // s simulated
   int physics_steps = 0;
-  double wall_time = 0;  // s
+  double wall_time = 0;                       // s
   std::vector<std::string> physics_warnings;  // Sim::TakeWarnings after the play
 };
 
