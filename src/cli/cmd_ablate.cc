@@ -20,8 +20,10 @@ namespace replanbench::cli {
 namespace {
 
 struct AblateCliOptions {
-  std::string grid;
-  std::string out;
+  std::vector<std::string> grids;  // --grid, one or more
+  std::vector<std::string> outs;   // --out, one per grid
+  std::string grid;                // the grid of this summary
+  std::string out;                 // its run directory
   bool resume = false;
   bool replay_changed = false;
   int jobs = 1;
@@ -91,7 +93,6 @@ Exit PrintPlan(const AblateCliOptions& c, const ablate::Grid& grid,
 
 ablate::AblateOptions MakeAblateOptions(const AblateCliOptions& c, const ablate::Shard& shard) {
   ablate::AblateOptions o;
-  o.out = c.out;
   o.resume = c.resume;
   o.replay_changed = c.replay_changed;
   o.jobs = c.jobs;
@@ -114,9 +115,9 @@ Exit PrintAblateSummary(const AblateCliOptions& c, const ablate::AblateSummary& 
   std::printf(
       "ablate: %d episode(s) played, %d skipped (complete), %d continued from their "
       "first open step, %d replayed (inputs changed), %d infrastructure error(s); steps "
-      "%d, successful %d; wall %s\n",
+      "%d, successful %d; wall %s; its episodes' CPU time %.1f s\n",
       s.played, s.skipped, s.continued, s.replayed_changed, s.infra_errors, s.steps,
-      s.steps_success, ablate::FormatDuration(s.wall_s).c_str());
+      s.steps_success, ablate::FormatDuration(s.wall_s).c_str(), s.cpu_s);
   if (s.executions_run + s.executions_reused > 0) {
     std::printf(
         "ablate: executions: %ld played, %ld taken over from the same trial under another "
@@ -151,30 +152,55 @@ Exit PrintAblateSummary(const AblateCliOptions& c, const ablate::AblateSummary& 
 }
 
 Exit RunAblate(const AblateCliOptions& c) {
+  if (!c.outs.empty() && c.outs.size() != c.grids.size()) {
+    throw InputError("--out: given " + std::to_string(c.outs.size()) + " time(s) for " +
+                     std::to_string(c.grids.size()) +
+                     " --grid(s); expected one run directory "
+                     "per grid, in the same order");
+  }
   // everything a run would refuse, --plan refuses too
-  ablate::Grid grid = ablate::LoadGrid(c.grid);
-  CheckOptions(c, &grid);
-  const ablate::ScenarioLibrary library = ablate::LoadScenarioLibrary(grid);
+  std::vector<ablate::Grid> grids;
+  std::vector<ablate::ScenarioLibrary> libraries;
+  for (const std::string& file : c.grids) {
+    grids.push_back(ablate::LoadGrid(file));
+    CheckOptions(c, &grids.back());
+    libraries.push_back(ablate::LoadScenarioLibrary(grids.back()));
+  }
   const ablate::Shard shard = ablate::ParseShard(c.shard);
-  if (c.plan) return PrintPlan(c, grid, library);
-  if (c.out.empty()) throw InputError("--out: required unless --plan");
+  if (c.plan) {
+    Exit exit = Exit::kDone;
+    for (std::size_t i = 0; i < grids.size(); ++i) exit = PrintPlan(c, grids[i], libraries[i]);
+    return exit;
+  }
+  if (c.outs.empty()) throw InputError("--out: required unless --plan");
   vlm::SetMaxInFlight(c.max_in_flight);
   ablate::AblateOptions o = MakeAblateOptions(c, shard);
   o.stop = StopOnSignals();
 
-  const auto units = ablate::ExpandGrid(grid, library);
-  bool synthetic = false;
-  for (const auto& v : grid.vlms) synthetic |= SplitVlmSpec(v).kind == VlmSpecKind::kSynthetic;
-  std::printf(
-      "ablate: grid %s (%s): %zu VLM configuration(s) x %zu experiment(s) x %zu seed(s) "
-      "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
-      grid.name.c_str(), c.grid.c_str(), grid.vlms.size(), grid.experiments.size(),
-      grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
-      env::EnvKindName(o.env_override.value_or(grid.env)), c.out.c_str());
-  if (synthetic) {
+  std::vector<ablate::GridJob> jobs;
+  for (std::size_t i = 0; i < grids.size(); ++i) {
+    const ablate::Grid& grid = grids[i];
+    jobs.push_back({&grid, &libraries[i], c.outs[i]});
+    const auto units = ablate::ExpandGrid(grid, libraries[i]);
+    bool synthetic = false;
+    for (const auto& v : grid.vlms) synthetic |= SplitVlmSpec(v).kind == VlmSpecKind::kSynthetic;
     std::printf(
-        "ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "
-        "so in the database and the report\n");
+        "ablate: grid %s (%s): %zu VLM configuration(s) x %zu experiment(s) x %zu seed(s) "
+        "= %zu episodes; shard %d/%d; %d job(s); env %s -> %s\n",
+        grid.name.c_str(), c.grids[i].c_str(), grid.vlms.size(), grid.experiments.size(),
+        grid.seeds.size(), units.size(), o.shard.index, o.shard.count, o.jobs,
+        env::EnvKindName(o.env_override.value_or(grid.env)), c.outs[i].c_str());
+    if (synthetic) {
+      std::printf(
+          "ablate: synthetic models (synthetic:PROFILE) give SYNTHETIC results, labelled "
+          "so in the database and the report\n");
+    }
+  }
+  if (grids.size() > 1) {
+    std::printf(
+        "ablate: %zu grids in one process: each into its own database, the same rows as "
+        "alone; executions and captures they share are played once\n",
+        grids.size());
   }
   std::fflush(stdout);
   auto progress = [&](const ablate::Progress& p) {
@@ -187,7 +213,17 @@ Exit RunAblate(const AblateCliOptions& c) {
                 ablate::FormatDuration(p.eta_s).c_str());
     std::fflush(stdout);
   };
-  return PrintAblateSummary(c, ablate::RunAblation(grid, library, o, progress));
+  const auto summaries = ablate::RunAblations(jobs, o, progress);
+  // the worst exit of the grids: interrupted, then infrastructure errors
+  Exit exit = Exit::kDone;
+  for (std::size_t i = 0; i < grids.size(); ++i) {
+    AblateCliOptions one = c;
+    one.grid = c.grids[i];
+    one.out = c.outs[i];
+    const Exit e = PrintAblateSummary(one, summaries[i]);
+    if (e == Exit::kInterrupted || (e == Exit::kInfrastructure && exit == Exit::kDone)) exit = e;
+  }
+  return exit;
 }
 
 }  // namespace
@@ -200,8 +236,13 @@ void AddAblateCommand(CLI::App& app) {
       "seeds, grids/README.md) through the episode runner into one results database, with "
       "progress and an ETA. Interrupt with Ctrl-C: finished steps are kept; --resume continues. "
       "grids/paper.json is the paper's evaluation (Tables 1 and 3, the adversarial checks).");
-  sub->add_option("--grid", o->grid, "grid file (JSON), e.g. grids/paper.json")->required();
-  sub->add_option("--out", o->out, "run directory (run.sqlite + images/); not needed with --plan");
+  sub->add_option("--grid", o->grids,
+                  "grid file (JSON), e.g. grids/paper.json; repeat it to play several grids in "
+                  "one process, each into its own --out (what they share is played once)")
+      ->required();
+  sub->add_option("--out", o->outs,
+                  "run directory (run.sqlite + images/), one per --grid in the same order; not "
+                  "needed with --plan");
   sub->add_flag("--plan", o->plan,
                 "run nothing: print per VLM configuration the model calls, expected tokens, cost "
                 "(the grid's pricing) and wall time at --jobs / --max-in-flight (estimates)");

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
+#include "replanbench/common/error.h"
 #include "replanbench/store/store.h"
 #include "test_util.h"
 
@@ -52,6 +54,52 @@ TEST_F(DriverTest, ResultsAreIdenticalForAnyNumberOfJobs) {
   EXPECT_EQ(FirstDifference(Dump(one.out), Dump(three.out)), "");
   fs::remove_all(one.out);
   fs::remove_all(three.out);
+}
+
+// a second grid that shares trials with small_grid.json under other loop options
+Grid SecondGrid() {
+  return ParseGrid(nlohmann::json::parse(R"({
+    "name": "second", "vlms": ["synthetic:5.4-mini-none"], "env": "kinematic", "seeds": [1, 2],
+    "variant": "keep_initial",
+    "experiments": [{"scenarios": "scenarios/table3/trial_01.json", "corrections": ["none", "full"]}],
+    "loop": {"before_image": "keep_initial", "after_failure": "continue"}})"),
+                   "second.json");
+}
+
+TEST_F(DriverTest, GridsInOneProcessGiveTheRowsOfEachAlone) {
+  const Grid second = SecondGrid();
+  const ScenarioLibrary second_lib = LoadScenarioLibrary(second);
+  AblateOptions o;
+  o.jobs = 2;
+  o.out = TempDir("alone_first");
+  RunAblation(grid_, lib_, o);
+  AblateOptions o2 = o;
+  o2.out = TempDir("alone_second");
+  RunAblation(second, second_lib, o2);
+  const fs::path a = TempDir("together_first"), b = TempDir("together_second");
+  const auto summaries = RunAblations({{&grid_, &lib_, a}, {&second, &second_lib, b}}, o);
+  ASSERT_EQ(summaries.size(), 2u);
+  EXPECT_EQ(summaries[0].played, summaries[0].grid_units);
+  EXPECT_EQ(summaries[1].played, summaries[1].grid_units);
+  EXPECT_EQ(summaries[0].run_id, "small");
+  EXPECT_EQ(summaries[1].run_id, "second");
+  EXPECT_EQ(FirstDifference(Dump(o.out), Dump(a)), "");
+  EXPECT_EQ(FirstDifference(Dump(o2.out), Dump(b)), "");
+  for (const fs::path& d : {o.out, o2.out, a, b}) fs::remove_all(d);
+}
+
+TEST_F(DriverTest, GridsInOneProcessNeedTheirOwnRunDirectories) {
+  const Grid second = SecondGrid();
+  const ScenarioLibrary second_lib = LoadScenarioLibrary(second);
+  const fs::path dir = TempDir("shared_out");
+  try {
+    RunAblations({{&grid_, &lib_, dir}, {&second, &second_lib, dir}}, AblateOptions{});
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("its own run directory"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / store::kDatabaseFile));
+  fs::remove_all(dir);
 }
 
 TEST_F(DriverTest, InterruptedRunResumesToTheSameDatabase) {

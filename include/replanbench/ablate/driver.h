@@ -49,8 +49,9 @@ struct Progress {
   double elapsed_s = 0;
   double eta_s = 0;  // remaining, extrapolated from the steps played this session
   const WorkUnit* unit = nullptr;
-  std::string outcome;  // store::OutcomeName of the episode, or "skipped"
-  int steps = 0;        // judged steps of the episode
+  const Grid* grid = nullptr;  // the grid the unit belongs to
+  std::string outcome;         // store::OutcomeName of the episode, or "skipped"
+  int steps = 0;               // judged steps of the episode
   int steps_success = 0;
 };
 
@@ -67,6 +68,9 @@ struct AblateSummary {
   int steps = 0;
   int steps_success = 0;
   double wall_s = 0;
+  // CPU seconds of this grid's episodes on the worker threads (with several grids in one
+  // process: what this grid adds to the others, given what the memo has from them)
+  double cpu_s = 0;
   bool interrupted = false;
   std::string run_id;
   long executions_run = 0;     // mujoco: executions played (and kept for reuse)
@@ -84,6 +88,25 @@ struct AblateSummary {
 AblateSummary RunAblation(const Grid& grid, const ScenarioLibrary& library,
                           const AblateOptions& options,
                           const std::function<void(const Progress&)>& progress = {});
+
+// One grid of RunAblations and the run directory it is played into.
+struct GridJob {
+  const Grid* grid = nullptr;
+  const ScenarioLibrary* library = nullptr;
+  std::filesystem::path out;
+};
+
+// Plays several grids in one process, each into its own database (`jobs[i].out`;
+// `options.out` is not used), as RunAblation would play each alone: the rows of every run are
+// the same. The grids share one environment factory per world backend, and a trial group takes
+// every grid's episodes of one (seed, scenario), so what they share (the same execution from
+// the same state under configurations of several grids) is played once (env/memo.h). The
+// groups come in the first grid's order, the ones it lacks after them. Two grids with one run
+// directory are an InputError. Returns one summary per grid; the execution and capture counts
+// and the wall time are the whole process's, in each.
+std::vector<AblateSummary> RunAblations(const std::vector<GridJob>& jobs,
+                                        const AblateOptions& options,
+                                        const std::function<void(const Progress&)>& progress = {});
 
 // Formats seconds as "1:05:09" / "4:07".
 std::string FormatDuration(double seconds);
