@@ -14,6 +14,7 @@ rb_module(report
     paper_tables.cc
     comparison.cc
     diagnostics.cc
+    external_fn.cc
     plot.cc
     html.cc
     report.cc

@@ -119,6 +119,14 @@ RunData LoadRun(store::Store& s) {
     const auto options = nlohmann::json::parse(r.options_json, nullptr, false);
     c.continues_after_failure = options.is_object() && options.contains("after_failure") &&
                                 options["after_failure"] == "continue";
+    if (options.is_object() && options.contains("before_image") &&
+        options["before_image"].is_string()) {
+      c.before_image = options["before_image"].get<std::string>();
+    }
+    if (options.is_object() && options.contains("max_external_failures") &&
+        options["max_external_failures"].is_number_integer()) {
+      c.max_external_failures = options["max_external_failures"].get<int>();
+    }
     run.configs[c.key] = c;
   }
   std::map<std::string, std::vector<StepRow>> by_episode;

@@ -124,9 +124,33 @@ Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells) {
   return t;
 }
 
+namespace {
+
+// the same counts: a cell of the second run cut at its first failure against this run's
+bool SameCounts(const CellMetrics& a, const CellMetrics& b) {
+  return a.task.successes == b.task.successes && a.task.n == b.task.n &&
+         a.selection.successes == b.selection.successes && a.selection.n == b.selection.n &&
+         a.outcomes == b.outcomes;
+}
+
+// the four cells of one convention: steps, Task Succ., NotReached, Sel. Succ.; n/a without one
+void AddScoringCells(const CellMetrics* m, std::vector<Cell>* r) {
+  if (!m) {
+    for (int k = 0; k < 4; ++k) r->push_back({"n/a"});
+    return;
+  }
+  auto it = m->outcomes.find(Outcome::kNotReached);
+  r->push_back({std::to_string(m->task.n)});
+  r->push_back({PropCountCell(m->task)});
+  r->push_back({std::to_string(it == m->outcomes.end() ? 0 : it->second)});
+  r->push_back({PropCountCell(m->selection)});
+}
+
+}  // namespace
+
 // Table 3's cells under both scoring conventions, side by side.
 Table BuildTable3Scoring(const RunData& ends_run, const std::vector<CellMetrics>& ends,
-                         const std::vector<CellMetrics>& continues) {
+                         const ContinuedCells& continues) {
   const std::string variant = PaperVariant(ends_run, "table3");
   std::set<std::string> vlm_set;
   std::map<std::string, bool> synthetic;
@@ -153,21 +177,24 @@ Table BuildTable3Scoring(const RunData& ends_run, const std::vector<CellMetrics>
                {"Sel. Succ."}}};
   t.align = "ll" + std::string(8, 'c');
   bool missing = false;
+  int compared = 0, same = 0;
+  std::vector<std::string> differ;
   for (const std::string& vlm : OrderedVlms(vlm_set)) {
     for (CorrectionMode mode : kTable3Rows) {
       std::vector<Cell> r = {{VlmName(vlm, synthetic[vlm])}, {Table3RowLabel(mode)}};
-      for (const auto* cells : {&ends, &continues}) {
-        const CellMetrics* m = FindCell(*cells, vlm, "table3", variant, mode);
-        if (!m) {
-          missing = missing || cells == &continues;
-          for (int k = 0; k < 4; ++k) r.push_back({"n/a"});
-          continue;
+      const CellMetrics* end = FindCell(ends, vlm, "table3", variant, mode);
+      AddScoringCells(end, &r);
+      const CellMetrics* cont = FindCell(continues.cells, vlm, "table3", continues.variant, mode);
+      missing = missing || !cont;
+      AddScoringCells(cont, &r);
+      const CellMetrics* cut = FindCell(continues.cut, vlm, "table3", continues.variant, mode);
+      if (end && cut) {
+        ++compared;
+        if (SameCounts(*end, *cut)) {
+          ++same;
+        } else {
+          differ.push_back(vlm + " " + Table3RowLabel(mode));
         }
-        auto it = m->outcomes.find(Outcome::kNotReached);
-        r.push_back({std::to_string(m->task.n)});
-        r.push_back({PropCountCell(m->task)});
-        r.push_back({std::to_string(it == m->outcomes.end() ? 0 : it->second)});
-        r.push_back({PropCountCell(m->selection)});
       }
       t.rows.push_back(r);
     }
@@ -179,11 +206,25 @@ Table BuildTable3Scoring(const RunData& ends_run, const std::vector<CellMetrics>
       "A cell run with loop.after_failure = \"continue\" gives both readings (its episodes are "
       "cut at the first failed step for the first); a cell run with \"end_episode\" gives the "
       "first only.");
+  if (!continues.run_id.empty()) {
+    std::string note = "Episode continues: the cells of run " + continues.run_id + " (variant " +
+                       continues.variant +
+                       "), the same Table 3 grid played with loop.after_failure = "
+                       "\"continue\". Cut at each episode's first failed step, its cells give "
+                       "the same steps, outcomes and successes as this run's in " +
+                       std::to_string(same) + " of " + std::to_string(compared) + " cells";
+    if (!differ.empty()) {
+      note += "; they differ in";
+      for (std::size_t i = 0; i < differ.size(); ++i) note += (i ? ", " : " ") + differ[i];
+    }
+    t.notes.push_back(note + ".");
+  }
   if (missing) {
     t.notes.push_back(
         "n/a under Episode continues: the cell ran with loop.after_failure = \"end_episode\", "
         "so its steps after a failure were never played. Run the grid again with \"loop\": "
-        "{\"after_failure\": \"continue\"} to fill them.");
+        "{\"after_failure\": \"continue\"} (grids/table3_continue.json) and pass that run to "
+        "replanbench report --scoring-run to fill them.");
   }
   t.notes.push_back(
       "Task Succ. over the counted steps, Sel. Succ. over the reached steps (successes / n in "

@@ -1,5 +1,7 @@
 #include "replanbench/report/report.h"
 
+#include <optional>
+
 #include "replanbench/common/output_files.h"
 #include "replanbench/report/checks.h"
 #include "replanbench/report/completeness.h"
@@ -88,7 +90,12 @@ std::string MotionStrips(const RunData& run, const ReportOptions& options) {
 std::vector<fs::path> WriteReport(store::Store& store, const fs::path& out_dir,
                                   const ReportOptions& options) {
   const RunData run = LoadRun(store);
-  const ReportTables tables = BuildTables(run);
+  std::optional<RunData> continue_run;
+  if (!options.scoring_run.empty()) {
+    store::Store other = store::Store::OpenReadOnly(options.scoring_run);
+    continue_run = LoadRun(other);
+  }
+  const ReportTables tables = BuildTables(run, continue_run ? &*continue_run : nullptr);
   // every file is written in full before any lands in out_dir
   OutputFiles files(out_dir);
   std::string all_md = "# replanbench report\n\n" + CompletenessMarkdown(run);

@@ -204,9 +204,19 @@ inline std::optional<ConfigRow> Table1Reference(const RunData& run) {
 // the paper's tables (paper_tables.cc)
 Table BuildTable1(const RunData& run);
 Table BuildTable3(const RunData& run, const std::vector<CellMetrics>& cells);
+// Table 3's cells under the episode-continues convention: the continue cells of the run itself,
+// or those of a second run of the Table 3 grid (ReportOptions::scoring_run).
+struct ContinuedCells {
+  std::vector<CellMetrics> cells;  // scored under Scoring::kEpisodeContinues
+  std::string variant;             // the variant they are found under
+  std::string run_id;              // the second run's id; "" when they are this run's
+  std::vector<CellMetrics> cut;    // the second run's cells under Scoring::kEpisodeEnds
+};
 Table BuildTable3Scoring(const RunData& ends_run, const std::vector<CellMetrics>& ends,
-                         const std::vector<CellMetrics>& continues);
+                         const ContinuedCells& continues);
 Table BuildAdversarial(const RunData& run);
+// the external checker's false negatives per cell with External Correction (external_fn.cc)
+Table BuildExternalFalseNegatives(const RunData& run, bool any_synthetic);
 // the comparison with the paper's values and its findings (comparison.cc)
 Table BuildFindings(const RunData& run, const std::vector<CellMetrics>& cells);
 Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells);

@@ -18,6 +18,7 @@ const std::vector<TableEntry>& TableRegistry() {
       {"paper_findings", &ReportTables::findings},
       {"metrics", &ReportTables::metrics},
       {"failure_causes", &ReportTables::failure_causes},
+      {"external_false_negatives", &ReportTables::external_fn},
       {"confusion", &ReportTables::confusion},
       {"confusion_by_turn", &ReportTables::confusion_turns},
       {"latency", &ReportTables::latency},
@@ -35,7 +36,7 @@ std::vector<const Table*> ReportTables::All() const {
   return tables;
 }
 
-ReportTables BuildTables(const RunData& recorded) {
+ReportTables BuildTables(const RunData& recorded, const RunData* continue_run) {
   // every table scores the episodes as ending at a failure, except table3_scoring's second half
   const RunData run = Rescore(recorded, Scoring::kEpisodeEnds);
   const RunData continued = Rescore(recorded, Scoring::kEpisodeContinues);
@@ -44,12 +45,23 @@ ReportTables BuildTables(const RunData& recorded) {
   ReportTables t;
   t.table1 = BuildTable1(run);
   t.table3 = BuildTable3(run, cells);
-  t.table3_scoring = BuildTable3Scoring(run, cells, ComputeCellMetrics(continued));
+  ContinuedCells continues;
+  if (continue_run) {
+    continues.cells = ComputeCellMetrics(Rescore(*continue_run, Scoring::kEpisodeContinues));
+    continues.cut = ComputeCellMetrics(Rescore(*continue_run, Scoring::kEpisodeEnds));
+    continues.variant = PaperVariant(*continue_run, "table3");
+    continues.run_id = continue_run->runs.empty() ? "?" : continue_run->runs.front().run_id;
+  } else {
+    continues.cells = ComputeCellMetrics(continued);
+    continues.variant = PaperVariant(run, "table3");
+  }
+  t.table3_scoring = BuildTable3Scoring(run, cells, continues);
   t.adversarial = BuildAdversarial(run);
   t.comparison = BuildComparison(run, cells);
   t.findings = BuildFindings(run, cells);
   t.metrics = BuildMetrics(cells, synthetic);
   t.failure_causes = BuildFailureCauses(run, synthetic);
+  t.external_fn = BuildExternalFalseNegatives(run, synthetic);
   t.confusion = BuildConfusion(cells, synthetic);
   t.confusion_turns = BuildConfusionTurns(cells, synthetic);
   t.latency = BuildLatency(run, synthetic);

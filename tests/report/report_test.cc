@@ -368,7 +368,7 @@ fs::path* ReportTest::out_ = nullptr;
 std::vector<fs::path>* ReportTest::files_ = nullptr;
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  ASSERT_EQ(TableRegistry().size(), 15u);
+  ASSERT_EQ(TableRegistry().size(), 16u);
   for (const TableEntry& entry : TableRegistry()) {
     const std::string id = entry.id;
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
@@ -507,6 +507,88 @@ TEST(ScoringTest, BothReadingsFromARunThatContinued) {
   }
   EXPECT_EQ(by_cause["external_false_negative"], 1);
   EXPECT_EQ(by_cause["not_reached"], 3);
+  fs::remove_all(dir, ec);
+}
+
+TEST(ScoringTest, EpisodeContinuesFromASecondRun) {
+  const fs::path dir =
+      fs::temp_directory_path() / "rb_report_tests" / ("scoring2." + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  const std::string vlm = "synthetic:o4-mini";
+  // the same two trials: ended at the failure ("SE" of 5 steps), and continued after it
+  for (const bool continued : {false, true}) {
+    Fixture f(dir / (continued ? "continue" : "ends"));
+    const std::string options = continued ? R"({"after_failure":"continue"})" : "{}";
+    const std::string patterns[] = {continued ? "SESSS" : "SE", "SSSSS"};
+    for (int t = 0; t < 2; ++t) {
+      const auto e = f.Episode(vlm, CorrectionMode::kFull, "table3",
+                               "trial_0" + std::to_string(t + 1), 5, "fixation", options);
+      for (std::size_t i = 0; i < patterns[t].size(); ++i) {
+        f.Step(e, static_cast<int>(i) + 1, patterns[t][i]);
+      }
+      f.Finish(e, t == 0 ? Outcome::kExecutionFailure : Outcome::kSuccess);
+    }
+  }
+  store::Store ends_db = store::Store::OpenReadOnly(dir / "ends");
+  store::Store continue_db = store::Store::OpenReadOnly(dir / "continue");
+  const RunData ends = LoadRun(ends_db);
+  const RunData continued = LoadRun(continue_db);
+  // without the second run the column is n/a; with it, it is the continued run's reading
+  EXPECT_EQ(ToJson(BuildTables(ends).table3_scoring)["rows"][3]["Episode continues / Steps"],
+            "n/a");
+  const auto scoring = ToJson(BuildTables(ends, &continued).table3_scoring);
+  bool found = false;
+  for (const auto& row : scoring["rows"]) {
+    if (row["Corrections"] != "Full (Internal + External)") continue;
+    found = true;
+    EXPECT_EQ(row["Episode ends (default) / NotReached"], "3");
+    EXPECT_EQ(row["Episode continues / NotReached"], "0");
+    EXPECT_NE(row["Episode continues / Task Succ."].get<std::string>().find("(9/10)"),
+              std::string::npos);
+  }
+  EXPECT_TRUE(found);
+  // cut at its first failure, the continued run is the ended one: the note says so
+  bool noted = false;
+  for (const auto& note : scoring["notes"]) {
+    const std::string text = note.get<std::string>();
+    noted = noted || (text.find("run fixture (variant paper)") != std::string::npos &&
+                      text.find("in 1 of 1 cells.") != std::string::npos);
+  }
+  EXPECT_TRUE(noted) << scoring["notes"].dump();
+  fs::remove_all(dir, ec);
+}
+
+TEST(ExternalFalseNegativesTest, SplitsExecutionFailuresByWhatWasRejected) {
+  const fs::path dir =
+      fs::temp_directory_path() / "rb_report_tests" / ("extfn." + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  {
+    Fixture f(dir / "run");
+    // "E": three NOs on a successful execution; "W": a wrong execution accepted; none: no row
+    const std::string options = R"({"before_image":"keep_initial"})";
+    const auto a = f.Episode("synthetic:o4-mini", CorrectionMode::kFull, "table3", "trial_01", 5,
+                             "fixation", options);
+    f.Step(a, 1, 'S');
+    f.Step(a, 2, 'E');
+    f.Finish(a, Outcome::kExecutionFailure);
+    const auto b = f.Episode("synthetic:o4-mini", CorrectionMode::kNone, "table3", "trial_01", 5);
+    f.Step(b, 1, 'W');
+    f.Finish(b, Outcome::kSuccess);
+  }
+  store::Store s = store::Store::OpenReadOnly(dir / "run");
+  const auto j = ToJson(BuildTables(LoadRun(s)).external_fn);
+  ASSERT_EQ(j["rows"].size(), 1u) << j.dump();  // the cell without External Correction is left out
+  const auto& row = j["rows"][0];
+  EXPECT_EQ(row["Before image"], "keep_initial");
+  EXPECT_EQ(row["Corrections"], "full");
+  EXPECT_EQ(row["ExecutionFailures"], "1");
+  EXPECT_EQ(row["With a false negative"], "1");
+  EXPECT_EQ(row["of which final state successful"], "1");
+  EXPECT_EQ(row["of which every rejected move successful"], "1");
+  EXPECT_EQ(row["Without (real failures)"], "0");
+  EXPECT_EQ(row["False negatives"], "3");
   fs::remove_all(dir, ec);
 }
 
@@ -905,7 +987,7 @@ TEST_F(ReportTest, RendersInHeadlessChromium) {
   EXPECT_GE(total, 24);
   EXPECT_EQ(rendered, total) << "some images did not decode";
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-tables=\"(\\d+)\"")));
-  EXPECT_EQ(std::stoi(m[1]), 15);  // every table of ReportTables::All()
+  EXPECT_EQ(std::stoi(m[1]), static_cast<int>(TableRegistry().size()));  // every table
   ASSERT_TRUE(std::regex_search(out, m, std::regex("data-table-rows=\"(\\d+)\"")));
   EXPECT_GT(std::stoi(m[1]), 40);
   // the fixture has no sweep: no sensitivity section

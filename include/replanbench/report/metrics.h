@@ -42,6 +42,8 @@ struct ConfigRow {
   std::int64_t seed = 0;
   bool synthetic = false;
   bool continues_after_failure = false;  // its loop options say after_failure = "continue"
+  std::string before_image = "replace";  // its loop options' before_image
+  int max_external_failures = 3;         // its loop options' max_external_failures
 };
 
 struct EpisodeRow {

@@ -59,6 +59,7 @@ struct ReportTables {
   Table findings;         // the paper's qualitative findings on our Table 3 cells
   Table metrics;          // every cell: success, outcomes, attempts per step
   Table failure_causes;   // the root cause of every failed step per cell (causes.h)
+  Table external_fn;      // each External Correction cell's ExecutionFailures by what it rejected
   Table confusion;        // checker confusion matrices against ground truth
   Table confusion_turns;  // FN / FP per turn 1..5
   Table latency;          // per role, measured vs modelled
@@ -79,7 +80,11 @@ struct TableEntry {
 };
 const std::vector<TableEntry>& TableRegistry();
 
-ReportTables BuildTables(const RunData& run);
+// `continue_run`, when given, is a second run of the Table 3 grid played with
+// loop.after_failure = "continue" (grids/table3_continue.json): table3_scoring's Episode
+// continues column comes from its cells (else from this run's continue cells, if any), and the
+// table says in how many cells that run, cut at each episode's first failure, equals this one.
+ReportTables BuildTables(const RunData& run, const RunData* continue_run = nullptr);
 
 // The motion of one executed attempt beside its report (video::ReplayEpisode makes them):
 // files relative to the report folder.
@@ -93,6 +98,9 @@ struct ReportOptions {
   int thumbnail_width = 240;       // pixels; images are downscaled before inlining
   // by AttemptMediaKey; attempts without an entry show their before/after images only
   std::map<std::string, AttemptMedia> media;
+  // a run of the Table 3 grid under loop.after_failure = "continue" for table3_scoring
+  // (BuildTables' continue_run); empty: none
+  std::filesystem::path scoring_run;
 };
 
 // "<episode key>|<step>|<attempt>" (1-based), the key of ReportOptions::media.
