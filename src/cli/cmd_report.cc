@@ -34,7 +34,8 @@ struct ReportCommandOptions {
 
 // --videos: every executed attempt of the timeline's episodes, replayed, as a WebM video and a
 // motion strip under <out>/videos/, `jobs` episodes at a time (each worker with its own
-// read-only handle on the database; the files do not depend on `jobs`). An episode whose replay
+// read-only handle on the database; the frames, strips and media entries do not depend on
+// `jobs`). An episode whose replay
 // does not end in the stored state gets no video (the error is printed): never a different
 // motion.
 void WriteTimelineMedia(store::Store& s, const std::filesystem::path& db,
