@@ -28,6 +28,7 @@ loop::LoopOptions ParseLoopOptions(JsonReader& r) {
       r.Enum("before_image", {"replace", "keep_initial", "initial_only"}, "replace");
   loop::ParseBeforeImage(before, &o.before_image);
   o.external_sees_history = r.Bool("external_sees_history", false);
+  o.external_grip_measurements = r.Bool("external_grip_measurements", false);
   o.annotate_images = r.Bool("annotate_images", false);
   o.shuffle_candidates = r.Bool("shuffle_candidates", false);
   o.occlusion_free_render = r.Bool("occlusion_free_render", false);

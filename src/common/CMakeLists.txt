@@ -2,6 +2,7 @@ rb_module(common
   SOURCES
     error.cc
     exit_code.cc
+    grip.cc
     hash.cc
     image.cc
     image_evidence.cc

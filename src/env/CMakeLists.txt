@@ -3,6 +3,7 @@ rb_module(env
     cell_render.cc
     certify.cc
     execution_failure.cc
+    grip_rules.cc
     judge_rules.cc
     kinematic_environment.cc
     memo.cc

@@ -8,6 +8,7 @@
 #include "replanbench/common/check.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/rng.h"
+#include "replanbench/env/grip_rules.h"
 #include "replanbench/env/judge_rules.h"
 #include "replanbench/env/registry.h"
 #include "replanbench/loop/failure.h"
@@ -38,6 +39,8 @@ struct State {
   std::string held;               // tool in the gripper ("" none)
   bool handed_over = false;
   std::vector<std::string> dropped;
+  GripSetting grip;                        // grip: the setting the piece is held with
+  std::optional<GripMeasurement> gripped;  // grip: what the last played setting measured
 };
 
 struct Rgb {
@@ -62,6 +65,12 @@ class KinematicEnvironment : public loop::Environment,
     }
     if (scenario.task == loop::TaskKind::kFixation) {
       MakeGrasps();
+    } else if (scenario.task == loop::TaskKind::kGrip) {
+      if (!scenario.grip_start) {
+        throw InputError(scenario.file +
+                         ": at $.grip_start: a grip scenario needs its start setting");
+      }
+      state_.grip = *scenario.grip_start;
     } else {
       tools_ = ToolCatalogue();
       for (const loop::ToolInfo& t : tools_) candidates_.push_back({t.name, t.characteristics});
@@ -89,6 +98,14 @@ class KinematicEnvironment : public loop::Environment,
     return g;
   }
   std::string CurrentTool() const override { return state_.handed_over ? state_.held : ""; }
+  std::optional<GripLimits> GripRanges() const override {
+    if (scenario_.task != loop::TaskKind::kGrip) return std::nullopt;
+    return StandInGripLimits();
+  }
+  std::optional<GripSetting> CurrentGrip() const override {
+    if (scenario_.task != loop::TaskKind::kGrip) return std::nullopt;
+    return state_.grip;
+  }
 
   void BeginStep(int step, const loop::ScenarioStep& expectation) override {
     step_ = step;
@@ -114,6 +131,10 @@ class KinematicEnvironment : public loop::Environment,
   std::string ExpectedTool() const override { return expected_tool_; }
 
   loop::JudgeResult JudgeSelection(const loop::Selection& selection) const override {
+    if (expectation_.grip) {
+      return JudgeGripSelection(selection, start_state_.grip, *expectation_.grip,
+                                StandInGripLimits());
+    }
     return JudgeStepSelection(
         selection, scenario_.task, [this](const std::string& t) { return ToolFits(t); },
         expected_tool_, CandidateFacts());
@@ -124,6 +145,10 @@ class KinematicEnvironment : public loop::Environment,
     const State& a = frames_.at(from);
     const State& b = frames_.at(to);
     nlohmann::json detail;
+    if (expectation_.grip) {
+      return JudgeGripTransition(a.grip, b.grip, b.gripped, *expectation_.grip,
+                                 StandInGripLimits());
+    }
     if (expectation_.displacement) {
       const loop::DisplacementExpectation& e = *expectation_.displacement;
       const double d = (b.grasp[e.axis] - a.grasp[e.axis]) * e.sign;
@@ -184,7 +209,9 @@ class KinematicEnvironment : public loop::Environment,
       if (f.step == request.step && f.attempt == request.attempt) fault = f.kind;
     }
     loop::ExecutionResult r{true, target, "ok"};
-    if (scenario_.task == loop::TaskKind::kTools) {
+    if (scenario_.task == loop::TaskKind::kGrip) {
+      PlayGrip(target, fault, &r);
+    } else if (scenario_.task == loop::TaskKind::kTools) {
       std::string tool = target;
       if (fault == "wrong_candidate") tool = NeighbourTool(target);
       if (fault == "missed_pick") {
@@ -217,8 +244,10 @@ class KinematicEnvironment : public loop::Environment,
       if (fault == "missed_pick") r.executed = false;
     }
     if (!fault.empty()) r.detail = "fault " + fault + " injected";
-    // the stand-in's only failures are the injected faults
-    r.failure_kind = loop::InjectedFailureKind(fault);
+    // the stand-in's only failures are the injected faults (and a grip that lost the piece)
+    if (!fault.empty() || scenario_.task != loop::TaskKind::kGrip) {
+      r.failure_kind = loop::InjectedFailureKind(fault);
+    }
     return r;
   }
 
@@ -273,6 +302,23 @@ class KinematicEnvironment : public loop::Environment,
     funnel_.plannable = n;
     funnel_.reachable = n + static_cast<int>(rng.UniformInt(8));
     funnel_.collision_free = *funnel_.reachable + static_cast<int>(rng.UniformInt(20));
+  }
+
+  // the stand-in's grip: the setting is taken, the worker's action applied (grip_rules.h)
+  void PlayGrip(const std::string& target, const std::string& fault, loop::ExecutionResult* r) {
+    const std::optional<GripSetting> setting = ParseGripId(target);
+    RB_CHECK(setting.has_value() && expectation_.grip.has_value());
+    state_.grip = *setting;
+    GripMeasurement m = StandInGrip(*setting, expectation_.grip->requirement);
+    if (fault == "grasp_slip" || fault == "missed_pick") {
+      m.slip_mm = kStandInPadLength;
+      m.held = false;
+    }
+    state_.gripped = m;
+    state_.piece_held = m.held;
+    r->grip = m;
+    r->detail = GripMeasurementText(m);
+    if (!m.held && fault.empty()) r->failure_kind = FailureKind::kDrop;
   }
 
   double SizeOf(const std::string& tool) const { return ToolSize(tools_, tool); }
@@ -368,7 +414,22 @@ class KinematicEnvironment : public loop::Environment,
     rect(0, 100, kWidth, kHeight, {150, 130, 100}, nullptr);  // the bench
     std::vector<std::uint8_t> target(kWidth * kHeight, 0);
     int tx0 = 0, ty0 = 0, tx1 = 0, ty1 = 0;
-    if (scenario_.task == loop::TaskKind::kFixation) {
+    Rgb grip_pad{};
+    if (scenario_.task == loop::TaskKind::kGrip) {
+      // the held piece across the image, the pads at the commanded opening, their shade by force
+      rect(20, 56, 140, 64, {190, 190, 195}, nullptr);
+      const int half = 4 + static_cast<int>(std::lround(state_.grip.width_mm / 10.0));
+      const int shade_by_force = 40 + static_cast<int>(std::lround(1.5 * state_.grip.force_n));
+      const int slip = static_cast<int>(std::lround(state_.gripped ? state_.gripped->slip_mm : 0));
+      const Rgb pad{30, 60, static_cast<std::uint8_t>(std::clamp(shade_by_force, 0, 255))};
+      tx0 = 74 + slip;
+      ty0 = 60 - half - 4;
+      tx1 = 86 + slip;
+      ty1 = 60 + half + 4;
+      grip_pad = pad;
+      rect(tx0, ty0, tx1, ty0 + 4, pad, &target, LabelMask::kTarget | LabelMask::kGripper);
+      rect(tx0, ty1 - 4, tx1, ty1, pad, &target, LabelMask::kTarget | LabelMask::kGripper);
+    } else if (scenario_.task == loop::TaskKind::kFixation) {
       // the camera faces the robot from the worker's side: the robot's left (+x_I) is drawn
       // on the image's right
       rect(col(-0.14), row(0.10), col(0.14), row(-0.10), {190, 190, 195}, nullptr);  // frame
@@ -421,9 +482,11 @@ class KinematicEnvironment : public loop::Environment,
     if (images_.annotate && tx1 > tx0) outline(tx0 - 2, ty0 - 2, tx1 + 2, ty1 + 2, {230, 40, 40});
     // visible fraction of the target: its pixels not painted over afterwards
     int total = 0, visible = 0;
-    const Rgb target_colour = shade(scenario_.task != loop::TaskKind::kFixation ? Rgb{230, 230, 225}
-                                    : state_.piece_held                         ? Rgb{30, 60, 160}
-                                                        : Rgb{120, 150, 230});
+    const Rgb target_colour =
+        shade(scenario_.task == loop::TaskKind::kGrip       ? grip_pad
+              : scenario_.task != loop::TaskKind::kFixation ? Rgb{230, 230, 225}
+              : state_.piece_held                           ? Rgb{30, 60, 160}
+                                                            : Rgb{120, 150, 230});
     for (int y = 0; y < kHeight; ++y) {
       for (int x = 0; x < kWidth; ++x) {
         if (!target[y * kWidth + x]) continue;

@@ -44,7 +44,7 @@ EpisodeEnd EndOf(StepOutcome o) {
 }  // namespace
 
 constexpr auto kTaskKindNames = std::to_array<EnumName<TaskKind>>(
-    {{TaskKind::kFixation, "fixation"}, {TaskKind::kTools, "tools"}});
+    {{TaskKind::kFixation, "fixation"}, {TaskKind::kTools, "tools"}, {TaskKind::kGrip, "grip"}});
 static_assert(CoversEnum(kTaskKindNames));
 
 const char* TaskKindName(TaskKind t) { return NameOf(kTaskKindNames, t); }
@@ -91,6 +91,22 @@ FormatCheck ValidateFormat(const Selection& selection, const std::vector<Candida
       return {false, "The Action Target \"" + id + "\" is selected more than once."};
     }
   }
+  return {true, ""};
+}
+
+FormatCheck ValidateGripFormat(const Selection& selection, const GripLimits& limits) {
+  if (!selection.parsed) return ValidateFormat(selection, {}, 1);
+  if (selection.ids.size() != 1) {
+    return {false, "The answer names " + std::to_string(selection.ids.size()) +
+                       " grip settings; exactly one is required."};
+  }
+  const std::optional<GripSetting> setting = ParseGripId(selection.ids.front());
+  if (!setting) {
+    return {false, "The answer \"" + selection.ids.front() +
+                       "\" is not a grip setting (an opening width in mm and a force in N)."};
+  }
+  const std::string why = CheckGripSetting(*setting, limits);
+  if (!why.empty()) return {false, "The grip setting is out of range: " + why + "."};
   return {true, ""};
 }
 
@@ -189,7 +205,9 @@ EpisodeRecord RunAlgorithm1(const EpisodeSpec& spec, const LoopOptions& options,
       }
       a.selection = *selected;
       const Selection& o_target = *a.selection;
-      a.format = ValidateFormat(o_target, O, spec.selection_size);
+      a.format = spec.task == TaskKind::kGrip && spec.grip_limits
+                     ? ValidateGripFormat(o_target, *spec.grip_limits)
+                     : ValidateFormat(o_target, O, spec.selection_size);
       if (deps.judge) a.selection_judge = deps.judge->JudgeSelection(step_index, o_target);
 
       // internal correction: format validation, then the consistency check (a model call)
@@ -267,6 +285,9 @@ EpisodeRecord RunAlgorithm1(const EpisodeSpec& spec, const LoopOptions& options,
         for (const Frame& f : a.external_before) check.before.push_back(&f);
         check.after = &*a.after;
         if (options.external_sees_history) check.history = &context;
+        if (options.external_grip_measurements && a.execution && a.execution->grip) {
+          check.grip = &*a.execution->grip;
+        }
         external_result = deps.external->Check(check);
         if (external_result) {
           r_ext = *external_result;

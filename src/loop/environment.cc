@@ -9,7 +9,8 @@ std::optional<int> CountValidCandidates(const Environment& env, TaskKind task) {
     for (const CandidateFact& f : env.oracle_facts()->CandidateFacts()) n += f.valid ? 1 : 0;
     return n;
   }
-  if (!env.prompt_facts()) return std::nullopt;
+  // grip: the model names values, there is no candidate set to count
+  if (task == TaskKind::kGrip || !env.prompt_facts()) return std::nullopt;
   for (const ToolInfo& t : env.prompt_facts()->Tools()) {
     Selection s;
     s.ids = {t.name};

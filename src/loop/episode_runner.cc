@@ -100,6 +100,12 @@ store::EpisodeRecord EpisodeRunner::EpisodeRow(const Scenario& scenario) const {
   e.inputs = config_.inputs;
   e.inputs.merge(ScenarioInputs(scenario));
   e.inputs.merge(PromptInputs(models_.PromptHashes()));
+  // the grip prompts are the grip task's alone: no other episode depends on them
+  if (scenario.task != TaskKind::kGrip) {
+    std::erase_if(e.inputs, [](const auto& in) {
+      return in.first.starts_with("prompt:") && in.first.ends_with("_grip");
+    });
+  }
   return e;
 }
 
@@ -142,6 +148,9 @@ std::vector<StepRecord> EpisodeRunner::PlayAlgorithm(
   spec.selection_size = scenario.task == TaskKind::kFixation ? 3 : 1;
   spec.instructions = scenario.Instructions();
   spec.candidates = episode.candidates;
+  if (scenario.task == TaskKind::kGrip && episode.env->prompt_facts()) {
+    spec.grip_limits = episode.env->prompt_facts()->GripRanges();
+  }
   EnvironmentJudge judge(scenario, *episode.env);
   EpisodeModels& models = episode.models;
   // the finished steps answer from the database, the rest from the models
@@ -229,7 +238,7 @@ EpisodeResult EpisodeRunner::Play(const Scenario& scenario, bool continued,
     if (!episode->env) {
       // the world could not be made: nothing was played
       recorder.RecordUnplayedSteps(Funnel{}, result.error);
-    } else if (episode->candidates.empty()) {
+    } else if (episode->candidates.empty() && scenario.task != TaskKind::kGrip) {
       // an empty O (every candidate filtered out) is the cell's failure, not the models'
       result.outcome = store::Outcome::kInfraError;
       result.error = EmptySetError(episode->env->CandidateFunnel());

@@ -37,7 +37,7 @@ bool ParseBeforeImage(std::string_view s, BeforeImage* out) {
 }
 
 nlohmann::json ToJson(const LoopOptions& o) {
-  return nlohmann::json{
+  nlohmann::json j{
       {"corrections", CorrectionsName(o.corrections)},
       {"max_internal_rejections", o.max_internal_rejections},
       {"max_external_failures", o.max_external_failures},
@@ -49,6 +49,9 @@ nlohmann::json ToJson(const LoopOptions& o) {
       {"shuffle_candidates", o.shuffle_candidates},
       {"occlusion_free_render", o.occlusion_free_render},
   };
+  // written only when on, so that the runs made before the option existed read the same
+  if (o.external_grip_measurements) j["external_grip_measurements"] = true;
+  return j;
 }
 
 }  // namespace replanbench::loop

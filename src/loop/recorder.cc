@@ -18,6 +18,7 @@ std::string Category(const Scenario& s, int step) {
                                                                  : "adversarial_external";
   }
   if (s.task == TaskKind::kFixation) return "position_adjustment";
+  if (s.task == TaskKind::kGrip) return "grip_adjustment";
   return step == 0 ? "initial_selection" : "corrective_selection";
 }
 
@@ -31,6 +32,22 @@ nlohmann::json ExpectationJson(const ScenarioStep& step) {
   if (step.tool) {
     if (!step.tool->tool.empty()) j["tool"] = step.tool->tool;
     if (step.tool->relation) j["relation"] = ToolRelationName(*step.tool->relation);
+  }
+  if (step.grip) {
+    const GripRequirement& r = step.grip->requirement;
+    nlohmann::json q = {{"kind", GripRequirementKindName(r.kind)}, {"duration_s", r.duration_s}};
+    if (r.kind == GripRequirement::Kind::kFirm) {
+      q["max_slip_mm"] = r.max_slip_mm;
+      q["push_n"] = r.push_n;
+      q["twist_nm"] = r.twist_nm;
+    } else {
+      q["force_cap_n"] = r.force_cap_n;
+      q["slide_force_n"] = r.slide_force_n;
+    }
+    j["grip"] = {{"width", GripDirectionName(step.grip->width)},
+                 {"force", GripDirectionName(step.grip->force)},
+                 {"size", GripSizeName(step.grip->size)},
+                 {"requirement", q}};
   }
   return j;
 }

@@ -74,6 +74,54 @@ ToolExpectation ParseTool(JsonReader& e, const ScenarioVocabulary& vocabulary) {
   return t;
 }
 
+GripDirection ParseGripDirection(JsonReader& e, std::string_view key) {
+  const std::string d = e.Enum(key, {"increase", "decrease", "any"});
+  return d == "increase"   ? GripDirection::kIncrease
+         : d == "decrease" ? GripDirection::kDecrease
+                           : GripDirection::kAny;
+}
+
+double PositiveNumber(JsonReader& r, std::string_view key, bool allow_zero) {
+  const double v = r.Number(key);
+  if (!(allow_zero ? v >= 0 : v > 0)) {
+    r.Fail(key, allow_zero ? "a non-negative number" : "a positive number", DescribeJson(v));
+  }
+  return v;
+}
+
+GripExpectation ParseGrip(JsonReader& e) {
+  GripExpectation g;
+  g.width = ParseGripDirection(e, "width");
+  g.force = ParseGripDirection(e, "force");
+  if (g.width == GripDirection::kAny && g.force == GripDirection::kAny) {
+    e.Fail("force", "a direction for the width or the force (both are \"any\")", "\"any\"");
+  }
+  g.size = e.Enum("size", {"slight", "large"}) == "slight" ? GripSize::kSlight : GripSize::kLarge;
+  JsonReader q = e.Object("requirement");
+  GripRequirement& r = g.requirement;
+  r.kind = q.Enum("kind", {"firm", "light"}) == "firm" ? GripRequirement::Kind::kFirm
+                                                       : GripRequirement::Kind::kLight;
+  if (r.kind == GripRequirement::Kind::kFirm) {
+    r.max_slip_mm = PositiveNumber(q, "max_slip_mm", false);
+    r.push_n = PositiveNumber(q, "push_n", true);
+    r.twist_nm = PositiveNumber(q, "twist_nm", true);
+  } else {
+    r.force_cap_n = PositiveNumber(q, "force_cap_n", false);
+    r.slide_force_n = PositiveNumber(q, "slide_force_n", false);
+  }
+  r.duration_s = PositiveNumber(q, "duration_s", false);
+  q.Finish();
+  return g;
+}
+
+GripSetting ParseGripSetting(JsonReader s) {
+  GripSetting g;
+  g.width_mm = PositiveNumber(s, "width_mm", false);
+  g.force_n = PositiveNumber(s, "force_n", false);
+  s.Finish();
+  return g;
+}
+
 // the lighting, occluders and injected faults of a scenario whose steps are parsed
 void ParsePerturbations(JsonReader p, const ScenarioVocabulary& vocabulary, Scenario* s) {
   s->perturbations.lighting = p.Number("lighting", 1.0);
@@ -123,6 +171,22 @@ const char* ArmName(Arm a) { return NameOf(kArmNames, a); }
 
 const char* ToolRelationName(ToolRelation r) { return NameOf(kToolRelationNames, r); }
 
+constexpr auto kGripDirectionNames =
+    std::to_array<EnumName<GripDirection>>({{GripDirection::kIncrease, "increase"},
+                                            {GripDirection::kDecrease, "decrease"},
+                                            {GripDirection::kAny, "any"}});
+static_assert(CoversEnum(kGripDirectionNames));
+constexpr auto kGripSizeNames =
+    std::to_array<EnumName<GripSize>>({{GripSize::kSlight, "slight"}, {GripSize::kLarge, "large"}});
+static_assert(CoversEnum(kGripSizeNames));
+constexpr auto kGripKindNames = std::to_array<EnumName<GripRequirement::Kind>>(
+    {{GripRequirement::Kind::kFirm, "firm"}, {GripRequirement::Kind::kLight, "light"}});
+static_assert(CoversEnum(kGripKindNames));
+
+const char* GripDirectionName(GripDirection d) { return NameOf(kGripDirectionNames, d); }
+const char* GripSizeName(GripSize s) { return NameOf(kGripSizeNames, s); }
+const char* GripRequirementKindName(GripRequirement::Kind k) { return NameOf(kGripKindNames, k); }
+
 std::vector<std::string> Scenario::Instructions() const {
   std::vector<std::string> out;
   for (const ScenarioStep& s : steps) out.push_back(s.instruction);
@@ -159,8 +223,15 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
   });
   if (!id_ok) r.Fail("id", "a non-empty name of [a-z0-9_-]", Quoted(s.id));
   s.description = r.String("description", "");
-  s.task =
-      r.Enum("task", {"fixation", "tools"}) == "fixation" ? TaskKind::kFixation : TaskKind::kTools;
+  const std::string task = r.Enum("task", {"fixation", "tools", "grip"});
+  s.task = task == "fixation" ? TaskKind::kFixation
+           : task == "tools"  ? TaskKind::kTools
+                              : TaskKind::kGrip;
+  if (s.task == TaskKind::kGrip) {
+    s.grip_start = ParseGripSetting(r.Object("grip_start"));
+  } else if (r.Has("grip_start")) {
+    r.Fail("grip_start", "no grip_start outside a grip scenario", "one");
+  }
   s.start_keyframe = r.String("start_keyframe");
   if (s.start_keyframe.empty()) r.Fail("start_keyframe", "a keyframe name", "\"\"");
   if (!vocabulary.keyframes.empty() && !Contains(vocabulary.keyframes, s.start_keyframe)) {
@@ -202,6 +273,8 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
                      ArmName(s.arm) + " arm" + held,
                  Quoted(std::string(1, static_cast<char>('x' + step.displacement->axis))));
         }
+      } else if (s.task == TaskKind::kGrip) {
+        step.grip = ParseGrip(e);
       } else {
         step.tool = ParseTool(e, vocabulary);
         if (step.tool->relation && s.steps.empty()) {
@@ -226,6 +299,9 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
     const std::string check = a.Enum("check", {"internal", "external"});
     adv.check = check == "internal" ? Adversarial::Check::kInternal : Adversarial::Check::kExternal;
     std::vector<std::string> injects;
+    if (s.task == TaskKind::kGrip) {
+      r.Fail("adversarial", "no adversarial case for a grip scenario", "one");
+    }
     if (adv.check == Adversarial::Check::kInternal) {
       injects = s.task == TaskKind::kFixation
                     ? std::vector<std::string>{"opposite_selection", "too_small_selection"}

@@ -1,5 +1,6 @@
 #include "replanbench/loop/vlm_models.h"
 
+#include "replanbench/common/grip.h"
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/answer.h"
 #include "replanbench/vlm/wire.h"
@@ -24,6 +25,9 @@ void FillCandidates(const EpisodeModelContext& c, vlm::PromptInputs* in) {
         if (g.id == id) in->candidates.push_back(ToText(g));
       }
     }
+  } else if (c.scenario->task == TaskKind::kGrip) {
+    in->current_grip = env.CurrentGrip();
+    in->grip_limits = env.GripRanges();
   } else {
     for (const std::string& id : c.prompt_order) {
       for (const ToolInfo& t : env.Tools()) {
@@ -40,11 +44,22 @@ nlohmann::json ParsedJson(vlm::Role role, const vlm::Answer& a) {
       return {{"ids", a.ids}, {"reason", a.reason}};
     case vlm::Role::kSelectTools:
       return {{"tool", a.tool}, {"reason", a.reason}};
+    case vlm::Role::kSelectGrip:
+      if (!a.grip) break;
+      return {{"width_mm", a.grip->width_mm}, {"force_n", a.grip->force_n}, {"reason", a.reason}};
     case vlm::Role::kInternal:
     case vlm::Role::kExternal:
       break;
   }
   return {{"verdict", vlm::VerdictName(a.verdict)}, {"reason", a.reason}};
+}
+
+// which grip rule a rejected proposal breaks, from the selection judge's detail
+// (env/grip_rules.h): "direction" or "size"
+std::string GripRuleBroken(const JudgeResult& judged) {
+  const nlohmann::json d = nlohmann::json::parse(judged.detail, nullptr, false);
+  if (d.is_object() && d.value("direction_ok", true) && !d.value("size_ok", true)) return "size";
+  return "direction";
 }
 
 // the call, logged as a store row
@@ -103,8 +118,9 @@ class VlmSelector : public Selector {
       : client_(client), prompts_(prompts), c_(std::move(c)) {}
 
   Result<Selection> Select(const SelectionRequest& q) override {
-    const vlm::Role role =
-        q.task == TaskKind::kFixation ? vlm::Role::kSelectFixation : vlm::Role::kSelectTools;
+    const vlm::Role role = q.task == TaskKind::kFixation ? vlm::Role::kSelectFixation
+                           : q.task == TaskKind::kTools  ? vlm::Role::kSelectTools
+                                                         : vlm::Role::kSelectGrip;
     vlm::PromptInputs in;
     const PromptView view = q.context->View();
     in.instruction = view.instruction;
@@ -119,7 +135,7 @@ class VlmSelector : public Selector {
       for (const CandidateFact& f : c_.oracle->CandidateFacts()) {
         oracle.candidates.push_back({f.id, f.displacement_m, f.travel_fraction, f.valid});
       }
-    } else if (c_.oracle) {
+    } else if (c_.oracle && q.task == TaskKind::kTools) {
       oracle.expected_tool = c_.oracle->ExpectedTool();
     }
     request.oracle = oracle;
@@ -144,7 +160,12 @@ class VlmSelector : public Selector {
       s.parse_error = std::string(vlm::OutcomeName(r.outcome)) + ": " + r.error;
       return s;
     }
-    s.ids = role == vlm::Role::kSelectFixation ? answer.ids : std::vector<std::string>{answer.tool};
+    if (role == vlm::Role::kSelectGrip) {
+      s.ids = {answer.grip ? GripId(*answer.grip) : ""};
+    } else {
+      s.ids =
+          role == vlm::Role::kSelectFixation ? answer.ids : std::vector<std::string>{answer.tool};
+    }
     s.reason = answer.reason;
     return s;
   }
@@ -167,6 +188,8 @@ class VlmInternal : public InternalChecker {
     in.proposal.reason = q.selection->reason;
     if (q.task == TaskKind::kFixation) {
       in.proposal.ids = q.selection->ids;
+    } else if (q.task == TaskKind::kGrip) {
+      if (!q.selection->ids.empty()) in.proposal.grip = ParseGripId(q.selection->ids.front());
     } else if (!q.selection->ids.empty()) {
       in.proposal.tool = q.selection->ids.front();
     }
@@ -175,7 +198,9 @@ class VlmInternal : public InternalChecker {
         prompts_.Render(vlm::PromptSet::NameFor(vlm::Role::kInternal, TaskKindName(q.task)),
                         vlm::Role::kInternal, in);
     vlm::Oracle oracle;
-    oracle.proposal_consistent = c_.truth->JudgeSelection(*q.selection).ok;
+    const JudgeResult judged = c_.truth->JudgeSelection(*q.selection);
+    oracle.proposal_consistent = judged.ok;
+    if (q.task == TaskKind::kGrip && !judged.ok) oracle.grip_error = GripRuleBroken(judged);
     if (c_.oracle && q.task == TaskKind::kFixation) {
       for (const CandidateFact& f : c_.oracle->CandidateFacts()) {
         oracle.candidates.push_back({f.id, f.displacement_m, f.travel_fraction, f.valid});
@@ -221,6 +246,12 @@ class VlmExternal : public ExternalChecker {
     }
     request.user_content.insert(request.user_content.begin(), extra.begin(), extra.end());
     vlm::Oracle oracle;
+    if (q.grip) {
+      // beyond the paper: the gripper's own measurements, after the instruction
+      request.user_content.push_back(
+          vlm::ContentPart::Text("- " + GripMeasurementText(*q.grip) + "\n"));
+      oracle.grip_measurements_shown = true;
+    }
     oracle.execution_succeeded =
         c_.truth->JudgeTransition(q.before.front()->index, q.after->index).ok;
     // the evidence on the two images the template shows, measured by the harness

@@ -9,6 +9,7 @@ rb_module(report
     calibration.cc
     checks.cc
     sweep.cc
+    grip.cc
     completeness.cc
     tables.cc
     paper_tables.cc

@@ -1,6 +1,7 @@
 // The table registry and BuildTables: every table of the report, in report order.
 #include "replanbench/common/check.h"
 #include "replanbench/report/checks.h"
+#include "replanbench/report/grip.h"
 #include "replanbench/report/sweep.h"
 #include "table_parts.h"
 
@@ -26,6 +27,8 @@ const std::vector<TableEntry>& TableRegistry() {
       {"paired_tests", &ReportTables::paired},
       {"harness_checks", &ReportTables::harness_checks},
       {"sweep", &ReportTables::sweep},
+      {"grip", &ReportTables::grip},
+      {"grip_figures", &ReportTables::grip_figures},
   };
   return kTables;
 }
@@ -70,6 +73,8 @@ ReportTables BuildTables(const RunData& recorded, const RunData* continue_run) {
   // the harness's own checks over every attempt played, under the paper tables too
   t.harness_checks = BuildHarnessChecks(recorded);
   t.sweep = BuildSweepTable(recorded);
+  t.grip = BuildGripTable(run);
+  t.grip_figures = BuildGripFigures(run);
   auto has_set = [&](const std::string& set) {
     return std::any_of(run.configs.begin(), run.configs.end(),
                        [&](const auto& c) { return c.second.scenario_set == set; });

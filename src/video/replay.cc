@@ -38,6 +38,8 @@ loop::LoopOptions ParseLoopOptions(const std::string& text, const std::string& w
   o.max_internal_rejections = j.value("max_internal_rejections", o.max_internal_rejections);
   o.max_external_failures = j.value("max_external_failures", o.max_external_failures);
   o.external_sees_history = j.value("external_sees_history", o.external_sees_history);
+  o.external_grip_measurements =
+      j.value("external_grip_measurements", o.external_grip_measurements);
   o.annotate_images = j.value("annotate_images", o.annotate_images);
   o.shuffle_candidates = j.value("shuffle_candidates", o.shuffle_candidates);
   o.occlusion_free_render = j.value("occlusion_free_render", o.occlusion_free_render);

@@ -14,6 +14,7 @@ rb_module(vlm
     perfect_model.cc
     prompts.cc
     synthetic.cc
+    synthetic_grip.cc
     synthetic_profile.cc
     throttle.cc
     types.cc

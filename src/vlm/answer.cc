@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -31,6 +32,17 @@ const char* kToolSchema = R"({
     "reason": {"type": "string", "description": "explanation of the selection rationale"}
   },
   "required": ["new_tool", "reason"],
+  "additionalProperties": false
+})";
+
+const char* kGripSchema = R"({
+  "type": "object",
+  "properties": {
+    "width_mm": {"type": "number", "description": "new opening width of the gripper in mm"},
+    "force_n": {"type": "number", "description": "new grasping force of the gripper in N"},
+    "reason": {"type": "string", "description": "explanation of the selection rationale"}
+  },
+  "required": ["width_mm", "force_n", "reason"],
   "additionalProperties": false
 })";
 
@@ -220,6 +232,23 @@ bool ReadId(const json& v, const char* key, ParseResult* r, std::string* id) {
   return false;
 }
 
+// a grip value: a JSON number (no string, no null), finite, at 0.1 resolution
+bool ReadGripValue(const json& obj, const char* key, ParseResult* r, double* out) {
+  const json& v = obj[key];
+  if (!v.is_number()) {
+    Fail(r, Outcome::kSchemaError,
+         std::string("\"") + key + "\" must be a number, found " + Describe(v));
+    return false;
+  }
+  const double x = v.get<double>();
+  if (!std::isfinite(x) || std::abs(x) > 1e6) {
+    Fail(r, Outcome::kSchemaError, std::string("\"") + key + "\" must be a finite number");
+    return false;
+  }
+  *out = std::round(x * 10.0) / 10.0;
+  return true;
+}
+
 bool ReadVerdictWord(std::string_view word, Verdict* v, bool* normalised) {
   std::string w(Trim(word));
   const std::string_view original = word;
@@ -266,6 +295,15 @@ void ValidateObject(Role role, const json& obj, ParseResult* r) {
       if (!ReadReason(obj, r)) return;
       break;
     }
+    case Role::kSelectGrip: {
+      if (!CheckKeys(obj, {"width_mm", "force_n", "reason"}, r)) return;
+      GripSetting g;
+      if (!ReadGripValue(obj, "width_mm", r, &g.width_mm)) return;
+      if (!ReadGripValue(obj, "force_n", r, &g.force_n)) return;
+      r->answer.grip = g;
+      if (!ReadReason(obj, r)) return;
+      break;
+    }
     case Role::kInternal:
     case Role::kExternal: {
       if (!CheckKeys(obj, {"verdict", "reason"}, r)) return;
@@ -284,9 +322,16 @@ void ValidateObject(Role role, const json& obj, ParseResult* r) {
   }
 }
 
-// domain rules: ids unique, three of them, in the candidate set; the tool in the set
-void ValidateDomain(Role role, const std::vector<std::string>& allowed, ParseResult* r) {
+// domain rules: ids unique, three of them, in the candidate set; the tool in the set; the grip
+// setting inside the gripper's ranges
+void ValidateDomain(Role role, const std::vector<std::string>& allowed, const GripLimits* grip,
+                    ParseResult* r) {
   if (r->outcome != Outcome::kOk) return;
+  if (role == Role::kSelectGrip) {
+    const std::string why = grip && r->answer.grip ? CheckGripSetting(*r->answer.grip, *grip) : "";
+    if (!why.empty()) Fail(r, Outcome::kInvalidIds, why);
+    return;
+  }
   if (role == Role::kSelectFixation) {
     if (r->answer.ids.size() != 3) {
       Fail(r, Outcome::kInvalidIds,
@@ -353,6 +398,30 @@ bool PlainText(Role role, std::string_view text, ParseResult* r) {
     r->answer.reason = ReasonAfter(text);
     return true;
   }
+  if (role == Role::kSelectGrip) {
+    // "New width: 85.0 mm" and "New force: 40.0 N"
+    GripSetting g;
+    const std::pair<const char*, double*> fields[] = {{"new width", &g.width_mm},
+                                                      {"new force", &g.force_n}};
+    for (const auto& [label, value] : fields) {
+      std::size_t at = FindNoCase(text, label);
+      if (at == std::string_view::npos) return false;
+      std::size_t i = at + std::string_view(label).size();
+      while (i < text.size() && (text[i] == ':' || text[i] == ' ' || text[i] == '*')) ++i;
+      std::size_t j = i;
+      while (j < text.size() && j - i < 12 &&
+             (std::isdigit(static_cast<unsigned char>(text[j])) || text[j] == '.')) {
+        ++j;
+      }
+      if (j == i || text.substr(i, j - i).find_first_of("0123456789") == std::string::npos) {
+        return false;
+      }
+      *value = std::round(std::stod(std::string(text.substr(i, j - i))) * 10.0) / 10.0;
+    }
+    r->answer.grip = g;
+    r->answer.reason = ReasonAfter(text);
+    return true;
+  }
   if (role == Role::kSelectTools) {
     std::size_t at = FindNoCase(text, "new tool");
     if (at == std::string_view::npos) return false;
@@ -394,7 +463,10 @@ const std::string& AnswerSchema(Role role) {
   static const std::string fixation = json::parse(kFixationSchema).dump();
   static const std::string tools = json::parse(kToolSchema).dump();
   static const std::string verdict = json::parse(kVerdictSchema).dump();
+  static const std::string grip = json::parse(kGripSchema).dump();
   switch (role) {
+    case Role::kSelectGrip:
+      return grip;
     case Role::kSelectFixation:
       return fixation;
     case Role::kSelectTools:
@@ -410,13 +482,14 @@ const char* AnswerSchemaName(Role role) {
       {Role::kSelectTools, "tool_selection"},
       {Role::kInternal, "internal_verdict"},
       {Role::kExternal, "external_verdict"},
+      {Role::kSelectGrip, "grip_selection"},
   });
   static_assert(CoversEnum(kSchemaNames));
   return NameOf(kSchemaNames, role, "answer");
 }
 
 ParseResult ParseAnswer(Role role, std::string_view raw_text, std::string_view finish_reason,
-                        const std::vector<std::string>& allowed_ids) {
+                        const std::vector<std::string>& allowed_ids, const GripLimits* grip) {
   ParseResult r;
   // classify before parsing
   if (finish_reason == "length" || finish_reason == "incomplete" ||
@@ -460,14 +533,14 @@ ParseResult ParseAnswer(Role role, std::string_view raw_text, std::string_view f
   if (FirstObject(body, &obj, &whole)) {
     if (!whole) r.extraction.push_back("first_balanced_object");
     ValidateObject(role, obj, &r);
-    ValidateDomain(role, allowed_ids, &r);
+    ValidateDomain(role, allowed_ids, grip, &r);
     return r;
   }
   ParseResult plain;
   plain.extraction = r.extraction;
   if (PlainText(role, body, &plain)) {
     plain.extraction.push_back("plain_text_fallback");
-    ValidateDomain(role, allowed_ids, &plain);
+    ValidateDomain(role, allowed_ids, grip, &plain);
     return plain;
   }
   Fail(&r, Outcome::kParseError,

@@ -1,6 +1,8 @@
 #include "replanbench/vlm/lexicon.h"
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <map>
 #include <regex>
 #include <utility>
@@ -92,6 +94,42 @@ std::optional<double> ReadSizeMm(const std::string& text) {
   std::smatch m;
   if (!std::regex_search(text, m, re)) return std::nullopt;
   return std::stod(m[1]);
+}
+
+GripIntent ReadGripIntent(const std::string& instruction) {
+  static const std::map<std::string, int> kForce = {
+      {"firm", 1},     {"firmly", 1},   {"firmer", 1},  {"tight", 1},    {"tighter", 1},
+      {"tightly", 1},  {"tighten", 1},  {"hard", 1},    {"harder", 1},   {"strong", 1},
+      {"stronger", 1}, {"strongly", 1}, {"secure", 1},  {"securely", 1}, {"squeeze", 1},
+      {"loose", -1},   {"loosen", -1},  {"looser", -1}, {"loosely", -1}, {"light", -1},
+      {"lightly", -1}, {"lighter", -1}, {"gentle", -1}, {"gently", -1},  {"soft", -1},
+      {"softer", -1},  {"softly", -1},  {"relax", -1},  {"slide", -1},   {"ease", -1}};
+  static const std::map<std::string, int> kWidth = {{"open", 1},    {"wider", 1},     {"widen", 1},
+                                                    {"narrow", -1}, {"narrower", -1}, {"close", -1},
+                                                    {"closer", -1}};
+  static const std::vector<std::string> kSlight = {"slight", "slightly", "little",  "bit",
+                                                   "touch",  "tad",      "somewhat"};
+  GripIntent out;
+  int force = 0, width = 0;
+  for (const std::string& w : Words(instruction)) {
+    if (auto f = kForce.find(w); f != kForce.end()) force += f->second;
+    if (auto k = kWidth.find(w); k != kWidth.end()) width += k->second;
+    if (std::find(kSlight.begin(), kSlight.end(), w) != kSlight.end()) out.slight = true;
+  }
+  out.force = (force > 0) - (force < 0);
+  out.width = (width > 0) - (width < 0);
+  return out;
+}
+
+GripSetting SolveGrip(const GripIntent& intent, const GripSetting& current,
+                      const GripLimits& limits) {
+  const double fraction = intent.slight ? kGripSlightFraction : kGripLargeFraction;
+  auto move = [&](double v, int dir, double lo, double hi) {
+    const double x = std::clamp(v + dir * fraction * (hi - lo), lo, hi);
+    return std::round(x * 10.0) / 10.0;
+  };
+  return {move(current.width_mm, intent.width, limits.width_min_mm, limits.width_max_mm),
+          move(current.force_n, intent.force, limits.force_min_n, limits.force_max_n)};
 }
 
 }  // namespace replanbench::vlm

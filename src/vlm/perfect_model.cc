@@ -238,6 +238,44 @@ PerfectChoice SelectTool(const PromptText& t) {
   return c;
 }
 
+// the grip prompt's ranges ("- Opening width: 45.0 to 140.0 mm (the piece is 40.0 mm wide",
+// "- Grasping force: 10.0 to 100.0 N") and the current setting ("width 85.0 mm, force 40.0 N")
+struct GripRead {
+  GripSetting setting;
+  std::string reason;
+  bool solved = false;
+};
+
+GripRead SelectGrip(const PromptText& t) {
+  GripRead g;
+  static const std::regex width_re(
+      R"(- Opening width: ([0-9.]+) to ([0-9.]+) mm \(the piece is ([0-9.]+) mm wide)");
+  static const std::regex force_re(R"(- Grasping force: ([0-9.]+) to ([0-9.]+) N)");
+  static const std::regex current_re(R"(width ([0-9.]+) mm, force ([0-9.]+) N)");
+  std::smatch w, f, c;
+  const std::string current = Field(t.user, "Current object").value_or("");
+  if (!std::regex_search(t.system, w, width_re) || !std::regex_search(t.system, f, force_re) ||
+      !std::regex_search(current, c, current_re)) {
+    g.reason = "the prompt states no grip ranges or no current setting";
+    return g;
+  }
+  const GripLimits limits{std::stod(w[1]), std::stod(w[2]), std::stod(f[1]), std::stod(f[2]),
+                          std::stod(w[3])};
+  const GripSetting now{std::stod(c[1]), std::stod(c[2])};
+  const GripIntent intent = ReadGripIntent(Field(t.user, "Instruction").value_or(""));
+  g.setting = SolveGrip(intent, now, limits);
+  g.solved = intent.force != 0 || intent.width != 0;
+  g.reason = !g.solved ? "the instruction names no grip change"
+                       : std::string(intent.slight ? "a slight" : "a large") + " change: " +
+                             (intent.force > 0   ? "more force"
+                              : intent.force < 0 ? "less force"
+                                                 : "the force kept") +
+                             (intent.width > 0   ? ", a wider opening"
+                              : intent.width < 0 ? ", a narrower opening"
+                                                 : "");
+  return g;
+}
+
 json ContentFor(const Request& r) {
   switch (r.role) {
     case Role::kSelectFixation: {
@@ -256,6 +294,11 @@ json ContentFor(const Request& r) {
     case Role::kSelectTools: {
       const PerfectChoice c = PerfectSelection(r);
       return {{"new_tool", c.ids.empty() ? "" : c.ids.front()}, {"reason", c.reason}};
+    }
+    case Role::kSelectGrip: {
+      const GripRead g = SelectGrip(TextOf(r));
+      return {
+          {"width_mm", g.setting.width_mm}, {"force_n", g.setting.force_n}, {"reason", g.reason}};
     }
     case Role::kInternal:
     case Role::kExternal:
@@ -278,6 +321,10 @@ json ContentFor(const Request& r) {
 PerfectChoice PerfectSelection(const Request& request) {
   const PromptText t = TextOf(request);
   if (request.role == Role::kSelectTools) return SelectTool(t);
+  if (request.role == Role::kSelectGrip) {
+    const GripRead g = SelectGrip(t);
+    return PerfectChoice{{GripId(g.setting)}, g.reason, g.solved};
+  }
   return SelectFixation(t);
 }
 

@@ -51,6 +51,19 @@ mus::data GraspData(const GraspText& g) {
   return d;
 }
 
+std::string Mm(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", v);
+  return buf;
+}
+
+mus::data GripData(const GripSetting& g) {
+  mus::data d;
+  d.set("width_mm", Mm(g.width_mm));
+  d.set("force_n", Mm(g.force_n));
+  return d;
+}
+
 mus::data StringList(const std::vector<std::string>& v) {
   mus::data list{mus::data::type::list};
   for (const auto& s : v) list.push_back(mus::data{s});
@@ -84,6 +97,17 @@ mus::data MakeData(const PromptInputs& in) {
   }
   d.set("proposal_tool", in.proposal.tool.empty() ? std::string("(none)") : in.proposal.tool);
   d.set("proposal_reason", in.proposal.reason);
+  if (in.current_grip) d.set("current_grip", GripData(*in.current_grip));
+  if (in.proposal.grip) d.set("proposal_grip", GripData(*in.proposal.grip));
+  if (in.grip_limits) {
+    mus::data l;
+    l.set("width_min_mm", Mm(in.grip_limits->width_min_mm));
+    l.set("width_max_mm", Mm(in.grip_limits->width_max_mm));
+    l.set("force_min_n", Mm(in.grip_limits->force_min_n));
+    l.set("force_max_n", Mm(in.grip_limits->force_max_n));
+    l.set("piece_width_mm", Mm(in.grip_limits->piece_width_mm));
+    d.set("grip_limits", l);
+  }
   return d;
 }
 
@@ -130,8 +154,12 @@ std::string PromptSet::NameFor(Role role, const std::string& task) {
       return "selection_fixation";
     case Role::kSelectTools:
       return "selection_tools";
+    case Role::kSelectGrip:
+      return "selection_grip";
     case Role::kInternal:
-      return task == "tools" ? "internal_tools" : "internal_fixation";
+      return task == "tools"  ? "internal_tools"
+             : task == "grip" ? "internal_grip"
+                              : "internal_fixation";
     case Role::kExternal:
       return "external";
   }
@@ -185,6 +213,7 @@ Request PromptSet::Render(const std::string& name, Role role, const PromptInputs
   if (role == Role::kSelectTools || (role == Role::kInternal && !inputs.tools.empty())) {
     for (const auto& t : inputs.tools) r.allowed_ids.push_back(t.name);
   }
+  if (role == Role::kSelectGrip) r.grip_limits = inputs.grip_limits;
   r.template_name = name;
   r.template_hash = hashes_.at(name);
   // the same facts, structured, for synthetic models
@@ -195,6 +224,9 @@ Request PromptSet::Render(const std::string& name, Role role, const PromptInputs
   r.shown.proposal_tool = inputs.proposal.tool;
   r.shown.current_tool = inputs.current_tool;
   for (const auto& t : inputs.tools) r.shown.tools.emplace_back(t.name, t.characteristics);
+  r.shown.current_grip = inputs.current_grip;
+  r.shown.grip_limits = inputs.grip_limits;
+  r.shown.proposal_grip = inputs.proposal.grip;
   return r;
 }
 

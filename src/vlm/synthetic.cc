@@ -7,6 +7,7 @@
 
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/lexicon.h"
+#include "synthetic_grip.h"
 
 namespace replanbench::vlm {
 namespace {
@@ -355,15 +356,24 @@ Semantic VerdictAnswer(const Request& req, bool yes, const std::string& reason_d
 
 Semantic Internal(const SyntheticProfile& p, const Request& req, Rng& rng) {
   const bool fixation = !req.shown.proposal_ids.empty();
+  const bool grip = req.shown.proposal_grip.has_value();
   ProposalError error = ProposalError::kNone;
-  if (fixation && req.oracle && !req.oracle->candidates.empty()) {
+  if (grip) {
+    // a grip proposal breaks the direction rule (as an opposite move) or the size rule
+    if (req.oracle && !req.oracle->proposal_consistent) {
+      error =
+          req.oracle->grip_error == "size" ? ProposalError::kTooSmall : ProposalError::kOpposite;
+    }
+  } else if (fixation && req.oracle && !req.oracle->candidates.empty()) {
     error = ConsistentProposal(req.oracle->candidates, req.shown.proposal_ids);
   } else if (req.oracle && !req.oracle->proposal_consistent) {
     error = fixation ? ProposalError::kOpposite : ProposalError::kWrongTool;
   }
   const bool no = rng.Bernoulli(p.InternalNo(error));
   // the NO reason names the proposal, so the selector can tell what was rejected
-  const std::string ids = fixation ? Join(req.shown.proposal_ids) : req.shown.proposal_tool;
+  const std::string ids = grip       ? GripId(*req.shown.proposal_grip)
+                          : fixation ? Join(req.shown.proposal_ids)
+                                     : req.shown.proposal_tool;
   std::string detail;
   switch (error) {
     case ProposalError::kOpposite:
@@ -383,6 +393,12 @@ Semantic Internal(const SyntheticProfile& p, const Request& req, Rng& rng) {
                         : "may not be the tool the instruction asks for.";
       break;
   }
+  if (grip) {
+    detail = error == ProposalError::kOpposite ? "changes the grip the other way than asked."
+             : error == ProposalError::kTooSmall
+                 ? "does not change the grip by the amount asked."
+                 : "may not change the grip as the instruction asks.";
+  }
   return VerdictAnswer(req, !no, ids.empty() ? "" : "The proposal [" + ids + "] " + detail);
 }
 
@@ -393,6 +409,8 @@ json WrongKeys(Role role, const json& o) {
               {"reason", o["reason"]}};
     case Role::kSelectTools:
       return {{"tool", o["new_tool"]}, {"explanation", o["reason"]}};
+    case Role::kSelectGrip:
+      return {{"width", o["width_mm"]}, {"force", o["force_n"]}, {"reason", o["reason"]}};
     default:
       return {{"answer", o["verdict"]}, {"reason", o["reason"]}};
   }
@@ -438,13 +456,24 @@ SyntheticReply SyntheticAnswer(const SyntheticProfile& p, const Request& req, st
     case Role::kSelectTools:
       s = Tools(p, req, semantic_rng);
       break;
+    case Role::kSelectGrip: {
+      GripAnswerText g = SyntheticGrip(p, req, semantic_rng);
+      s.object = std::move(g.object);
+      s.plain = std::move(g.plain);
+      break;
+    }
     case Role::kInternal:
       s = Internal(p, req, semantic_rng);
       break;
     case Role::kExternal: {
       const Oracle o = req.oracle.value_or(Oracle{});
-      const bool yes = o.execution_succeeded ? !semantic_rng.Bernoulli(p.ExternalFalseNegative(o))
-                                             : semantic_rng.Bernoulli(p.ExternalFalsePositive(o));
+      // with the gripper's measurements in the prompt, no image condition applies
+      const double fn = o.grip_measurements_shown ? 1.0 / (1.0 + std::exp(-p.fn_logit_base))
+                                                  : p.ExternalFalseNegative(o);
+      const double fp =
+          o.grip_measurements_shown ? p.external_false_positive : p.ExternalFalsePositive(o);
+      const bool yes =
+          o.execution_succeeded ? !semantic_rng.Bernoulli(fn) : semantic_rng.Bernoulli(fp);
       s = VerdictAnswer(req, yes, "");
       break;
     }
@@ -488,7 +517,9 @@ SyntheticReply SyntheticAnswer(const SyntheticProfile& p, const Request& req, st
                 p.tokens.reasoning_tokens_median, p.tokens.reasoning_tokens_sigma)))
           : 0;
   const std::int64_t completion_tokens = ApproxTokens(text.size()) + reasoning_tokens;
-  const LatencyModel lm = p.latency.count(req.role) ? p.latency.at(req.role) : LatencyModel{};
+  // a grip selection is timed as a tool selection (one Action Target, a short answer)
+  const Role timed = req.role == Role::kSelectGrip ? Role::kSelectTools : req.role;
+  const LatencyModel lm = p.latency.count(timed) ? p.latency.at(timed) : LatencyModel{};
   const double latency =
       cost_rng.LogNormal(lm.mean_s * std::exp(-0.5 * lm.sigma * lm.sigma), lm.sigma);
 

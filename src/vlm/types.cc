@@ -13,6 +13,7 @@ constexpr auto kRoleNames = std::to_array<EnumName<Role>>({
     {Role::kSelectTools, "select_tools"},
     {Role::kInternal, "internal"},
     {Role::kExternal, "external"},
+    {Role::kSelectGrip, "select_grip"},
 });
 static_assert(CoversEnum(kRoleNames));
 

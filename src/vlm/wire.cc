@@ -228,7 +228,8 @@ std::string StringAt(const json& j, const char* key) {
 }
 
 void Parse(Response* r, const Request& request) {
-  ParseResult p = ParseAnswer(request.role, r->raw_text, r->finish_reason, request.allowed_ids);
+  ParseResult p = ParseAnswer(request.role, r->raw_text, r->finish_reason, request.allowed_ids,
+                              request.grip_limits ? &*request.grip_limits : nullptr);
   r->outcome = p.outcome;
   r->answer = std::move(p.answer);
   r->extraction = std::move(p.extraction);

@@ -1,5 +1,5 @@
 rb_test(env_test
-  SOURCES cell_render_test.cc certify_test.cc execution_failure_test.cc judge_rules_test.cc
+  SOURCES cell_render_test.cc certify_test.cc execution_failure_test.cc grip_rules_test.cc judge_rules_test.cc
           kinematic_environment_test.cc memo_test.cc registry_test.cc
   DEPS rb::env rb::render)
 # the simulated cell end to end (slow: grasp funnel and a regrasp in MuJoCo)

@@ -4,7 +4,7 @@ rb_test(loop_test
           vlm_models_test.cc
   DEPS rb::loop rb::env)
 rb_test(loop_runner_test
-  SOURCES episode_runner_test.cc
+  SOURCES episode_runner_test.cc grip_runner_test.cc
   DEPS rb::loop rb::env)
 # the SIGKILL test drives the CLI
 add_dependencies(loop_runner_test replanbench)

@@ -4,6 +4,7 @@ rb_test(vlm_test
     cassette_test.cc
     client_test.cc
     config_test.cc
+    grip_test.cc
     http_backend_test.cc
     lexicon_test.cc
     loopback_server_test.cc

@@ -19,6 +19,7 @@
 
 #include "replanbench/common/error.h"
 #include "replanbench/common/failure_kind.h"
+#include "replanbench/common/grip.h"
 #include "replanbench/common/image.h"
 #include "replanbench/common/image_evidence.h"
 #include "replanbench/loop/context.h"
@@ -26,8 +27,8 @@
 
 namespace replanbench::loop {
 
-enum class TaskKind { kFixation, kTools };
-const char* TaskKindName(TaskKind t);  // "fixation", "tools"
+enum class TaskKind { kFixation, kTools, kGrip };
+const char* TaskKindName(TaskKind t);  // "fixation", "tools", "grip"
 
 // One Action Target candidate o_i of O.
 struct Candidate {
@@ -71,6 +72,9 @@ struct FormatCheck {
 // exactly `count` distinct ids, and every id is inside O.
 FormatCheck ValidateFormat(const Selection& selection, const std::vector<Candidate>& candidates,
                            int count);
+// The grip task's format validation: the answer parsed, it holds exactly one id, the id is a grip
+// setting (GripId) and the setting lies inside `limits` (CheckGripSetting's reason otherwise).
+FormatCheck ValidateGripFormat(const Selection& selection, const GripLimits& limits);
 
 // Ground-truth judgement from the simulator (never a model).
 struct JudgeResult {
@@ -116,6 +120,8 @@ struct ExecutionResult {
   std::string detail;       // skill outcome, fault injected, planner status
   FailureKind failure_kind = FailureKind::kNone;  // why it did not do what was asked
   std::vector<std::string> physics_warnings;      // MuJoCo's warnings during the skills, in order
+  // grip: what the played setting measured during the worker's action (unset for other tasks)
+  std::optional<GripMeasurement> grip;
 };
 
 struct ExternalRequest {
@@ -126,6 +132,8 @@ struct ExternalRequest {
   std::vector<const Frame*> before;           // x_t (and/or the step's initial image)
   const Frame* after = nullptr;               // x_new
   const ReasoningContext* history = nullptr;  // set only with external_sees_history
+  // grip: the gripper's measurements of the execution, set only with external_grip_measurements
+  const GripMeasurement* grip = nullptr;
 };
 
 class Selector {
@@ -253,9 +261,10 @@ class EpisodeListener {
 
 struct EpisodeSpec {
   TaskKind task = TaskKind::kFixation;
-  int selection_size = 3;  // ids per selection: 3 grasps (fixation) or 1 tool
+  int selection_size = 3;  // ids per selection: 3 grasps (fixation) or 1 tool or 1 grip setting
   std::vector<std::string> instructions;
-  std::vector<Candidate> candidates;  // O, in prompt order
+  std::vector<Candidate> candidates;  // O, in prompt order (empty for grip: the model names values)
+  std::optional<GripLimits> grip_limits;  // grip: the ranges the format check holds a setting to
 };
 
 struct EpisodeDeps {

@@ -55,7 +55,9 @@ struct CandidateFact {
 
 struct TransitionJudgement {
   bool ok = false;
-  double measure = 0;  // fixation: signed travel fraction; tools: 1 when the right tool is held
+  // fixation: signed travel fraction; tools: 1 when the right tool is held; grip: the slip (mm,
+  // firm) or the peak pad force (N, light) measured at the later frame
+  double measure = 0;
   std::string detail_json = "{}";
 };
 
@@ -102,6 +104,10 @@ class PromptFacts {
   virtual std::optional<GraspInfo> FirstGrasp() const = 0;    // fixation: the episode's first
   virtual std::optional<GraspInfo> CurrentGrasp() const = 0;  // fixation: the grasp now
   virtual std::string CurrentTool() const = 0;                // tools: "" when none is held
+  // grip: the gripper's ranges and the setting it holds the piece with now (nullopt for the
+  // other tasks, or where the environment plays no grip)
+  virtual std::optional<GripLimits> GripRanges() const { return std::nullopt; }
+  virtual std::optional<GripSetting> CurrentGrip() const { return std::nullopt; }
 };
 
 // The facts the synthetic models' Oracle reads besides the GroundTruth verdicts (never shown to

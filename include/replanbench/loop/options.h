@@ -67,6 +67,9 @@ struct LoopOptions {
   BeforeImage before_image = BeforeImage::kReplace;
   // The paper's external model gets the instruction only; true adds the rendered context.
   bool external_sees_history = false;
+  // Beyond the paper (grip): the External Correction Model also reads the gripper's own
+  // measurements of the execution (pad force, slip during the worker's action) as text.
+  bool external_grip_measurements = false;
 
   // Beyond the paper. The loop core only records these; the episode runner applies them.
   bool annotate_images = false;        // labels on the end-effectors and the target

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "replanbench/common/grip.h"
 #include "replanbench/loop/algorithm.h"
 
 namespace replanbench::loop {
@@ -45,11 +46,42 @@ struct ToolExpectation {
   std::optional<ToolRelation> relation;  // set for a relation
 };
 
+// Grip ground truth (docs/grip.md): the direction each parameter of the grip setting must move
+// (kAny: not judged), the size of the change, and what the worker needs physically.
+enum class GripDirection { kIncrease, kDecrease, kAny };
+const char* GripDirectionName(GripDirection d);  // "increase", "decrease", "any"
+enum class GripSize { kSlight, kLarge };
+const char* GripSizeName(GripSize s);  // "slight", "large"
+
+// The physical requirement of a grip step, judged on what the played grip measures:
+// kFirm: the piece stays held and slips at most max_slip_mm while the worker pushes along it
+// with push_n and twists about it with twist_nm for duration_s; kLight: the piece stays held
+// against gravity for duration_s and the pads press with at most force_cap_n (the worker slides
+// it by hand with slide_force_n).
+struct GripRequirement {
+  enum class Kind { kFirm, kLight } kind = Kind::kFirm;
+  double max_slip_mm = 0;    // firm
+  double push_n = 0;         // firm
+  double twist_nm = 0;       // firm
+  double force_cap_n = 0;    // light
+  double slide_force_n = 0;  // light
+  double duration_s = 1.0;
+};
+const char* GripRequirementKindName(GripRequirement::Kind k);  // "firm", "light"
+
+struct GripExpectation {
+  GripDirection width = GripDirection::kAny;
+  GripDirection force = GripDirection::kAny;
+  GripSize size = GripSize::kSlight;
+  GripRequirement requirement;
+};
+
 struct ScenarioStep {
   std::string instruction;
   bool task_done = false;  // the instruction reads "Task Done": no expectation
   std::optional<DisplacementExpectation> displacement;  // fixation
   std::optional<ToolExpectation> tool;                  // tools
+  std::optional<GripExpectation> grip;                  // grip
 };
 
 // A box that may hide the target from the camera, world frame (WAIST), m.
@@ -91,6 +123,8 @@ struct Scenario {
   std::vector<ScenarioStep> steps;  // in order; a "Task Done" step can only be the last
   Perturbations perturbations;
   std::optional<Adversarial> adversarial;
+  // grip: the setting the gripper holds the piece with when the episode starts
+  std::optional<GripSetting> grip_start;
 
   // The instruction texts, for EpisodeSpec.
   std::vector<std::string> Instructions() const;

@@ -67,6 +67,8 @@ struct ReportTables {
   Table paired;           // clustered paired tests between correction configurations
   Table harness_checks;   // physics warnings and infeasible steps per cell (checks.h)
   Table sweep;            // sensitivity sweeps of a synthetic-profile parameter (sweep.h)
+  Table grip;             // the grip task by instruction class (grip.h)
+  Table grip_figures;     // the grip task's slip and pad force per step (grip.h)
   // Every table, in the registry's order.
   std::vector<const Table*> All() const;
 };

@@ -3,6 +3,8 @@
 // Wire format per role (strict json_schema structured output; all keys required):
 //   select_fixation: {"new_grasp_1": 4, "new_grasp_2": 9, "new_grasp_3": 1, "reason": "..."}
 //   select_tools:    {"new_tool": "hex_4mm", "reason": "..."}
+//   select_grip:     {"width_mm": 85.0, "force_n": 40.0, "reason": "..."} (JSON numbers; read
+//                    at 0.1 resolution; plain text "New width: 85 mm / New force: 40 N")
 //   internal/external: {"verdict": "YES" | "NO", "reason": "..."}
 // Fallback: the paper's plain-text format ("New grasp 1: 4 ... Reason: ...", "New tool: ...",
 // "YES"/"NO" + reason) is accepted when no JSON object is found, and recorded as such.
@@ -32,12 +34,15 @@ struct ParseResult {
 
 // Classifies and parses one answer text. `finish_reason` is the server's ("stop", "length",
 // "content_filter", "incomplete", or ""); `allowed_ids` is the candidate set (fixation: ids;
-// tools: tool names; empty = not checked). Never throws, for any bytes.
+// tools: tool names; empty = not checked); `grip` the gripper's ranges a grip answer must lie in
+// (invalid_ids with CheckGripSetting's reason otherwise; null = not checked). Never throws, for
+// any bytes.
 //
 // Extraction steps, recorded when applied: "strip_bom", "trim", "strip_think",
 // "strip_code_fence", "first_balanced_object", "id_string_to_int", "verdict_normalised",
 // "plain_text_fallback".
 ParseResult ParseAnswer(Role role, std::string_view raw_text, std::string_view finish_reason,
-                        const std::vector<std::string>& allowed_ids);
+                        const std::vector<std::string>& allowed_ids,
+                        const GripLimits* grip = nullptr);
 
 }  // namespace replanbench::vlm

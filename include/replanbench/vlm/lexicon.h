@@ -7,6 +7,8 @@
 #include <optional>
 #include <string>
 
+#include "replanbench/common/grip.h"
+
 namespace replanbench::vlm {
 
 // A direction read from an instruction under the prompt's convention: the axis (0 = x,
@@ -33,5 +35,27 @@ int ReadComparative(const std::string& instruction);
 
 // The first size in millimetres a text names ("a 2.5 mm hex bit" -> 2.5), or nullopt.
 std::optional<double> ReadSizeMm(const std::string& text);
+
+// What a grip instruction asks for: a direction per parameter (+1 more, -1 less, 0 not named)
+// and whether the change is slight. Force: firm / firmly / firmer / tight(er/ly) / tighten /
+// hard(er) / strong(er/ly) / secure(ly) / squeeze -> +1; loose(n/r/ly) / light(ly/er) /
+// gentle / gently / soft(er/ly) / relax / slide / ease -> -1. Width: open / wider / widen -> +1,
+// narrow(er) / close(r) -> -1. Slight: slight(ly) / little / bit / touch / tad / somewhat. With
+// words of both directions for one parameter the counts decide (a tie: 0).
+struct GripIntent {
+  int width = 0;
+  int force = 0;
+  bool slight = false;
+};
+GripIntent ReadGripIntent(const std::string& instruction);
+
+// The built-in models' grip answer to `intent` from `current`: each named parameter moves by
+// kGripSlightFraction (slight) or kGripLargeFraction of its range in its direction, clamped into
+// `limits` (the scenario generator keeps the large changes clear of the ends); the others keep
+// their value. Rounded to 0.1 mm / 0.1 N.
+inline constexpr double kGripSlightFraction = 0.12;
+inline constexpr double kGripLargeFraction = 0.45;
+GripSetting SolveGrip(const GripIntent& intent, const GripSetting& current,
+                      const GripLimits& limits);
 
 }  // namespace replanbench::vlm

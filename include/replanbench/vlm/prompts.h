@@ -3,7 +3,8 @@
 // Each prompt NAME is two files, NAME.system.mustache and NAME.user.mustache; the user template
 // may contain the image markers [[image:current]], [[image:before]] and [[image:after]], which
 // become image parts of the user message at that position. Names: selection_fixation,
-// selection_tools, internal_fixation, internal_tools, external. The structure follows the
+// selection_tools, internal_fixation, internal_tools, external; selection_grip and internal_grip
+// (the grip task) where the directory has them. The structure follows the
 // paper's Figures 3-5 (Task, Background information, Input description, Chain of thought,
 // Output format); prompts/README.md describes the variables.
 //
@@ -46,9 +47,12 @@ struct PromptInputs {
   std::vector<GraspText> candidates;           // fixation: the Action Target candidate set
   std::vector<ToolText> tools;                 // tools: the candidate tools
   std::string current_tool;                    // tools: "" = none held
+  std::optional<GripSetting> current_grip;     // grip: the setting now
+  std::optional<GripLimits> grip_limits;       // grip: the gripper's ranges
   std::vector<std::string> history;            // previous instructions, targets and outcomes
   std::vector<std::string> feedback;           // e_logic / e_phys feedback for this instruction
-  Answer proposal;                             // internal: the selection under review
+  Answer proposal;                             // internal: the selection under review (grip:
+                                               // proposal.grip)
   std::shared_ptr<const Image> current_image;  // selection, internal
   std::shared_ptr<const Image> before_image;   // external
   std::shared_ptr<const Image> after_image;    // external
@@ -65,7 +69,7 @@ class PromptSet {
   // their markers, schema, allowed ids (candidate ids or tool names), template name and hash.
   // Throws InputError when a marker's image is missing.
   Request Render(const std::string& name, Role role, const PromptInputs& inputs) const;
-  // The default prompt name for a role and task ("fixation" | "tools").
+  // The default prompt name for a role and task ("fixation" | "tools" | "grip").
   static std::string NameFor(Role role, const std::string& task);
 
   // SHA-256 of each prompt's system and user template bytes (system, a NUL byte, user).

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "replanbench/common/grip.h"
 #include "replanbench/common/image.h"
 #include "replanbench/common/image_evidence.h"
 
@@ -27,8 +28,10 @@ enum class Role {
   kSelectTools,     // Action Target Selection Model, tool preparation: one tool + reason
   kInternal,        // Internal Correction Model: YES/NO + reason on a proposed selection
   kExternal,        // External Correction Model: YES/NO + reason on before/after images
+  kSelectGrip,      // Action Target Selection Model, grip: a new (width, force) setting + reason
 };
-const char* RoleName(Role role);  // "select_fixation", "select_tools", "internal", "external"
+// "select_fixation", "select_tools", "internal", "external", "select_grip"
+const char* RoleName(Role role);
 bool ParseRole(const std::string& s, Role* out);
 
 // One part of the user message, in order: text or an image (sent as a PNG data URL).
@@ -70,6 +73,12 @@ struct Oracle {
   double visible_fraction_before = 1.0;
   double visible_fraction_after = 1.0;
   double lighting_scale = 1.0;
+  // kInternal (grip): which rule the proposal under review breaks ("" none, "direction": a
+  // parameter moves the wrong way or not at all, "size": the change is too small or too large).
+  std::string grip_error;
+  // kExternal (grip): the gripper's measurements were shown as text (the synthetic checker then
+  // reads the execution from them, not from the images: only its base error rates apply).
+  bool grip_measurements_shown = false;
   // kExternal: the evidence the harness measured on the before/after images shown
   // (common/image_evidence.h; its visible fractions and lighting scale are the three above).
   std::optional<ImageEvidence> evidence;
@@ -87,6 +96,10 @@ struct Shown {
   std::string current_tool;               // tools: "" = none held
   // tools: (name, characteristics) in prompt order; sizes are read from the characteristics
   std::vector<std::pair<std::string, std::string>> tools;
+  // grip: the setting now, the ranges, and (internal) the setting under review
+  std::optional<GripSetting> current_grip;
+  std::optional<GripLimits> grip_limits;
+  std::optional<GripSetting> proposal_grip;
 };
 
 // Generation settings that a request may override; unset fields take the VlmConfig's values.
@@ -104,9 +117,10 @@ struct Request {
   std::string response_schema;            // JSON Schema text sent as strict json_schema;
                                           // empty: AnswerSchema(role) (schema.h)
   GenerationSettings settings;
-  std::vector<std::string> allowed_ids;  // candidate ids (fixation) or tool names (tools)
-  std::optional<Oracle> oracle;          // synthetic models only; never sent or recorded
-  Shown shown;                           // the prompt's facts (PromptSet::Render fills it)
+  std::vector<std::string> allowed_ids;   // candidate ids (fixation) or tool names (tools)
+  std::optional<GripLimits> grip_limits;  // select_grip: the ranges the answer is checked against
+  std::optional<Oracle> oracle;           // synthetic models only; never sent or recorded
+  Shown shown;                            // the prompt's facts (PromptSet::Render fills it)
   // Seed for synthetic sampling; 0 takes the client's own stream. The loop derives it from
   // (run seed, episode, step, role) so answers do not depend on call order across threads.
   std::uint64_t sample_seed = 0;
@@ -124,6 +138,7 @@ const char* VerdictName(Verdict v);  // "", "YES", "NO"
 struct Answer {
   std::vector<std::string> ids;      // kSelectFixation: three candidate ids in ranked order
   std::string tool;                  // kSelectTools
+  std::optional<GripSetting> grip;   // kSelectGrip
   Verdict verdict = Verdict::kNone;  // kInternal, kExternal
   std::string reason;
 };
