@@ -45,9 +45,9 @@ loop::JudgeResult JudgeGripSelection(const loop::Selection& selection, const Gri
                                      const loop::GripExpectation& expectation,
                                      const GripLimits& limits) {
   loop::JudgeResult r;
-  const std::optional<GripSetting> s =
-      selection.parsed && selection.ids.size() == 1 ? ParseGripId(selection.ids.front())
-                                                    : std::nullopt;
+  const std::optional<GripSetting> s = selection.parsed && selection.ids.size() == 1
+                                           ? ParseGripId(selection.ids.front())
+                                           : std::nullopt;
   if (!s) {
     r.detail = nlohmann::json{{"error", "not one grip setting"}}.dump();
     return r;
@@ -103,7 +103,7 @@ loop::TransitionJudgement JudgeGripTransition(const GripSetting& from, const Gri
   if (!requirement_ok) d["requirement_failed"] = why;
   if (measured) {
     j.measure = e.requirement.kind == loop::GripRequirement::Kind::kFirm ? measured->slip_mm
-                                                                          : measured->peak_force_n;
+                                                                         : measured->peak_force_n;
     d["slip_mm"] = measured->slip_mm;
     d["peak_force_n"] = measured->peak_force_n;
     d["held"] = measured->held;

@@ -375,7 +375,18 @@ class KinematicEnvironment : public loop::Environment,
     state_.handed_over = true;
   }
 
-  // drawing
+  // drawing: the grip's pads (their box, moved by the slip; their shade, by the force)
+  Rgb GripPads(int* x0, int* y0, int* x1, int* y1) const {
+    const int half = 4 + static_cast<int>(std::lround(state_.grip.width_mm / 10.0));
+    const int slip = static_cast<int>(std::lround(state_.gripped ? state_.gripped->slip_mm : 0));
+    *x0 = 74 + slip;
+    *y0 = 60 - half - 4;
+    *x1 = 86 + slip;
+    *y1 = 60 + half + 4;
+    const int blue = 40 + static_cast<int>(std::lround(1.5 * state_.grip.force_n));
+    return Rgb{30, 60, static_cast<std::uint8_t>(std::clamp(blue, 0, 255))};
+  }
+
   Image Render() {
     Image img(kWidth, kHeight, 3);
     const double light = scenario_.perturbations.lighting;
@@ -416,19 +427,11 @@ class KinematicEnvironment : public loop::Environment,
     int tx0 = 0, ty0 = 0, tx1 = 0, ty1 = 0;
     Rgb grip_pad{};
     if (scenario_.task == loop::TaskKind::kGrip) {
-      // the held piece across the image, the pads at the commanded opening, their shade by force
+      // the held piece across the image, the pads at the commanded opening, shaded by force
       rect(20, 56, 140, 64, {190, 190, 195}, nullptr);
-      const int half = 4 + static_cast<int>(std::lround(state_.grip.width_mm / 10.0));
-      const int shade_by_force = 40 + static_cast<int>(std::lround(1.5 * state_.grip.force_n));
-      const int slip = static_cast<int>(std::lround(state_.gripped ? state_.gripped->slip_mm : 0));
-      const Rgb pad{30, 60, static_cast<std::uint8_t>(std::clamp(shade_by_force, 0, 255))};
-      tx0 = 74 + slip;
-      ty0 = 60 - half - 4;
-      tx1 = 86 + slip;
-      ty1 = 60 + half + 4;
-      grip_pad = pad;
-      rect(tx0, ty0, tx1, ty0 + 4, pad, &target, LabelMask::kTarget | LabelMask::kGripper);
-      rect(tx0, ty1 - 4, tx1, ty1, pad, &target, LabelMask::kTarget | LabelMask::kGripper);
+      grip_pad = GripPads(&tx0, &ty0, &tx1, &ty1);
+      rect(tx0, ty0, tx1, ty0 + 4, grip_pad, &target, LabelMask::kTarget | LabelMask::kGripper);
+      rect(tx0, ty1 - 4, tx1, ty1, grip_pad, &target, LabelMask::kTarget | LabelMask::kGripper);
     } else if (scenario_.task == loop::TaskKind::kFixation) {
       // the camera faces the robot from the worker's side: the robot's left (+x_I) is drawn
       // on the image's right

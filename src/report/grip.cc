@@ -68,7 +68,8 @@ ClusteredProportion ClassProportion(const RunData& run, const std::string& vlm, 
 }  // namespace
 
 Table BuildGripTable(const RunData& run) {
-  const std::string title = "Language-guided grip: Task and Selection Success by instruction class.";
+  const std::string title =
+      "Language-guided grip: Task and Selection Success by instruction class.";
   std::map<std::string, bool> synthetic;
   const auto cells = GripCells(run, &synthetic);
   if (cells.empty()) return EmptyTable("grip", title, "no grip episodes in this run");

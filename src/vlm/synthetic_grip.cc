@@ -49,19 +49,23 @@ GripAnswerText SyntheticGrip(const SyntheticProfile& p, const Request& req, Rng&
   const double u = rng.Uniform();
   if (u < p.p_opposite) {
     const GripIntent flipped{-intent.width, -intent.force, intent.slight};
-    return GripAnswer(Moved(flipped, now, limits,
-                        intent.slight ? kGripSlightFraction : kGripLargeFraction),
-                  reason);
+    return GripAnswer(
+        Moved(flipped, now, limits, intent.slight ? kGripSlightFraction : kGripLargeFraction),
+        reason);
   }
   if (u < p.p_opposite + p.p_too_small) {
-    return GripAnswer(Moved(intent, now, limits, intent.slight ? 0.01 : kGripSlightFraction), reason);
+    return GripAnswer(Moved(intent, now, limits, intent.slight ? 0.01 : kGripSlightFraction),
+                      reason);
   }
   if (u < p.p_opposite + p.p_too_small + p.p_out_of_set) {
     GripSetting bad = right;
     if (rng.Bernoulli(0.5)) {
       bad.width_mm = std::round(limits.piece_width_mm * 10.0) / 10.0;
     } else {
-      bad.force_n = std::round((limits.force_max_n + 0.2 * (limits.force_max_n - limits.force_min_n)) * 10.0) / 10.0;
+      bad.force_n =
+          std::round((limits.force_max_n + 0.2 * (limits.force_max_n - limits.force_min_n)) *
+                     10.0) /
+          10.0;
     }
     return GripAnswer(bad, reason);
   }

@@ -66,7 +66,7 @@ TEST(GripRulesTest, StandInSlipFallsAndForceRisesWithTheCommandedForce) {
     last_force = m.peak_force_n;
   }
   // 55 N of load against 2 mu F: held without slip from about 34 N
-  EXPECT_FALSE(StandInGrip({70, 10}, firm).held);
+  EXPECT_GT(StandInGrip({70, 10}, firm).slip_mm, 10.0);
   EXPECT_EQ(StandInGrip({70, 40}, firm).slip_mm, 0.0);
   // the requirement on the measurements
   std::string why;
@@ -83,8 +83,8 @@ TEST(GripRulesTest, StandInSlipFallsAndForceRisesWithTheCommandedForce) {
 
 // plays one grip answer in the kinematic environment and judges the step
 loop::TransitionJudgement PlayAndJudge(const GripSetting& answer) {
-  loop::Scenario s = loop::LoadScenario(std::string(RB_SOURCE_DIR) +
-                                        "/tests/data/grip/grip_01.json");
+  loop::Scenario s =
+      loop::LoadScenario(std::string(RB_SOURCE_DIR) + "/tests/data/grip/grip_01.json");
   KinematicEnvironmentFactory factory;
   auto env = factory.Make(s, 1, {});
   env->Capture(0, "initial");

@@ -1,6 +1,7 @@
 // The grip task through Algorithm 1 end to end on the kinematic stand-in: the oracle solves every
-// step, the synthetic models play it, the External Correction Model reads the gripper's
-// measurements with the option, and what the store records of a grip step.
+// step, the synthetic models play it with the gripper's measurements option on, the format check
+// names the range a setting breaks, the scenario schema is strict, and what the store records of
+// a grip step.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -45,8 +46,8 @@ std::int64_t Count(store::Store& s, const std::string& sql) {
 }
 
 TEST(GripRunnerTest, TheOracleSolvesEveryStepUnderEveryCorrection) {
-  for (Corrections c : {Corrections::kNone, Corrections::kInternal, Corrections::kExternal,
-                        Corrections::kFull}) {
+  for (Corrections c :
+       {Corrections::kNone, Corrections::kInternal, Corrections::kExternal, Corrections::kFull}) {
     LoopOptions o;
     o.corrections = c;
     const fs::path out = Scratch(std::string("grip_oracle_") + CorrectionsName(c)) / "run";
@@ -66,7 +67,7 @@ TEST(GripRunnerTest, TheOracleSolvesEveryStepUnderEveryCorrection) {
   }
 }
 
-TEST(GripRunnerTest, SyntheticModelsPlayItAndTheExternalReadsTheMeasurements) {
+TEST(GripRunnerTest, SyntheticModelsPlayItWithTheGripperMeasurementsOptionOn) {
   LoopOptions o;
   o.corrections = Corrections::kFull;
   o.external_grip_measurements = true;

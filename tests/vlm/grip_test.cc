@@ -57,10 +57,10 @@ TEST(GripAnswerTest, BadAnswersFailWithAReason) {
   EXPECT_NE(r.error.find("does not fit"), std::string::npos) << r.error;
   EXPECT_TRUE(r.answer.grip == std::nullopt);  // no answer is invented
   // without limits the values are read but not checked (the loop's format check names them)
-  EXPECT_EQ(ParseAnswer(Role::kSelectGrip, R"({"width_mm": 30, "force_n": 40, "reason": ""})",
-                        "stop", {})
-                .outcome,
-            Outcome::kOk);
+  EXPECT_EQ(
+      ParseAnswer(Role::kSelectGrip, R"({"width_mm": 30, "force_n": 40, "reason": ""})", "stop", {})
+          .outcome,
+      Outcome::kOk);
 }
 
 TEST(GripAnswerTest, SchemaNamesEveryField) {
@@ -100,8 +100,7 @@ TEST(GripPromptTest, StatesTheCurrentSettingAndTheRanges) {
   EXPECT_NE(r.system_prompt.find("Grasping force: 10.0 to 100.0 N"), std::string::npos);
   std::string user;
   for (const ContentPart& p : r.user_content) user += p.text;
-  EXPECT_NE(user.find("- Current object: width 70.0 mm, force 30.0 N"), std::string::npos)
-      << user;
+  EXPECT_NE(user.find("- Current object: width 70.0 mm, force 30.0 N"), std::string::npos) << user;
   EXPECT_EQ(r.schema_name, "grip_selection");
   ASSERT_TRUE(r.grip_limits.has_value());
   EXPECT_EQ(r.template_name, "selection_grip");
