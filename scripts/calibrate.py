@@ -17,16 +17,24 @@ seeded, so the fit is reproducible: the same inputs give the same evaluations. T
 the evaluated one closest to the target. The final evaluation of each declared row is reported
 again through `replanbench report` (its clustered Wilson intervals over seeds x trials).
 
+The fit's seeds (declared "seeds", 100-104) are not the seeds the committed tables report
+(declared "reported_seeds", 0-4): after each row is fitted, the same row is run again at the
+reported seeds, and docs/calibration.md shows both residuals (in-sample and on the reported
+seeds). A parameter that ends at an end of its declared range is "at bound": not fitted (the
+fit could not move it further), reported as such in the doc and marked "at_bound" in
+configs/calibration.json, so that the report's Basis says so too.
+
 Outputs: configs/synthetic_profiles.json (fitted values), results/calibration/fit.json (every
-evaluation, the residuals, the wall time) and docs/calibration.md (rendered from the
-declarations, the profiles and fit.json only).
+evaluation, the residuals, the wall time), the "at_bound" marks in configs/calibration.json and
+docs/calibration.md (rendered from the declarations, the profiles and fit.json only).
 
 Usage:
-  scripts/calibrate.py                       # fit (MuJoCo, seeds 0-4), write all three files
+  scripts/calibrate.py                       # fit (MuJoCo, seeds 100-104), write all four files
   scripts/calibrate.py --env kinematic --seeds 0 1 --dry-run
   scripts/calibrate.py --extra-args "--jobs 2"   # passed through to replanbench ablate
   scripts/calibrate.py --render              # re-render docs/calibration.md from fit.json
-  scripts/calibrate.py --check               # exit 1 unless the doc and the profiles match
+  scripts/calibrate.py --check               # exit 1 unless the doc, the profiles and the
+                                             # at_bound marks match fit.json
 """
 import argparse
 import copy
@@ -46,24 +54,7 @@ PROFILES = os.path.join(ROOT, "configs", "synthetic_profiles.json")
 DECLARATIONS = os.path.join(ROOT, "configs", "calibration.json")
 PAPER_VALUES = os.path.join(ROOT, "configs", "paper_values.json")
 FIT_RESULTS = os.path.join(ROOT, "results", "calibration", "fit.json")
-PREDICTIONS = os.path.join(ROOT, "results", "calibration", "predictions.json")
 DOC = os.path.join(ROOT, "docs", "calibration.md")
-
-# The paper's qualitative findings the fitted profiles are checked to reproduce as
-# predictions (none of these cells is a declared target), declared in configs/calibration.json
-# ("findings"; the report's paper_findings table reads the same list) as (text, kind, cell,
-# value-or-cell): "ge" holds when the first cell's rate >= value; "lt" when the first cell's
-# rate is below the second's. Cells are (profile, corrections, metric).
-def findings_of(decl):
-    out = []
-    for f in decl.get("findings", []):
-        cell = lambda c: (c["profile"], c["corrections"], c["metric"])
-        if f["test"] == "at_least":
-            out.append((f["text"], "ge", cell(f["cell"]), float(f["value"])))
-        else:
-            out.append((f["text"], "lt", cell(f["cell"]), cell(f["other"])))
-    return out
-
 
 ROW_LABEL = {"none": "w/o Both (Baseline)", "external": "w/o Internal",
              "internal": "w/o External", "full": "Full (Internal + External)"}
@@ -85,7 +76,7 @@ def load_json(path):
 def check_declarations(decl, profiles):
     """Raises DeclarationError unless the declarations obey the rules the report relies on."""
     for key in decl:
-        if key not in ("description", "fit", "profiles", "findings"):
+        if key not in ("description", "fit", "profiles", "findings", "$comment"):
             raise DeclarationError(f"{DECLARATIONS}: unknown key '{key}'")
     for name, p in decl["profiles"].items():
         if name not in profiles:
@@ -210,16 +201,17 @@ class Evaluator:
             if f != "synthetic_profiles.json":
                 os.symlink(os.path.join(ROOT, "configs", f), os.path.join(self.root, "configs", f))
 
-    def grid(self, name, corrections):
+    def grid(self, name, corrections, seeds=None):
         fit = self.decl["fit"]
         return {"name": "calibration", "description": "scripts/calibrate.py evaluation (SYNTHETIC)",
-                "vlms": ["synthetic:" + name], "env": self.args.env, "seeds": self.args.seeds,
+                "vlms": ["synthetic:" + name], "env": self.args.env,
+                "seeds": seeds or self.args.seeds,
                 "experiments": [{"scenarios": fit["scenarios"], "corrections": [corrections]}],
                 "loop": fit["loop"]}
 
-    def key(self, profiles, name, corrections):
+    def key(self, profiles, name, corrections, seeds=None):
         blob = json.dumps({"profile": strip_comments(profiles[name]),
-                           "grid": self.grid(name, corrections),
+                           "grid": self.grid(name, corrections, seeds),
                            "extra_args": self.args.extra_args}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -227,8 +219,8 @@ class Evaluator:
         key = self.key(profiles, name, corrections)
         return os.path.exists(os.path.join(self.work, "runs", key, "calibrate-result.json"))
 
-    def __call__(self, profiles, name, corrections):
-        key = self.key(profiles, name, corrections)
+    def __call__(self, profiles, name, corrections, seeds=None):
+        key = self.key(profiles, name, corrections, seeds)
         out = os.path.join(self.work, "runs", key)
         done = os.path.join(out, "calibrate-result.json")
         if os.path.exists(done):
@@ -241,7 +233,7 @@ class Evaluator:
             json.dump(profiles, f, indent=2)
         grid_file = os.path.join(self.work, f"grid-{key}.json")
         with open(grid_file, "w") as f:
-            json.dump(self.grid(name, corrections), f)
+            json.dump(self.grid(name, corrections, seeds), f)
         shutil.rmtree(out, ignore_errors=True)
         cmd = [self.args.binary, "ablate", "--grid", grid_file, "--out", out, "--quiet"]
         cmd += shlex.split(self.args.extra_args)
@@ -313,6 +305,36 @@ def solve_row(evaluate, fits, x0s, targets, tol, max_evals, out_of_time=lambda: 
     return best[0], evals, status
 
 
+def at_bound(fit, value):
+    """"lower" or "upper" when a fitted value ends at an end of its declared range, else None."""
+    lo, hi = fit["range"]
+    if abs(value - lo) <= 1e-9:
+        return "lower"
+    if abs(value - hi) <= 1e-9:
+        return "upper"
+    return None
+
+
+def mark_bounds(decl, results):
+    """Writes each fit's "at_bound" into the declarations (removed where it is not at a bound)."""
+    for name, p in decl["profiles"].items():
+        r = results["profiles"].get(name, {})
+        for fit in p["fits"]:
+            fr = next((x for x in r.get("fits", []) if x["parameter"] == fit["parameter"]
+                       and x["corrections"] == fit["corrections"]), None)
+            bound = fr.get("at_bound") if fr else None
+            if bound:
+                fit["at_bound"] = bound
+            else:
+                fit.pop("at_bound", None)
+
+
+def write_declarations(decl):
+    with open(DECLARATIONS, "w") as f:
+        json.dump(decl, f, indent=2)
+        f.write("\n")
+
+
 def paper_value(paper, column, corrections, metric):
     for v in paper["values"]:
         if (v["table"] == "Table 3" and v.get("vlm_column") == column
@@ -333,11 +355,26 @@ def report_intervals(binary, run_dir, root, work):
             "deff": row["deff"]}
 
 
+def refresh_intervals(args, decl, results):
+    """Re-reads the report's intervals of every row from its kept runs (after a change to the
+    report's statistics), without running anything else."""
+    ev = Evaluator(args, decl, args.work)
+    for r in results["profiles"].values():
+        for row in r["rows"].values():
+            for part in (row, row.get("reported")):
+                if part and "run" in part:
+                    part.update({"report_" + k: v for k, v in report_intervals(
+                        args.binary, os.path.join(args.work, part["run"]), ev.root,
+                        args.work).items()})
+    return results
+
+
 def run_fit(args, decl, profiles, paper):
     fit_cfg = decl["fit"]
     t_start = time.monotonic()
     deadline = t_start + 60 * args.budget_minutes if args.budget_minutes else None
-    results = {"env": args.env, "seeds": args.seeds, "scenarios": fit_cfg["scenarios"],
+    results = {"env": args.env, "seeds": args.seeds, "reported_seeds": args.reported_seeds,
+               "scenarios": fit_cfg["scenarios"],
                "extra_args": args.extra_args, "tolerance": fit_cfg["tolerance"],
                "max_evaluations": fit_cfg["max_evaluations"], "git_revision": git_revision(),
                "profiles": {}}
@@ -388,18 +425,27 @@ def run_fit(args, decl, profiles, paper):
             for f, x in zip(fits, xs):
                 set_param(profiles[name], f, x)
             final = ev(profiles, name, corrections)  # reused
+            # the same row at the seeds the committed tables report: out of sample
+            reported = ev(profiles, name, corrections, args.reported_seeds)
             for i, (f, t) in enumerate(zip(fits, targets)):
+                value = round(get_param(profiles[name], f), 6)
+                bound = at_bound(f, value)
                 out["fits"].append({
                     "parameter": f["parameter"], "corrections": corrections,
                     "metric": f["metric"], "paper": t, "start": round(x0s[i], 6),
-                    "value": round(get_param(profiles[name], f), 6), "status": status,
+                    "value": value, "status": status, "at_bound": bound,
                     "evaluations": [[round(e[0][i], 6), round(e[1][i], 4)] for e in evals],
-                    "achieved": final[f["metric"]]})
-                print(f"{name}: {f['parameter']} = {get_param(profiles[name], f):.6g} ({status})",
-                      flush=True)
+                    "achieved": final[f["metric"]], "reported": reported[f["metric"]]})
+                print(f"{name}: {f['parameter']} = {value:.6g} ({status}"
+                      + (f"; at its {bound} bound" if bound else "") + ")", flush=True)
             row = {"task": final["task"], "selection": final["selection"]}
             row.update({"report_" + k: v for k, v in
                         report_intervals(args.binary, final["run"], ev.root, args.work).items()})
+            row["run"] = os.path.relpath(final["run"], args.work)
+            row["reported"] = {"task": reported["task"], "selection": reported["selection"],
+                               "run": os.path.relpath(reported["run"], args.work)}
+            row["reported"].update({"report_" + k: v for k, v in report_intervals(
+                args.binary, reported["run"], ev.root, args.work).items()})
             out["rows"][corrections] = row
         results["profiles"][name] = out
     results["evaluations_run"] = ev.runs
@@ -407,36 +453,6 @@ def run_fit(args, decl, profiles, paper):
     results["evaluation_wall_s"] = round(sum(ev.used.values()), 1)
     results["wall_s"] = round(time.monotonic() - t_start, 1)
     return results
-
-
-def run_predictions(args, decl, profiles):
-    """Runs the cells the declared findings compare at the committed profiles (reusing the fit's runs)."""
-    os.makedirs(args.work, exist_ok=True)
-    ev = Evaluator(args, decl, args.work)
-    t0 = time.monotonic()
-    cells = {}
-    for _, _, a, b in findings_of(decl):
-        for c in (a, b):
-            if isinstance(c, tuple) and c[:2] not in cells:
-                name, corrections = c[:2]
-                r = ev(profiles, name, corrections)
-                cells[c[:2]] = dict(r, **{"report_" + k: v for k, v in report_intervals(
-                    args.binary, r["run"], ev.root, args.work).items()})
-                cells[c[:2]].pop("run")
-                print(f"  {name} {corrections}: Task {cells[c[:2]]['report_task']}, "
-                      f"Sel. {cells[c[:2]]['report_selection']}", flush=True)
-    findings = []
-    for text, kind, a, b in findings_of(decl):
-        ra = rate(cells[a[:2]][a[2]])
-        rb = b if kind == "ge" else rate(cells[b[:2]][b[2]])
-        holds = ra >= rb if kind == "ge" else ra < rb
-        findings.append({"finding": text, "holds": holds, "a": list(a),
-                         "b": list(b) if isinstance(b, tuple) else b})
-        print(f"{'HOLDS' if holds else 'MISSES'}: {text}", flush=True)
-    return {"env": args.env, "seeds": args.seeds, "extra_args": args.extra_args,
-            "git_revision": git_revision(), "wall_s": round(time.monotonic() - t0, 1),
-            "cells": [{"profile": k[0], "corrections": k[1], **v} for k, v in cells.items()],
-            "findings": findings}
 
 
 def git_revision():
@@ -476,7 +492,12 @@ def render_doc(decl, profiles, paper, results):
     L.append("")
     L.append("## How the fit runs")
     L.append("")
-    L.append(f"- Environment `{results['env']}`, seeds {results['seeds']}, scenarios "
+    reported = results.get("reported_seeds")
+    seeds_note = (f"held out: the committed tables report seeds {reported}"
+                  if reported and not set(results["seeds"]) & set(reported)
+                  else "the seeds the committed tables report: not held out")
+    L.append(f"- Environment `{results['env']}`, fit seeds {results['seeds']} ({seeds_note}), "
+             f"scenarios "
              f"`{results['scenarios']}` (20 trials x 5 steps per seed), loop options as "
              f"`grids/paper.json`; extra `replanbench ablate` arguments: "
              f"`{results['extra_args'] or '(none)'}`; tree at `{results['git_revision']}`.")
@@ -496,7 +517,7 @@ def render_doc(decl, profiles, paper, results):
     L.append("- Task / Selection Success are counted as the report counts them (the episode ends "
              "at its first failed step and its unreached steps fail; Sel. Succ. over reached "
              "steps); the intervals below are the report's (clustered Wilson 95 %, clusters = "
-             "trials, over every trial of every seed).")
+             "scenarios: a scenario's steps under every seed form one cluster).")
     L.append(f"- Cost: {results['evaluations_run'] + results.get('evaluations_reused', 0)} "
              f"ablate runs ({results.get('evaluations_reused', 0)} of them from an earlier, "
              f"interrupted invocation), {results.get('evaluation_wall_s', 0) / 60:.0f} min of "
@@ -525,9 +546,15 @@ def render_doc(decl, profiles, paper, results):
                          f"{fmt_value(fr['start'])} | not run | | | {fr['status']} |")
                 continue
             evals = "; ".join(f"{fmt_value(x)} → {pct(y)}" for x, y in fr["evaluations"])
+            fitted = fmt_value(fr["value"])
+            status = fr["status"]
+            if fr.get("at_bound"):
+                fitted += " (at bound: not fitted)"
+                status = (f"at its {fr['at_bound']} bound {fmt_value(fr['value'])}: the cell "
+                          f"does not determine it, so it is not fitted ({status})")
             L.append(f"| {name} | `{fit['parameter']}` | {cell} | {pct(target)} | "
-                     f"{fmt_value(fr['start'])} | {fmt_value(fr['value'])} | "
-                     f"{pct(rate(a))} ({a[0]}/{a[1]}) | {evals} | {fr['status']} |")
+                     f"{fmt_value(fr['start'])} | {fitted} | "
+                     f"{pct(rate(a))} ({a[0]}/{a[1]}) | {evals} | {status} |")
     L.append("")
     L.append("Why each parameter explains its cell:")
     L.append("")
@@ -540,29 +567,57 @@ def render_doc(decl, profiles, paper, results):
                 extra = f" (the sum of the first-choice error rates, split {shares})"
             L.append(f"- {name}, `{fit['parameter']}`{extra}: {fit['why']}.")
     L.append("")
-    L.append("## Residuals: the declared rows at the fitted values")
+    L.append("## Residuals: in-sample and on the reported seeds")
     L.append("")
-    L.append("Achieved with the report's 95 % interval over seeds x trials (deff: the design "
-             "effect of the steps of one trial), against the paper (100 action steps per cell).")
+    held_out = (results.get("reported_seeds") is not None
+                and not set(results["seeds"]) & set(results["reported_seeds"]))
+    if not held_out:
+        L.append(f"**Not held out.** This fit ran on seeds {results['seeds']}, the seeds the "
+                 "committed tables report, so its residuals are in-sample only and its "
+                 "fitted cells say nothing out of sample. The declarations now name the fit's "
+                 f"own seeds {decl['fit']['seeds']} and the reported seeds "
+                 f"{decl['fit']['reported_seeds']}: `scripts/calibrate.py` run again gives "
+                 "the held-out fit and both residuals.")
+        L.append("")
+    out_of_sample = (f" and on the seeds the committed tables report {results['reported_seeds']}"
+                     " (out of sample: the fit never ran them)" if held_out else "")
+    L.append(f"Each declared row at the fitted values, on the fit's seeds {results['seeds']} "
+             f"(in-sample){out_of_sample}, with the report's 95 % interval and the residual "
+             "against the paper (100 action steps per cell). A cell whose parameter ended at "
+             "its bound is marked: it was targeted but not fitted.")
     L.append("")
-    L.append("| profile | row | metric | paper | achieved (95 % CI) | counts | residual | deff |")
-    L.append("|---|---|---|---|---|---|---|---|")
+    L.append("| profile | row | metric | paper | in-sample (95 % CI) | counts | residual | "
+             "reported seeds (95 % CI) | counts | residual |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
     for name, p in decl["profiles"].items():
         r = results["profiles"].get(name)
         if not r:
             continue
-        fitted_cells = {(f["corrections"], f["metric"]) for f in p["fits"]}
+        bounds = {(f["corrections"], f["metric"]): f.get("at_bound") for f in r["fits"]}
         for corrections, row in sorted(r["rows"].items(), key=lambda kv: CORRECTIONS.index(kv[0])):
             for metric in ("task", "selection"):
-                if (corrections, metric) not in fitted_cells:
+                if (corrections, metric) not in bounds:
                     continue
                 target = paper_value(paper, p["paper_column"], corrections, metric)
                 a = row[metric]
-                L.append(f"| {name} | {ROW_LABEL[corrections]} | {METRIC_LABEL[metric]} | "
+                label = METRIC_LABEL[metric] + (" (at bound)" if bounds[(corrections, metric)]
+                                                else "")
+                held = row.get("reported")
+                out_cols = "not run | | "
+                if not held_out:
+                    out_cols = "the same runs: not held out | | "
+                elif held:
+                    b = held[metric]
+                    out_cols = (f"{held['report_' + metric]} | {b[0]}/{b[1]} | "
+                                f"{100 * (rate(b) - target):+.1f} pp")
+                L.append(f"| {name} | {ROW_LABEL[corrections]} | {label} | "
                          f"{pct(target)} | {row['report_' + metric]} | {a[0]}/{a[1]} | "
-                         f"{100 * (rate(a) - target):+.1f} pp | {row['report_deff']} |")
+                         f"{100 * (rate(a) - target):+.1f} pp | {out_cols} |")
     L.append("")
     L.append("## Set by hand")
+    L.append("")
+    L.append("A cell named here was read to choose the parameter: the report calls it \"set "
+             "from the paper\", not predicted.")
     L.append("")
     L.append("| profile | parameters | value now | cells read to choose it | reason |")
     L.append("|---|---|---|---|---|")
@@ -581,49 +636,48 @@ def render_doc(decl, profiles, paper, results):
             L.append(f"| {name} | {', '.join('`' + x + '`' for x in h['parameters'])} | "
                      f"{', '.join(values) or 'see the profile'} | {cells} | {h['reason']} |")
     L.append("")
+    bounds = [(name, b) for name, p in decl["profiles"].items() for b in p.get("bounds", [])]
+    if bounds:
+        L.append("## Declared bounds")
+        L.append("")
+        L.append("Properties of a profile the report's rule may combine with the fitted cells "
+                 "(a fitted cell lies within the fit's tolerance of the paper's value); the "
+                 "report checks each on the run it reports.")
+        L.append("")
+        L.append("| profile | cell | at least | why |")
+        L.append("|---|---|---|---|")
+        for name, b in bounds:
+            L.append(f"| {name} | {ROW_LABEL[b['cell']['corrections']]}, "
+                     f"{METRIC_LABEL[b['cell']['metric']]} | "
+                     f"{ROW_LABEL[b['at_least']['corrections']]}, "
+                     f"{METRIC_LABEL[b['at_least']['metric']]} | {b['why']} |")
+        L.append("")
     L.append("## Everything else is a prediction")
     L.append("")
     L.append("Every cell of the paper's Table 3 not named above (as fitted or as read when a "
              "parameter was set by hand), and every Table 1 and adversarial value, is a "
              "prediction of the profiles: nothing was tuned to it. `replanbench report` shows "
-             "each cell's basis (fitted / set by hand / predicted) in `paper_comparison.*`, "
+             "each cell's basis (fitted / at bound / set from the paper / predicted) in "
+             "`paper_comparison.*`, "
              "beside the published value and the difference with its interval.")
     L.append("")
-    if os.path.exists(PREDICTIONS):
-        pred = load_json(PREDICTIONS)
-        L.append("## The paper's qualitative findings, as predictions")
-        L.append("")
-        L.append(f"`scripts/calibrate.py --predict` ran these cells at the committed profiles "
-                 f"(environment `{pred['env']}`, seeds {pred['seeds']}, tree at "
-                 f"`{pred['git_revision']}`). No fit targets a finding's relation: at most one "
-                 f"of its cells is a declared target.")
-        L.append("")
-        L.append("| profile | row | Task Succ. (95 % CI) | Sel. Succ. (95 % CI) |")
-        L.append("|---|---|---|---|")
-        for c in pred["cells"]:
-            L.append(f"| {c['profile']} | {ROW_LABEL[c['corrections']]} | {c['report_task']} "
-                     f"({c['task'][0]}/{c['task'][1]}) | {c['report_selection']} "
-                     f"({c['selection'][0]}/{c['selection'][1]}) |")
-        L.append("")
-        notes = {f["text"]: f.get("note", "") for f in decl.get("findings", [])}
-        for fd in pred["findings"]:
-            note = notes.get(fd["finding"], "")
-            L.append(f"- {'holds' if fd['holds'] else 'MISSES'}: {fd['finding']}"
-                     + (f" — {note}." if note and not fd["holds"] else ""))
-        L.append("")
+    L.append("The report's `paper_findings` table evaluates the paper's findings "
+             "(configs/calibration.json, \"findings\") on the run it reports and classifies "
+             "each by a rule in code (implied by the fit, set from the paper, or predicted); "
+             "only the predictions count as evidence.")
+    L.append("")
     L.append("## Re-running")
     L.append("")
-    L.append("    scripts/calibrate.py                        # the fit (MuJoCo, seeds 0-4); "
-             "writes the profiles, fit.json, this page")
+    L.append("    scripts/calibrate.py                        # the fit (MuJoCo, seeds "
+             "100-104, then the reported seeds 0-4); writes the profiles, fit.json, the "
+             "at_bound marks, this page")
     L.append("    scripts/calibrate.py --extra-args \"--jobs 4\"  # passed through to "
              "replanbench ablate")
     L.append("    scripts/calibrate.py --dry-run              # prints the fit, writes nothing")
-    L.append("    scripts/calibrate.py --predict              # the paper's findings at the "
-             "committed profiles")
     L.append("    scripts/calibrate.py --render               # this page from fit.json, "
              "without running")
     L.append("    scripts/calibrate.py --check                # exit 1 when this page or the "
-             "profiles disagree with fit.json")
+             "profiles or the at_bound marks disagree with fit.json")
     L.append("")
     return "\n".join(L)
 
@@ -642,6 +696,15 @@ def check(decl, profiles, paper, results):
     for name, p in decl["profiles"].items():
         if name not in results["profiles"]:
             problems.append(f"{name}: declared but missing from {FIT_RESULTS}")
+            continue
+        for fit in p["fits"]:
+            fr = next((x for x in results["profiles"][name]["fits"]
+                       if x["parameter"] == fit["parameter"]
+                       and x["corrections"] == fit["corrections"]), {})
+            if fit.get("at_bound") != fr.get("at_bound"):
+                problems.append(f"{name}: {fit['parameter']}: at_bound is "
+                                f"{fit.get('at_bound')} in {DECLARATIONS}, "
+                                f"{fr.get('at_bound')} in {FIT_RESULTS}")
     with open(DOC) as f:
         have_doc = f.read()
     if have_doc != render_doc(decl, profiles, paper, results):
@@ -654,7 +717,10 @@ def main():
     ap.add_argument("--binary", default=os.path.join(ROOT, "build", "replanbench"))
     ap.add_argument("--env", default=None, help="mujoco | kinematic (default: the declared env)")
     ap.add_argument("--seeds", type=int, nargs="+", default=None,
-                    help="run seeds (default: the declared seeds, 0-4)")
+                    help="the fit's run seeds (default: the declared seeds, 100-104)")
+    ap.add_argument("--reported-seeds", type=int, nargs="+", default=None,
+                    help="the seeds the committed tables report, run once per row at the fitted "
+                         "values (default: the declared reported_seeds, 0-4)")
     ap.add_argument("--extra-args", default="--jobs 2",
                     help="extra arguments for replanbench ablate (default: --jobs 2)")
     ap.add_argument("--profile", dest="profiles", action="append",
@@ -666,10 +732,10 @@ def main():
     ap.add_argument("--budget-minutes", type=float, default=None,
                     help="start no new evaluation after this many minutes; rows not reached "
                          "keep their committed values and are reported as not run")
-    ap.add_argument("--predict", action="store_true",
-                    help="run the cells of the paper's qualitative findings at the committed "
-                         "profiles and write results/calibration/predictions.json")
     ap.add_argument("--dry-run", action="store_true", help="print the fit, write nothing")
+    ap.add_argument("--refresh-intervals", action="store_true",
+                    help="re-read the report's intervals of fit.json's rows from the kept runs "
+                         "(after a change to the report's statistics); runs nothing else")
     ap.add_argument("--render", action="store_true", help="write docs/calibration.md only")
     ap.add_argument("--check", action="store_true",
                     help="compare docs/calibration.md and the profiles with fit.json")
@@ -685,6 +751,11 @@ def main():
         return 2
     args.env = args.env or decl["fit"]["env"]
     args.seeds = args.seeds or decl["fit"]["seeds"]
+    args.reported_seeds = args.reported_seeds or decl["fit"]["reported_seeds"]
+    if set(args.seeds) & set(args.reported_seeds):
+        print(f"calibrate: the fit's seeds {args.seeds} and the reported seeds "
+              f"{args.reported_seeds} overlap", file=sys.stderr)
+        return 2
 
     if args.check or args.render:
         results = load_json(FIT_RESULTS)
@@ -700,16 +771,14 @@ def main():
             print("calibrate --check: docs/calibration.md and the profiles match fit.json")
         return 1 if problems else 0
 
-    if args.predict:
-        pred = run_predictions(args, decl, profiles)
-        if not args.dry_run:
-            os.makedirs(os.path.dirname(PREDICTIONS), exist_ok=True)
-            with open(PREDICTIONS, "w") as f:
-                json.dump(pred, f, indent=2)
-                f.write("\n")
-            with open(DOC, "w") as f:
-                f.write(render_doc(decl, profiles, paper, load_json(FIT_RESULTS)))
-            print(f"calibrate: wrote {PREDICTIONS}, {DOC}")
+    if args.refresh_intervals:
+        results = refresh_intervals(args, decl, load_json(FIT_RESULTS))
+        with open(FIT_RESULTS, "w") as f:
+            json.dump(results, f, indent=2)
+            f.write("\n")
+        with open(DOC, "w") as f:
+            f.write(render_doc(decl, profiles, paper, results))
+        print(f"calibrate: refreshed the intervals in {FIT_RESULTS}, wrote {DOC}")
         return 0
 
     args.previous = load_json(FIT_RESULTS) if os.path.exists(FIT_RESULTS) else {}
@@ -725,9 +794,11 @@ def main():
     with open(FIT_RESULTS, "w") as f:
         json.dump(results, f, indent=2)
         f.write("\n")
+    mark_bounds(decl, results)
+    write_declarations(decl)
     with open(DOC, "w") as f:
         f.write(render_doc(decl, profiles, paper, results))
-    print(f"calibrate: wrote {PROFILES}, {FIT_RESULTS}, {DOC}")
+    print(f"calibrate: wrote {PROFILES}, {FIT_RESULTS}, {DECLARATIONS}, {DOC}")
     return 0
 
 

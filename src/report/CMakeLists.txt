@@ -14,6 +14,7 @@ rb_module(report
     tables.cc
     paper_tables.cc
     comparison.cc
+    findings.cc
     diagnostics.cc
     external_fn.cc
     plot.cc

@@ -1,4 +1,7 @@
-// The paper's published values beside this run, and the paper's findings on its Table 3 cells.
+// The paper's published values beside this run: the difference, its interval, and whether
+// the two are consistent (the interval covers 0) and equivalent (TOST at +-10 pp).
+#include <sstream>
+
 #include "replanbench/common/json_strict.h"
 #include "replanbench/common/profile_label.h"
 #include "replanbench/common/provenance.h"
@@ -62,104 +65,50 @@ const std::vector<PaperValue>& PaperValues() {
 
 namespace internal {
 
-// The paper's qualitative findings (calibration.h, PaperFinding) on this run's Table 3 cells.
-Table BuildFindings(const RunData& run, const std::vector<CellMetrics>& cells) {
-  Table t;
-  t.id = "paper_findings";
-  t.title = "The paper's qualitative findings, as predictions of the synthetic profiles.";
-  t.header = {{{"Finding"}, {"Cell"}, {"This run"}, {"Against"}, {"Holds"}, {"Basis"}}};
-  t.align = "llccll";
-  const std::string variant = PaperVariant(run, "table3");
-  auto proportion = [&](const FindingCell& c) -> const ClusteredProportion* {
-    const CellMetrics* m = FindCell(cells, std::string(kSyntheticPrefix) + c.profile, "table3",
-                                    variant, c.corrections);
-    if (m == nullptr) return nullptr;
-    const ClusteredProportion* cp = c.metric == "task" ? &m->task : &m->selection;
-    return cp->n > 0 ? cp : nullptr;
-  };
-  auto label = [](const FindingCell& c) {
-    return c.profile + ", " + Table3RowLabel(c.corrections) + ", " +
-           (c.metric == "task" ? "Task Succ." : "Sel. Succ.");
-  };
-  auto basis = [](const FindingCell& c) {
-    return CellBasis(Calibration(), c.profile, c.corrections, c.metric);
-  };
-  int missed = 0, checked = 0;
-  for (const PaperFinding& f : Findings()) {
-    const ClusteredProportion* a = proportion(f.cell);
-    const ClusteredProportion* b = f.other ? proportion(*f.other) : nullptr;
-    std::string against, holds = "not in this run", basis_text = basis(f.cell);
-    bool known = a != nullptr;
-    bool ok = false;
-    if (f.test == "at_least") {
-      against = ">= " + Pct(f.value);
-      ok = known && a->p >= f.value;
-    } else {
-      against = "below " + label(*f.other) + ": " + (b ? PropCountCell(*b) : "not in this run");
-      known = known && b != nullptr;
-      ok = known && a->p < b->p;
-      basis_text += "; against: " + basis(*f.other);
-    }
-    if (known) {
-      holds = ok ? "holds" : "MISSES" + (f.note.empty() ? std::string() : ": " + f.note);
-      ++checked;
-      missed += ok ? 0 : 1;
-    }
-    t.rows.push_back({{f.text},
-                      {label(f.cell)},
-                      {a ? PropCountCell(*a) : "not in this run"},
-                      {against},
-                      {holds},
-                      {basis_text}});
-  }
-  if (t.rows.empty()) t.rows.push_back({{"no findings declared in configs/calibration.json", 6}});
-  t.notes.push_back(
-      "The findings of the paper that the synthetic profiles should reproduce as predictions: "
-      "no fit targets the relation, and at most one of its cells is a declared target "
-      "(configs/calibration.json, \"findings\"; scripts/calibrate.py --predict checks the same "
-      "list). Holds: on the point estimates, as the paper states them; the "
-      "intervals are the report's. A finding that misses is reported here and never tuned: the "
-      "Basis column says what was fitted or set by hand, docs/calibration.md why.");
-  if (checked > 0) {
-    t.notes.push_back(std::to_string(checked - missed) + " of " + std::to_string(checked) +
-                      " findings hold in this run" +
-                      (missed > 0 ? "; " + std::to_string(missed) + " MISS (above)." : "."));
-  }
-  if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
-  return t;
-}
-
 namespace {
 
 // The columns of a comparison row that this run fills.
 struct Compared {
-  std::string ours = "n/a", ci, diff, diff_ci, consistent;
+  std::string ours = "n/a", ci, diff, diff_ci, consistent, equivalent;
 };
 
-// this run's mean latency beside the paper's; the paper gives no spread, so its value is exact
-void CompareLatency(const LatencyRow& r, const PaperValue& pv, Compared* c) {
+// this run's mean selection latency beside the paper's. A modelled latency is an input (the
+// profile's mean is the paper's value): no interval, no verdict. A measured one: the mean over
+// distinct draws (a draw shared by several cells counts once), a normal interval; the paper
+// gives no spread, so its value is exact; no equivalence margin is declared for seconds.
+void CompareLatency(const SelectionDraws& r, const PaperValue& pv, Compared* c) {
   c->ours = Fmt("%.3g s", r.mean_s) + (r.modelled ? " (modelled)" : " (measured)");
-  const double half = r.calls > 1 ? kZ95 * r.sd_s / std::sqrt(double(r.calls)) : 0;
-  c->ci = "[" + Fmt("%.3g", r.mean_s - half) + ", " + Fmt("%.3g", r.mean_s + half) + "]";
   c->diff = Fmt("%+.3g s", r.mean_s - pv.value);
+  if (r.modelled) {
+    c->ci = c->diff_ci = c->consistent = c->equivalent = "input";
+    return;
+  }
+  const double half = r.draws > 1 ? kZ95 * r.sd_s / std::sqrt(double(r.draws)) : 0;
+  // streams: GCC 12's -Wrestrict misfires on "[" + std::string once this is inlined
+  std::ostringstream ci, diff_ci;
+  ci << "[" << Fmt("%.3g", r.mean_s - half) << ", " << Fmt("%.3g", r.mean_s + half) << "] ("
+     << r.draws << " draws of " << r.calls << " calls)";
+  c->ci = ci.str();
   const double lo = r.mean_s - half - pv.value, hi = r.mean_s + half - pv.value;
-  c->diff_ci = "[" + Fmt("%+.3g", lo) + ", " + Fmt("%+.3g", hi) + "] s";
+  diff_ci << "[" << Fmt("%+.3g", lo) << ", " << Fmt("%+.3g", hi) << "] s";
+  c->diff_ci = diff_ci.str();
   c->consistent = lo <= 0 && hi >= 0 ? "yes" : "no";
+  c->equivalent = "n/a (no margin)";
 }
 
-// a proportion of this run beside the paper's, with Newcombe's interval of the difference
+// a proportion of this run beside the paper's: Newcombe's interval of the difference, with the
+// paper's side at its own n (no design effect borrowed), and TOST at +-10 pp
 void CompareProportion(const ClusteredProportion& cp, const PaperValue& pv, Compared* c) {
   c->ours = std::to_string(cp.successes) + "/" + std::to_string(cp.n) + " (" + Pct(cp.p) + ")";
   c->ci = CiText(cp.ci);
   c->diff = Fmt("%+.0f pp", 100 * (cp.p - pv.value));
-  // the paper's own sampling error: Wilson at its n over our design effect
   const int paper_n = pv.n > 0 ? pv.n : pv.sample_n;
   if (paper_n <= 0) return;
-  const double n_eff = paper_n / cp.design_effect;
-  const Interval paper_ci = Wilson(pv.value * n_eff, n_eff);
-  const Interval d = NewcombeDifference(cp.p, cp.ci, pv.value, paper_ci);
-  c->diff_ci = "[" + Fmt("%+.0f", 100 * d.lo) + ", " + Fmt("%+.0f", 100 * d.hi) + "] pp";
-  c->consistent = d.lo <= 1e-12 && d.hi >= -1e-12 ? "yes" : "no";
+  const ProportionComparison d = CompareWithPublished(cp, pv.value, paper_n);
+  c->diff_ci = "[" + Fmt("%+.0f", 100 * d.ci95.lo) + ", " + Fmt("%+.0f", 100 * d.ci95.hi) + "] pp";
+  c->consistent = d.consistent ? "yes" : "no";
+  c->equivalent = std::string(d.equivalent ? "yes" : "no") + " (90%: [" +
+                  Fmt("%+.0f", 100 * d.ci90.lo) + ", " + Fmt("%+.0f", 100 * d.ci90.hi) + "])";
 }
 
 // the paper's value as it prints it
@@ -174,12 +123,39 @@ std::string PaperText(const PaperValue& pv) {
 
 }  // namespace
 
+// How the difference, its interval and the two verdicts are computed.
+constexpr const char* kDifferenceNote =
+    "Difference = this run minus the paper (percentage points, or seconds). Difference 95% "
+    "CI: Newcombe's hybrid score interval (method 10) for the difference of two independent "
+    "proportions, from this run's Wilson interval at its effective size (clustered by "
+    "scenario: a scenario's steps under every seed are one cluster, 20 per Table 3 cell) and "
+    "the paper's Wilson interval at the paper's own n (no design effect borrowed). "
+    "Consistent: that interval contains 0, which says only that the data cannot tell the two "
+    "apart. Equivalent: the two one-sided tests (TOST) at a margin of +-10 pp, alpha 0.05 "
+    "each, reject a difference of 10 pp or more, i.e. the 90% Newcombe interval (in "
+    "brackets) lies inside (-10, +10) pp.";
+
+// The paper's side of each comparison.
+constexpr const char* kPaperSideNote =
+    "The paper's n: Table 3, the 100 action steps of a cell (20 trials x 5 steps); its Sel. "
+    "Succ. denominator (the reached steps) is not printed, so 100 is used, which understates "
+    "the paper's error where fewer steps were reached. Table 1 and the adversarial checks: "
+    "the printed k/n. Latency: a modelled latency (a synthetic profile's) is an input set to "
+    "the paper's value, shown as \"input\" with no interval and no verdict; a measured one "
+    "is the mean over distinct draws (calls with the same model and request hash are one "
+    "draw: a step's first selection call is the same draw in every correction cell), with a "
+    "normal interval; the paper gives no spread, so its value is taken as exact, and no "
+    "equivalence margin is declared for seconds.";
+
 // What the Basis column says of a synthetic cell.
 constexpr const char* kBasisNote =
-    "Basis (synthetic profiles), from configs/calibration.json: fitted = scripts/calibrate.py "
-    "fitted the named profile parameter to this cell (docs/calibration.md gives the fit and its "
-    "residuals); set by hand = the cell was read when a parameter was chosen by hand (the "
-    "reason follows); predicted = nothing was tuned to this cell.";
+    "Basis (synthetic profiles), from configs/calibration.json by the rule paper_findings "
+    "uses (calibration.h, ClassifyCell): fitted = scripts/calibrate.py fitted the named "
+    "profile parameter to this cell on its own seeds (docs/calibration.md gives the fit and its "
+    "residuals in-sample and on the reported seeds); at bound = the fit targeted this cell but "
+    "its parameter ended at a bound, so it is not fitted; set from the paper = the cell was "
+    "read when a parameter was chosen by hand (the reason follows); predicted = nothing was "
+    "tuned to this cell.";
 
 Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells) {
   Table t;
@@ -193,11 +169,11 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
                {"Difference"},
                {"Difference 95% CI"},
                {"Consistent"},
+               {"Equivalent (TOST +-10 pp)"},
                {"Data"},
                {"Basis"}}};
-  t.align = "llccccccll";
+  t.align = "llcccccccll";
   const std::string variant = PaperVariant(run, "table3");
-  const auto latency = ComputeLatency(run, "table3");
   const auto detection = ComputeDetection(run);
   const auto t1ref = Table1Reference(run);
   // the run's VLM configuration for a paper column (first in name order)
@@ -232,9 +208,8 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
         data = data_label(vlm->second);
         basis = basis_of(vlm->first, vlm->second, pv.corrections, pv.metric);
         if (is_latency) {
-          if (const LatencyRow* r = SelectionLatency(latency, vlm->first)) {
-            CompareLatency(*r, pv, &c);
-          }
+          const SelectionDraws draws = ComputeSelectionDraws(run, vlm->first, "table3");
+          if (draws.calls > 0) CompareLatency(draws, pv, &c);
         } else if (const CellMetrics* m =
                        FindCell(cells, vlm->first, "table3", variant, pv.corrections)) {
           cp = pv.metric == "task" ? m->task : m->selection;
@@ -279,21 +254,12 @@ Table BuildComparison(const RunData& run, const std::vector<CellMetrics>& cells)
                       {c.diff},
                       {c.diff_ci},
                       {c.consistent},
+                      {c.equivalent},
                       {data},
                       {basis}});
   }
-  t.notes.push_back(
-      "Difference = this run minus the paper (percentage points, or seconds). Difference 95% "
-      "CI: Newcombe's hybrid score interval (method 10) for the difference of two independent "
-      "proportions, from this run's clustered Wilson interval and the paper's Wilson interval "
-      "at the paper's n divided by this run's design effect, so that the paper's own sampling "
-      "error counts. Consistent: that interval contains 0.");
-  t.notes.push_back(
-      "The paper's n: Table 3, the 100 action steps of a cell (20 trials x 5 steps); its Sel. "
-      "Succ. denominator (the reached steps) is not printed, so 100 is used, which understates "
-      "the paper's error where fewer steps were reached. Table 1 and the adversarial checks: "
-      "the printed k/n. Latency: the paper gives no spread, so its value is taken as exact and "
-      "the interval is this run's normal interval of the mean over calls minus it.");
+  t.notes.push_back(kDifferenceNote);
+  t.notes.push_back(kPaperSideNote);
   t.notes.push_back(kBasisNote);
   if (AnySynthetic(run)) t.notes.push_back(kSyntheticNote);
   return t;

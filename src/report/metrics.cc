@@ -189,7 +189,7 @@ RunData LoadRun(store::Store& s) {
 std::vector<CellMetrics> ComputeCellMetrics(const RunData& run) {
   struct Acc {
     CellMetrics m;
-    std::vector<Cluster> task, selection;
+    ClusterSet task, selection;  // by scenario: every seed replays the same scenarios
     std::vector<double> sel_latency;
     int sel_modelled = 0;
     int attempts = 0, attempt_steps = 0;
@@ -237,13 +237,13 @@ std::vector<CellMetrics> ComputeCellMetrics(const RunData& run) {
         }
       }
     }
-    acc.task.push_back(task);
-    acc.selection.push_back(selection);
+    acc.task.Add(e.scenario_id, task);
+    acc.selection.Add(e.scenario_id, selection);
   }
   std::vector<CellMetrics> out;
   for (auto& [key, acc] : cells) {
-    acc.m.task = ClusteredWilson(acc.task);
-    acc.m.selection = ClusteredWilson(acc.selection);
+    acc.m.task = ClusteredWilson(acc.task.Clusters());
+    acc.m.selection = ClusteredWilson(acc.selection.Clusters());
     acc.m.attempts_per_step = acc.attempt_steps ? double(acc.attempts) / acc.attempt_steps : 0;
     acc.m.selection_calls = static_cast<int>(acc.sel_latency.size());
     acc.m.selection_latency_mean_s = Mean(acc.sel_latency);
@@ -434,9 +434,43 @@ std::vector<PairedTest> ComputePairedTests(const RunData& run) {
   return out;
 }
 
+SelectionDraws ComputeSelectionDraws(const RunData& run, const std::string& vlm_config,
+                                     const std::string& scenario_set) {
+  SelectionDraws r;
+  std::map<std::string, double> by_identity;  // request hash -> latency of its one draw
+  std::vector<double> draws;
+  int modelled = 0;
+  for (const EpisodeRow& e : run.episodes) {
+    const ConfigRow& c = run.configs.at(e.config_key);
+    if (c.vlm_config != vlm_config || c.scenario_set != scenario_set) continue;
+    for (const StepRow& s : e.steps) {
+      for (const AttemptRow& a : s.attempts) {
+        for (const CallRow& call : a.calls) {
+          if (call.role != "selection" || call.outcome_class != "ok") continue;
+          ++r.calls;
+          modelled += call.latency_modelled;
+          if (call.request_hash.empty()) {
+            draws.push_back(call.latency_s);
+          } else {
+            by_identity.emplace(call.model_id + "|" + call.request_hash, call.latency_s);
+          }
+        }
+      }
+    }
+  }
+  for (const auto& [identity, latency] : by_identity) draws.push_back(latency);
+  r.draws = static_cast<int>(draws.size());
+  r.modelled = r.calls > 0 && modelled == r.calls;
+  r.mean_s = Mean(draws);
+  double ss = 0;
+  for (double x : draws) ss += (x - r.mean_s) * (x - r.mean_s);
+  r.sd_s = draws.size() > 1 ? std::sqrt(ss / double(draws.size() - 1)) : 0;
+  return r;
+}
+
 std::vector<DetectionRow> ComputeDetection(const RunData& run) {
   struct Acc {
-    std::vector<Cluster> internal, external;
+    ClusterSet internal, external;  // by scenario
     bool synthetic = false;
   };
   std::map<std::string, Acc> by_vlm;
@@ -468,16 +502,16 @@ std::vector<DetectionRow> ComputeDetection(const RunData& run) {
     if (internal.size == 0 && external.size == 0) continue;
     Acc& acc = by_vlm[c.vlm_config];
     acc.synthetic = acc.synthetic || c.synthetic;
-    if (internal.size) acc.internal.push_back(internal);
-    if (external.size) acc.external.push_back(external);
+    if (internal.size) acc.internal.Add(e.scenario_id, internal);
+    if (external.size) acc.external.Add(e.scenario_id, external);
   }
   std::vector<DetectionRow> out;
   for (const auto& [vlm, acc] : by_vlm) {
     DetectionRow r;
     r.vlm_config = vlm;
     r.synthetic = acc.synthetic;
-    r.internal = ClusteredWilson(acc.internal);
-    r.external = ClusteredWilson(acc.external);
+    r.internal = ClusteredWilson(acc.internal.Clusters());
+    r.external = ClusteredWilson(acc.external.Clusters());
     out.push_back(r);
   }
   return out;

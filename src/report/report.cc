@@ -59,7 +59,8 @@ nlohmann::json SummaryJson(const RunData& run) {
   j["incomplete_episodes"] = run.incomplete_episodes;
   j["cells"] = cells;
   j["interval_method"] =
-      "Wilson 95% at n/deff, deff = 1 + (m-1) ICC, ICC by one-way ANOVA within trials";
+      "Wilson 95% at n/deff, deff = 1 + (m-1) ICC, ICC by one-way ANOVA within scenarios "
+      "(a scenario's steps under every seed form one cluster)";
   j["scoring"] = ScoringName(Scoring::kEpisodeEnds);
   return j;
 }

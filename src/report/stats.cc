@@ -148,4 +148,32 @@ Interval NewcombeDifference(double p1, const Interval& ci1, double p2, const Int
           d + std::sqrt((ci1.hi - p1) * (ci1.hi - p1) + (p2 - ci2.lo) * (p2 - ci2.lo))};
 }
 
+void ClusterSet::Add(const std::string& id, const Cluster& c) {
+  Cluster& into = by_id[id];
+  into.successes += c.successes;
+  into.size += c.size;
+}
+
+std::vector<Cluster> ClusterSet::Clusters() const {
+  std::vector<Cluster> out;
+  for (const auto& [id, c] : by_id) out.push_back(c);
+  return out;
+}
+
+ProportionComparison CompareWithPublished(const ClusteredProportion& ours, double published_p,
+                                          double published_n, double margin) {
+  ProportionComparison r;
+  r.difference = ours.p - published_p;
+  auto at = [&](double z) {
+    const Interval mine = Wilson(ours.p * ours.n_effective, ours.n_effective, z);
+    const Interval theirs = Wilson(published_p * published_n, published_n, z);
+    return NewcombeDifference(ours.p, mine, published_p, theirs);
+  };
+  r.ci95 = at(kZ95);
+  r.ci90 = at(kZ90);
+  r.consistent = r.ci95.lo <= 1e-12 && r.ci95.hi >= -1e-12;
+  r.equivalent = r.ci90.lo > -margin && r.ci90.hi < margin;
+  return r;
+}
+
 }  // namespace replanbench::report

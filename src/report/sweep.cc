@@ -151,7 +151,7 @@ Table BuildSweepTable(const RunData& run) {
       "episodes of every value share their seeds, so the points differ by the parameter only.");
   t.notes.push_back(
       "Task Succ. over the counted steps, Sel. Succ. over the reached steps (the episode ends "
-      "at its first failed step); 95% clustered Wilson intervals, clusters = trials.");
+      "at its first failed step); 95% clustered Wilson intervals, clusters = scenarios.");
   if (synthetic) {
     t.notes.push_back(
         "[synthetic] marks results of synthetic model profiles: simulated model behaviour, "

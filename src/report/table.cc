@@ -229,6 +229,7 @@ nlohmann::json ToJson(const Table& t) {
   }
   j["rows"] = rows;
   j["notes"] = t.notes;
+  if (!t.summary.is_null()) j["summary"] = nlohmann::ordered_json::parse(t.summary.dump());
   return nlohmann::json::parse(j.dump());
 }
 

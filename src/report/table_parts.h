@@ -37,8 +37,9 @@ inline constexpr const char* kSyntheticNote =
     "simulated model behaviour calibrated to the paper, not measurements of a real model.";
 inline constexpr const char* kIntervalNote =
     "Intervals: Wilson 95 % at the effective sample size n / deff, deff = 1 + (m - 1) ICC with "
-    "the intra-trial correlation of the steps of one trial (episode), over every trial of every "
-    "seed of the cell; see docs/ARCHITECTURE.md.";
+    "the intra-scenario correlation of the steps of one scenario (a cluster: its steps under "
+    "every seed, since every seed replays the same scenarios), over every scenario of the "
+    "cell; see docs/ARCHITECTURE.md.";
 inline constexpr const char* kScoringNote =
     "Scoring: an episode ends at its first failed step (SelectionFailure, ExecutionFailure, "
     "Unexecutable; Algorithm 1 returns) and its unreached steps count as failed. The paper does "
@@ -54,7 +55,9 @@ inline std::string Fmt(const char* fmt, double v) {
 inline std::string Pct(double p) { return Fmt("%.0f%%", 100 * p); }
 
 inline std::string CiText(const Interval& ci) {
-  return "[" + Fmt("%.0f", 100 * ci.lo) + ", " + Fmt("%.0f", 100 * ci.hi) + "]";
+  std::string out = "[";  // appended, not "[" + ...: GCC 12's -Wrestrict misfires on that
+  out += Fmt("%.0f", 100 * ci.lo) + ", " + Fmt("%.0f", 100 * ci.hi) + "]";
+  return out;
 }
 
 inline std::string PropCell(const ClusteredProportion& cp) {
@@ -129,7 +132,7 @@ inline bool AnySynthetic(const RunData& run) {
 template <class Pred>
 ClusteredProportion CategoryProportion(const RunData& run, const std::string& category,
                                        Pred match) {
-  std::vector<Cluster> clusters;
+  ClusterSet clusters;  // by scenario, over seeds
   for (const EpisodeRow& e : run.episodes) {
     const ConfigRow& c = run.configs.at(e.config_key);
     if (!match(c)) continue;
@@ -140,9 +143,9 @@ ClusteredProportion CategoryProportion(const RunData& run, const std::string& ca
       ++cl.size;
       cl.successes += StepTaskSuccess(s);
     }
-    if (cl.size) clusters.push_back(cl);
+    if (cl.size) clusters.Add(e.scenario_id, cl);
   }
-  return ClusteredWilson(clusters);
+  return ClusteredWilson(clusters.Clusters());
 }
 
 struct Table1Row {

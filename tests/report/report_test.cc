@@ -673,7 +673,7 @@ TEST_F(ReportTest, PaperComparisonHasEveryPublishedValue) {
 // finding whose cells the run lacks says so; the others hold or miss on the point estimates.
 TEST_F(ReportTest, PaperFindingsSayWhichHold) {
   const auto j = nlohmann::json::parse(ReadFile(*out_ / "paper_findings.json"));
-  ASSERT_EQ(j["rows"].size(), 4u);
+  ASSERT_EQ(j["rows"].size(), 28u);
   std::map<std::string, std::string> holds;
   for (const auto& row : j["rows"]) {
     const std::string h = row["Holds"];
@@ -681,13 +681,16 @@ TEST_F(ReportTest, PaperFindingsSayWhichHold) {
     holds[row["Finding"]] = h;
   }
   // the fixture has no 5.4-mini (medium) cells
-  EXPECT_EQ(holds.at("internal correction raises 5.4-mini medium's Sel. Succ. to >= 97 % (w/o "
-                     "External)"),
+  EXPECT_EQ(holds.at("5.4-mini medium: internal correction filters out every invalid candidate, "
+                     "Sel. Succ. 100 % (w/o External)"),
             "not in this run");
+  // the counts the README quotes: only predictions are evidence
+  EXPECT_EQ(j["summary"]["findings"], 28);
 }
 
 // The Basis column reads configs/calibration.json: the declared targets are fitted, the cells
-// read to choose a hand-set parameter are set by hand (with the reason), the rest predicted.
+// read to choose a hand-set parameter are set from the paper (with the reason), the rest
+// predicted.
 TEST_F(ReportTest, PaperComparisonSaysEachCellsBasis) {
   const auto j = nlohmann::json::parse(ReadFile(*out_ / "paper_comparison.json"));
   std::map<std::string, std::string> basis;
@@ -698,15 +701,18 @@ TEST_F(ReportTest, PaperComparisonSaysEachCellsBasis) {
             "fitted (selection.p_fallback_invalid)");
   EXPECT_EQ(basis.at("o4-mini, Full (Internal + External), Task Succ."),
             "fitted (external.fn_logit_base)");
-  EXPECT_EQ(basis.at("o4-mini, Full (Internal + External), Sel. Succ."), "predicted");
+  // o4-mini's internal priors were chosen reading its 100 % rows
+  EXPECT_EQ(
+      basis.at("o4-mini, Full (Internal + External), Sel. Succ.").rfind("set from the paper", 0),
+      0u);
   EXPECT_EQ(basis.at("o4-mini, w/o Internal, Task Succ."), "predicted");
-  EXPECT_EQ(basis.at("o4-mini, w/o External, Sel. Succ."), "predicted");
+  EXPECT_EQ(basis.at("o4-mini, w/o External, Sel. Succ.").rfind("set from the paper", 0), 0u);
   EXPECT_EQ(basis.at("o4-mini, Full (Internal + External), selection time")
-                .rfind("set by hand: the modelled selection latency is the paper's", 0),
+                .rfind("set from the paper: the modelled selection latency is the paper's", 0),
             0u);
   EXPECT_EQ(basis.at("5.4-mini (none), w/o External, Task Succ."), "fitted (internal.detection)");
   EXPECT_EQ(basis.at("5.4-mini (none), Full (Internal + External), Task Succ.")
-                .rfind("set by hand: chosen by reading the Full row", 0),
+                .rfind("set from the paper: chosen by reading the Full row", 0),
             0u);
   // the fixture has no 5.4-mini (medium) data: no basis to state
   EXPECT_EQ(basis.at("5.4-mini (medium), w/o Internal, Task Succ."), "");

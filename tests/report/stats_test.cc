@@ -155,3 +155,61 @@ TEST(NewcombeTest, NewcombesOwnExample) {
 
 }  // namespace
 }  // namespace replanbench::report
+
+namespace replanbench::report {
+namespace {
+
+TEST(ClusterSetTest, EpisodesOfOneScenarioFormOneCluster) {
+  ClusterSet set;
+  set.Add("table3/trial_01", {4, 5});  // seed 0
+  set.Add("table3/trial_02", {5, 5});
+  set.Add("table3/trial_01", {3, 5});  // seed 1 replays trial_01
+  const std::vector<Cluster> c = set.Clusters();
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].successes, 7);
+  EXPECT_EQ(c[0].size, 10);
+  EXPECT_EQ(c[1].size, 5);
+}
+
+// Hand-made proportions against a published one of n = 100 (no design effect on its side).
+TEST(CompareWithPublishedTest, ConsistentAndEquivalentAreToldApart) {
+  auto plain = [](int x, int n) {
+    std::vector<Cluster> c;
+    for (int i = 0; i < n; ++i) c.push_back({i < x ? 1 : 0, 1});
+    return ClusteredWilson(c);
+  };
+  // 500 steps at 90 % against 90 % of 100: consistent and equivalent (the paper's side
+  // alone spans about +-6 pp at 90 %)
+  const ProportionComparison same = CompareWithPublished(plain(450, 500), 0.90, 100);
+  EXPECT_TRUE(same.consistent);
+  EXPECT_TRUE(same.equivalent);
+  EXPECT_GT(same.ci90.lo, -0.10);
+  EXPECT_LT(same.ci90.hi, 0.10);
+  EXPECT_LT(same.ci95.lo, same.ci90.lo);  // the 95 % interval is the wider
+  // 72 % against 61 % of 100: the 95 % interval covers 0 (consistent) but a difference of
+  // 10 pp or more is not rejected (not equivalent)
+  const ProportionComparison wide = CompareWithPublished(plain(36, 50), 0.61, 100);
+  EXPECT_NEAR(wide.difference, 0.11, 1e-12);
+  EXPECT_TRUE(wide.consistent);
+  EXPECT_FALSE(wide.equivalent);
+  // 82 % of 500 against 94 % of 100: neither
+  const ProportionComparison far = CompareWithPublished(plain(410, 500), 0.94, 100);
+  EXPECT_FALSE(far.consistent);
+  EXPECT_FALSE(far.equivalent);
+  // clustering widens this run's side: the same counts in 20 all-or-nothing clusters of 25
+  // are no longer equivalent to 90 % of 100
+  std::vector<Cluster> lumpy;
+  for (int i = 0; i < 20; ++i) lumpy.push_back({i < 18 ? 25 : 0, 25});
+  const ClusteredProportion cp = ClusteredWilson(lumpy);
+  EXPECT_NEAR(cp.p, 0.9, 1e-12);
+  EXPECT_GT(cp.design_effect, 20.0);
+  const ProportionComparison clustered = CompareWithPublished(cp, 0.90, 100);
+  EXPECT_TRUE(clustered.consistent);
+  EXPECT_FALSE(clustered.equivalent);
+  // the published side uses its own n: a smaller n widens the interval
+  const ProportionComparison small_n = CompareWithPublished(plain(450, 500), 0.90, 20);
+  EXPECT_LT(small_n.ci95.lo, same.ci95.lo);
+}
+
+}  // namespace
+}  // namespace replanbench::report

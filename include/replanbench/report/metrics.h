@@ -174,6 +174,20 @@ struct DetectionRow {
 };
 std::vector<DetectionRow> ComputeDetection(const RunData& run);
 
+// The selection calls of one VLM configuration in one scenario set, each model draw counted
+// once: calls with the same model and request hash are one draw (a step's first selection
+// call is the same request, and so the same draw, in every correction configuration); a call
+// without a request hash is its own draw. modelled: every call's latency is a synthetic
+// model's modelled time (an input, not a measurement).
+struct SelectionDraws {
+  int calls = 0;  // ok selection calls
+  int draws = 0;  // distinct draws among them
+  bool modelled = false;
+  double mean_s = 0, sd_s = 0;  // over the draws (sd: n - 1)
+};
+SelectionDraws ComputeSelectionDraws(const RunData& run, const std::string& vlm_config,
+                                     const std::string& scenario_set);
+
 // The paper's name of a VLM configuration's column ("o4-mini", "5.4-mini (medium)",
 // "5.4-mini (none)") or "" when it maps to none. Matches on the name without "synthetic:"; a
 // sweep point ("synthetic:o4-mini{fn_logit_base=-1.5}", sweep.h) maps to none.

@@ -1,7 +1,8 @@
-// Interval estimates and paired tests for the report.
+// Interval estimates, paired tests and equivalence tests for the report.
 //
-// Proportions are binomial with clustering: the five steps of one trial (one episode) share a
-// scenario, a context and a model's tendencies, so they are not independent. ClusteredWilson
+// Proportions are binomial with clustering: the steps of one scenario share its geometry and
+// instructions, and every seed replays the same scenarios, so the unit is the scenario (its
+// steps under every seed: ClusterSet), not the episode. ClusteredWilson
 // inflates the Wilson interval by the design effect deff = 1 + (m~ - 1) * ICC (Kish), with the
 // intra-trial correlation ICC from the one-way ANOVA estimator on the 0/1 outcomes and
 // m~ = sum(m_i^2) / N the size-weighted mean cluster size; the interval is Wilson's at the
@@ -13,12 +14,16 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
+#include <string>
 #include <vector>
 
 namespace replanbench::report {
 
 // z for a two-sided 95 % interval.
 inline constexpr double kZ95 = 1.959963984540054;
+// z for a two-sided 90 % interval: the one TOST at alpha 0.05 reads.
+inline constexpr double kZ90 = 1.6448536269514722;
 
 struct Interval {
   double lo = 0;
@@ -33,6 +38,15 @@ Interval Wilson(double successes, double n, double z = kZ95);
 struct Cluster {
   int successes = 0;
   int size = 0;
+};
+
+// Clusters keyed by an identity (the scenario id): Add merges a cluster into the one with the
+// same id, so the episodes of one scenario under several seeds form one cluster. Clusters()
+// gives them in id order.
+struct ClusterSet {
+  std::map<std::string, Cluster> by_id;
+  void Add(const std::string& id, const Cluster& c);
+  std::vector<Cluster> Clusters() const;
 };
 
 struct ClusteredProportion {
@@ -87,5 +101,20 @@ std::vector<double> HolmAdjust(const std::vector<double>& p);
 // from each one's own interval (Wilson's, possibly at an effective sample size):
 // [d - sqrt((p1 - l1)^2 + (u2 - p2)^2), d + sqrt((u1 - p1)^2 + (p2 - l2)^2)], d = p1 - p2.
 Interval NewcombeDifference(double p1, const Interval& ci1, double p2, const Interval& ci2);
+
+// The comparison of a clustered proportion with a published one of `n` independent trials
+// (no design effect borrowed): the 95 % Newcombe interval of the difference (consistent: it
+// covers 0) and the equivalence test TOST at +-margin, alpha 0.05 (equivalent: the 90 %
+// Newcombe interval lies inside (-margin, +margin)). The clustered side uses Wilson at its
+// effective size at each z; the published side Wilson at n.
+struct ProportionComparison {
+  double difference = 0;  // p1 - p2
+  Interval ci95, ci90;
+  bool consistent = false;
+  bool equivalent = false;
+};
+inline constexpr double kEquivalenceMargin = 0.10;
+ProportionComparison CompareWithPublished(const ClusteredProportion& ours, double published_p,
+                                          double published_n, double margin = kEquivalenceMargin);
 
 }  // namespace replanbench::report

@@ -29,6 +29,7 @@ struct Table {
   std::vector<int> rule_before;           // body row indices preceded by a \midrule
   std::string align;                      // one of 'l', 'c', 'r' per column
   std::vector<std::string> notes;         // footnotes: labels, methods, the synthetic caveat
+  nlohmann::json summary;                 // optional numbers for the JSON file ("summary")
 
   int Columns() const;
   // One name per column: the header texts over that column, joined with " / ".
