@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generates the scenario library under scenarios/ (table1, table3, adversarial).
+"""Generates the scenario library under scenarios/ (table1, table3, adversarial, grip).
 
 Deterministic: the same script writes the same files (seeded random.Random, sorted keys).
 Run from the repository root:  python3 scripts/gen_scenarios.py [--check | --certify]
@@ -64,6 +64,7 @@ TOOL_SMALLER = ["Take a smaller one", "That one is too big, a smaller one please
 
 # keyframes of models/cell.xml (models/keyframes.xml); the tool stand is on the robot's right
 KEYFRAME = {"fixation": {"left": "fixation", "right": "fixation"},
+            "grip": {"left": "fixation", "right": "fixation"},
             "tools": {"left": "tools", "right": "tools"}}
 TOOL_ARM = "right"
 TASK_DONE = {"instruction": "Task Done"}
@@ -185,6 +186,107 @@ def adversarial():
     return out
 
 
+# grip: the gripper's setting (opening width mm, grasp force N) within its limits (the model's
+# full opening 140 mm, the piece 40 mm + 5 mm clearance; the real gripper's 10 N floor, the
+# model's 100 N force limit), changed step by step by language
+GRIP_WIDTH = (45.0, 140.0)
+GRIP_FORCE = (10.0, 100.0)
+# the oracle's answer (vlm/perfect_model): a slight change moves the named parameter by 0.12 of
+# its range, a large one by 0.45, clamped into the limits; the judge's size rule wants a slight
+# change within 0.03..0.25 of the range and a large one at least 0.25
+GRIP_ORACLE_STEP = {"slight": 0.12, "large": 0.45}
+GRIP_SIZE_BOUNDS = {"slight": (0.03, 0.25), "large": (0.25, 1.0)}
+GRIP_PHRASES = {
+    ("firmer", "large"): ["Hold it more firmly", "Grip it as hard as you can without crushing it",
+                          "Hold it tight, I am going to push on it",
+                          "Secure it firmly, I will twist it"],
+    ("firmer", "slight"): ["Tighten it a little", "Hold it a bit more firmly",
+                           "Grip it slightly tighter", "A little firmer, please"],
+    ("looser", "large"): ["Hold it lightly so I can slide it",
+                          "Loosen your grip, I want to slide it",
+                          "Hold it gently, just enough to keep it in place"],
+    ("looser", "slight"): ["Loosen it a little", "Loosen it slightly", "A bit looser, please",
+                           "Ease off a little, hold it a bit more gently"],
+}
+# the worker's action a firm step states, per N of the grasp force the oracle answers, for 0.5 s:
+# a push of 1 N per N and a twist of 0.005 N m per N stay within the two pads' friction (the
+# cell's rubber: 2 x 1.2 N per N; the kinematic stand-in's 2 x 0.8 N per N against the push plus
+# the twist over 20 mm); the slip allowed is above the pads' elastic creep under such a push
+# (bench/bench_grip)
+GRIP_PUSH_PER_N = 1.0
+GRIP_TWIST_PER_N = 0.005
+GRIP_MAX_SLIP_MM = 2.0
+GRIP_DURATION_S = 0.5
+GRIP_PAD_MU = 1.2  # the pads' friction (models/robotiq_2f140.xml)
+
+
+def grip_oracle(force, direction, size):
+    lo, hi = GRIP_FORCE
+    delta = GRIP_ORACLE_STEP[size] * (hi - lo)
+    return min(hi, max(lo, force + delta if direction == "firmer" else force - delta))
+
+
+def grip_room(force, direction, size):
+    """Whether the oracle's change from `force` meets the size rule (room within the limits)."""
+    lo, hi = GRIP_FORCE
+    frac = abs(grip_oracle(force, direction, size) - force) / (hi - lo)
+    low, high = GRIP_SIZE_BOUNDS[size]
+    return low + 0.02 <= frac <= high
+
+
+def grip_step(direction, size, new_force, rng):
+    if direction == "firmer":
+        requirement = {"kind": "firm", "max_slip_mm": GRIP_MAX_SLIP_MM,
+                       "push_n": round(GRIP_PUSH_PER_N * new_force, 1),
+                       "twist_nm": round(GRIP_TWIST_PER_N * new_force, 3),
+                       "duration_s": GRIP_DURATION_S}
+    else:
+        # the cap a little over the answer's force, the slide force what the two pads' friction
+        # at the cap resists
+        cap = round(new_force + max(5.0, 0.25 * new_force), 1)
+        requirement = {"kind": "light", "force_cap_n": cap,
+                       "slide_force_n": round(2 * GRIP_PAD_MU * cap, 1),
+                       "duration_s": GRIP_DURATION_S}
+    return {"instruction": rng.choice(GRIP_PHRASES[(direction, size)]),
+            "expect": {"width": "any",
+                       "force": "increase" if direction == "firmer" else "decrease",
+                       "size": size, "requirement": requirement}}
+
+
+def grip():
+    """24 trials of 3 to 5 grip changes (firmer/looser x slight/large, each class in every
+    trial set), half for each arm, each from a start setting that leaves the oracle's answer room
+    within the limits at every step."""
+    rng = random.Random(707)
+    out = {}
+    classes = [(d, s) for d in ("firmer", "looser") for s in ("slight", "large")]
+    for i in range(24):
+        arm = "left" if i % 2 == 0 else "right"
+        n = 3 + i % 3
+        while True:
+            force = float(rng.choice([20, 30, 40, 50, 60, 70]))
+            width = float(rng.choice([70, 85, 100]))
+            seq = [classes[i % 4]] + [rng.choice(classes) for _ in range(n - 1)]
+            path, f, ok = [], force, True
+            for d, s in seq:
+                if not grip_room(f, d, s):
+                    ok = False
+                    break
+                f = grip_oracle(f, d, s)
+                path.append(f)
+            if ok:
+                break
+        steps = [grip_step(d, s, f, rng) for (d, s), f in zip(seq, path)]
+        sid = f"grip_trial_{i + 1:02d}"
+        what = ", ".join(f"{d} {s}" for d, s in seq)
+        out[f"grip/trial_{i + 1:02d}.json"] = scenario(
+            sid, "grip", arm, 7000 + i, steps,
+            f"Grip, {n} consecutive grip changes ({what}), {arm} arm, from "
+            f"{width:.0f} mm and {force:.0f} N",
+            grip_start={"width_mm": width, "force_n": force})
+    return out
+
+
 def failing_scenarios(binary, paths):
     """Runs `replanbench certify` on the written scenario files or folders `paths`; the
     (id, file) of the scenarios with an infeasible step in any environment or seed."""
@@ -224,7 +326,7 @@ def certify(binary, paths=None, rounds=10):
 
 
 def write_library():
-    files = {**table1(), **table3(), **adversarial()}
+    files = {**table1(), **table3(), **adversarial(), **grip()}
     for rel, data in sorted(files.items()):
         path = ROOT / rel
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -244,7 +346,7 @@ def main():
     args = ap.parse_args()
     if args.certify:
         return certify(args.binary, [pathlib.Path(f).resolve() for f in args.files])
-    files = {**table1(), **table3(), **adversarial()}
+    files = {**table1(), **table3(), **adversarial(), **grip()}
     stale = []
     for rel, data in sorted(files.items()):
         text = json.dumps(data, indent=2, sort_keys=False) + "\n"

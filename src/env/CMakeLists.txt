@@ -8,6 +8,7 @@ rb_module(env
     kinematic_environment.cc
     memo.cc
     mujoco_environment.cc
+    mujoco_grip.cc
     registry.cc
   PUBLIC_DEPS
     rb::common

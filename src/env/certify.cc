@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "replanbench/common/error.h"
+#include "replanbench/common/grip.h"
 #include "replanbench/env/judge_rules.h"
 #include "replanbench/loop/episode_runner.h"
 #include "replanbench/loop/vlm_models.h"
@@ -91,6 +92,44 @@ void CertifyToolStep(const loop::Scenario& scenario, const loop::ScenarioStep& s
   if (!c.oracle_choice.empty()) held = c.oracle_choice.front();
 }
 
+// a grip step: the oracle's answer to the rendered prompt passes the environment's judges, the
+// direction and size of its change (the selection judge) and, played there (in the cell: the
+// setting and the step's worker action in MuJoCo), the step's requirement (the state judge);
+// the setting then stays, as on the oracle's path of a run. `frame` is the last captured frame.
+void CertifyGripStep(int k, const loop::PromptFacts& prompt, loop::Environment& env,
+                     vlm::Client& oracle, const vlm::PromptSet& prompts, vlm::PromptInputs& in,
+                     int& frame, StepCertificate& c) {
+  const std::optional<GripSetting> start = prompt.CurrentGrip();
+  in.current_grip = start;
+  in.grip_limits = prompt.GripRanges();
+  c.offered = 1;
+  const vlm::Request request = prompts.Render(
+      vlm::PromptSet::NameFor(vlm::Role::kSelectGrip, "grip"), vlm::Role::kSelectGrip, in);
+  const vlm::Response r = oracle.Call(request);
+  c.detail = "from " + (start ? GripId(*start) : std::string("(no setting)"));
+  if (!r.ok() || !r.answer.grip) {
+    c.detail += "; the oracle named no grip setting";
+    return;
+  }
+  loop::Selection s;
+  s.ids = {GripId(*r.answer.grip)};
+  c.oracle_choice = s.ids;
+  const loop::JudgeResult selection = env.JudgeSelection(s);
+  loop::ExecuteRequest q;
+  q.task = loop::TaskKind::kGrip;
+  q.step = k;
+  q.selection = &s;
+  const loop::ExecutionResult played = env.Execute(q);
+  env.Capture(++frame, "certify.step" + std::to_string(k + 1));
+  const loop::TransitionJudgement state = env.JudgeTransition(env.StepStartFrame(), frame);
+  c.oracle_valid = selection.ok && state.ok;
+  c.valid_candidates = c.oracle_valid ? 1 : 0;
+  c.feasible = c.oracle_valid;
+  c.detail += " to " + s.ids.front() + ": " + played.detail;
+  if (!selection.ok) c.detail += "; the change fails the selection judge: " + selection.detail;
+  if (!state.ok) c.detail += "; the played grip fails the judge: " + state.detail_json;
+}
+
 }  // namespace
 
 int EpisodeCertificate::Infeasible() const {
@@ -132,6 +171,8 @@ EpisodeCertificate CertifyEpisode(const loop::Scenario& scenario,
   // the path's state: the grasp point (fixation) or the tool held (tools)
   std::optional<loop::GraspInfo> grasp = prompt->CurrentGrasp();
   std::string held = prompt->CurrentTool();
+  int frame = 0;  // grip: the steps are played, from a captured start
+  if (scenario.task == loop::TaskKind::kGrip) env->Capture(frame, "initial");
   const int judged = scenario.adversarial ? 1 : scenario.JudgedSteps();
   for (int k = 0; k < judged; ++k) {
     const loop::ScenarioStep& step = scenario.steps.at(k);
@@ -202,6 +243,8 @@ EpisodeCertificate CertifyEpisode(const loop::Scenario& scenario,
       }
     } else if (scenario.task == loop::TaskKind::kTools && step.tool) {
       CertifyToolStep(scenario, step, *prompt, *env, forger, *oracle, prompts, in, held, c);
+    } else if (scenario.task == loop::TaskKind::kGrip && step.grip) {
+      CertifyGripStep(k, *prompt, *env, *oracle, prompts, in, frame, c);
     } else {
       c.detail = "the step has no expectation for its task";
     }

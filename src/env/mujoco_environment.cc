@@ -1,7 +1,6 @@
 #include "replanbench/env/mujoco_environment.h"
 
 #include <algorithm>
-#include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -592,6 +591,7 @@ std::map<std::string, std::string> MujocoEnvironmentFactory::Settings() const {
 
 std::unique_ptr<loop::Environment> MujocoEnvironmentFactory::Make(
     const loop::Scenario& scenario, std::uint64_t seed, const loop::ImageOptions& images) const {
+  if (scenario.task == loop::TaskKind::kGrip) return MakeGrip(scenario, images);
   return std::make_unique<MujocoEnvironment>(world_, options_, scenario, seed, images,
                                              funnels_.get(), covered_.get());
 }

@@ -32,7 +32,7 @@ TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
   const KinematicEnvironmentFactory env;
   const std::vector<loop::Scenario> library =
       loop::LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios");
-  ASSERT_EQ(library.size(), 70u);
+  ASSERT_EQ(library.size(), 94u);  // table1 30, table3 20, adversarial 20, grip 24
   const std::set<std::uint64_t> seeds = GridSeeds();
   ASSERT_FALSE(seeds.empty());
   int steps = 0;
@@ -49,7 +49,7 @@ TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
       }
     }
   }
-  EXPECT_EQ(steps, static_cast<int>(seeds.size()) * (20 * 5 + 20 + 10 * 2 + 20));
+  EXPECT_EQ(steps, static_cast<int>(seeds.size()) * (20 * 5 + 20 + 10 * 2 + 20 + 96));
 }
 
 loop::Scenario Inline(const std::string& task, const std::string& arm, const std::string& steps) {

@@ -112,6 +112,13 @@ void ExpectUnderstood(const std::string& instruction, const json& expect,
     EXPECT_EQ(ReadComparative(instruction), expect["relation"] == "bigger" ? 1 : -1)
         << where << ": " << instruction;
     EXPECT_FALSE(ReadSizeMm(instruction).has_value()) << where << ": " << instruction;
+  } else if (expect.contains("requirement")) {
+    // grip: each parameter's direction (any: not named) and the size
+    const GripIntent g = ReadGripIntent(instruction);
+    auto sign = [](const json& d) { return d == "increase" ? 1 : d == "decrease" ? -1 : 0; };
+    EXPECT_EQ(g.width, sign(expect["width"])) << where << ": " << instruction;
+    EXPECT_EQ(g.force, sign(expect["force"])) << where << ": " << instruction;
+    EXPECT_EQ(g.slight, expect["size"] == "slight") << where << ": " << instruction;
   } else {
     ADD_FAILURE() << where
                   << ": a step expectation the lexicon test does not know: " << expect.dump();
@@ -146,6 +153,10 @@ TEST(LexiconTest, EveryGeneratorPhraseIsUnderstood) {
       " for t in g.TOOLS]\n"
       "out += [[p, {'relation': 'bigger'}] for p in g.TOOL_BIGGER]\n"
       "out += [[p, {'relation': 'smaller'}] for p in g.TOOL_SMALLER]\n"
+      "for (d, size), phrases in g.GRIP_PHRASES.items():\n"
+      "  force = 'increase' if d == 'firmer' else 'decrease'\n"
+      "  out += [[p, {'width': 'any', 'force': force, 'size': size, 'requirement': {}}]"
+      " for p in phrases]\n"
       "print(json.dumps(out))\"";
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
   ASSERT_NE(pipe, nullptr);

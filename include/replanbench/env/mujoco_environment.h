@@ -48,6 +48,9 @@ class MujocoEnvironmentFactory : public loop::EnvironmentFactory {
   const MujocoEnvironmentOptions& options() const { return options_; }
 
  private:
+  // a grip scenario's environment (env/mujoco_grip.h)
+  std::unique_ptr<loop::Environment> MakeGrip(const loop::Scenario& scenario,
+                                              const loop::ImageOptions& images) const;
   std::shared_ptr<const sim::World> world_;
   MujocoEnvironmentOptions options_;
   std::shared_ptr<FunnelCache> funnels_;
