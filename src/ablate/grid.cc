@@ -32,6 +32,7 @@ loop::LoopOptions ParseLoopOptions(JsonReader& r) {
   o.annotate_images = r.Bool("annotate_images", false);
   o.shuffle_candidates = r.Bool("shuffle_candidates", false);
   o.occlusion_free_render = r.Bool("occlusion_free_render", false);
+  loop::ParseSecondView(r.Enum("second_view", {"none", "head"}, "none"), &o.second_view);
   o.max_internal_rejections = static_cast<int>(r.Int("max_internal_rejections", 3));
   o.max_external_failures = static_cast<int>(r.Int("max_external_failures", 3));
   if (o.max_internal_rejections < 1) {
@@ -189,6 +190,30 @@ std::vector<std::uint64_t> ReadSeeds(JsonReader& r, const std::string& origin) {
   return out;
 }
 
+// "visual": [{"name": NAME, "perturbations": {...}}, ...], names of [a-z0-9_.=-], unique
+std::vector<Experiment::VisualVariant> ParseVisualVariants(JsonReader& e) {
+  std::vector<Experiment::VisualVariant> out;
+  std::vector<JsonReader> variants = e.Objects("visual");
+  if (variants.empty()) e.Fail("visual", "at least one visual variant", "an empty array");
+  std::vector<std::string> names;
+  for (JsonReader& v : variants) {
+    Experiment::VisualVariant x;
+    x.name = v.String("name");
+    const bool ok = !x.name.empty() && std::all_of(x.name.begin(), x.name.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.' ||
+             c == '=';
+    });
+    if (!ok) v.Fail("name", "a non-empty name of [a-z0-9_.=-]", Quoted(x.name));
+    x.factors =
+        loop::ParseVisualPerturbations(v.Raw("perturbations"), v.file(), v.PathOf("perturbations"));
+    v.Finish();
+    names.push_back(x.name);
+    out.push_back(std::move(x));
+  }
+  RequireUnique(e.file(), e.PathOf("visual"), names, "visual variant name", Quoted);
+  return out;
+}
+
 }  // namespace
 
 std::string Sweep::Label(const std::string& vlm, const std::string& parameter, double value) {
@@ -288,6 +313,7 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     }
     RequireUnique(origin, e.PathOf("corrections"), x.corrections, "correction configuration",
                   [](loop::Corrections c) { return Quoted(loop::CorrectionsName(c)); });
+    if (e.Has("visual")) x.visual = ParseVisualVariants(e);
     const auto resolved = Resolve(x.scenarios);
     if (!std::filesystem::exists(resolved)) {
       std::string found = "\"";
@@ -342,7 +368,19 @@ std::string GridHash(const Grid& grid) { return Sha256Hex(grid.source.dump()); }
 ScenarioLibrary LoadScenarioLibrary(const Grid& grid) {
   ScenarioLibrary lib;
   for (const Experiment& e : grid.experiments) {
-    lib.push_back(loop::LoadScenarios(Resolve(e.scenarios)));
+    std::vector<loop::Scenario> loaded = loop::LoadScenarios(Resolve(e.scenarios));
+    if (e.visual.empty()) {
+      lib.push_back(std::move(loaded));
+      continue;
+    }
+    // each variant in turn, over the whole set
+    std::vector<loop::Scenario> played;
+    for (const Experiment::VisualVariant& v : e.visual) {
+      for (const loop::Scenario& s : loaded) {
+        played.push_back(loop::WithVisualVariant(s, v.name, v.factors, grid.file.string()));
+      }
+    }
+    lib.push_back(std::move(played));
   }
   // one scenario in two experiments of one set under one correction (a file and its folder,
   // say) would be the same episode twice

@@ -157,23 +157,24 @@ ImageEvidence MeasureImageEvidence(const Image& before, const LabelMask& before_
 }
 
 std::string EvidenceJson(const ImageEvidence& e) {
-  const nlohmann::json j = {{"measured", e.measured},
-                            {"width", e.width},
-                            {"height", e.height},
-                            {"target_px_before", e.target_px_before},
-                            {"target_px_after", e.target_px_after},
-                            {"gripper_px_before", e.gripper_px_before},
-                            {"gripper_px_after", e.gripper_px_after},
-                            {"target_shift_px", e.target_shift_px},
-                            {"gripper_shift_px", e.gripper_shift_px},
-                            {"motion", e.motion},
-                            {"roi_change", e.roi_change},
-                            {"luminance_before", e.luminance_before},
-                            {"luminance_after", e.luminance_after},
-                            {"target_contrast", e.target_contrast},
-                            {"target_visible_before", e.target_visible_before},
-                            {"target_visible_after", e.target_visible_after},
-                            {"lighting_scale", e.lighting_scale}};
+  nlohmann::json j = {{"measured", e.measured},
+                      {"width", e.width},
+                      {"height", e.height},
+                      {"target_px_before", e.target_px_before},
+                      {"target_px_after", e.target_px_after},
+                      {"gripper_px_before", e.gripper_px_before},
+                      {"gripper_px_after", e.gripper_px_after},
+                      {"target_shift_px", e.target_shift_px},
+                      {"gripper_shift_px", e.gripper_shift_px},
+                      {"motion", e.motion},
+                      {"roi_change", e.roi_change},
+                      {"luminance_before", e.luminance_before},
+                      {"luminance_after", e.luminance_after},
+                      {"target_contrast", e.target_contrast},
+                      {"target_visible_before", e.target_visible_before},
+                      {"target_visible_after", e.target_visible_after},
+                      {"lighting_scale", e.lighting_scale}};
+  if (!e.visual_json.empty()) j["visual"] = nlohmann::json::parse(e.visual_json);
   return j.dump();
 }
 

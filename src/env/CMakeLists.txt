@@ -10,6 +10,7 @@ rb_module(env
     mujoco_environment.cc
     mujoco_grip.cc
     registry.cc
+    visual_factors.cc
   PUBLIC_DEPS
     rb::common
     rb::loop

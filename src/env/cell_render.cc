@@ -69,9 +69,11 @@ long VisibleFractionMeter::CoveredPixels(const std::string& body, const std::vec
   AppendText(std::to_string(width_) + "x" + std::to_string(height_), &bytes);
   AppendText(body, &bytes);
   bytes.append(reinterpret_cast<const char*>(pose.data()), pose.size() * sizeof(double));
+  if (!view_key_.empty()) AppendText(view_key_, &bytes);
   const std::string key = Sha256Hex(bytes);
   if (std::optional<long> n = covered_cache_->Find(key)) return *n;
   render::Renderer& renderer = ThreadRenderer(world_, high_quality_);
+  renderer.SetEdits(edits_);
   const long n = renderer.CoveredPixels(d, camera_, body, width_, height_);
   covered_cache_->Put(key, n);
   return n;
@@ -79,20 +81,39 @@ long VisibleFractionMeter::CoveredPixels(const std::string& body, const std::vec
 
 void AnnotateTcpsAndTarget(Image* img, const sim::World& world, const mjData* d,
                            const std::string& camera, std::array<int, 2> tcp_sites,
-                           const std::string& target) {
+                           const std::string& target, const render::SceneEdits& edits) {
   const mjModel* m = world.model();
-  const int cam = world.CameraId(camera);
+  const render::CameraPose cam = render::EffectiveCameraPose(m, d, world.CameraId(camera), edits);
   for (int site : tcp_sites) {
-    if (auto p =
-            render::ProjectToPixel(m, d, cam, d->site_xpos + 3 * site, img->width, img->height)) {
+    if (auto p = render::ProjectToPixel(cam, d->site_xpos + 3 * site, img->width, img->height)) {
       render::DrawBoxOutline(img, *p, 12, {230, 30, 30});
     }
   }
   const int body = target.empty() ? -1 : mj_name2id(m, mjOBJ_BODY, target.c_str());
   if (body < 0) return;
-  if (auto p = render::ProjectToPixel(m, d, cam, d->xpos + 3 * body, img->width, img->height)) {
+  if (auto p = render::ProjectToPixel(cam, d->xpos + 3 * body, img->width, img->height)) {
     render::DrawBoxOutline(img, *p, 18, {30, 200, 60});
   }
+}
+
+std::string CaptureKeyText(const std::string& camera, int width, int height, bool high_quality,
+                           double lighting, const std::string& visual, const std::string& target,
+                           const std::string& arm, const loop::ImageOptions& images,
+                           const sim::State& state) {
+  std::string bytes = "capture v1";
+  AppendText(camera, &bytes);
+  AppendText(
+      std::to_string(width) + "x" + std::to_string(height) + (high_quality ? " high" : " fast"),
+      &bytes);
+  bytes.append(reinterpret_cast<const char*>(&lighting), sizeof lighting);
+  if (!visual.empty()) AppendText(visual, &bytes);
+  AppendText(target, &bytes);
+  AppendText(arm, &bytes);
+  AppendText(images.evidence ? "evidence" : "", &bytes);
+  AppendText(images.annotate ? "annotate" : "", &bytes);
+  if (images.second_view) AppendText("head", &bytes);
+  AppendState(state, &bytes);
+  return Sha256Hex(bytes);
 }
 
 void AppendState(const sim::State& s, std::string* out) {

@@ -16,6 +16,7 @@
 #include "replanbench/common/image.h"
 #include "replanbench/common/image_evidence.h"
 #include "replanbench/env/memo.h"
+#include "replanbench/loop/environment.h"
 #include "replanbench/render/renderer.h"
 #include "replanbench/sim/world.h"
 
@@ -31,10 +32,10 @@ std::shared_ptr<const LabelMask> TargetAndGripperLabels(const sim::World& world,
                                                         const std::string& target, bool left_arm);
 
 // A red box around each TCP site (`tcp_sites`) and a green box around the target body's origin,
-// as seen through `camera`; what projects outside the image is not drawn.
+// as seen through `camera` (moved by `edits`); what projects outside the image is not drawn.
 void AnnotateTcpsAndTarget(Image* img, const sim::World& world, const mjData* d,
                            const std::string& camera, std::array<int, 2> tcp_sites,
-                           const std::string& target);
+                           const std::string& target, const render::SceneEdits& edits);
 
 // Renderer::CoveredPixels by the body's and the camera's pose, across episodes (a pure function
 // of its key).
@@ -59,6 +60,13 @@ class VisibleFractionMeter {
         covered_cache_(covered) {}
   // `visible`: the body's pixels in the full scene; the fraction of its body-alone pixels (0..1).
   double Measure(const std::string& body, long visible, const mjData* d);
+  // The episode's view: the body-alone counts are rendered with `edits` (a moved camera) and
+  // keyed with `key` (VisualKeyText; "" when nominal).
+  void SetView(render::SceneEdits edits, std::string key) {
+    edits_ = std::move(edits);
+    edits_.extra.clear();
+    view_key_ = std::move(key);
+  }
 
  private:
   long CoveredPixels(const std::string& body, const std::vector<double>& pose, const mjData* d);
@@ -68,10 +76,20 @@ class VisibleFractionMeter {
   int width_, height_;
   bool high_quality_;
   CoveredCache* covered_cache_;
+  render::SceneEdits edits_;
+  std::string view_key_;
   std::string body_;  // the kept count's body, pose and count
   std::vector<double> pose_;
   long covered_ = 0;
 };
+
+// The SHA-256 key of a capture: a function of the camera and image options, the lighting scale,
+// the visual factors (`visual`: VisualKeyText, "" when nominal), the target body, the acting
+// arm, the image options and the State after mj_forward.
+std::string CaptureKeyText(const std::string& camera, int width, int height, bool high_quality,
+                           double lighting, const std::string& visual, const std::string& target,
+                           const std::string& arm, const loop::ImageOptions& images,
+                           const sim::State& state);
 
 // Appends the bytes of every field of `s` (sizes included), or of `text` after its length.
 void AppendState(const sim::State& s, std::string* out);

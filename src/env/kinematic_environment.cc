@@ -63,6 +63,17 @@ class KinematicEnvironment : public loop::Environment,
       throw InputError(scenario.file + ": at $.start_keyframe: no keyframe named '" +
                        scenario.start_keyframe + "' (the stand-in plays the cell's " + list + ")");
     }
+    if (images.second_view) {
+      throw InputError(scenario.file + ": the second view (loop option second_view) needs the " +
+                       "mujoco backend (the stand-in has no head camera)");
+    }
+    if (!scenario.perturbations.visual.Nominal()) {
+      throw InputError(scenario.file + ": at $.perturbations: expected no visual factors " +
+                       "(occlusion, camera, contrast, light direction or colour) with the " +
+                       "kinematic backend, found " +
+                       loop::VisualFactorsJson(scenario.perturbations).dump() +
+                       " (the MuJoCo cell draws them)");
+    }
     if (scenario.task == loop::TaskKind::kFixation) {
       MakeGrasps();
     } else if (scenario.task == loop::TaskKind::kGrip) {

@@ -23,6 +23,7 @@
 #include "replanbench/sim/frames.h"
 #include "replanbench/skills/executor.h"
 #include "replanbench/skills/judge.h"
+#include "visual_factors.h"
 
 namespace replanbench::env {
 
@@ -53,13 +54,6 @@ struct ExecutionEntry : Memoizable::Entry {
   Rng rng{0};
 };
 
-// a capture's picture and its evidence
-struct CaptureEntry : Memoizable::Entry {
-  std::shared_ptr<const Image> image;
-  std::shared_ptr<const LabelMask> labels;  // null without the evidence
-  long target_pixels = 0;                   // the target's pixels in the scene (evidence)
-};
-
 Direction DirectionOf(int axis, int sign) {
   if (axis == 0) return sign > 0 ? Direction::kLeft : Direction::kRight;
   if (axis == 1) return sign > 0 ? Direction::kUp : Direction::kDown;
@@ -80,6 +74,7 @@ class MujocoEnvironment : public loop::Environment,
                     const loop::ImageOptions& images, FunnelCache* funnels, CoveredCache* covered)
       : world_(std::move(world)),
         meter_(*world_, o.camera, o.width, o.height, o.high_quality, covered),
+        edits_(StaticEdits(*world_, scenario.perturbations, o.camera)),
         seed_(seed),
         options_(o),
         scenario_(scenario),
@@ -90,8 +85,8 @@ class MujocoEnvironment : public loop::Environment,
         rng_(DeriveSeed(seed, 0, "mujoco.faults")) {
     if (!scenario.perturbations.occluders.empty()) {
       throw InputError(scenario.file +
-                       ": at $.perturbations.occluders: expected none with the "
-                       "mujoco backend (the cell has no occluder bodies), found " +
+                       ": at $.perturbations.occluders: expected none with the mujoco backend "
+                       "(its occluder is the worker's hand: $.perturbations.occlusion), found " +
                        std::to_string(scenario.perturbations.occluders.size()));
     }
     if (images.occlusion_free) {
@@ -105,6 +100,7 @@ class MujocoEnvironment : public loop::Environment,
                        ": no keyframe named '" + scenario.start_keyframe + "'");
     }
     sim_.ResetToKeyframe(scenario.start_keyframe);
+    meter_.SetView(edits_, VisualKeyText(scenario.perturbations));
     if (scenario.task == loop::TaskKind::kFixation) {
       grasp::FunnelOptions fo;
       fo.num_samples = o.num_samples;
@@ -211,11 +207,7 @@ class MujocoEnvironment : public loop::Environment,
 
   loop::TransitionJudgement JudgeNow(int from, int to) const {
     loop::TransitionJudgement j;
-    // two scratch simulators per episode (an mjData costs more to make than to restore)
-    if (!judge_before_) {
-      judge_before_.emplace(world_);
-      judge_after_.emplace(world_);
-    }
+    MakeScratch();
     sim::Sim& before = *judge_before_;
     sim::Sim& after = *judge_after_;
     before.Restore(frames_.at(from));
@@ -252,16 +244,16 @@ class MujocoEnvironment : public loop::Environment,
   double VisibleFraction(int frame) const override {
     if (visible_.at(frame) != kNotMeasured) return visible_[frame];
     // measured on demand from the frame's saved state (same renderer, same cache)
-    if (!judge_before_) {
-      judge_before_.emplace(world_);
-      judge_after_.emplace(world_);
-    }
+    MakeScratch();
     sim::Sim& s = *judge_before_;
     s.Restore(frames_.at(frame));
     const std::string& target = targets_.at(frame);
     double visible = 1.0;
     if (!target.empty()) {
       render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
+      render::SceneEdits edits = edits_;
+      if (occluders_.at(frame)) edits.extra = occluders_[frame]->geoms;
+      renderer.SetEdits(edits);
       const render::Segmentation seg =
           renderer.Segment(s.data(), options_.camera, options_.width, options_.height);
       visible = MeasureVisibleFraction(target, seg.Count(world_->BodyId(target)), s.data());
@@ -270,6 +262,9 @@ class MujocoEnvironment : public loop::Environment,
     return visible;
   }
   double LightingScale() const override { return scenario_.perturbations.lighting; }
+  std::string VisualJson(int before, int after) const override {
+    return VisualEvidenceJson(scenario_.perturbations, occluders_.at(before), occluders_.at(after));
+  }
 
   loop::Selection ForgeSelection(const std::string& inject) override {
     loop::Selection s;
@@ -439,6 +434,8 @@ class MujocoEnvironment : public loop::Environment,
   loop::Frame EndCapture(int index, const std::string& label, const Entry& picture) override {
     const auto& entry = static_cast<const CaptureEntry&>(picture);
     loop::Frame frame{index, label, entry.image};
+    frame.second_image = entry.second_image;
+    occluders_[index] = entry.occluder;
     if (images_.evidence) {
       const std::string& target = targets_[index];
       visible_[index] = target.empty() ? 1.0 : MeasureVisibleFraction(target, entry.target_pixels);
@@ -455,6 +452,7 @@ class MujocoEnvironment : public loop::Environment,
       frames_.resize(index + 1);
       visible_.resize(index + 1, kNotMeasured);
       targets_.resize(index + 1);
+      occluders_.resize(index + 1);
     }
     frames_[index] = sim_.Save();
     targets_[index] = TargetBody();
@@ -463,43 +461,17 @@ class MujocoEnvironment : public loop::Environment,
   }
 
   CaptureEntry Render(const std::string& target) {
-    render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
-    renderer.SetLightScale(scenario_.perturbations.lighting);
-    auto image = std::make_shared<Image>(
-        renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
-    CaptureEntry e;
-    // the evidence (labels, the visible pixels) only where the external check reads it: one
-    // render pass per image otherwise (VisibleFraction still measures on demand)
-    if (images_.evidence) {
-      const render::Segmentation seg =
-          renderer.Segment(sim_.data(), options_.camera, options_.width, options_.height);
-      if (!target.empty()) e.target_pixels = seg.Count(world_->BodyId(target));
-      e.labels = TargetAndGripperLabels(*world_, seg, target, scenario_.arm == loop::Arm::kLeft);
-    }
-    if (images_.annotate) {
-      AnnotateTcpsAndTarget(image.get(), *world_, sim_.data(), options_.camera,
-                            {executor_.arm(robot::Arm::kLeft).tcp_site(),
-                             executor_.arm(robot::Arm::kRight).tcp_site()},
-                            target);
-    }
-    e.image = std::move(image);
-    return e;
+    CaptureSetup c{*world_, options_, scenario_.perturbations, edits_, images_, scenario_.file};
+    c.left_arm = scenario_.arm == loop::Arm::kLeft;
+    c.tcp_sites = {executor_.arm(robot::Arm::kLeft).tcp_site(),
+                   executor_.arm(robot::Arm::kRight).tcp_site()};
+    return RenderCapturePicture(c, sim_.data(), target);
   }
 
   std::string CaptureKey(const sim::State& state, const std::string& target) const {
-    std::string bytes = "capture v1";
-    AppendText(options_.camera, &bytes);
-    AppendText(std::to_string(options_.width) + "x" + std::to_string(options_.height) +
-                   (options_.high_quality ? " high" : " fast"),
-               &bytes);
-    const double lighting = scenario_.perturbations.lighting;
-    bytes.append(reinterpret_cast<const char*>(&lighting), sizeof lighting);
-    AppendText(target, &bytes);
-    AppendText(ArmName(scenario_.arm), &bytes);
-    AppendText(images_.evidence ? "evidence" : "", &bytes);
-    AppendText(images_.annotate ? "annotate" : "", &bytes);
-    AppendState(state, &bytes);
-    return Sha256Hex(bytes);
+    return CaptureKeyText(options_.camera, options_.width, options_.height, options_.high_quality,
+                          scenario_.perturbations.lighting, VisualKeyText(scenario_.perturbations),
+                          target, ArmName(scenario_.arm), images_, state);
   }
 
  private:
@@ -509,6 +481,13 @@ class MujocoEnvironment : public loop::Environment,
     o.seed = seed;
     o.physics = physics;
     return o;
+  }
+
+  // two scratch simulators per episode (an mjData costs more to make than to restore)
+  void MakeScratch() const {
+    if (judge_before_) return;
+    judge_before_.emplace(world_);
+    judge_after_.emplace(world_);
   }
 
   double MeasureVisibleFraction(const std::string& body, long visible,
@@ -534,6 +513,7 @@ class MujocoEnvironment : public loop::Environment,
 
   std::shared_ptr<const sim::World> world_;
   mutable VisibleFractionMeter meter_;  // after world_, which it reads
+  render::SceneEdits edits_;            // the scenario's lights, webcam and colours
   std::uint64_t seed_;
   MujocoEnvironmentOptions options_;
   loop::Scenario scenario_;
@@ -562,8 +542,9 @@ class MujocoEnvironment : public loop::Environment,
   int last_frame_ = 0;
   static constexpr double kNotMeasured = -1.0;
   std::vector<sim::State> frames_;
-  std::vector<std::string> targets_;     // the target body of each frame
-  mutable std::vector<double> visible_;  // kNotMeasured until measured
+  std::vector<std::string> targets_;                         // the target body of each frame
+  std::vector<std::optional<OccluderPlacement>> occluders_;  // the worker's hand in each frame
+  mutable std::vector<double> visible_;                      // kNotMeasured until measured
   mutable std::optional<sim::Sim> judge_before_, judge_after_;
   mutable std::map<std::tuple<int, int, bool>, loop::TransitionJudgement> judged_;  // this step's
 };

@@ -119,7 +119,8 @@ struct EpisodeRunner::Episode {
 
 void EpisodeRunner::Prepare(const Scenario& scenario, std::uint64_t seed, Episode* e) {
   const ImageOptions image_options{config_.loop.annotate_images, config_.loop.occlusion_free_render,
-                                   ExternalOn(config_.loop.corrections)};
+                                   ExternalOn(config_.loop.corrections),
+                                   config_.loop.second_view != SecondView::kNone};
   e->env = environments_.Make(scenario, seed, image_options);
   if (scenario.adversarial && !e->env->forger()) {
     throw InputError(scenario.file + ": the " + environments_.Backend() +

@@ -36,6 +36,16 @@ bool ParseBeforeImage(std::string_view s, BeforeImage* out) {
   return ParseNameInto(kBeforeImageNames, s, out);
 }
 
+constexpr auto kSecondViewNames =
+    std::to_array<EnumName<SecondView>>({{SecondView::kNone, "none"}, {SecondView::kHead, "head"}});
+static_assert(CoversEnum(kSecondViewNames));
+
+const char* SecondViewName(SecondView v) { return NameOf(kSecondViewNames, v); }
+
+bool ParseSecondView(std::string_view s, SecondView* out) {
+  return ParseNameInto(kSecondViewNames, s, out);
+}
+
 nlohmann::json ToJson(const LoopOptions& o) {
   nlohmann::json j{
       {"corrections", CorrectionsName(o.corrections)},
@@ -51,6 +61,8 @@ nlohmann::json ToJson(const LoopOptions& o) {
   };
   // written only when on, so that the runs made before the option existed read the same
   if (o.external_grip_measurements) j["external_grip_measurements"] = true;
+  // written only when set, so the runs without it keep their configuration text
+  if (o.second_view != SecondView::kNone) j["second_view"] = SecondViewName(o.second_view);
   return j;
 }
 

@@ -166,6 +166,16 @@ void Recorder::OnAttempt(const AttemptRecord& a) {
       r.after_image = after;
       r.initial_image = initial;
     }
+    // the second view's pictures, named in the External evidence by their address
+    std::vector<const Frame*> shown = {&a.before};
+    if (a.after) shown.push_back(&*a.after);
+    for (const Frame& f : a.external_before) shown.push_back(&f);
+    for (const Frame* f : shown) {
+      if (!store_ || !f->second_image) continue;
+      Result<store::ImageRef> ref = store_->PutImage(f->second_image, "head");
+      if (!ref) throw StoreError(ref.error().ToString());
+      if (!replayed) r.extra_images.push_back(*ref);
+    }
   }
   r.error = a.error;
   r.calls = calls_.Take(a.step, a.attempt);

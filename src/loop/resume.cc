@@ -154,7 +154,13 @@ std::string FileSha256(const fs::path& file) {
 InputHashes ScenarioInputs(const Scenario& scenario) {
   if (scenario.file.empty()) return {};
   // the parsed content, so a whitespace-only reformat is no change
-  return {{"scenario:" + Relative(scenario.file), Sha256Hex(ReadJsonFile(scenario.file).dump())}};
+  InputHashes in{
+      {"scenario:" + Relative(scenario.file), Sha256Hex(ReadJsonFile(scenario.file).dump())}};
+  // a grid's visual variant: the factors it played under
+  if (!scenario.variant.empty()) {
+    in["visual:" + scenario.variant] = Sha256Hex(VisualFactorsJson(scenario.perturbations).dump());
+  }
+  return in;
 }
 
 InputHashes VlmInputs(const std::string& vlm, const fs::path& vlm_config) {

@@ -1,11 +1,13 @@
 #include "replanbench/loop/scenario.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "replanbench/common/enum_names.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/json_strict.h"
+#include "replanbench/common/profile_label.h"
 
 namespace replanbench::loop {
 namespace {
@@ -122,12 +124,84 @@ GripSetting ParseGripSetting(JsonReader s) {
   return g;
 }
 
-// the lighting, occluders and injected faults of a scenario whose steps are parsed
-void ParsePerturbations(JsonReader p, const ScenarioVocabulary& vocabulary, Scenario* s) {
-  s->perturbations.lighting = p.Number("lighting", 1.0);
-  if (!(s->perturbations.lighting > 0.0)) {
-    p.Fail("lighting", "a positive light scale", DescribeJson(s->perturbations.lighting));
+std::array<double, 4> RgbaAt(JsonReader& r, std::string_view key) {
+  const std::vector<double> v = r.Numbers(key);
+  if (v.size() != 4)
+    r.Fail(key, "an array of 4 numbers (RGBA)", "an array of " + std::to_string(v.size()));
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (!(v[i] >= 0 && v[i] <= 1)) {
+      r.Fail(std::string(key) + "[" + std::to_string(i) + "]", "a number in [0, 1]",
+             DescribeJson(v[i]));
+    }
   }
+  return {v[0], v[1], v[2], v[3]};
+}
+
+// a number in [lo, hi], or `fallback` when absent
+double NumberIn(JsonReader& r, std::string_view key, double lo, double hi, double fallback) {
+  const double v = r.Number(key, fallback);
+  if (!(v >= lo && v <= hi)) {
+    r.Fail(key, "a number in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "]",
+           DescribeJson(v));
+  }
+  return v;
+}
+
+// the visual keys of a perturbations object: lighting, occlusion, camera, contrast
+void ReadVisual(JsonReader& p, Perturbations* out) {
+  VisualFactors& v = out->visual;
+  if (p.Has("lighting") && p.Raw("lighting").is_object()) {
+    JsonReader l = p.Object("lighting");
+    out->lighting = l.Number("intensity", 1.0);
+    if (!(out->lighting > 0.0)) {
+      l.Fail("intensity", "a positive light scale", DescribeJson(out->lighting));
+    }
+    v.light_azimuth_deg = NumberIn(l, "azimuth_deg", -180, 180, 0);
+    v.light_elevation_deg = NumberIn(l, "elevation_deg", -90, 90, 0);
+    if (l.Has("temperature_k"))
+      v.light_temperature_k = NumberIn(l, "temperature_k", 1000, 40000, 0);
+    l.Finish();
+  } else {
+    out->lighting = p.Number("lighting", 1.0);
+    if (!(out->lighting > 0.0)) {
+      p.Fail("lighting", "a positive light scale", DescribeJson(out->lighting));
+    }
+  }
+  if (p.Has("occlusion")) {
+    JsonReader o = p.Object("occlusion");
+    const double f = o.Number("fraction");
+    if (!(f > 0 && f < 1)) o.Fail("fraction", "a number in (0, 1)", DescribeJson(f));
+    v.occlusion = f;
+    o.Finish();
+  }
+  if (p.Has("camera")) {
+    JsonReader c = p.Object("camera");
+    if (c.Has("offset_m")) v.camera_offset_m = Vec3At(c, "offset_m", false);
+    if (c.Has("rotation_deg")) v.camera_rotation_deg = Vec3At(c, "rotation_deg", false);
+    for (int k = 0; k < 3; ++k) {
+      if (std::abs(v.camera_offset_m[k]) > 0.5) {
+        c.Fail("offset_m[" + std::to_string(k) + "]", "an offset within 0.5 m",
+               DescribeJson(v.camera_offset_m[k]));
+      }
+      if (std::abs(v.camera_rotation_deg[k]) > 45) {
+        c.Fail("rotation_deg[" + std::to_string(k) + "]", "an angle within 45 degrees",
+               DescribeJson(v.camera_rotation_deg[k]));
+      }
+    }
+    c.Finish();
+  }
+  if (p.Has("contrast")) {
+    JsonReader c = p.Object("contrast");
+    if (c.Has("tool_stand_rgba")) v.tool_stand_rgba = RgbaAt(c, "tool_stand_rgba");
+    if (c.Has("background_rgba")) v.background_rgba = RgbaAt(c, "background_rgba");
+    c.Finish();
+  }
+}
+
+// the lighting, visual factors, occluders and injected faults of a scenario whose steps are
+// parsed
+void ParsePerturbations(JsonReader p, const ScenarioVocabulary& vocabulary, Scenario* s) {
+  ReadVisual(p, &s->perturbations);
   if (p.Has("occluders")) {
     for (JsonReader& o : p.Objects("occluders")) {
       Occluder occ;
@@ -168,6 +242,55 @@ constexpr auto kToolRelationNames = std::to_array<EnumName<ToolRelation>>(
 static_assert(CoversEnum(kToolRelationNames));
 
 const char* ArmName(Arm a) { return NameOf(kArmNames, a); }
+
+bool VisualFactors::Nominal() const { return *this == VisualFactors{}; }
+
+nlohmann::json VisualFactorsJson(const Perturbations& p) {
+  const VisualFactors& v = p.visual;
+  const VisualFactors nominal;
+  nlohmann::json j = nlohmann::json::object();
+  nlohmann::json light = nlohmann::json::object();
+  if (p.lighting != 1.0) light["intensity"] = p.lighting;
+  if (v.light_azimuth_deg != 0) light["azimuth_deg"] = v.light_azimuth_deg;
+  if (v.light_elevation_deg != 0) light["elevation_deg"] = v.light_elevation_deg;
+  if (v.light_temperature_k != 0) light["temperature_k"] = v.light_temperature_k;
+  if (!light.empty()) j["lighting"] = light;
+  if (v.occlusion) j["occlusion"] = {{"fraction", *v.occlusion}};
+  nlohmann::json camera = nlohmann::json::object();
+  if (v.camera_offset_m != nominal.camera_offset_m) camera["offset_m"] = v.camera_offset_m;
+  if (v.camera_rotation_deg != nominal.camera_rotation_deg) {
+    camera["rotation_deg"] = v.camera_rotation_deg;
+  }
+  if (!camera.empty()) j["camera"] = camera;
+  nlohmann::json contrast = nlohmann::json::object();
+  if (v.tool_stand_rgba) contrast["tool_stand_rgba"] = *v.tool_stand_rgba;
+  if (v.background_rgba) contrast["background_rgba"] = *v.background_rgba;
+  if (!contrast.empty()) j["contrast"] = contrast;
+  return j;
+}
+
+Perturbations ParseVisualPerturbations(const nlohmann::json& j, const std::string& origin,
+                                       const std::string& path) {
+  JsonReader r(j, origin, path);
+  Perturbations p;
+  ReadVisual(r, &p);
+  r.Finish();
+  return p;
+}
+
+Scenario WithVisualVariant(const Scenario& base, const std::string& name,
+                           const Perturbations& visual, const std::string& origin) {
+  if (!base.perturbations.visual.Nominal() || base.perturbations.lighting != 1.0) {
+    throw InputError(origin + ": visual variant \"" + name + "\": scenario " + Quoted(base.id) +
+                     " (" + base.file + ") sets visual factors of its own");
+  }
+  Scenario s = base;
+  s.id = base.id + "@" + name;
+  s.variant = name;
+  s.perturbations.lighting = visual.lighting;
+  s.perturbations.visual = visual.visual;
+  return s;
+}
 
 const char* ToolRelationName(ToolRelation r) { return NameOf(kToolRelationNames, r); }
 

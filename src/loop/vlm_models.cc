@@ -2,6 +2,7 @@
 
 #include "replanbench/common/grip.h"
 #include "replanbench/common/rng.h"
+#include "replanbench/store/store.h"
 #include "replanbench/vlm/answer.h"
 #include "replanbench/vlm/wire.h"
 
@@ -237,6 +238,19 @@ class VlmExternal : public ExternalChecker {
           "<figure_0> The environment before the first attempt at this instruction:\n"));
       extra.push_back(vlm::ContentPart::Picture(q.before.front()->image));
     }
+    // the second view: the head camera's pictures of the same two moments
+    const Frame& head_before = *q.before.back();
+    const bool second = head_before.second_image && q.after->second_image;
+    if (second) {
+      extra.push_back(vlm::ContentPart::Text(
+          "<figure_h0> A second view, from the robot's head camera above the bench, of the "
+          "same moment as the before image (the images named in the instructions below are "
+          "the webcam's):\n"));
+      extra.push_back(vlm::ContentPart::Picture(head_before.second_image));
+      extra.push_back(vlm::ContentPart::Text(
+          "<figure_h1> The head camera's view of the same moment as the after image:\n"));
+      extra.push_back(vlm::ContentPart::Picture(q.after->second_image));
+    }
     if (q.history) {
       std::string text = "- Previous action history:";
       const auto lines = q.history->Lines(0, q.history->entries().size());
@@ -267,6 +281,16 @@ class VlmExternal : public ExternalChecker {
       evidence.target_visible_before = c_.oracle->VisibleFraction(shown_before.index);
       evidence.target_visible_after = oracle.visible_fraction_after;
       evidence.lighting_scale = oracle.lighting_scale;
+      evidence.visual_json = c_.oracle->VisualJson(shown_before.index, q.after->index);
+    }
+    if (second) {
+      // where the store keeps the second view's pictures (images.sha256)
+      nlohmann::json v = evidence.visual_json.empty() ? nlohmann::json::object()
+                                                      : nlohmann::json::parse(evidence.visual_json);
+      v["second_view"] = {{"camera", "head_left"},
+                          {"before_image", store::ImageSha(*head_before.second_image)},
+                          {"after_image", store::ImageSha(*q.after->second_image)}};
+      evidence.visual_json = v.dump();
     }
     oracle.evidence = evidence;
     request.oracle = oracle;

@@ -4,6 +4,7 @@ rb_module(render
   SOURCES
     annotate.cc
     renderer.cc
+    scene_edits.cc
   PUBLIC_DEPS
     rb::common
     rb::sim

@@ -7,10 +7,15 @@ namespace replanbench::render {
 
 std::optional<Pixel> ProjectToPixel(const mjModel* m, const mjData* d, int camera,
                                     const double* p_W, int width, int height) {
-  const double fovy = m->cam_fovy[camera] * M_PI / 180.0;
+  return ProjectToPixel(EffectiveCameraPose(m, d, camera, SceneEdits{}), p_W, width, height);
+}
+
+std::optional<Pixel> ProjectToPixel(const CameraPose& camera, const double* p_W, int width,
+                                    int height) {
+  const double fovy = camera.fovy_deg * M_PI / 180.0;
   const double f = 0.5 * height / std::tan(0.5 * fovy);
-  const double* c = d->cam_xpos + 3 * camera;
-  const double* R = d->cam_xmat + 9 * camera;  // columns: camera x, y, z in W
+  const double* c = camera.pos.data();
+  const double* R = camera.xmat.data();  // columns: camera x, y, z in W
   // the point in the camera frame
   const double dx = p_W[0] - c[0], dy = p_W[1] - c[1], dz = p_W[2] - c[2];
   const double xc = R[0] * dx + R[3] * dy + R[6] * dz;

@@ -165,6 +165,8 @@ void Renderer::Prepare(const mjData* data, std::string_view camera, int width, i
   mjData* d = const_cast<mjData*>(data);
   sim::GuardedCallOrThrow("render: mjv_updateScene",
                           [&] { mjv_updateScene(m, d, opt, nullptr, cam, mjCAT_ALL, scn); });
+  // before the one-body filter, which drops the extra geoms with every other body's
+  ApplySceneEdits(m, data, camera_.fixedcamid, edits_, scn);
   const bool segment = pass == Pass::kSegment;
   scn->flags[mjRND_SEGMENT] = segment;
   scn->flags[mjRND_IDCOLOR] = segment;
@@ -292,6 +294,17 @@ long Renderer::CoveredPixels(const mjData* data, std::string_view camera, std::s
   Prepare(data, camera, width, height, Pass::kSegment, id);
   const std::vector<int> alone = ReadSegment(PlainContext(), width, height);
   return std::count(alone.begin(), alone.end(), id);
+}
+
+Segmentation Renderer::SegmentAlone(const mjData* data, std::string_view camera,
+                                    std::string_view body, int width, int height) {
+  const int id = world_.BodyId(body);
+  Prepare(data, camera, width, height, Pass::kSegment, id);
+  Segmentation seg;
+  seg.width = width;
+  seg.height = height;
+  seg.body = ReadSegment(PlainContext(), width, height);
+  return seg;
 }
 
 double Renderer::VisibleFraction(const mjData* data, std::string_view camera, std::string_view body,

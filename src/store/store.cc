@@ -339,6 +339,7 @@ Result<void> Store::CommitStep(const StepRecord& s) {
     RB_TRY(m.InsertImage(a.before_image));
     RB_TRY(m.InsertImage(a.after_image));
     RB_TRY(m.InsertImage(a.initial_image));
+    for (const ImageRef& extra : a.extra_images) RB_TRY(m.InsertImage(extra));
     auto image = [](const std::optional<ImageRef>& ref) {
       return ref ? std::optional<std::string>(ref->sha256) : std::nullopt;
     };
@@ -431,10 +432,8 @@ Result<void> Store::FinishEpisode(const std::string& episode_key, Outcome outcom
   return {};
 }
 
-namespace {
-
-// The content address of a picture: SHA-256 of its size and pixels (not of the PNG's bytes, so
-// the name is known before the encoding and does not depend on the encoder's version).
+// the content address of a picture: SHA-256 of its size and pixels (not of the PNG's bytes, so
+// the name is known before the encoding and does not depend on the encoder's version)
 std::string ImageSha(const Image& image) {
   const std::string header = "replanbench image v2 " + std::to_string(image.width) + "x" +
                              std::to_string(image.height) + "x" + std::to_string(image.channels) +
@@ -443,6 +442,8 @@ std::string ImageSha(const Image& image) {
       {std::string_view(header),
        std::string_view(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size())});
 }
+
+namespace {
 
 ImageRef RefOf(const Image& image, const std::string& kind) {
   ImageRef ref;

@@ -35,6 +35,7 @@ loop::LoopOptions ParseLoopOptions(const std::string& text, const std::string& w
   name("after_failure", loop::ParseAfterFailure, &o.after_failure);
   name("unexecutable", loop::ParseUnexecutable, &o.unexecutable);
   name("before_image", loop::ParseBeforeImage, &o.before_image);
+  name("second_view", loop::ParseSecondView, &o.second_view);
   o.max_internal_rejections = j.value("max_internal_rejections", o.max_internal_rejections);
   o.max_external_failures = j.value("max_external_failures", o.max_external_failures);
   o.external_sees_history = j.value("external_sees_history", o.external_sees_history);

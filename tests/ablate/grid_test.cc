@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "replanbench/common/json_strict.h"
+#include "replanbench/loop/resume.h"
 
 namespace replanbench::ablate {
 namespace {
@@ -234,6 +235,56 @@ TEST(GridTest, BadSweepsNameTheFileTheFieldAndWhatWasFound) {
   EXPECT_NE(profile.find("no profile \"gpt-17\""), std::string::npos) << profile;
   const std::string missing = error(R"({"vlms": ["synthetic:o4-mini"], "values": [1]})");
   EXPECT_NE(missing.find("$.sweep.parameter"), std::string::npos) << missing;
+}
+
+}  // namespace
+}  // namespace replanbench::ablate
+
+namespace replanbench::ablate {
+namespace {
+
+// visual variants: each scenario once per variant, as ID@NAME with the variant's factors, the
+// factors an input of the episode; bad variants are errors at their JSON path
+TEST(GridTest, VisualVariantsPlayEachScenarioUnderEachFactor) {
+  const std::string head = R"({"name": "v", "vlms": ["oracle"], "seeds": [0], "experiments": [
+      {"scenarios": "scenarios/table1/tools_01.json", "corrections": ["full"], "visual": )";
+  const Grid g = ParseGrid(ParseJson(head + R"([
+      {"name": "nominal", "perturbations": {}},
+      {"name": "occlusion=0.4", "perturbations": {"occlusion": {"fraction": 0.4}}},
+      {"name": "dim_warm", "perturbations": {"lighting": {"intensity": 0.5, "temperature_k": 3000}}},
+      {"name": "white_stand", "perturbations": {"contrast": {"tool_stand_rgba": [1, 1, 1, 1]}}}
+      ]}]})",
+                                     "g.json"),
+                           "g.json");
+  const ScenarioLibrary lib = LoadScenarioLibrary(g);
+  ASSERT_EQ(lib.size(), 1u);
+  ASSERT_EQ(lib[0].size(), 4u);
+  EXPECT_EQ(lib[0][0].id, "table1_tools_01@nominal");
+  EXPECT_TRUE(lib[0][0].perturbations.visual.Nominal());
+  EXPECT_EQ(lib[0][1].id, "table1_tools_01@occlusion=0.4");
+  EXPECT_EQ(lib[0][1].perturbations.visual.occlusion, 0.4);
+  EXPECT_DOUBLE_EQ(lib[0][2].perturbations.lighting, 0.5);
+  EXPECT_DOUBLE_EQ(lib[0][2].perturbations.visual.light_temperature_k, 3000);
+  ASSERT_TRUE(lib[0][3].perturbations.visual.tool_stand_rgba.has_value());
+  EXPECT_EQ(ExpandGrid(g, lib).size(), 4u);
+  const loop::InputHashes in = loop::ScenarioInputs(lib[0][1]);
+  EXPECT_EQ(in.size(), 2u);
+  EXPECT_EQ(in.count("visual:occlusion=0.4"), 1u);
+  EXPECT_NE(ErrorOf(head + R"([{"name": "Bad Name", "perturbations": {}}]}]})")
+                .find("$.experiments[0].visual[0].name"),
+            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(head + R"([{"name": "a", "perturbations": {"occlusion": {"fraction": 1.5}}}]}]})")
+          .find("$.experiments[0].visual[0].perturbations.occlusion.fraction"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf(head + R"([{"name": "a", "perturbations": {"faults": []}}]}]})")
+                .find("unknown key \"faults\""),
+            std::string::npos);
+  EXPECT_NE(
+      ErrorOf(head +
+              R"([{"name": "a", "perturbations": {}}, {"name": "a", "perturbations": {}}]}]})")
+          .find("$.experiments[0].visual[1]"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -7,6 +7,12 @@ rb_test(env_mujoco_test
   SOURCES mujoco_environment_test.cc mujoco_grip_test.cc
   DEPS rb::env
   LABELS slow)
+# the visual factors drawn in the cell and stored with the External evidence (slow: played
+# tool episodes)
+rb_test(env_visual_test
+  SOURCES visual_factors_test.cc
+  DEPS rb::env rb::render
+  LABELS slow)
 # the committed library certified in the MuJoCo cell for the committed grids' seeds (the funnel
 # of every fixation episode plus the kinematic successor of the oracle's choices; certify.h)
 if(TARGET replanbench)

@@ -333,3 +333,53 @@ TEST(ScenarioLibraryTest, Adversarial) {
 
 }  // namespace
 }  // namespace replanbench::loop
+
+namespace replanbench::loop {
+namespace {
+
+// the visual factors: lighting as an object, occlusion, camera, contrast; nominal by default,
+// written back for provenance, and out-of-range values refused at their path
+TEST(ScenarioTest, ParsesVisualFactors) {
+  EXPECT_TRUE(ParseScenario(Valid(), "case.json").perturbations.visual.Nominal());
+  nlohmann::json j = Valid();
+  j["perturbations"] = nlohmann::json::parse(R"({
+      "lighting": {"intensity": 0.5, "azimuth_deg": 30, "elevation_deg": -10, "temperature_k": 3000},
+      "occlusion": {"fraction": 0.4},
+      "camera": {"offset_m": [0, 0.05, 0], "rotation_deg": [5, 0, 0]},
+      "contrast": {"tool_stand_rgba": [0.95, 0.95, 0.93, 1]}})");
+  const Scenario s = ParseScenario(j, "case.json");
+  const VisualFactors& v = s.perturbations.visual;
+  EXPECT_DOUBLE_EQ(s.perturbations.lighting, 0.5);
+  EXPECT_DOUBLE_EQ(v.light_azimuth_deg, 30);
+  EXPECT_DOUBLE_EQ(v.light_elevation_deg, -10);
+  EXPECT_DOUBLE_EQ(v.light_temperature_k, 3000);
+  EXPECT_EQ(v.occlusion, 0.4);
+  EXPECT_DOUBLE_EQ(v.camera_offset_m[1], 0.05);
+  EXPECT_DOUBLE_EQ(v.camera_rotation_deg[0], 5);
+  ASSERT_TRUE(v.tool_stand_rgba.has_value());
+  EXPECT_FALSE(v.background_rgba.has_value());
+  EXPECT_FALSE(v.Nominal());
+  // written back as the schema writes it, nominal values left out
+  const nlohmann::json back = VisualFactorsJson(s.perturbations);
+  EXPECT_EQ(back["occlusion"]["fraction"], 0.4);
+  EXPECT_EQ(back["lighting"]["temperature_k"], 3000);
+  EXPECT_FALSE(back["camera"].contains("offset_m") && back["camera"]["offset_m"][0] != 0);
+  EXPECT_TRUE(VisualFactorsJson(ParseScenario(Valid(), "case.json").perturbations)
+                  .contains("lighting"));  // the file's light scale 0.6
+  j["perturbations"]["occlusion"]["fraction"] = 1.0;
+  EXPECT_EQ(ErrorOf(j),
+            "case.json: at $.perturbations.occlusion.fraction: expected a number in (0, 1), "
+            "found a number 1.0");
+  j["perturbations"]["occlusion"]["fraction"] = 0.4;
+  j["perturbations"]["lighting"]["temperature_k"] = 500;
+  EXPECT_NE(ErrorOf(j).find("$.perturbations.lighting.temperature_k: expected a number in ["),
+            std::string::npos)
+      << ErrorOf(j);
+  j["perturbations"]["lighting"]["temperature_k"] = 3000;
+  j["perturbations"]["contrast"]["background_rgba"] = {1, 1, 1};
+  EXPECT_NE(ErrorOf(j).find("$.perturbations.contrast.background_rgba: expected an array of 4"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace replanbench::loop

@@ -27,6 +27,13 @@ struct Experiment {
   std::filesystem::path scenarios;             // folder or file, relative to the source root
   std::vector<loop::Corrections> corrections;  // Table 3's rows
   std::string scenario_set;                    // folder name (table1, table3, adversarial)
+  // Visual variants (grids/README.md, "visual"): each scenario is played once per variant, as
+  // "ID@NAME" with the variant's visual factors; none = each scenario as its file has it.
+  struct VisualVariant {
+    std::string name;
+    loop::Perturbations factors;  // lighting and visual only
+  };
+  std::vector<VisualVariant> visual;
 };
 
 // Price of a model, US dollars per million tokens (for --plan and the report's cost column):

@@ -60,6 +60,9 @@ struct ImageEvidence {
   double target_visible_before = 1;
   double target_visible_after = 1;
   double lighting_scale = 1;
+  // The scene's visual factors and their measured effect (a JSON object text from the
+  // environment, written as "visual"); "" (not written) at the nominal view.
+  std::string visual_json;
 };
 
 // Measures `before` against `after`. Without masks (or with masks of another size) only the

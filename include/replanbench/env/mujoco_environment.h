@@ -3,8 +3,9 @@
 // sim::Sim per episode and one saved sim::State per captured frame; O generated once per
 // episode. It offers Memoizable (memo.h), so MemoEnvironmentFactory can take over its
 // executions and captures; the factory keeps each candidate set by (start keyframe, arm, seed,
-// samples). Not supported (an InputError naming the scenario file): occluders and the
-// occlusion-free render.
+// samples). The scenario's visual factors are drawn into the renders (env/visual_factors.h);
+// not supported (an InputError naming the scenario file): box occluders (the cell's occluder is
+// the worker's hand, `occlusion`) and the occlusion-free render.
 //
 // Threads: Make is thread-safe (the caches lock themselves); an environment belongs to one
 // episode and thread, its renderer to the thread. Errors: InputError for what the cell cannot

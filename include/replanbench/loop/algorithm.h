@@ -44,6 +44,8 @@ struct Frame {
   // What the pixels show (target, acting gripper), for the image evidence the harness measures
   // (common/image_evidence.h); null when the environment gives none.
   std::shared_ptr<const LabelMask> labels = nullptr;
+  // The second view's picture of the same moment (loop option second_view); null without.
+  std::shared_ptr<const Image> second_image = nullptr;
 };
 
 // The selection model's answer, o_target.

@@ -65,7 +65,8 @@ struct TransitionJudgement {
 struct ImageOptions {
   bool annotate = false;        // labels on the end-effectors and the target
   bool occlusion_free = false;  // diagnostic render, the arms see-through
-  bool evidence = true;  // Frame::labels and VisibleFraction at capture (the external check's)
+  bool evidence = true;      // Frame::labels and VisibleFraction at capture (the external check's)
+  bool second_view = false;  // Frame::second_image: the head camera's picture (MuJoCo cell)
 };
 
 // The candidate set O of the episode (generated once, as Algorithm 1 initialises it).
@@ -122,6 +123,9 @@ class OracleFacts {
   // The target's visible fraction (0..1) in a captured frame, and the lighting scale.
   virtual double VisibleFraction(int frame) const = 0;
   virtual double LightingScale() const = 0;
+  // The visual factors of the episode and what they did in frames `before` and `after` (a JSON
+  // object text: env/visual_factors.h), stored with the External evidence; "" when nominal.
+  virtual std::string VisualJson(int /*before*/, int /*after*/) const { return ""; }
 };
 
 // The forged inputs of the adversarial checks, for the current step (after BeginStep).

@@ -57,6 +57,14 @@ enum class BeforeImage {
 const char* BeforeImageName(BeforeImage b);  // "replace", "keep_initial", "initial_only"
 bool ParseBeforeImage(std::string_view s, BeforeImage* out);
 
+// A second view sent to the External Correction Model beside the webcam's images.
+enum class SecondView {
+  kNone,
+  kHead,  // the robot's head camera (head_left): the same moments seen from above the bench
+};
+const char* SecondViewName(SecondView v);  // "none", "head"
+bool ParseSecondView(std::string_view s, SecondView* out);
+
 struct LoopOptions {
   Corrections corrections = Corrections::kFull;
   // Section 3.2/3.3: three rejections, three consecutive physical failures.
@@ -75,6 +83,7 @@ struct LoopOptions {
   bool annotate_images = false;        // labels on the end-effectors and the target
   bool shuffle_candidates = false;     // candidate order shuffled per episode seed
   bool occlusion_free_render = false;  // diagnostic render with the arms see-through
+  SecondView second_view = SecondView::kNone;
 };
 
 // Every option by name, for provenance and the run configuration echo.

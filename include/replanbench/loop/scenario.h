@@ -98,8 +98,25 @@ struct Fault {
   std::string kind;  // one of ScenarioVocabulary::fault_kinds
 };
 
+// The visual factors of the MuJoCo cell (scenarios/README.md, "Visual factors"); every default
+// is the nominal view. Angles in degrees, positions in metres (W), colours RGBA in [0, 1].
+struct VisualFactors {
+  double light_azimuth_deg = 0;  // the key light's orbit about its aim point (render/scene_edits.h)
+  double light_elevation_deg = 0;           // its elevation above the bench top, added
+  double light_temperature_k = 0;           // colour temperature of every light, K; 0 = the model's
+  std::optional<double> occlusion;          // share of the target the worker's hand hides, (0, 1)
+  std::array<double, 3> camera_offset_m{};  // the webcam moved in W
+  std::array<double, 3> camera_rotation_deg{};           // then turned: pan, tilt, roll
+  std::optional<std::array<double, 4>> tool_stand_rgba;  // the tool stand's colour
+  std::optional<std::array<double, 4>> background_rgba;  // the bench top's and the wall's
+
+  bool Nominal() const;
+  bool operator==(const VisualFactors&) const = default;
+};
+
 struct Perturbations {
   double lighting = 1.0;  // scale of the light intensities (1 = nominal)
+  VisualFactors visual;
   std::vector<Occluder> occluders;
   std::vector<Fault> faults;
 };
@@ -125,12 +142,30 @@ struct Scenario {
   std::optional<Adversarial> adversarial;
   // grip: the setting the gripper holds the piece with when the episode starts
   std::optional<GripSetting> grip_start;
+  std::string variant;  // the grid's visual variant it is played under ("" = as in its file)
 
   // The instruction texts, for EpisodeSpec.
   std::vector<std::string> Instructions() const;
   // The number of steps that are judged (those before "Task Done").
   int JudgedSteps() const;
 };
+
+// The visual factors as the scenario schema writes them under "perturbations" (keys "lighting",
+// "occlusion", "camera", "contrast"; only those that differ from nominal), for provenance.
+nlohmann::json VisualFactorsJson(const Perturbations& p);
+
+// Reads the visual keys of a "perturbations"-shaped object (a grid's visual variant) and
+// nothing else: the lighting (a scale, or {"intensity", "azimuth_deg", "elevation_deg",
+// "temperature_k"}), "occlusion": {"fraction"}, "camera": {"offset_m", "rotation_deg"} and
+// "contrast": {"tool_stand_rgba", "background_rgba"}. Errors name `origin` and `path`.
+Perturbations ParseVisualPerturbations(const nlohmann::json& j, const std::string& origin,
+                                       const std::string& path);
+
+// `base` played under a grid's visual variant `name`: the variant's visual factors replace the
+// scenario's (which must be nominal: an InputError naming `origin` and the scenario otherwise),
+// the id becomes "ID@NAME" and `variant` is set.
+Scenario WithVisualVariant(const Scenario& base, const std::string& name,
+                           const Perturbations& visual, const std::string& origin);
 
 // The names a scenario may use. Empty keyframes: any non-empty name passes here and the runner
 // checks it against the model.

@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "replanbench/common/image.h"
+#include "replanbench/render/scene_edits.h"
 
 namespace replanbench::render {
 
@@ -28,6 +29,9 @@ struct Pixel {
 // a point behind the camera. The pixel may lie outside the image.
 std::optional<Pixel> ProjectToPixel(const mjModel* m, const mjData* d, int camera,
                                     const double* p_W, int width, int height);
+// The same through a camera pose as drawn (render/scene_edits.h: a moved camera).
+std::optional<Pixel> ProjectToPixel(const CameraPose& camera, const double* p_W, int width,
+                                    int height);
 
 // Draws the outline of the square of half-size `half` px centred on `centre` in colour `rgb`
 // (the first three channels of an RGB image), clipped to the image.

@@ -14,9 +14,11 @@
 
 #include <memory>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "replanbench/common/image.h"
+#include "replanbench/render/scene_edits.h"
 #include "replanbench/sim/world.h"
 
 namespace replanbench::render {
@@ -77,11 +79,18 @@ class Renderer {
                      int height);
   long CoveredPixels(const mjData* data, std::string_view camera, std::string_view body, int width,
                      int height);
+  // The segmentation of `body` rendered alone (its pixels hold its id, the rest -1).
+  Segmentation SegmentAlone(const mjData* data, std::string_view camera, std::string_view body,
+                            int width, int height);
 
   // Scales the diffuse, ambient and specular light of every light (and the headlight), for
   // lighting perturbations; 1 = the model's lighting.
   void SetLightScale(double scale) { light_scale_ = scale; }
   double light_scale() const { return light_scale_; }
+  // Visual factors applied to every later frame (render/scene_edits.h); a default SceneEdits
+  // draws the model as it is.
+  void SetEdits(SceneEdits edits) { edits_ = std::move(edits); }
+  const SceneEdits& edits() const { return edits_; }
 
  private:
   struct GlContext;
@@ -100,6 +109,7 @@ class Renderer {
   const sim::World& world_;
   RenderOptions options_;
   double light_scale_ = 1.0;
+  SceneEdits edits_;
   // declaration order = construction order; destruction runs in reverse, so the MuJoCo
   // contexts go first while the GL context still exists
   std::unique_ptr<GlContext> gl_;

@@ -185,7 +185,10 @@ struct AttemptRecord {
   std::optional<ImageRef> before_image;            // x_t shown to the models
   std::optional<ImageRef> after_image;             // x_new after execution
   std::optional<ImageRef> initial_image;  // the step's initial image, when the option keeps it
-  std::string error;                      // the failed call's or the simulator's error, else empty
+  // Pictures kept in `images` beside these without a column of their own (the second view's,
+  // named by the External call's evidence_json).
+  std::vector<ImageRef> extra_images;
+  std::string error;  // the failed call's or the simulator's error, else empty
   // MuJoCo's warnings during the executed skills (empty when none, or nothing ran).
   std::vector<std::string> physics_warnings;
   std::vector<ModelCallRecord> calls;

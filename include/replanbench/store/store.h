@@ -26,6 +26,10 @@
 
 namespace replanbench::store {
 
+// The content address under which the store keeps a picture (images.sha256): SHA-256 of its
+// size, channels and pixels.
+std::string ImageSha(const Image& image);
+
 // PRAGMA user_version of the schema this build writes and reads.
 // 2: attempts.physics_warnings_json, steps.valid_candidates, episode_inputs, episodes.status
 // 'failed'; 3: attempts.failure_kind
