@@ -325,8 +325,27 @@ def certify(binary, paths=None, rounds=10):
     return 1
 
 
+FAULT_KINDS = ("grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate")
+
+
+def faults():
+    """Table 1's scenarios with one injected execution fault each (the kinds in turn), so that
+    the External checkers meet failed executions: 5 per kind among the fixation trials, the
+    tool trials' faults on the initial or the corrective selection."""
+    out = {}
+    for i, (rel, s) in enumerate(sorted(table1().items())):
+        f = dict(s)
+        kind = FAULT_KINDS[i % len(FAULT_KINDS)]
+        step = (i // len(FAULT_KINDS)) % (len(s["steps"]) - 1)
+        f["id"] = s["id"].replace("table1_", "faults_")
+        f["description"] = f"{s['description']}; fault {kind} on step {step}"
+        f["perturbations"] = {"faults": [{"step": step, "kind": kind}]}
+        out[rel.replace("table1/", "faults/")] = f
+    return out
+
+
 def write_library():
-    files = {**table1(), **table3(), **adversarial(), **grip()}
+    files = {**table1(), **table3(), **adversarial(), **grip(), **faults()}
     for rel, data in sorted(files.items()):
         path = ROOT / rel
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -346,7 +365,7 @@ def main():
     args = ap.parse_args()
     if args.certify:
         return certify(args.binary, [pathlib.Path(f).resolve() for f in args.files])
-    files = {**table1(), **table3(), **adversarial(), **grip()}
+    files = {**table1(), **table3(), **adversarial(), **grip(), **faults()}
     stale = []
     for rel, data in sorted(files.items()):
         text = json.dumps(data, indent=2, sort_keys=False) + "\n"

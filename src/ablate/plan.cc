@@ -118,7 +118,8 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, const PlanOption
     v.vlm = name;
     v.model = config.model;
     v.synthetic = config.provider == vlm::Provider::kSynthetic;
-    v.built_in = v.synthetic || config.provider == vlm::Provider::kOracle;
+    v.built_in = v.synthetic || config.provider == vlm::Provider::kOracle ||
+                 config.provider == vlm::Provider::kPixel;
     const vlm::SyntheticProfile* profile = nullptr;
     std::map<std::string, vlm::SyntheticProfile> profiles;
     if (v.synthetic) {
@@ -199,7 +200,9 @@ Plan MakePlan(const Grid& grid, const ScenarioLibrary& library, const PlanOption
       plan.cost_usd += v.cost_usd;
     }
     // a built-in model answers at once: only a real model's calls take wall time
-    if (config.provider == vlm::Provider::kOracle) v.modelled_latency_s = 0;
+    if (config.provider == vlm::Provider::kOracle || config.provider == vlm::Provider::kPixel) {
+      v.modelled_latency_s = 0;
+    }
     v.wall_s = v.api_time_s / plan.concurrency;
     plan.wall_s += v.wall_s;
     plan.steps += v.steps;

@@ -13,6 +13,8 @@ VlmSpecName SplitVlmSpec(std::string_view spec) {
   VlmSpecName out;
   if (spec == kOracleSpec) {
     out.kind = VlmSpecKind::kOracle;
+  } else if (spec == kPixelSpec) {
+    out.kind = VlmSpecKind::kPixel;
   } else if (spec.starts_with(kSyntheticPrefix)) {
     out.kind = VlmSpecKind::kSynthetic;
     spec.remove_prefix(kSyntheticPrefix.size());

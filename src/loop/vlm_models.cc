@@ -327,11 +327,13 @@ EpisodeModels VlmModelFactory::Make(const EpisodeModelContext& context) {
   return m;
 }
 
-// the oracle is no measurement of a model either: its results carry the synthetic flag, and the
-// report labels them `oracle` by name (report/tables.cc, html.cc)
+// the oracle and the pixel agent are no measurements of a model either: their results carry the
+// synthetic flag, and the report labels them `oracle` and `pixel` by name (report/tables.cc,
+// html.cc)
 bool VlmModelFactory::Synthetic() const {
   const vlm::Provider p = client_->config().provider;
-  return p == vlm::Provider::kSynthetic || p == vlm::Provider::kOracle;
+  return p == vlm::Provider::kSynthetic || p == vlm::Provider::kOracle ||
+         p == vlm::Provider::kPixel;
 }
 
 nlohmann::json VlmModelFactory::Describe() const {
@@ -348,6 +350,14 @@ nlohmann::json VlmModelFactory::Describe() const {
     j["label"] = "oracle";
     j["selector"] = "perfect model: solves the instruction from the rendered prompt alone";
     j["checkers"] = "ground-truth verifiers: answer from the judges (the harness's ceiling)";
+  }
+  if (c.provider == vlm::Provider::kPixel) {
+    j["label"] = "pixel";
+    j["selector"] = "perfect model: solves the instruction from the rendered prompt alone";
+    j["internal"] = "prompt-only consistency check of the proposal against the instruction";
+    j["external"] =
+        "classical perception on the two images only (OpenCV; the webcam's calibration and the "
+        "tool stand's catalogue from configs/pixel_checker.json)";
   }
   return j;
 }

@@ -10,6 +10,7 @@ rb_module(report
     checks.cc
     sweep.cc
     grip.cc
+    visual.cc
     completeness.cc
     tables.cc
     paper_tables.cc

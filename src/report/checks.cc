@@ -16,6 +16,8 @@ std::string Label(const std::string& vlm, bool synthetic) {
   const VlmSpecName spec = SplitVlmSpec(vlm);
   // the built-in perfect model: the ceiling
   if (spec.kind == VlmSpecKind::kOracle) return "oracle [oracle]";
+  // the built-in pixel agent: a classical perception baseline, not a model
+  if (spec.kind == VlmSpecKind::kPixel) return "pixel [pixel]";
   const std::string& name = spec.profile;
   return synthetic ? name + " [synthetic]" : name;
 }

@@ -226,6 +226,8 @@ std::string VlmLabel(const std::string& vlm, bool synthetic) {
   const VlmSpecName spec = SplitVlmSpec(vlm);
   // the built-in perfect model: the ceiling
   if (spec.kind == VlmSpecKind::kOracle) return "oracle [oracle]";
+  // the built-in pixel agent: a classical perception baseline, not a model
+  if (spec.kind == VlmSpecKind::kPixel) return "pixel [pixel]";
   const std::string& name = spec.profile;
   return synthetic ? name + " [synthetic]" : name;
 }
@@ -504,7 +506,10 @@ std::string RenderHtml(const RunData& run, const ReportTables& tables,
            "marked [synthetic] come from synthetic model profiles: simulated model behaviour "
            "calibrated to the paper, not measurements of a real model. Columns marked [oracle] are "
            "the harness's ceiling (a perfect selector reading only the prompt, ground-truth "
-           "verifiers as checkers), not a model.</div>\n";
+           "verifiers as checkers), not a model. Columns marked [pixel] are the built-in pixel "
+           "agent: the same selector, a prompt-only Internal check and an External checker that "
+           "reads only the images (classical OpenCV perception with the webcam's calibration), "
+           "not a model.</div>\n";
   }
   out << PhysicsBanner(run);
   out << "<section id=\"provenance\"><h2>Run</h2><dl class=\"prov\">\n";

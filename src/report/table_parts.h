@@ -81,6 +81,8 @@ inline std::string VlmName(const std::string& vlm, bool synthetic) {
   const VlmSpecName spec = SplitVlmSpec(vlm);
   // the built-in perfect model: the ceiling
   if (spec.kind == VlmSpecKind::kOracle) return "oracle [oracle]";
+  // the built-in pixel agent: a classical perception baseline, not a model
+  if (spec.kind == VlmSpecKind::kPixel) return "pixel [pixel]";
   const std::string& name = spec.profile;
   return synthetic ? name + " [synthetic]" : name;
 }
@@ -231,5 +233,7 @@ Table BuildLatency(const RunData& run, bool any_synthetic);
 Table BuildTokens(const RunData& run, bool any_synthetic);
 Table BuildPaired(const RunData& run, bool any_synthetic);
 Table BuildFailureCauses(const RunData& run, bool any_synthetic);
+Table BuildVisualVerification(const RunData& run);
+Table BuildVisualObservability(const RunData& run);
 
 }  // namespace replanbench::report::internal

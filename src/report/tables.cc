@@ -29,6 +29,8 @@ const std::vector<TableEntry>& TableRegistry() {
       {"sweep", &ReportTables::sweep},
       {"grip", &ReportTables::grip},
       {"grip_figures", &ReportTables::grip_figures},
+      {"visual_verification", &ReportTables::visual},
+      {"visual_observability", &ReportTables::visual_observability},
   };
   return kTables;
 }
@@ -75,6 +77,8 @@ ReportTables BuildTables(const RunData& recorded, const RunData* continue_run) {
   t.sweep = BuildSweepTable(recorded);
   t.grip = BuildGripTable(run);
   t.grip_figures = BuildGripFigures(run);
+  t.visual = BuildVisualVerification(recorded);
+  t.visual_observability = BuildVisualObservability(recorded);
   auto has_set = [&](const std::string& set) {
     return std::any_of(run.configs.begin(), run.configs.end(),
                        [&](const auto& c) { return c.second.scenario_set == set; });

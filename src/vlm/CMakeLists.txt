@@ -12,6 +12,9 @@ rb_module(vlm
     http_backend.cc
     lexicon.cc
     perfect_model.cc
+    pixel_calibration.cc
+    pixel_model.cc
+    pixel_vision.cc
     prompts.cc
     synthetic.cc
     synthetic_grip.cc
@@ -25,6 +28,8 @@ rb_module(vlm
   PRIVATE_DEPS
     CURL::libcurl
     Threads::Threads
+    opencv_core
+    opencv_imgproc
 )
 target_include_directories(rb_vlm SYSTEM PRIVATE ${RB_MUSTACHE_INCLUDE})
 

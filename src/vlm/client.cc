@@ -11,6 +11,7 @@
 #include "replanbench/common/rng.h"
 #include "replanbench/vlm/cassette.h"
 #include "replanbench/vlm/perfect_model.h"
+#include "replanbench/vlm/pixel_model.h"
 #include "replanbench/vlm/synthetic.h"
 #include "replanbench/vlm/throttle.h"
 
@@ -56,6 +57,24 @@ class PerfectBackend : public Backend {
   bool modelled() const override { return true; }
 };
 
+// the pixel agent (pixel_model.h): reads the rendered prompt and the images, never the Oracle
+class PixelBackend : public Backend {
+ public:
+  explicit PixelBackend(const PixelCalibration& calibration) : calibration_(calibration) {}
+  WireResponse Send(const Request& request, const WireRequest&) override {
+    WireResponse w;
+    w.status = 200;
+    w.body = PixelModelBody(request, calibration_);
+    w.duration_s = 0.0;
+    w.attempts = 0;  // no HTTP
+    return w;
+  }
+  bool modelled() const override { return true; }
+
+ private:
+  const PixelCalibration& calibration_;
+};
+
 }  // namespace
 
 std::unique_ptr<Backend> MakeSyntheticBackend(const VlmConfig& config,
@@ -98,8 +117,9 @@ class BackendClient : public Client {
       if (const CassetteEntry* e = cassette_->Next(key)) {
         Response r = DecodeWireResponse(api, e->response, request);
         r.replayed = true;
-        r.latency_modelled =
-            config_.provider == Provider::kSynthetic || config_.provider == Provider::kOracle;
+        r.latency_modelled = config_.provider == Provider::kSynthetic ||
+                             config_.provider == Provider::kOracle ||
+                             config_.provider == Provider::kPixel;
         r.cassette_key = key;
         return r;
       }
@@ -199,6 +219,8 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
     backend = internal::MakeSyntheticBackend(config, options);
   } else if (config.provider == Provider::kOracle) {
     backend = std::make_unique<internal::PerfectBackend>();
+  } else if (config.provider == Provider::kPixel) {
+    backend = std::make_unique<internal::PixelBackend>(DefaultPixelCalibration());
   } else if (cassette && !record) {
     backend = std::make_unique<NoBackend>();
   } else {
@@ -208,7 +230,8 @@ std::unique_ptr<Client> MakeClient(const VlmConfig& config, const ClientOptions&
                                                 std::move(cassette), record);
   // a client that reaches a server obeys the throughput limits (throttle.h)
   const bool live = config.provider != Provider::kSynthetic &&
-                    config.provider != Provider::kOracle && (!cassette_ptr || record);
+                    config.provider != Provider::kOracle && config.provider != Provider::kPixel &&
+                    (!cassette_ptr || record);
   if (live) return WithThrottle(std::move(client));
   return client;
 }

@@ -39,6 +39,7 @@ VlmConfig ReadOne(JsonReader& r, const std::string& name) {
   // the oracle is built in (ParseVlmSpec("oracle")), never a configuration file's provider
   std::vector<std::string> providers = AllNames(kProviderNames);
   std::erase(providers, ProviderName(Provider::kOracle));
+  std::erase(providers, ProviderName(Provider::kPixel));
   c.provider = *ParseProvider(r.Enum("provider", providers));
   const bool synthetic = c.provider == Provider::kSynthetic;
   if (synthetic) {
@@ -131,7 +132,7 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
     // a name the --vlm resolver takes before any file would never reach the entry
     if (SplitVlmSpec(name).kind != VlmSpecKind::kConfigured) {
       top.Fail(name,
-               "a configuration name other than \"oracle\" and not starting with "
+               "a configuration name other than \"oracle\" and \"pixel\" and not starting with "
                "\"synthetic:\" (those are built in)",
                "\"" + name + "\"");
     }
@@ -159,6 +160,14 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
     c.provider = Provider::kOracle;
     c.model = "oracle";
     c.source = "--vlm oracle";
+    return c;
+  }
+  if (parts.kind == VlmSpecKind::kPixel) {
+    VlmConfig c;
+    c.name = spec;
+    c.provider = Provider::kPixel;
+    c.model = "pixel";
+    c.source = "--vlm pixel";
     return c;
   }
   if (parts.kind == VlmSpecKind::kSynthetic) {
@@ -190,7 +199,7 @@ VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& con
     std::string names;
     for (const auto& [n, c] : all) names += (names.empty() ? "" : ", ") + n;
     throw fail(file.string() + ": no configuration named \"" + spec + "\" (found: " + names +
-               "; or use synthetic:PROFILE, or oracle)");
+               "; or use synthetic:PROFILE, oracle or pixel)");
   }
   return it->second;
 }

@@ -144,6 +144,7 @@ PerfectChoice SelectFixation(const PromptText& t) {
     const double d = (g.p[a] - (*current)[a]) * dir.sign;
     const int tier = d >= min_move + kRoundingMargin ? 0 : (d >= min_move && d > 0 ? 1 : 2);
     moves.push_back({g.id, d, tier});
+    if (tier < 2) c.adequate.push_back(g.id);
   }
   std::stable_sort(moves.begin(), moves.end(), [](const Move& x, const Move& y) {
     if (x.tier != y.tier) return x.tier < y.tier;

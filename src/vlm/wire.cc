@@ -48,7 +48,8 @@ Settings Merge(const VlmConfig& c, const Request& r) {
 }
 
 bool IsHostedRules(Provider p) {
-  return p == Provider::kOpenAi || p == Provider::kSynthetic || p == Provider::kOracle;
+  return p == Provider::kOpenAi || p == Provider::kSynthetic || p == Provider::kOracle ||
+         p == Provider::kPixel;
 }
 
 // temperature: hosted reasoning models reject it; local servers always get it explicitly
@@ -75,6 +76,7 @@ const ProviderProfile& ProfileOf(Provider p) {
     case Provider::kOpenAi:
     case Provider::kSynthetic:
     case Provider::kOracle:
+    case Provider::kPixel:
       return openai;
     case Provider::kVllm:
       return vllm;

@@ -367,8 +367,18 @@ fs::path* ReportTest::dir_ = nullptr;
 fs::path* ReportTest::out_ = nullptr;
 std::vector<fs::path>* ReportTest::files_ = nullptr;
 
+TEST_F(ReportTest, VisualVerificationScoresExternalVerdictsAgainstTheJudge) {
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(*out_ / "visual_verification.json"));
+  ASSERT_FALSE(j["rows"].empty());
+  const std::string text = j.dump();
+  EXPECT_NE(text.find("FN rate (after successful executions)"), std::string::npos);
+  EXPECT_NE(text.find("FP rate (after failed executions)"), std::string::npos);
+  const nlohmann::json o = nlohmann::json::parse(ReadFile(*out_ / "visual_observability.json"));
+  ASSERT_FALSE(o["rows"].empty());
+}
+
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  ASSERT_EQ(TableRegistry().size(), 16u);
+  ASSERT_EQ(TableRegistry().size(), 20u);
   for (const TableEntry& entry : TableRegistry()) {
     const std::string id = entry.id;
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {

@@ -9,6 +9,7 @@ rb_test(vlm_test
     lexicon_test.cc
     loopback_server_test.cc
     perfect_model_test.cc
+    pixel_model_test.cc
     prompts_test.cc
     synthetic_test.cc
     synthetic_profile_test.cc

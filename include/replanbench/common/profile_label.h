@@ -18,11 +18,13 @@
 
 namespace replanbench {
 
-// What a --vlm spec names: the built-in perfect model ("oracle"), a synthetic profile
+// What a --vlm spec names: the built-in perfect model ("oracle"), the built-in pixel agent
+// ("pixel"), a synthetic profile
 // ("synthetic:PROFILE", optionally with a "{...}" label suffix) or an entry of a VLM
 // configuration file (any other name).
-enum class VlmSpecKind { kOracle, kSynthetic, kConfigured };
+enum class VlmSpecKind { kOracle, kPixel, kSynthetic, kConfigured };
 inline constexpr std::string_view kOracleSpec = "oracle";
+inline constexpr std::string_view kPixelSpec = "pixel";
 inline constexpr std::string_view kSyntheticPrefix = "synthetic:";
 
 struct VlmSpecName {

@@ -69,6 +69,8 @@ struct ReportTables {
   Table sweep;            // sensitivity sweeps of a synthetic-profile parameter (sweep.h)
   Table grip;             // the grip task by instruction class (grip.h)
   Table grip_figures;     // the grip task's slip and pad force per step (grip.h)
+  Table visual;           // External verdicts against the judge per view level (visual.cc)
+  Table visual_observability;  // the image evidence of the External calls per view level
   // Every table, in the registry's order.
   std::vector<const Table*> All() const;
 };

@@ -3,7 +3,7 @@
 // llamacpp | lmstudio | synthetic), base_url, api (chat | responses), model, reasoning_effort,
 // temperature, max_output_tokens, api_key_env, timeout_s, connect_timeout_s, max_retries,
 // image_detail, profile and profiles_file (synthetic), max_concurrent, rpm, tpm (throttle.h).
-// Names the --vlm resolver takes first ("oracle", "synthetic:...") are refused as keys.
+// Names the --vlm resolver takes first ("oracle", "pixel", "synthetic:...") are refused as keys.
 //
 // Units: seconds (timeouts). Configurations are plain values (thread-safe to read). Errors:
 // InputError naming the file and JSON path for a bad file, an unknown name or key, a
@@ -23,8 +23,9 @@
 
 namespace replanbench::vlm {
 
-// kOracle is the built-in perfect model (perfect_model.h), made only by ParseVlmSpec("oracle").
-enum class Provider { kOpenAi, kVllm, kOllama, kLlamaCpp, kLmStudio, kSynthetic, kOracle };
+// kOracle is the built-in perfect model (perfect_model.h), made only by ParseVlmSpec("oracle");
+// kPixel the built-in pixel agent (pixel_model.h), made only by ParseVlmSpec("pixel").
+enum class Provider { kOpenAi, kVllm, kOllama, kLlamaCpp, kLmStudio, kSynthetic, kOracle, kPixel };
 inline constexpr auto kProviderNames = std::to_array<EnumName<Provider>>({
     {Provider::kOpenAi, "openai"},
     {Provider::kVllm, "vllm"},
@@ -33,6 +34,7 @@ inline constexpr auto kProviderNames = std::to_array<EnumName<Provider>>({
     {Provider::kLmStudio, "lmstudio"},
     {Provider::kSynthetic, "synthetic"},
     {Provider::kOracle, "oracle"},
+    {Provider::kPixel, "pixel"},
 });
 static_assert(CoversEnum(kProviderNames));
 const char* ProviderName(Provider p);  // "openai", "vllm", ...
@@ -80,11 +82,12 @@ std::map<std::string, VlmConfig> LoadVlmConfigs(const std::filesystem::path& fil
 
 // Resolves a --vlm argument: "synthetic:PROFILE" needs no file (the shipped profiles file,
 // configs/synthetic_profiles.json), nor does "oracle" (the perfect model, perfect_model.h: the
-// harness's ceiling); any other NAME is looked up in `config_file`. A synthetic name may set
-// profile parameters, "synthetic:o4-mini{fn_logit_base=-1.5}" (a sweep point; the name is kept
-// whole as the configuration's name). Throws InputError when the name or file is unknown,
-// listing the names that exist, or when a parameter is unknown or out of its range; its
-// message starts with `where` when given.
+// harness's ceiling), nor "pixel" (the pixel agent, pixel_model.h); any other NAME is looked up in
+// `config_file`. A synthetic name may set profile parameters,
+// "synthetic:o4-mini{fn_logit_base=-1.5}" (a sweep point; the name is kept whole as the
+// configuration's name). Throws InputError when the name or file is unknown, listing the names that
+// exist, or when a parameter is unknown or out of its range; its message starts with `where` when
+// given.
 VlmConfig ParseVlmSpec(const std::string& spec, const std::filesystem::path& config_file = {},
                        const std::string& where = {});
 

@@ -24,6 +24,9 @@ struct PerfectChoice {
   std::vector<std::string> ids;  // fixation: three ids, best first; tools: one tool name
   std::string reason;
   bool solved = false;  // false: the prompt could not be read (the answer is then a guess)
+  // fixation: every candidate that moves the instructed way by at least the prompt's minimum
+  // move (the ids a consistent proposal draws from), in prompt order
+  std::vector<std::string> adequate;
 };
 PerfectChoice PerfectSelection(const Request& request);
 
