@@ -192,6 +192,7 @@ class MujocoGripEnvironment : public loop::Environment,
   loop::Frame Render(int index, const std::string& label, GripFrame* f) {
     render::Renderer& renderer = ThreadRenderer(*world_, options_.high_quality);
     renderer.SetLightScale(scenario_.perturbations.lighting);
+    renderer.SetEdits({});  // the model's view: no visual factor of an earlier episode
     auto image = std::make_shared<Image>(
         renderer.Rgb(sim_.data(), options_.camera, options_.width, options_.height));
     const std::string target = world_->Name(mjOBJ_BODY, piece_);
@@ -205,7 +206,7 @@ class MujocoGripEnvironment : public loop::Environment,
     }
     if (images_.annotate) {
       AnnotateTcpsAndTarget(image.get(), *world_, sim_.data(), options_.camera,
-                            {LeftTcp(), RightTcp()}, target);
+                            {LeftTcp(), RightTcp()}, target, {});
     }
     frame.image = std::move(image);
     return frame;
