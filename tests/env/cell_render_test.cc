@@ -32,7 +32,8 @@ TEST(CellRenderTest, BoxesAreDrawnWhereTheTcpsAndTheTargetProject) {
   sim.ResetToKeyframe("fixation");
   Image img(640, 360, 3);
   AnnotateTcpsAndTarget(&img, *world, sim.data(), "webcam",
-                        {world->SiteId("LARM_tcp"), world->SiteId("RARM_tcp")}, "extrusion_300");
+                        {world->SiteId("LARM_tcp"), world->SiteId("RARM_tcp")}, "extrusion_300",
+                        {});
   int red = 0, green = 0;
   for (int y = 0; y < img.height; ++y) {
     for (int x = 0; x < img.width; ++x) {
