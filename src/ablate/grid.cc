@@ -21,12 +21,12 @@ namespace {
 loop::LoopOptions ParseLoopOptions(JsonReader& r) {
   loop::LoopOptions o;
   const std::string after = r.Enum("after_failure", {"end_episode", "continue"}, "end_episode");
-  loop::ParseAfterFailure(after, &o.after_failure);
+  o.after_failure = *loop::ParseAfterFailure(after);
   const std::string unexec = r.Enum("unexecutable", {"no_op", "fail_step"}, "no_op");
-  loop::ParseUnexecutable(unexec, &o.unexecutable);
+  o.unexecutable = *loop::ParseUnexecutable(unexec);
   const std::string before =
       r.Enum("before_image", {"replace", "keep_initial", "initial_only"}, "replace");
-  loop::ParseBeforeImage(before, &o.before_image);
+  o.before_image = *loop::ParseBeforeImage(before);
   o.external_sees_history = r.Bool("external_sees_history", false);
   o.external_grip_measurements = r.Bool("external_grip_measurements", false);
   o.annotate_images = r.Bool("annotate_images", false);
@@ -301,12 +301,12 @@ Grid ParseGrid(const nlohmann::json& j, const std::string& origin) {
     Experiment x;
     x.scenarios = e.String("scenarios");
     for (const std::string& c : e.Strings("corrections")) {
-      loop::Corrections parsed;
-      if (!loop::ParseCorrections(c, &parsed)) {
+      const std::optional<loop::Corrections> parsed = loop::ParseCorrections(c);
+      if (!parsed) {
         e.Fail("corrections", "one of \"none\", \"internal\", \"external\", \"full\"",
                "\"" + c + "\"");
       }
-      x.corrections.push_back(parsed);
+      x.corrections.push_back(*parsed);
     }
     if (x.corrections.empty()) {
       e.Fail("corrections", "at least one correction configuration", "an empty array");

@@ -103,10 +103,12 @@ ablate::AblateOptions MakeAblateOptions(const AblateCliOptions& c, const ablate:
   o.client.dump_requests_dir = c.dump_requests;
   if (!c.cassette.empty()) {
     o.client.cassette = c.cassette;
-    if (!vlm::ParseRecordMode(c.record_mode, &o.client.record_mode)) {
+    const std::optional<vlm::RecordMode> mode = vlm::ParseRecordMode(c.record_mode);
+    if (!mode) {
       throw InputError("--record-mode: expected one of none, once, new_episodes, all, found \"" +
                        c.record_mode + "\"");
     }
+    o.client.record_mode = *mode;
   }
   return o;
 }

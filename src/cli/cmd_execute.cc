@@ -59,7 +59,7 @@ nlohmann::ordered_json ReportJson(const skills::ExecutionReport& r) {
   return {{"skill", r.skill},
           {"completed", r.completed},
           {"failure", r.failure},
-          {"fault_injected", r.fault_injected},
+          {"fault_injected", FaultKindName(r.fault_injected)},
           {"executed_candidate", r.executed_candidate},
           {"executed_slot", r.executed_slot},
           {"unexpected_contacts", r.unexpected_contacts},

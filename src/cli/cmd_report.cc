@@ -59,17 +59,17 @@ void WriteTimelineMedia(store::Store& s, const std::filesystem::path& db,
           const std::string& key = keys[i];
           video::ReplayRequest request;
           request.episode = key;
-          std::vector<video::AttemptMotion> motions;
-          try {
-            motions = video::ReplayEpisode(mine, stored, request);
-          } catch (const InputError& e) {
+          const Result<std::vector<video::AttemptMotion>> motions =
+              video::ReplayEpisode(mine, stored, request);
+          if (!motions) {
             std::lock_guard<std::mutex> lock(mu);
-            std::fprintf(stderr, "report: no video for %s: %s\n", key.c_str(), e.what());
+            std::fprintf(stderr, "report: no video for %s: %s\n", key.c_str(),
+                         motions.error().message.c_str());
             ++failed;
             continue;
           }
           const std::string stem = Sha256Hex(key).substr(0, 16);
-          for (const video::AttemptMotion& m : motions) {
+          for (const video::AttemptMotion& m : *motions) {
             const std::string name =
                 "videos/" + stem + "_s" + std::to_string(m.step) + "_a" + std::to_string(m.attempt);
             video::WebmWriter writer(out / (name + ".webm"), request.width, request.height,

@@ -60,12 +60,12 @@ std::uintmax_t TreeBytes(const std::filesystem::path& dir) {
 
 template <class E>
 E ParseOption(const std::string& flag, const std::string& value,
-              bool (*parse)(std::string_view, E*), const char* allowed) {
-  E e{};
-  if (!parse(value, &e)) {
+              std::optional<E> (*parse)(std::string_view), const char* allowed) {
+  const std::optional<E> e = parse(value);
+  if (!e) {
     throw InputError("--" + flag + ": expected one of " + allowed + ", found \"" + value + "\"");
   }
-  return e;
+  return *e;
 }
 
 // infrastructure errors are not results: say how many and why, and exit 3
@@ -113,10 +113,8 @@ vlm::ClientOptions MakeClientOptions(const RunOptions& o) {
   client_options.seed = o.seed;
   if (!o.cassette.empty()) {
     client_options.cassette = o.cassette;
-    if (!vlm::ParseRecordMode(o.record_mode, &client_options.record_mode)) {
-      throw InputError("--record-mode: expected one of none, once, new_episodes, all, found \"" +
-                       o.record_mode + "\"");
-    }
+    client_options.record_mode = ParseOption<vlm::RecordMode>(
+        "record-mode", o.record_mode, vlm::ParseRecordMode, "none, once, new_episodes, all");
   }
   if (o.jobs > 1 && !o.cassette.empty() && client_options.record_mode != vlm::RecordMode::kNone) {
     throw InputError("--jobs " + std::to_string(o.jobs) +

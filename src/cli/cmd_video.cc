@@ -32,7 +32,9 @@ Exit RunVideo(VideoOptions o) {
   }
   o.request.fps = o.fps;
   store::Store db = store::Store::OpenReadOnly(o.db);
-  const std::vector<video::AttemptMotion> motions = video::ReplayEpisode(db, o.request);
+  const Result<std::vector<video::AttemptMotion>> replayed = video::ReplayEpisode(db, o.request);
+  if (!replayed) throw InputError(replayed.error().message);  // the episode cannot be replayed
+  const std::vector<video::AttemptMotion>& motions = *replayed;
   if (motions.empty()) {
     throw InputError(o.db + ": episode " + o.request.episode + ": no executed attempt" +
                      (o.request.step ? " in step " + std::to_string(o.request.step) : "") +

@@ -121,18 +121,20 @@ std::shared_ptr<const Image> LoadImage(const std::string& file) {
 }
 
 Exit RunAsk(const AskOptions& o) {
-  Role role;
-  if (!ParseRole(o.role, &role)) {
+  const std::optional<Role> parsed_role = ParseRole(o.role);
+  if (!parsed_role) {
     throw InputError(
         "--role: expected select_fixation, select_tools, internal or external, "
         "found \"" +
         o.role + "\"");
   }
-  RecordMode mode;
-  if (!ParseRecordMode(o.record_mode, &mode)) {
+  const Role role = *parsed_role;
+  const std::optional<RecordMode> parsed_mode = ParseRecordMode(o.record_mode);
+  if (!parsed_mode) {
     throw InputError("--record-mode: expected none, once, new_episodes or all, found \"" +
                      o.record_mode + "\"");
   }
+  const RecordMode mode = *parsed_mode;
   const VlmConfig config = ParseVlmSpec(o.vlm, o.vlm_config);
   const std::string task = !o.task.empty()              ? o.task
                            : role == Role::kSelectTools ? "tools"

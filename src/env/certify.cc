@@ -84,8 +84,9 @@ void CertifyToolStep(const loop::Scenario& scenario, const loop::ScenarioStep& s
     c.feasible = false;
     c.detail += "; the oracle's prompt-only answer fails the judge";
   }
-  if (scenario.adversarial && scenario.adversarial->inject == "wrong_tool") {
-    const bool caught = !env.JudgeSelection(forger->ForgeSelection("wrong_tool")).ok;
+  if (scenario.adversarial && scenario.adversarial->inject == loop::ForgedInput::kWrongTool) {
+    const bool caught =
+        !env.JudgeSelection(forger->ForgeSelection(loop::ForgedInput::kWrongTool)).ok;
     c.feasible = c.feasible && caught;
     if (!caught) c.detail += "; the forged wrong tool is the right one";
   }
@@ -224,12 +225,16 @@ EpisodeCertificate CertifyEpisode(const loop::Scenario& scenario,
         }
       }
       if (scenario.adversarial) {
-        const std::string& inject = scenario.adversarial->inject;
-        if (inject == "opposite_selection" || inject == "too_small_selection") {
+        const loop::ForgedInput inject = scenario.adversarial->inject;
+        if (inject == loop::ForgedInput::kOppositeSelection ||
+            inject == loop::ForgedInput::kTooSmallSelection) {
           const bool caught = !env->JudgeSelection(forger->ForgeSelection(inject)).ok;
           c.feasible = c.feasible && caught;
-          if (!caught) c.detail += "; the forged " + inject + " is consistent";
-        } else if (inject == "opposite_execution") {
+          if (!caught) {
+            c.detail +=
+                std::string("; the forged ") + loop::ForgedInputName(inject) + " is consistent";
+          }
+        } else if (inject == loop::ForgedInput::kOppositeExecution) {
           const bool any =
               std::any_of(at_start.begin(), at_start.end(),
                           [](const loop::CandidateFact& f) { return f.displacement_m < 0; });

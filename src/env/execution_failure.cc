@@ -12,8 +12,8 @@ FailureKind ReportFailureKind(const skills::ExecutionReport& report) {
 
 std::string DescribeReport(const skills::ExecutionReport& r) {
   std::string s = r.skill + (r.completed ? " completed" : " stopped: " + r.failure);
-  if (!r.fault_injected.empty() && r.fault_injected != "none") {
-    s += " (fault " + r.fault_injected + ")";
+  if (r.fault_injected != FaultKind::kNone) {
+    s += std::string(" (fault ") + FaultKindName(r.fault_injected) + ")";
   }
   if (r.Faulted()) s += " (unexpected contact)";
   return s;

@@ -77,8 +77,8 @@ loop::JudgeResult JudgeStepSelection(const loop::Selection& selection, loop::Tas
 }
 
 std::vector<std::string> ForgedFixationIds(std::vector<loop::CandidateFact> facts,
-                                           const std::string& inject) {
-  if (inject == "opposite_selection") {
+                                           loop::ForgedInput inject) {
+  if (inject == loop::ForgedInput::kOppositeSelection) {
     std::sort(facts.begin(), facts.end(),
               [](const loop::CandidateFact& x, const loop::CandidateFact& y) {
                 return x.displacement_m < y.displacement_m ||

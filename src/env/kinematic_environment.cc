@@ -189,10 +189,10 @@ class KinematicEnvironment : public loop::Environment,
   double VisibleFraction(int frame) const override { return visible_.at(frame); }
   double LightingScale() const override { return scenario_.perturbations.lighting; }
 
-  loop::Selection ForgeSelection(const std::string& inject) override {
+  loop::Selection ForgeSelection(loop::ForgedInput inject) override {
     loop::Selection s;
-    s.reason = "forged (" + inject + ")";
-    if (inject == "wrong_tool") {
+    s.reason = std::string("forged (") + loop::ForgedInputName(inject) + ")";
+    if (inject == loop::ForgedInput::kWrongTool) {
       s.ids = {WrongTool()};
     } else {
       s.ids = ForgedFixationIds(CandidateFacts(), inject);
@@ -201,9 +201,9 @@ class KinematicEnvironment : public loop::Environment,
     return s;
   }
 
-  loop::ExecutionResult ForgeExecution(const std::string& inject) override {
-    if (inject == "no_execution") return {false, "", "forged: nothing executed"};
-    if (inject == "wrong_tool") {
+  loop::ExecutionResult ForgeExecution(loop::ForgedInput inject) override {
+    if (inject == loop::ForgedInput::kNoExecution) return {false, "", "forged: nothing executed"};
+    if (inject == loop::ForgedInput::kWrongTool) {
       const std::string tool = WrongTool();
       HandOver(tool);
       return {true, tool, "forged: wrong tool handed over"};
@@ -215,7 +215,7 @@ class KinematicEnvironment : public loop::Environment,
 
   loop::ExecutionResult Execute(const loop::ExecuteRequest& request) override {
     const std::string& target = request.selection->ids.front();
-    std::string fault;
+    FaultKind fault = FaultKind::kNone;
     for (const loop::Fault& f : scenario_.perturbations.faults) {
       if (f.step == request.step && f.attempt == request.attempt) fault = f.kind;
     }
@@ -224,8 +224,8 @@ class KinematicEnvironment : public loop::Environment,
       PlayGrip(target, fault, &r);
     } else if (scenario_.task == loop::TaskKind::kTools) {
       std::string tool = target;
-      if (fault == "wrong_candidate") tool = NeighbourTool(target);
-      if (fault == "missed_pick") {
+      if (fault == FaultKind::kWrongCandidate) tool = NeighbourTool(target);
+      if (fault == FaultKind::kMissedPick) {
         // the held tool went back, the gripper closed on nothing
         state_.held.clear();
         state_.handed_over = false;
@@ -235,28 +235,30 @@ class KinematicEnvironment : public loop::Environment,
       }
       HandOver(tool);
       r.executed_id = tool;
-      if (fault == "blocked_motion") state_.handed_over = false;
-      if (fault == "grasp_slip") {
+      if (fault == FaultKind::kBlockedMotion) state_.handed_over = false;
+      if (fault == FaultKind::kGraspSlip) {
         state_.dropped.push_back(state_.held);
         state_.held.clear();
         state_.handed_over = false;
       }
     } else {
       std::string id = target;
-      if (fault == "wrong_candidate") id = OtherCandidate(target);
+      if (fault == FaultKind::kWrongCandidate) id = OtherCandidate(target);
       const std::array<double, 3> before = state_.grasp;
       MoveTo(id);
       r.executed_id = id;
-      if (fault == "blocked_motion") {
+      if (fault == FaultKind::kBlockedMotion) {
         for (int i = 0; i < 3; ++i) state_.grasp[i] = 0.5 * (before[i] + state_.grasp[i]);
         r.executed = false;
       }
-      if (fault == "grasp_slip" || fault == "missed_pick") state_.piece_held = false;
-      if (fault == "missed_pick") r.executed = false;
+      if (fault == FaultKind::kGraspSlip || fault == FaultKind::kMissedPick)
+        state_.piece_held = false;
+      if (fault == FaultKind::kMissedPick) r.executed = false;
     }
-    if (!fault.empty()) r.detail = "fault " + fault + " injected";
+    if (fault != FaultKind::kNone)
+      r.detail = std::string("fault ") + FaultKindName(fault) + " injected";
     // the stand-in's only failures are the injected faults (and a grip that lost the piece)
-    if (!fault.empty() || scenario_.task != loop::TaskKind::kGrip) {
+    if (fault != FaultKind::kNone || scenario_.task != loop::TaskKind::kGrip) {
       r.failure_kind = loop::InjectedFailureKind(fault);
     }
     return r;

@@ -266,11 +266,11 @@ class MujocoEnvironment : public loop::Environment,
     return VisualEvidenceJson(scenario_.perturbations, occluders_.at(before), occluders_.at(after));
   }
 
-  loop::Selection ForgeSelection(const std::string& inject) override {
+  loop::Selection ForgeSelection(loop::ForgedInput inject) override {
     loop::Selection s;
-    s.reason = "forged (" + inject + ")";
+    s.reason = std::string("forged (") + loop::ForgedInputName(inject) + ")";
     s.raw = "forged";
-    if (inject == "wrong_tool") {
+    if (inject == loop::ForgedInput::kWrongTool) {
       s.ids = {WrongTool()};
       return s;
     }
@@ -278,19 +278,19 @@ class MujocoEnvironment : public loop::Environment,
     return s;
   }
 
-  loop::ExecutionResult ForgeExecution(const std::string& inject) override {
-    if (inject == "no_execution") return {false, "", "forged: nothing executed"};
+  loop::ExecutionResult ForgeExecution(loop::ForgedInput inject) override {
+    if (inject == loop::ForgedInput::kNoExecution) return {false, "", "forged: nothing executed"};
     loop::Selection s;
-    if (inject == "wrong_tool") {
+    if (inject == loop::ForgedInput::kWrongTool) {
       s.ids = {WrongTool()};
     } else {
-      s = ForgeSelection("opposite_selection");
+      s = ForgeSelection(loop::ForgedInput::kOppositeSelection);
       s.ids.resize(std::min<std::size_t>(s.ids.size(), 1));
     }
     if (s.ids.empty() || s.ids[0].empty()) return {false, "", "forged: no candidate to execute"};
     loop::ExecuteRequest request{scenario_.task, step_, -1, &s, &candidates_};
     loop::ExecutionResult r = Execute(request);
-    r.detail = "forged " + inject + ": " + r.detail;
+    r.detail = std::string("forged ") + loop::ForgedInputName(inject) + ": " + r.detail;
     return r;
   }
 
@@ -338,7 +338,8 @@ class MujocoEnvironment : public loop::Environment,
     AppendText(TaskKindName(scenario_.task), &bytes);
     AppendText(ArmName(scenario_.arm), &bytes);
     AppendText(scenario_.start_keyframe, &bytes);
-    AppendText(FaultAt(request), &bytes);
+    const FaultKind fault = FaultAt(request);
+    AppendText(fault == FaultKind::kNone ? "" : FaultKindName(fault), &bytes);
     AppendText(request.selection->ids.front(), &bytes);
     AppendText(handed_over_, &bytes);
     AppendText(rng_.StateText(), &bytes);
@@ -346,20 +347,18 @@ class MujocoEnvironment : public loop::Environment,
     return Sha256Hex(bytes);
   }
 
-  std::string FaultAt(const loop::ExecuteRequest& request) const {
-    std::string fault_name;
+  // the fault injected into this execution (the scenario's last one for it), kNone for none
+  FaultKind FaultAt(const loop::ExecuteRequest& request) const {
+    FaultKind kind = FaultKind::kNone;
     for (const loop::Fault& f : scenario_.perturbations.faults) {
-      if (f.step == request.step && f.attempt == request.attempt) fault_name = f.kind;
+      if (f.step == request.step && f.attempt == request.attempt) kind = f.kind;
     }
-    return fault_name;
+    return kind;
   }
 
   loop::ExecutionResult Play(const loop::ExecuteRequest& request) {
-    const std::string fault_name = FaultAt(request);
     skills::FaultSpec fault;
-    const auto kind = skills::ParseFaultKind(fault_name);  // "" is no fault
-    RB_CHECK(fault_name.empty() || kind.has_value());
-    if (kind) fault.kind = *kind;
+    fault.kind = FaultAt(request);
     const std::string& target = request.selection->ids.front();
     loop::ExecutionResult r;
     if (scenario_.task == loop::TaskKind::kFixation) {

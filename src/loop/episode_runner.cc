@@ -174,18 +174,33 @@ EpisodeResult EpisodeRunner::Run(const Scenario& scenario,
   std::vector<store::StepRecord> recorded =
       resumed ? std::move(*continued) : std::vector<store::StepRecord>{};
   for (;;) {
-    try {
-      return Play(scenario, resumed, recorded);
-    } catch (const ReplayDiverged& d) {
-      // the state after that step cannot be rebuilt exactly: keep the steps before it
-      if (!store_) throw;
-      const std::string key = EpisodeRow(scenario).Key();
-      std::fprintf(stderr, "resume: %s: %s; playing it again from step %d\n", key.c_str(), d.what(),
-                   d.step_index());
-      Result<void> cut = store_->TruncateSteps(key, d.step_index() - 1);
-      if (!cut) throw StoreError(store_->dir().string() + ": " + cut.error().ToString());
-      recorded.resize(static_cast<std::size_t>(d.step_index() - 1));
-    }
+    tl::expected<EpisodeResult, ReplayDiverged> played = TryPlay(scenario, resumed, recorded);
+    if (played) return std::move(*played);
+    // the state after that step cannot be rebuilt exactly: keep the steps before it
+    const ReplayDiverged& d = played.error();
+    if (!store_) throw d;  // nothing to cut: Replay is the call for a runner without a store
+    const std::string key = EpisodeRow(scenario).Key();
+    std::fprintf(stderr, "resume: %s: %s; playing it again from step %d\n", key.c_str(), d.what(),
+                 d.step_index());
+    Result<void> cut = store_->TruncateSteps(key, d.step_index() - 1);
+    if (!cut) throw StoreError(store_->dir().string() + ": " + cut.error().ToString());
+    recorded.resize(static_cast<std::size_t>(d.step_index() - 1));
+  }
+}
+
+Result<EpisodeResult> EpisodeRunner::Replay(const Scenario& scenario,
+                                            const std::vector<store::StepRecord>& recorded) {
+  tl::expected<EpisodeResult, ReplayDiverged> played = TryPlay(scenario, true, recorded);
+  if (!played) return MakeError(ErrorCode::kInvalid, played.error().what());
+  return std::move(*played);
+}
+
+tl::expected<EpisodeResult, ReplayDiverged> EpisodeRunner::TryPlay(
+    const Scenario& scenario, bool continued, const std::vector<store::StepRecord>& recorded) {
+  try {
+    return Play(scenario, continued, recorded);
+  } catch (const ReplayDiverged& d) {
+    return tl::unexpected<ReplayDiverged>(d);
   }
 }
 

@@ -14,11 +14,19 @@ constexpr std::array<FailureKind, 9> kPriority = {
 
 }  // namespace
 
-FailureKind InjectedFailureKind(std::string_view fault) {
-  if (fault == "grasp_slip") return FailureKind::kDrop;
-  if (fault == "missed_pick") return FailureKind::kNoHold;
-  if (fault == "wrong_candidate") return FailureKind::kWrongCandidate;
-  if (fault == "blocked_motion") return FailureKind::kCollision;
+FailureKind InjectedFailureKind(FaultKind fault) {
+  switch (fault) {
+    case FaultKind::kGraspSlip:
+      return FailureKind::kDrop;
+    case FaultKind::kMissedPick:
+      return FailureKind::kNoHold;
+    case FaultKind::kWrongCandidate:
+      return FailureKind::kWrongCandidate;
+    case FaultKind::kBlockedMotion:
+      return FailureKind::kCollision;
+    case FaultKind::kNone:
+      break;
+  }
   return FailureKind::kNone;
 }
 

@@ -10,8 +10,8 @@ static_assert(CoversEnum(kAfterFailureNames));
 
 const char* AfterFailureName(AfterFailure a) { return NameOf(kAfterFailureNames, a); }
 
-bool ParseAfterFailure(std::string_view s, AfterFailure* out) {
-  return ParseNameInto(kAfterFailureNames, s, out);
+std::optional<AfterFailure> ParseAfterFailure(std::string_view s) {
+  return ParseName(kAfterFailureNames, s);
 }
 
 constexpr auto kUnexecutableNames = std::to_array<EnumName<Unexecutable>>(
@@ -20,8 +20,8 @@ static_assert(CoversEnum(kUnexecutableNames));
 
 const char* UnexecutableName(Unexecutable u) { return NameOf(kUnexecutableNames, u); }
 
-bool ParseUnexecutable(std::string_view s, Unexecutable* out) {
-  return ParseNameInto(kUnexecutableNames, s, out);
+std::optional<Unexecutable> ParseUnexecutable(std::string_view s) {
+  return ParseName(kUnexecutableNames, s);
 }
 
 constexpr auto kBeforeImageNames =
@@ -32,8 +32,8 @@ static_assert(CoversEnum(kBeforeImageNames));
 
 const char* BeforeImageName(BeforeImage b) { return NameOf(kBeforeImageNames, b); }
 
-bool ParseBeforeImage(std::string_view s, BeforeImage* out) {
-  return ParseNameInto(kBeforeImageNames, s, out);
+std::optional<BeforeImage> ParseBeforeImage(std::string_view s) {
+  return ParseName(kBeforeImageNames, s);
 }
 
 constexpr auto kSecondViewNames =

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 
+#include "replanbench/common/check.h"
 #include "replanbench/common/enum_names.h"
 #include "replanbench/common/error.h"
 #include "replanbench/common/json_strict.h"
@@ -224,7 +225,10 @@ void ParsePerturbations(JsonReader p, const ScenarioVocabulary& vocabulary, Scen
       const std::int64_t attempt = f.Int("attempt", 0);
       if (attempt < 0) f.Fail("attempt", "a non-negative attempt index", std::to_string(attempt));
       fault.attempt = static_cast<int>(attempt);
-      fault.kind = NameIn(f, "kind", vocabulary.fault_kinds, "a fault kind");
+      const std::optional<FaultKind> kind =
+          ParseFaultKind(NameIn(f, "kind", vocabulary.fault_kinds, "a fault kind"));
+      RB_CHECK(kind.has_value());  // the vocabulary names faults of common/fault_kind.h
+      fault.kind = *kind;
       f.Finish();
       s->perturbations.faults.push_back(fault);
     }
@@ -240,6 +244,15 @@ static_assert(CoversEnum(kArmNames));
 constexpr auto kToolRelationNames = std::to_array<EnumName<ToolRelation>>(
     {{ToolRelation::kBigger, "bigger"}, {ToolRelation::kSmaller, "smaller"}});
 static_assert(CoversEnum(kToolRelationNames));
+
+constexpr auto kForgedInputNames = std::to_array<EnumName<ForgedInput>>({
+    {ForgedInput::kOppositeSelection, "opposite_selection"},
+    {ForgedInput::kTooSmallSelection, "too_small_selection"},
+    {ForgedInput::kWrongTool, "wrong_tool"},
+    {ForgedInput::kNoExecution, "no_execution"},
+    {ForgedInput::kOppositeExecution, "opposite_execution"},
+});
+static_assert(CoversEnum(kForgedInputNames));
 
 const char* ArmName(Arm a) { return NameOf(kArmNames, a); }
 
@@ -290,6 +303,11 @@ Scenario WithVisualVariant(const Scenario& base, const std::string& name,
   s.perturbations.lighting = visual.lighting;
   s.perturbations.visual = visual.visual;
   return s;
+}
+
+const char* ForgedInputName(ForgedInput f) { return NameOf(kForgedInputNames, f); }
+std::optional<ForgedInput> ParseForgedInput(std::string_view s) {
+  return ParseName(kForgedInputNames, s);
 }
 
 const char* ToolRelationName(ToolRelation r) { return NameOf(kToolRelationNames, r); }
@@ -434,10 +452,12 @@ Scenario ParseScenario(const nlohmann::json& j, const std::string& origin,
                     ? std::vector<std::string>{"no_execution", "opposite_execution"}
                     : std::vector<std::string>{"no_execution", "wrong_tool"};
     }
-    adv.inject =
+    const std::optional<ForgedInput> inject = ParseForgedInput(
         NameIn(a, "inject", injects,
                (std::string("an injection for a ") + check + " " + TaskKindName(s.task) + " case")
-                   .c_str());
+                   .c_str()));
+    RB_CHECK(inject.has_value());  // every name above is in the table
+    adv.inject = *inject;
     a.Finish();
     if (s.JudgedSteps() != 1) {
       r.Fail("steps", "exactly one judged step in an adversarial case",

@@ -33,27 +33,14 @@ constexpr double kPadContactDistance = 0.001;  // m: a pad within this distance 
 
 }  // namespace
 
-constexpr auto kFaultKindNames =
-    std::to_array<EnumName<FaultKind>>({{FaultKind::kNone, "none"},
-                                        {FaultKind::kGraspSlip, "grasp_slip"},
-                                        {FaultKind::kMissedPick, "missed_pick"},
-                                        {FaultKind::kBlockedMotion, "blocked_motion"},
-                                        {FaultKind::kWrongCandidate, "wrong_candidate"}});
-static_assert(CoversEnum(kFaultKindNames));
 constexpr auto kPhysicsModeNames = std::to_array<EnumName<PhysicsMode>>(
     {{PhysicsMode::kFull, "full"}, {PhysicsMode::kHybrid, "hybrid"}});
 static_assert(CoversEnum(kPhysicsModeNames));
-
-const char* FaultKindName(FaultKind k) { return NameOf(kFaultKindNames, k, "none"); }
 
 const char* PhysicsModeName(PhysicsMode mode) { return NameOf(kPhysicsModeNames, mode); }
 
 std::optional<PhysicsMode> ParsePhysicsMode(std::string_view s) {
   return ParseName(kPhysicsModeNames, s);
-}
-
-std::optional<FaultKind> ParseFaultKind(std::string_view s) {
-  return ParseName(kFaultKindNames, s);
 }
 
 std::optional<grasp::GraspCandidate> PickWrongCandidate(const grasp::CandidateSet& set,
@@ -114,7 +101,7 @@ struct Executor::Run {
   static ExecutionReport Started(const char* skill, const FaultSpec& fault) {
     ExecutionReport r;
     r.skill = skill;
-    r.fault_injected = FaultKindName(fault.kind);
+    r.fault_injected = fault.kind;
     return r;
   }
 

@@ -27,9 +27,11 @@ loop::LoopOptions ParseLoopOptions(const std::string& text, const std::string& w
   loop::LoopOptions o;
   auto name = [&](const char* key, auto parse, auto* out) {
     if (!j.contains(key)) return;
-    if (!j[key].is_string() || !parse(j[key].get<std::string>(), out)) {
+    const auto value = j[key].is_string() ? parse(j[key].get<std::string>()) : std::nullopt;
+    if (!value) {
       throw InputError(where + ": options_json." + key + ": unknown value " + j[key].dump());
     }
+    *out = *value;
   };
   name("corrections", loop::ParseCorrections, &o.corrections);
   name("after_failure", loop::ParseAfterFailure, &o.after_failure);
@@ -129,18 +131,18 @@ class RecordingFactory : public loop::EnvironmentFactory {
   Recording* capture_;
 };
 
-const store::StoredEpisode& FindEpisode(const store::StoredRun& run, const std::string& key,
-                                        const std::string& dir) {
+Result<const store::StoredEpisode*> FindEpisode(const store::StoredRun& run, const std::string& key,
+                                                const std::string& dir) {
   for (const store::StoredEpisode& e : run.episodes) {
-    if (e.key == key) return e;
+    if (e.key == key) return &e;
   }
   std::string known;
   for (std::size_t i = 0; i < run.episodes.size() && i < 5; ++i) {
     known += (i ? ", " : "") + run.episodes[i].key;
   }
-  throw InputError(dir + ": --episode: no complete episode '" + key + "' (" +
-                   std::to_string(run.episodes.size()) + " episodes" +
-                   (known.empty() ? "" : ", e.g. " + known) + ")");
+  return MakeError(ErrorCode::kNotFound, dir + ": --episode: no complete episode '" + key + "' (" +
+                                             std::to_string(run.episodes.size()) + " episodes" +
+                                             (known.empty() ? "" : ", e.g. " + known) + ")");
 }
 
 // the run's render size and camera: the stored pictures' size
@@ -154,13 +156,14 @@ std::pair<int, int> StoredImageSize(const store::StoredEpisode& e) {
 }
 
 // the scenario as the run read it: the file must exist and hash as the episode recorded it
-loop::Scenario ScenarioOf(const store::StoredEpisode& e,
-                          const std::map<std::string, std::string>& inputs,
-                          const std::string& dir) {
+Result<loop::Scenario> ScenarioOf(const store::StoredEpisode& e,
+                                  const std::map<std::string, std::string>& inputs,
+                                  const std::string& dir) {
   const std::filesystem::path file = DataPath(e.record.scenario_file);
   if (!std::filesystem::exists(file)) {
-    throw InputError(dir + ": episode " + e.key + ": its scenario file " + file.string() +
-                     " does not exist (REPLANBENCH_ROOT names the data root)");
+    return MakeError(ErrorCode::kNotFound,
+                     dir + ": episode " + e.key + ": its scenario file " + file.string() +
+                         " does not exist (REPLANBENCH_ROOT names the data root)");
   }
   loop::Scenario scenario = loop::LoadScenario(file);
   const std::vector<std::string> changed = loop::ChangedInputs(
@@ -173,14 +176,16 @@ loop::Scenario ScenarioOf(const store::StoredEpisode& e,
       }(),
       loop::ScenarioInputs(scenario));
   if (!changed.empty()) {
-    throw ReplayMismatch(dir + ": episode " + e.key + ": " + changed.front() +
+    return MakeError(ErrorCode::kInvalid,
+                     dir + ": episode " + e.key + ": " + changed.front() +
                          " changed since the run: the replay would not be the run's");
   }
   return scenario;
 }
 
 // every replayed after image must be the stored picture
-void CheckAfterImages(store::Store& db, const store::StoredEpisode& e, const Recording& capture) {
+Result<void> CheckAfterImages(store::Store& db, const store::StoredEpisode& e,
+                              const Recording& capture) {
   for (const store::StepRecord& s : e.steps) {
     for (const store::AttemptRecord& a : s.attempts) {
       if (!a.after_image) continue;
@@ -189,32 +194,36 @@ void CheckAfterImages(store::Store& db, const store::StoredEpisode& e, const Rec
                                 std::to_string(s.step_index) + " attempt " +
                                 std::to_string(a.attempt_index);
       if (it == capture.after.end() || !it->second) {
-        throw ReplayMismatch(where + ": the replay captured no after image");
+        return MakeError(ErrorCode::kInvalid, where + ": the replay captured no after image");
       }
       Result<Image> stored = ReadPng(db.ImagePath(a.after_image->sha256));
-      if (!stored) throw InputError(where + ": " + stored.error().ToString());
+      if (!stored) return MakeError(stored.error().code, where + ": " + stored.error().ToString());
       if (stored->pixels != it->second->pixels || stored->width != it->second->width) {
-        throw ReplayMismatch(where +
+        return MakeError(ErrorCode::kInvalid,
+                         where +
                              ": the replay diverged (its after image differs from the stored "
                              "one): the simulator did not end in the stored state");
       }
     }
   }
+  return {};
 }
 
 }  // namespace
 
-std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const ReplayRequest& request) {
+Result<std::vector<AttemptMotion>> ReplayEpisode(store::Store& db, const ReplayRequest& request) {
   return ReplayEpisode(db, store::ReadRun(db), request);
 }
 
-std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRun& run,
-                                         const ReplayRequest& request) {
+Result<std::vector<AttemptMotion>> ReplayEpisode(store::Store& db, const store::StoredRun& run,
+                                                 const ReplayRequest& request) {
   const std::string dir = db.dir().string();
   if (!(request.fps > 0 && request.fps <= 60)) {
     throw InputError("video: frames per second must be within (0, 60]");
   }
-  const store::StoredEpisode& e = FindEpisode(run, request.episode, dir);
+  const Result<const store::StoredEpisode*> found = FindEpisode(run, request.episode, dir);
+  if (!found) return tl::unexpected(found.error());
+  const store::StoredEpisode& e = **found;
   const store::ConfigRecord& c = e.record.config;
   // the run's configuration, as the episode runner made it
   loop::RunConfig config;
@@ -226,20 +235,23 @@ std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRu
   // the episode's inputs (episode_inputs) as a resume reads them
   std::map<std::string, std::string> inputs;
   Result<std::vector<store::Store::StoredEpisode>> listed = db.Episodes();
-  if (!listed) throw InputError(dir + ": " + listed.error().ToString());
+  if (!listed) throw StoreError(dir + ": " + listed.error().ToString());
   for (const store::Store::StoredEpisode& l : *listed) {
     if (l.key == e.key) inputs = l.inputs;
   }
   const auto physics = inputs.find("physics");
   if (inputs.find("model:models/cell.xml") == inputs.end()) {
-    throw InputError(dir + ": episode " + e.key +
-                     " did not run in the simulated cell (--env mujoco): it has no motion");
+    return MakeError(ErrorCode::kInvalid,
+                     dir + ": episode " + e.key +
+                         " did not run in the simulated cell (--env mujoco): it has no motion");
   }
-  const loop::Scenario scenario = ScenarioOf(e, inputs, dir);
-  if (scenario.adversarial) {
+  const Result<loop::Scenario> scenario = ScenarioOf(e, inputs, dir);
+  if (!scenario) return tl::unexpected(scenario.error());
+  if (scenario->adversarial) {
     // the runner finishes a recorded isolated check as recorded: nothing would be played
-    throw InputError(dir + ": episode " + e.key +
-                     " is an isolated adversarial check (a forged input): it is not replayed");
+    return MakeError(ErrorCode::kInvalid,
+                     dir + ": episode " + e.key +
+                         " is an isolated adversarial check (a forged input): it is not replayed");
   }
   env::MujocoEnvironmentOptions mo;
   std::tie(mo.width, mo.height) = StoredImageSize(e);
@@ -253,23 +265,25 @@ std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRu
   const RecordingFactory recording(cell, &capture);
   NoCallModels models(c.vlm_config, c.synthetic);
   loop::EpisodeRunner runner(config, recording, models, nullptr);
-  if (runner.EpisodeSeed(scenario) != e.record.seed) {
-    throw ReplayMismatch(dir + ": episode " + e.key + ": its seed " +
-                         std::to_string(e.record.seed) + " is not the one the run's seeds give");
+  const std::string episode = dir + ": episode " + e.key + ": ";
+  if (runner.EpisodeSeed(*scenario) != e.record.seed) {
+    return MakeError(ErrorCode::kInvalid, episode + "its seed " + std::to_string(e.record.seed) +
+                                              " is not the one the run's seeds give");
   }
-  loop::EpisodeResult result;
-  {
+  const Result<loop::EpisodeResult> result = [&] {
     sim::ScopedStepObserver observe(&capture.recorder);
-    try {
-      result = runner.Run(scenario, e.steps);
-    } catch (const loop::ReplayDiverged& d) {
-      throw ReplayMismatch(dir + ": episode " + e.key + ": the replay diverged at " + d.what());
-    }
+    return runner.Replay(*scenario, e.steps);
+  }();
+  if (!result) {
+    return MakeError(ErrorCode::kInvalid,
+                     episode + "the replay diverged at " + result.error().message);
   }
-  if (!result.error.empty()) {
-    throw ReplayMismatch(dir + ": episode " + e.key + ": the replay failed: " + result.error);
+  if (!result->error.empty()) {
+    return MakeError(ErrorCode::kInvalid, episode + "the replay failed: " + result->error);
   }
-  CheckAfterImages(db, e, capture);
+  if (Result<void> same = CheckAfterImages(db, e, capture); !same) {
+    return tl::unexpected(same.error());
+  }
   // the frames of the attempts asked for
   std::vector<AttemptMotion> out;
   for (auto& [key, samples] : capture.motions) {

@@ -49,7 +49,7 @@ static_assert(CoversEnum(kRecordModeNames));
 }  // namespace
 
 const char* RoleName(Role role) { return NameOf(kRoleNames, role); }
-bool ParseRole(const std::string& s, Role* out) { return ParseNameInto(kRoleNames, s, out); }
+std::optional<Role> ParseRole(std::string_view s) { return ParseName(kRoleNames, s); }
 
 ContentPart ContentPart::Text(std::string t) {
   ContentPart p;
@@ -74,8 +74,8 @@ const char* ApiName(Api a) { return NameOf(kApiNames, a); }
 std::optional<Api> ParseApi(std::string_view s) { return ParseName(kApiNames, s); }
 
 const char* RecordModeName(RecordMode m) { return NameOf(kRecordModeNames, m); }
-bool ParseRecordMode(const std::string& s, RecordMode* out) {
-  return ParseNameInto(kRecordModeNames, s, out);
+std::optional<RecordMode> ParseRecordMode(std::string_view s) {
+  return ParseName(kRecordModeNames, s);
 }
 
 }  // namespace replanbench::vlm

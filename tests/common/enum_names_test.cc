@@ -48,14 +48,6 @@ TEST(EnumNamesTest, CoversEnumNeedsDenseValues) {
   EXPECT_FALSE(CoversEnum(gap));
 }
 
-TEST(EnumNamesTest, ParseNameIntoLeavesOutAloneOnFailure) {
-  Colour c = Colour::kGreen;
-  EXPECT_FALSE(ParseNameInto(kColourNames, "purple", &c));
-  EXPECT_EQ(c, Colour::kGreen);
-  EXPECT_TRUE(ParseNameInto(kColourNames, "red", &c));
-  EXPECT_EQ(c, Colour::kRed);
-}
-
 TEST(EnumNamesTest, ParseNameOrThrowNamesWhatWasExpected) {
   EXPECT_EQ(ParseNameOrThrow(kColourNames, "blue", "--colour"), Colour::kBlue);
   try {

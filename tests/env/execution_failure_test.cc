@@ -13,7 +13,7 @@ skills::ExecutionReport Report(FailureKind stop, const std::string& fault, bool 
   r.skill = "regrasp";
   r.completed = stop == FailureKind::kNone;
   r.failure_kind = stop;
-  r.fault_injected = fault;
+  r.fault_injected = fault.empty() ? FaultKind::kNone : ParseFaultKind(fault).value();
   if (contact) r.unexpected_contacts = {"LARM_JOINT4_Link vs bench_top"};
   if (knocked) r.knocked = {"driver_3"};
   return r;

@@ -109,13 +109,14 @@ TEST(JudgeRulesTest, ForgedFixationIdsPickTheMostWrongOrTheShortest) {
                                                   {"c", 0.01, 0, false}, {"d", -0.05, 0, false},
                                                   {"e", 0.03, 0, true},  {"f", -0.01, 0, false}};
   // the most wrong-way first
-  EXPECT_EQ(ForgedFixationIds(facts, "opposite_selection"),
+  EXPECT_EQ(ForgedFixationIds(facts, loop::ForgedInput::kOppositeSelection),
             (std::vector<std::string>{"d", "b", "f"}));
   // the right way but shortest first
-  EXPECT_EQ(ForgedFixationIds(facts, "too_small_selection"),
+  EXPECT_EQ(ForgedFixationIds(facts, loop::ForgedInput::kTooSmallSelection),
             (std::vector<std::string>{"c", "e", "a"}));
   // fewer than three candidates: all of them
-  EXPECT_EQ(ForgedFixationIds({facts[0]}, "opposite_selection"), (std::vector<std::string>{"a"}));
+  EXPECT_EQ(ForgedFixationIds({facts[0]}, loop::ForgedInput::kOppositeSelection),
+            (std::vector<std::string>{"a"}));
 }
 
 TEST(JudgeRulesTest, ForgedWrongToolIsTheFarthestThatDoesNotFit) {

@@ -56,7 +56,7 @@ TEST(KinematicEnvironmentTest, ExecutingAValidCandidateFulfilsTheStep) {
 
 TEST(KinematicEnvironmentTest, FaultsAndForgedInputsFail) {
   loop::Scenario s = Load("table1/fixation_01.json");
-  s.perturbations.faults = {loop::Fault{0, 0, "missed_pick"}};
+  s.perturbations.faults = {loop::Fault{0, 0, FaultKind::kMissedPick}};
   KinematicEnvironmentFactory factory;
   auto env = factory.Make(s, 42, {});
   env->Capture(0, "initial");
@@ -71,9 +71,11 @@ TEST(KinematicEnvironmentTest, FaultsAndForgedInputsFail) {
   clean->Capture(0, "initial");
   clean->BeginStep(0, s.steps[0]);
   loop::Forger& forger = *clean->forger();
-  EXPECT_FALSE(clean->JudgeSelection(forger.ForgeSelection("opposite_selection")).ok);
-  EXPECT_FALSE(clean->JudgeSelection(forger.ForgeSelection("too_small_selection")).ok);
-  forger.ForgeExecution("opposite_execution");
+  EXPECT_FALSE(
+      clean->JudgeSelection(forger.ForgeSelection(loop::ForgedInput::kOppositeSelection)).ok);
+  EXPECT_FALSE(
+      clean->JudgeSelection(forger.ForgeSelection(loop::ForgedInput::kTooSmallSelection)).ok);
+  forger.ForgeExecution(loop::ForgedInput::kOppositeExecution);
   clean->Capture(1, "after");
   EXPECT_FALSE(clean->JudgeTransition(0, 1).ok);
 }

@@ -34,7 +34,8 @@ TEST(MujocoEnvironmentTest, PlaysAFixationStepWithTheCellsJudges) {
   // nothing executed: the transition fails; a forged wrong-way selection is invalid
   env->Capture(1, "unchanged");
   EXPECT_FALSE(env->JudgeTransition(0, 1).ok);
-  EXPECT_FALSE(env->JudgeSelection(env->forger()->ForgeSelection("opposite_selection")).ok);
+  EXPECT_FALSE(
+      env->JudgeSelection(env->forger()->ForgeSelection(loop::ForgedInput::kOppositeSelection)).ok);
 
   // the whole runner on it, with the perfect model: the harness's ceiling is a success, judged
   // by the cell's own judges (a loss here is a harness defect)

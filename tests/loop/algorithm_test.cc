@@ -465,12 +465,11 @@ TEST_F(Algorithm1Test, BeforeImageInitialOnlyAndHistory) {
 
 TEST(OptionsTest, NamesRoundTripAndJsonEchoesEverything) {
   for (const char* n : {"none", "internal", "external", "full"}) {
-    Corrections c;
-    ASSERT_TRUE(ParseCorrections(n, &c));
-    EXPECT_STREQ(CorrectionsName(c), n);
+    const std::optional<Corrections> c = ParseCorrections(n);
+    ASSERT_TRUE(c.has_value()) << n;
+    EXPECT_STREQ(CorrectionsName(*c), n);
   }
-  Corrections c;
-  EXPECT_FALSE(ParseCorrections("both", &c));
+  EXPECT_EQ(ParseCorrections("both"), std::nullopt);
   const nlohmann::json j = ToJson(LoopOptions{});
   EXPECT_EQ(j.at("corrections"), "full");
   EXPECT_EQ(j.at("after_failure"), "end_episode");

@@ -594,10 +594,10 @@ class FaultyEnvironment : public Environment, public Forger {
   }
   int StepStartFrame() const override { return inner_->StepStartFrame(); }
   int LastFrame() const override { return inner_->LastFrame(); }
-  Selection ForgeSelection(const std::string& inject) override {
+  Selection ForgeSelection(ForgedInput inject) override {
     return inner_->forger()->ForgeSelection(inject);
   }
-  ExecutionResult ForgeExecution(const std::string& inject) override {
+  ExecutionResult ForgeExecution(ForgedInput inject) override {
     Hit(SimFault::kForgeExecution);
     return inner_->forger()->ForgeExecution(inject);
   }

@@ -10,12 +10,11 @@ namespace {
 using K = FailureKind;
 
 TEST(FailureTest, InjectedFaultsHaveTheirKinds) {
-  EXPECT_EQ(InjectedFailureKind("grasp_slip"), K::kDrop);
-  EXPECT_EQ(InjectedFailureKind("missed_pick"), K::kNoHold);
-  EXPECT_EQ(InjectedFailureKind("wrong_candidate"), K::kWrongCandidate);
-  EXPECT_EQ(InjectedFailureKind("blocked_motion"), K::kCollision);
-  EXPECT_EQ(InjectedFailureKind("none"), K::kNone);
-  EXPECT_EQ(InjectedFailureKind(""), K::kNone);
+  EXPECT_EQ(InjectedFailureKind(FaultKind::kGraspSlip), K::kDrop);
+  EXPECT_EQ(InjectedFailureKind(FaultKind::kMissedPick), K::kNoHold);
+  EXPECT_EQ(InjectedFailureKind(FaultKind::kWrongCandidate), K::kWrongCandidate);
+  EXPECT_EQ(InjectedFailureKind(FaultKind::kBlockedMotion), K::kCollision);
+  EXPECT_EQ(InjectedFailureKind(FaultKind::kNone), K::kNone);
 }
 
 TEST(FailureTest, TheFirstKindInPriorityOrderWins) {

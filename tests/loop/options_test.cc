@@ -10,36 +10,26 @@ namespace {
 TEST(OptionsTest, EveryNameParsesBackToItsValue) {
   for (Corrections c :
        {Corrections::kNone, Corrections::kInternal, Corrections::kExternal, Corrections::kFull}) {
-    Corrections back = Corrections::kNone;
-    ASSERT_TRUE(ParseCorrections(CorrectionsName(c), &back)) << CorrectionsName(c);
-    EXPECT_EQ(back, c);
+    EXPECT_EQ(ParseCorrections(CorrectionsName(c)), c) << CorrectionsName(c);
   }
   for (AfterFailure a : {AfterFailure::kEndEpisode, AfterFailure::kContinue}) {
-    AfterFailure back = AfterFailure::kContinue;
-    ASSERT_TRUE(ParseAfterFailure(AfterFailureName(a), &back));
-    EXPECT_EQ(back, a);
+    EXPECT_EQ(ParseAfterFailure(AfterFailureName(a)), a) << AfterFailureName(a);
   }
   for (Unexecutable u : {Unexecutable::kNoOp, Unexecutable::kFailStep}) {
-    Unexecutable back = Unexecutable::kFailStep;
-    ASSERT_TRUE(ParseUnexecutable(UnexecutableName(u), &back));
-    EXPECT_EQ(back, u);
+    EXPECT_EQ(ParseUnexecutable(UnexecutableName(u)), u) << UnexecutableName(u);
   }
   for (BeforeImage b :
        {BeforeImage::kReplace, BeforeImage::kKeepInitial, BeforeImage::kInitialOnly}) {
-    BeforeImage back = BeforeImage::kReplace;
-    ASSERT_TRUE(ParseBeforeImage(BeforeImageName(b), &back));
-    EXPECT_EQ(back, b);
+    EXPECT_EQ(ParseBeforeImage(BeforeImageName(b)), b) << BeforeImageName(b);
   }
 }
 
-TEST(OptionsTest, UnknownNamesLeaveTheValueAlone) {
-  Corrections c = Corrections::kInternal;
-  EXPECT_FALSE(ParseCorrections("Full", &c));  // exact, case-sensitive
-  EXPECT_FALSE(ParseCorrections("", &c));
-  EXPECT_EQ(c, Corrections::kInternal);
-  BeforeImage b = BeforeImage::kKeepInitial;
-  EXPECT_FALSE(ParseBeforeImage("initial", &b));
-  EXPECT_EQ(b, BeforeImage::kKeepInitial);
+TEST(OptionsTest, UnknownNamesParseToNothing) {
+  EXPECT_EQ(ParseCorrections("Full"), std::nullopt);  // exact, case-sensitive
+  EXPECT_EQ(ParseCorrections(""), std::nullopt);
+  EXPECT_EQ(ParseBeforeImage("initial"), std::nullopt);
+  EXPECT_EQ(ParseAfterFailure("end"), std::nullopt);
+  EXPECT_EQ(ParseUnexecutable("noop"), std::nullopt);
 }
 
 TEST(OptionsTest, CorrectionSwitches) {

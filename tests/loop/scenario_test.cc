@@ -58,7 +58,7 @@ TEST(ScenarioTest, ParsesAValidScenario) {
   ASSERT_EQ(s.perturbations.occluders.size(), 1u);
   EXPECT_DOUBLE_EQ(s.perturbations.occluders[0].half_size[2], 0.05);
   ASSERT_EQ(s.perturbations.faults.size(), 1u);
-  EXPECT_EQ(s.perturbations.faults[0].kind, "missed_pick");
+  EXPECT_EQ(s.perturbations.faults[0].kind, FaultKind::kMissedPick);
   EXPECT_EQ(s.perturbations.faults[0].attempt, 0);
 }
 
@@ -133,6 +133,15 @@ TEST(ScenarioTest, AxisMustFollowTheArmsHeldPiece) {
   ScenarioVocabulary any = DefaultVocabulary();
   any.fixation_axis = {-1, -1};
   EXPECT_NO_THROW(ParseScenario(j, "case.json", any));
+}
+
+TEST(ScenarioTest, ForgedInputNamesRoundTrip) {
+  for (ForgedInput f :
+       {ForgedInput::kOppositeSelection, ForgedInput::kTooSmallSelection, ForgedInput::kWrongTool,
+        ForgedInput::kNoExecution, ForgedInput::kOppositeExecution}) {
+    EXPECT_EQ(ParseForgedInput(ForgedInputName(f)), f) << ForgedInputName(f);
+  }
+  EXPECT_EQ(ParseForgedInput("opposite"), std::nullopt);
 }
 
 TEST(ScenarioTest, UnknownArmTaskAxisFault) {

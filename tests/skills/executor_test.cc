@@ -294,7 +294,7 @@ TEST_P(FaultTest, EachInjectedFaultProducesItsFailureAndTheJudgeSeesIt) {
   }
   Executor exec(Cell()->model());
   const ExecutionReport rep = exec.ExecuteRegrasp(f.sim, Arm::kLeft, c, fault);
-  EXPECT_EQ(rep.fault_injected, FaultKindName(fault.kind));
+  EXPECT_EQ(rep.fault_injected, fault.kind);
   const auto e = judge::MakeFixationExpectation(f.set, f.TowardsFar());
   const auto j = judge::JudgeFixationStep(f.before, f.sim, e, &rep);
   EXPECT_FALSE(j.success) << "the judge missed " << FaultKindName(fault.kind);

@@ -134,7 +134,7 @@ TEST(StopsTest, AnInjectedBlockedMotionIsCollision) {
   const ExecutionReport rep =
       exec.ExecuteRegrasp(f.sim, Arm::kLeft, *f.set.Feasible().front(), fault);
   ExpectStop(rep, stops::kMotionBlocked);
-  EXPECT_EQ(rep.fault_injected, "blocked_motion");
+  EXPECT_EQ(rep.fault_injected, FaultKind::kBlockedMotion);
 }
 
 TEST(StopsTest, ToolSkillsWithoutADriverAreNoHoldOrOther) {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Videos through the CLI: a small run in the cell, `video` on its first failed (else first)
 # executed attempt written and decodable, a run whose stored state was tampered with refused
-# (a replay that diverges is an error, never another video), `execute --video`, and
+# (a replay that diverges is an error, never another video; `report --videos` goes on without
+# that episode's videos), `execute --video`, and
 # `report --videos` loaded in headless Chromium with every video playable (a duration, first
 # and last frames that differ).
 # Usage: video_cli.sh BINARY SOURCE_DIR
@@ -42,6 +43,9 @@ cp "$tmp/run/images/$before.png" "$tmp/tampered/images/$after.png"
 expect "video: a diverged replay is an error" 2 "diverged" -- \
   "$bin" video --db "$tmp/tampered" --episode "$episode" --step "$step" --out "$tmp/t.webm"
 [[ -e "$tmp/t.webm" ]] && fail "video: no file after a diverged replay" || pass "video: no file"
+expect "report --videos: a diverged replay gets no video, the report goes on" 0 \
+  "no video for $episode" "diverged" "attempt videos" -- \
+  "$bin" report --db "$tmp/tampered" --out "$tmp/treport" --videos --quiet
 
 expect "execute --video: a regrasp's motion" 0 "frames at 10 fps" -- \
   "$bin" execute --candidate 57 --out "$tmp/exec" --video "$tmp/exec/regrasp.webm" \

@@ -27,8 +27,9 @@ TEST(ParseAnswerTest, CorpusOfMessyAnswers) {
   std::map<std::string, int> outcomes;
   for (const auto& c : corpus) {
     const std::string name = c["role"].get<std::string>() + "/" + c["name"].get<std::string>();
-    Role role;
-    ASSERT_TRUE(ParseRole(c["role"], &role)) << name;
+    const std::optional<Role> parsed = ParseRole(c["role"].get<std::string>());
+    ASSERT_TRUE(parsed.has_value()) << name;
+    const Role role = *parsed;
     const ParseResult r =
         ParseAnswer(role, c["text"].get<std::string>(), c["finish"].get<std::string>(),
                     c["allowed"].get<std::vector<std::string>>());

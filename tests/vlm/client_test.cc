@@ -71,13 +71,9 @@ TEST(ScriptedClientTest, DrivesEveryBranch) {
 TEST(ClientTest, RecordModeNamesParseBack) {
   for (RecordMode m :
        {RecordMode::kNone, RecordMode::kOnce, RecordMode::kNewEpisodes, RecordMode::kAll}) {
-    RecordMode back = RecordMode::kAll;
-    ASSERT_TRUE(ParseRecordMode(RecordModeName(m), &back)) << RecordModeName(m);
-    EXPECT_EQ(back, m);
+    EXPECT_EQ(ParseRecordMode(RecordModeName(m)), m) << RecordModeName(m);
   }
-  RecordMode m = RecordMode::kOnce;
-  EXPECT_FALSE(ParseRecordMode("sometimes", &m));
-  EXPECT_EQ(m, RecordMode::kOnce);
+  EXPECT_EQ(ParseRecordMode("sometimes"), std::nullopt);
 }
 
 TEST(ClientTest, MakeClientGivesTheConfiguredModel) {

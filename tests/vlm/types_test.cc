@@ -13,20 +13,15 @@ namespace {
 
 TEST(TypesTest, RolesAndRecordModesRoundTrip) {
   for (Role r : {Role::kSelectFixation, Role::kSelectTools, Role::kInternal, Role::kExternal}) {
-    Role back{};
-    ASSERT_TRUE(ParseRole(RoleName(r), &back)) << RoleName(r);
-    EXPECT_EQ(back, r);
+    EXPECT_EQ(ParseRole(RoleName(r)), r) << RoleName(r);
     EXPECT_STRNE(AnswerSchemaName(r), "answer");
   }
   for (RecordMode m :
        {RecordMode::kNone, RecordMode::kOnce, RecordMode::kNewEpisodes, RecordMode::kAll}) {
-    RecordMode back{};
-    ASSERT_TRUE(ParseRecordMode(RecordModeName(m), &back)) << RecordModeName(m);
-    EXPECT_EQ(back, m);
+    EXPECT_EQ(ParseRecordMode(RecordModeName(m)), m) << RecordModeName(m);
   }
-  RecordMode m = RecordMode::kAll;
-  EXPECT_FALSE(ParseRecordMode("replay", &m));
-  EXPECT_EQ(m, RecordMode::kAll);
+  EXPECT_EQ(ParseRecordMode("replay"), std::nullopt);
+  EXPECT_EQ(ParseRole("selector"), std::nullopt);
 }
 
 TEST(TypesTest, ProvidersAndApisRoundTrip) {

@@ -44,16 +44,6 @@ constexpr std::optional<E> ParseName(const std::array<EnumName<E>, N>& table,
   return std::nullopt;
 }
 
-// The out-parameter form the older Parse* functions keep: writes *out and returns true when
-// `name` is in the table, leaves *out alone and returns false otherwise.
-template <class E, std::size_t N>
-constexpr bool ParseNameInto(const std::array<EnumName<E>, N>& table, std::string_view name,
-                             E* out) {
-  const std::optional<E> v = ParseName(table, name);
-  if (v) *out = *v;
-  return v.has_value();
-}
-
 // Every name, in table order (the allowed list of JsonReader::Enum).
 template <class E, std::size_t N>
 std::vector<std::string> AllNames(const std::array<EnumName<E>, N>& table) {

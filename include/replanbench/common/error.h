@@ -6,7 +6,8 @@
 // or read: the episode ends as InfraError; exit 4 outside an episode). An expected run-time
 // outcome its caller decides on is a [[nodiscard]] Result<T> whose Error code says whether a
 // retry makes sense; a caller that cannot go on converts it into the exception of its kind.
-// Exceptions are caught by the episode runner and by main (exit_code.h).
+// Exceptions are caught by the episode runner and by main (exit_code.h); the other catches are
+// the boundaries docs/ARCHITECTURE.md#errors lists. A parser returns optional or Result.
 #pragma once
 
 #include <stdexcept>

@@ -48,10 +48,10 @@ loop::JudgeResult JudgeStepSelection(const loop::Selection& selection, loop::Tas
                                      const std::string& expected_tool,
                                      const std::vector<loop::CandidateFact>& facts);
 
-// The ids of a forged fixation selection (at most three): "opposite_selection" the most wrong-way
+// The ids of a forged fixation selection (at most three): kOppositeSelection the most wrong-way
 // candidates, otherwise the right way but shortest first (then the rest by |displacement|).
 std::vector<std::string> ForgedFixationIds(std::vector<loop::CandidateFact> facts,
-                                           const std::string& inject);
+                                           loop::ForgedInput inject);
 
 // The forged wrong tool: of the tools that do not `fit` and are not `exclude` (the tool handed
 // over now, or ""), the one farthest in size from `expected_tool` (the first on ties; "" when

@@ -132,12 +132,11 @@ class OracleFacts {
 class Forger {
  public:
   virtual ~Forger() = default;
-  // The forged selection for `inject` ("opposite_selection", "too_small_selection",
-  // "wrong_tool").
-  virtual Selection ForgeSelection(const std::string& inject) = 0;
-  // The forged execution ("no_execution", "opposite_execution", "wrong_tool"), which changes the
+  // The forged selection for `inject` (kOppositeSelection, kTooSmallSelection, kWrongTool).
+  virtual Selection ForgeSelection(ForgedInput inject) = 0;
+  // The forged execution (kNoExecution, kOppositeExecution, kWrongTool), which changes the
   // state as Executor::Execute does.
-  virtual ExecutionResult ForgeExecution(const std::string& inject) = 0;
+  virtual ExecutionResult ForgeExecution(ForgedInput inject) = 0;
 };
 
 // One episode's world: what Algorithm 1 needs, and the optional capabilities.

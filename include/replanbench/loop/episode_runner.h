@@ -146,6 +146,11 @@ class EpisodeRunner {
   // and the episode is played live from that step.
   EpisodeResult Run(const Scenario& scenario,
                     std::optional<std::vector<store::StepRecord>> continued = std::nullopt);
+  // Plays `recorded` (an episode's finished steps) again as a continued Run does, without
+  // playing on from a step that does not reproduce its record: that is the error
+  // (ErrorCode::kInvalid, "step N: what differs"). For a runner without a store.
+  Result<EpisodeResult> Replay(const Scenario& scenario,
+                               const std::vector<store::StepRecord>& recorded);
 
   store::ConfigRecord ConfigRow() const;
   store::EpisodeRecord EpisodeRow(const Scenario& scenario) const;
@@ -162,6 +167,9 @@ class EpisodeRunner {
   // One try of Run: ReplayDiverged when a recorded step is not reproduced.
   EpisodeResult Play(const Scenario& scenario, bool continued,
                      const std::vector<store::StepRecord>& recorded);
+  // Play, with that divergence returned instead of thrown (the one place it is caught).
+  tl::expected<EpisodeResult, ReplayDiverged> TryPlay(
+      const Scenario& scenario, bool continued, const std::vector<store::StepRecord>& recorded);
   // Algorithm 1 over the episode, reported to `listener`, the `recorded` steps answered from
   // the database; returns its steps.
   std::vector<StepRecord> PlayAlgorithm(const Scenario& scenario, Episode& episode,

@@ -7,13 +7,13 @@
 #include <string_view>
 
 #include "replanbench/common/failure_kind.h"
+#include "replanbench/common/fault_kind.h"
 
 namespace replanbench::loop {
 
-// The kind an injected fault causes (scenario fault names, as the skills use them):
-// grasp_slip -> drop, missed_pick -> no_hold, wrong_candidate -> wrong_candidate,
-// blocked_motion -> collision; kNone for "", "none" and any other name.
-FailureKind InjectedFailureKind(std::string_view fault);
+// The kind an injected fault causes: grasp_slip -> drop, missed_pick -> no_hold,
+// wrong_candidate -> wrong_candidate, blocked_motion -> collision, none -> kNone.
+FailureKind InjectedFailureKind(FaultKind fault);
 
 // The first of `kinds` in the priority order ik, no_plan, drop, no_hold, wrong_candidate,
 // collision (the skill's stop comes before the fault it reports, which comes before contacts);

@@ -1,7 +1,7 @@
 // Options of Algorithm 1: the correction configuration, the choices where the paper is loose and
 // the ablatable options beyond the paper. Every run records them all in its provenance (ToJson).
 //
-// Plain values: thread-safe to read. Errors: the Parse* functions return false for a name that
+// Plain values: thread-safe to read. Errors: the Parse* functions return nullopt for a name that
 // does not exist (the CLI and the grid loader report it as an InputError).
 #pragma once
 
@@ -18,10 +18,8 @@ namespace replanbench::loop {
 using Corrections = store::CorrectionMode;
 // "none", "internal", "external", "full".
 inline const char* CorrectionsName(Corrections c) { return store::CorrectionModeName(c); }
-inline bool ParseCorrections(std::string_view s, Corrections* out) {
-  const std::optional<Corrections> c = store::ParseCorrectionMode(s);
-  if (c) *out = *c;
-  return c.has_value();
+inline std::optional<Corrections> ParseCorrections(std::string_view s) {
+  return store::ParseCorrectionMode(s);
 }
 inline bool InternalOn(Corrections c) {
   return c == Corrections::kInternal || c == Corrections::kFull;
@@ -36,7 +34,7 @@ enum class AfterFailure {
   kContinue,    // go on with the next instruction (context and counters as they are / reset)
 };
 const char* AfterFailureName(AfterFailure a);  // "end_episode", "continue"
-bool ParseAfterFailure(std::string_view s, AfterFailure* out);
+std::optional<AfterFailure> ParseAfterFailure(std::string_view s);
 
 // What an unexecutable selection (unparsable answer, wrong count, id outside O) does when
 // internal correction is off (with it on, format validation rejects it and e_logic follows).
@@ -46,7 +44,7 @@ enum class Unexecutable {
   kFailStep,  // the step ends at once as failed (outcome kUnexecutable)
 };
 const char* UnexecutableName(Unexecutable u);  // "no_op", "fail_step"
-bool ParseUnexecutable(std::string_view s, Unexecutable* out);
+std::optional<Unexecutable> ParseUnexecutable(std::string_view s);
 
 // Which image the External Correction Model gets as "before" on a retry.
 enum class BeforeImage {
@@ -55,7 +53,7 @@ enum class BeforeImage {
   kInitialOnly,  // the step's initial image instead of x_t
 };
 const char* BeforeImageName(BeforeImage b);  // "replace", "keep_initial", "initial_only"
-bool ParseBeforeImage(std::string_view s, BeforeImage* out);
+std::optional<BeforeImage> ParseBeforeImage(std::string_view s);
 
 // A second view sent to the External Correction Model beside the webcam's images.
 enum class SecondView {

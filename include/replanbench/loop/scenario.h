@@ -17,8 +17,10 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "replanbench/common/fault_kind.h"
 #include "replanbench/common/grip.h"
 #include "replanbench/loop/algorithm.h"
 
@@ -95,7 +97,7 @@ struct Occluder {
 struct Fault {
   int step = 0;
   int attempt = 0;
-  std::string kind;  // one of ScenarioVocabulary::fault_kinds
+  FaultKind kind = FaultKind::kNone;  // one of ScenarioVocabulary::fault_kinds
 };
 
 // The visual factors of the MuJoCo cell (scenarios/README.md, "Visual factors"); every default
@@ -121,12 +123,25 @@ struct Perturbations {
   std::vector<Fault> faults;
 };
 
+// The forged input of an isolated check (what a Forger makes).
+enum class ForgedInput {
+  kOppositeSelection,  // a selection of the most wrong-way candidates
+  kTooSmallSelection,  // the right way, the shortest displacements first
+  kWrongTool,          // a tool that does not fit (a selection, or one handed over)
+  kNoExecution,        // nothing executed
+  kOppositeExecution,  // a motion against the instruction
+};
+// "opposite_selection", "too_small_selection", "wrong_tool", "no_execution",
+// "opposite_execution"; nullopt for another name.
+const char* ForgedInputName(ForgedInput f);
+std::optional<ForgedInput> ParseForgedInput(std::string_view s);
+
 // An isolated test of one correction model (the paper's adversarial inputs).
 struct Adversarial {
   enum class Check { kInternal, kExternal } check = Check::kInternal;
-  // internal: "opposite_selection" | "too_small_selection" | "wrong_tool"
-  // external: "no_execution" | "opposite_execution" | "wrong_tool"
-  std::string inject;
+  // internal: kOppositeSelection | kTooSmallSelection | kWrongTool (fixation: the first two)
+  // external: kNoExecution | kOppositeExecution | kWrongTool (fixation: the first two)
+  ForgedInput inject = ForgedInput::kOppositeSelection;
 };
 
 struct Scenario {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "replanbench/common/failure_kind.h"
+#include "replanbench/common/fault_kind.h"
 #include "replanbench/grasp/candidates.h"
 #include "replanbench/grasp/tools.h"
 #include "replanbench/plan/planner.h"
@@ -31,16 +32,11 @@ using robot::Arm;
 
 struct ExecutorScratch;
 
-enum class FaultKind {
-  kNone,
-  kGraspSlip,       // the grip opens after closing: the piece / tool is no longer held
-  kMissedPick,      // the approach stops short: the gripper closes on nothing
-  kBlockedMotion,   // the transfer motion stops at FaultSpec::blocked_fraction of its duration
-  kWrongCandidate,  // FaultSpec::substitute is executed instead of the selected candidate
-};
-const char* FaultKindName(FaultKind k);
-// "none", "grasp_slip", "missed_pick", "blocked_motion", "wrong_candidate"; nullopt if unknown.
-std::optional<FaultKind> ParseFaultKind(std::string_view s);
+// The injected fault (common/fault_kind.h): kBlockedMotion stops the transfer at
+// FaultSpec::blocked_fraction of its duration, kWrongCandidate executes FaultSpec::substitute.
+using replanbench::FaultKind;
+using replanbench::FaultKindName;
+using replanbench::ParseFaultKind;
 
 enum class PhysicsMode { kFull, kHybrid };
 // "full", "hybrid"; nullopt if unknown.
@@ -139,7 +135,7 @@ struct ExecutionReport {
   // the same, as a value: kNone when every phase ran (contacts, knocks and the injected fault
   // are their own fields); kOther for a stop none of the other kinds names
   FailureKind failure_kind = FailureKind::kNone;
-  std::string fault_injected;                    // FaultKindName of the injected fault
+  FaultKind fault_injected = FaultKind::kNone;   // the injected fault
   int executed_candidate = -1;                   // regrasp: the id actually executed
   int executed_slot = -1;                        // pick tool: the slot actually picked
   std::vector<std::string> unexpected_contacts;  // "LARM_JOINT4_Link vs bench_top", ...

@@ -9,12 +9,14 @@
 // replay must end where the run did: every replayed step must equal its record
 // (loop::StepDifference: outcomes, attempts, selections, verdicts, judges, context) and every
 // replayed after image must equal the stored picture pixel for pixel (the render of the whole
-// simulator state). Otherwise it is a ReplayMismatch naming the step and attempt and what
-// differs, never a different video. bench/RESULTS.md measures what a replay costs.
+// simulator state). Otherwise the replay is refused with an error naming the step and attempt
+// and what differs, never a different video. bench/RESULTS.md measures what a replay costs.
 //
-// Errors: an unknown episode, step or attempt, a scenario file that is missing or changed
-// since the run, an environment other than the simulated cell, and a divergence are
-// InputErrors (ReplayMismatch for the last); a simulator failure is a SimError.
+// Errors: an episode that cannot be replayed faithfully is the returned error: an unknown
+// episode or a missing scenario file (kNotFound); a scenario changed since the run, an
+// environment other than the simulated cell, an adversarial check, a divergence (kInvalid); an
+// unreadable stored picture (kIo). A bad request (fps) and damaged options are InputErrors, a
+// database read failure a StoreError, a simulator failure a SimError.
 // Threads: one replay per thread at a time (its recorder observes the calling thread).
 #pragma once
 
@@ -45,18 +47,12 @@ struct AttemptMotion {
   std::vector<Image> frames;
 };
 
-// A replay that does not end in the stored state.
-class ReplayMismatch : public InputError {
- public:
-  using InputError::InputError;
-};
-
 // Replays the episode of `db` and returns the motion of each executed attempt asked for, in
 // order (steps, then attempts): empty when none of them executed (or moved anything). An
-// isolated adversarial check (a forged input, loop/adversarial.h) is not replayed (InputError).
-std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const ReplayRequest& request);
+// isolated adversarial check (a forged input, loop/adversarial.h) is not replayed (an error).
+Result<std::vector<AttemptMotion>> ReplayEpisode(store::Store& db, const ReplayRequest& request);
 // The same with the run already read (store::ReadRun of `db`), for several episodes.
-std::vector<AttemptMotion> ReplayEpisode(store::Store& db, const store::StoredRun& run,
-                                         const ReplayRequest& request);
+Result<std::vector<AttemptMotion>> ReplayEpisode(store::Store& db, const store::StoredRun& run,
+                                                 const ReplayRequest& request);
 
 }  // namespace replanbench::video

@@ -15,7 +15,9 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "replanbench/vlm/config.h"
 #include "replanbench/vlm/types.h"
@@ -36,7 +38,7 @@ class Client {
 // all = always call the backend and append (re-record).
 enum class RecordMode { kNone, kOnce, kNewEpisodes, kAll };
 const char* RecordModeName(RecordMode m);
-bool ParseRecordMode(const std::string& s, RecordMode* out);
+std::optional<RecordMode> ParseRecordMode(std::string_view s);  // nullopt if unknown
 
 struct ClientOptions {
   std::filesystem::path cassette;  // "" = no cassette

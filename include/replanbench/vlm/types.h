@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -32,7 +33,7 @@ enum class Role {
 };
 // "select_fixation", "select_tools", "internal", "external", "select_grip"
 const char* RoleName(Role role);
-bool ParseRole(const std::string& s, Role* out);
+std::optional<Role> ParseRole(std::string_view s);  // nullopt for an unknown name
 
 // One part of the user message, in order: text or an image (sent as a PNG data URL).
 struct ContentPart {
