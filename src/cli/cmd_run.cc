@@ -35,6 +35,7 @@ struct RunOptions {
   bool high_quality = false;
   std::string physics = "hybrid";
   bool no_reuse = false;
+  int funnel_samples = env::kPaperFunnelSamples;
   std::string after_failure = "end_episode";
   std::string unexecutable = "no_op";
   std::string before_image = "replace";
@@ -135,6 +136,11 @@ std::unique_ptr<loop::EnvironmentFactory> MakeEnvironments(const RunOptions& o) 
   world.physics = env::ParsePhysicsOrThrow(o.physics, "--physics");
   world.high_quality = o.high_quality;
   world.reuse = !o.no_reuse;
+  if (o.funnel_samples < 1 || o.funnel_samples > 1000) {
+    throw InputError("--funnel-samples: expected an integer in [1, 1000], found " +
+                     std::to_string(o.funnel_samples));
+  }
+  world.funnel_samples = o.funnel_samples;
   return env::MakeEnvironmentFactory(world);
 }
 
@@ -258,6 +264,10 @@ void AddRunCommand(CLI::App& app) {
                   "mujoco: the skills' physics: hybrid (free-space transit kinematic, contact in "
                   "dynamics, resting "
                   "bystanders frozen) or full (dynamics throughout, for validation)")
+      ->capture_default_str();
+  sub->add_option("--funnel-samples", opts->funnel_samples,
+                  "mujoco: grasps sampled per candidate set (the paper's 100; 65 thins the "
+                  "cell's funnel to the paper's 15.1 +- 3.3 plannable candidates)")
       ->capture_default_str();
   sub->add_flag("--no-reuse", opts->no_reuse,
                 "mujoco: play every execution and render every capture, even one already made in "

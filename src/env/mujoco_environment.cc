@@ -566,7 +566,9 @@ loop::InputHashes MujocoEnvironmentFactory::Inputs() const {
 }
 
 std::map<std::string, std::string> MujocoEnvironmentFactory::Settings() const {
-  return {{"physics", skills::PhysicsModeName(options_.physics)}};
+  std::map<std::string, std::string> s = {{"physics", skills::PhysicsModeName(options_.physics)}};
+  if (options_.num_samples != 100) s["funnel_samples"] = std::to_string(options_.num_samples);
+  return s;
 }
 
 std::unique_ptr<loop::Environment> MujocoEnvironmentFactory::Make(

@@ -46,6 +46,7 @@ std::unique_ptr<loop::EnvironmentFactory> MakeEnvironmentFactory(const Environme
       MujocoEnvironmentOptions mo;
       mo.physics = o.physics;
       mo.high_quality = o.high_quality;
+      mo.num_samples = o.funnel_samples;
       auto cell = std::make_unique<MujocoEnvironmentFactory>(sim::World::LoadCell(), mo);
       if (!o.reuse) return cell;
       return std::make_unique<MemoEnvironmentFactory>(std::move(cell));

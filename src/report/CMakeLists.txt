@@ -9,6 +9,7 @@ rb_module(report
     calibration.cc
     checks.cc
     sweep.cc
+    funnel.cc
     grip.cc
     visual.cc
     completeness.cc

@@ -16,6 +16,7 @@ std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file) {
   const nlohmann::json j = ReadJsonFile(file);
   JsonReader r(j, file.string());
   r.String("description", "");
+  if (r.Has("funnel")) (void)r.Raw("funnel");  // LoadPaperFunnel reads it
   std::vector<PaperValue> out;
   for (JsonReader& v : r.Objects("values")) {
     PaperValue p;
@@ -61,6 +62,34 @@ std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file) {
 const std::vector<PaperValue>& PaperValues() {
   static const std::vector<PaperValue> values = LoadPaperValues(DataPath(kPaperValuesFile));
   return values;
+}
+
+PaperFunnel LoadPaperFunnel(const std::filesystem::path& file) {
+  const nlohmann::json j = ReadJsonFile(file);
+  JsonReader r(j, file.string());
+  JsonReader f = r.Object("funnel");
+  PaperFunnel p;
+  p.samples = static_cast<int>(f.Int("samples"));
+  p.mean = f.Number("mean");
+  p.sd = f.Number("sd");
+  p.min = static_cast<int>(f.Int("min"));
+  p.max = static_cast<int>(f.Int("max"));
+  if (p.samples < 1) f.Fail("samples", "a positive count", std::to_string(p.samples));
+  if (p.min < 0 || p.min > p.max || p.max > p.samples) {
+    f.Fail("min", "0 <= min <= max <= samples",
+           std::to_string(p.min) + ", " + std::to_string(p.max));
+  }
+  if (!(p.sd >= 0) || !(p.mean >= p.min && p.mean <= p.max)) {
+    f.Fail("mean", "a mean within [min, max] and sd >= 0",
+           std::to_string(p.mean) + " +- " + std::to_string(p.sd));
+  }
+  f.Finish();
+  return p;
+}
+
+const PaperFunnel& PaperFunnelValue() {
+  static const PaperFunnel funnel = LoadPaperFunnel(DataPath(kPaperValuesFile));
+  return funnel;
 }
 
 namespace internal {

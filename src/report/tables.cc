@@ -1,6 +1,7 @@
 // The table registry and BuildTables: every table of the report, in report order.
 #include "replanbench/common/check.h"
 #include "replanbench/report/checks.h"
+#include "replanbench/report/funnel.h"
 #include "replanbench/report/grip.h"
 #include "replanbench/report/sweep.h"
 #include "table_parts.h"
@@ -26,6 +27,7 @@ const std::vector<TableEntry>& TableRegistry() {
       {"tokens", &ReportTables::tokens},
       {"paired_tests", &ReportTables::paired},
       {"harness_checks", &ReportTables::harness_checks},
+      {"funnel", &ReportTables::funnel},
       {"sweep", &ReportTables::sweep},
       {"grip", &ReportTables::grip},
       {"grip_figures", &ReportTables::grip_figures},
@@ -74,6 +76,7 @@ ReportTables BuildTables(const RunData& recorded, const RunData* continue_run) {
   t.paired = BuildPaired(run, synthetic);
   // the harness's own checks over every attempt played, under the paper tables too
   t.harness_checks = BuildHarnessChecks(recorded);
+  t.funnel = BuildFunnelTable(recorded, PaperFunnelValue());
   t.sweep = BuildSweepTable(recorded);
   t.grip = BuildGripTable(run);
   t.grip_figures = BuildGripFigures(run);

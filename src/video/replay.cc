@@ -1,5 +1,6 @@
 #include "replanbench/video/replay.h"
 
+#include <charconv>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -257,6 +258,15 @@ Result<std::vector<AttemptMotion>> ReplayEpisode(store::Store& db, const store::
   std::tie(mo.width, mo.height) = StoredImageSize(e);
   if (physics != inputs.end())
     mo.physics = env::ParsePhysicsOrThrow(physics->second, dir + ": physics");
+  // a run with a thinned funnel (run --funnel-samples) stores its sample count
+  if (const auto samples = inputs.find("funnel_samples"); samples != inputs.end()) {
+    const std::string& text = samples->second;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), mo.num_samples);
+    if (ec != std::errc() || end != text.data() + text.size() || mo.num_samples < 1) {
+      throw InputError(dir + ": funnel_samples: expected a positive integer, found \"" + text +
+                       "\"");
+    }
+  }
   // no memo around the cell: every execution is played (and recorded)
   const std::shared_ptr<const sim::World> world = sim::World::LoadCell();
   const env::MujocoEnvironmentFactory cell(world, mo);

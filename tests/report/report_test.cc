@@ -148,6 +148,11 @@ class Fixture {
     s.started_utc = s.finished_utc = store::NowUtcIso();
     s.valid_candidates = next_valid_;
     next_valid_ = 6;
+    if (e.task == "fixation") {
+      // a funnel per step that differs between steps (the funnel table recounts it)
+      const int plannable = 10 + (++funnels_ % 7);
+      s.funnel = {100, plannable + 9, plannable + 1, plannable};
+    }
     switch (kind) {
       case 'S':
       case 'W': {
@@ -240,6 +245,7 @@ class Fixture {
 
  private:
   store::Store store_;
+  int funnels_ = 0;
   int frame_ = 0;
   int next_valid_ = 6;
   std::vector<std::string> next_warnings_;
@@ -378,7 +384,7 @@ TEST_F(ReportTest, VisualVerificationScoresExternalVerdictsAgainstTheJudge) {
 }
 
 TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
-  ASSERT_EQ(TableRegistry().size(), 20u);
+  ASSERT_EQ(TableRegistry().size(), 21u);
   for (const TableEntry& entry : TableRegistry()) {
     const std::string id = entry.id;
     for (const char* ext : {".md", ".csv", ".tex", ".json"}) {
@@ -393,6 +399,35 @@ TEST_F(ReportTest, WritesEveryTableInEveryFormat) {
   const std::string tex = ReadFile(*out_ / "table3.tex");
   EXPECT_NE(tex.find("\\toprule"), std::string::npos);
   EXPECT_NE(tex.find("\\multicolumn{2}{c}{\\textbf{o4-mini [synthetic]}}"), std::string::npos);
+}
+
+TEST_F(ReportTest, FunnelMatchesAnIndependentSqlCount) {
+  store::Store s = Open();
+  const auto j = nlohmann::json::parse(ReadFile(*out_ / "funnel.json"));
+  const std::string where =
+      " FROM steps st JOIN episodes e USING (episode_key) WHERE e.status = 'complete' AND "
+      "e.task = 'fixation' AND e.arm = 'left' AND st.funnel_plannable IS NOT NULL";
+  int checked = 0;
+  for (const char* stage : {"sampled", "collision_free", "reachable", "plannable"}) {
+    const std::string col = std::string("st.funnel_") + stage;
+    const auto n = s.db().QueryInt("SELECT count(*)" + where);
+    const auto lo = s.db().QueryInt("SELECT min(" + col + ")" + where);
+    const auto hi = s.db().QueryInt("SELECT max(" + col + ")" + where);
+    const auto sum = s.db().QueryInt("SELECT sum(" + col + ")" + where);
+    ASSERT_TRUE(n && lo && hi && sum);
+    ASSERT_GT(*n, 0);
+    for (const auto& row : j["rows"]) {
+      if (row["Arm"] != "left" || row["Stage"] != stage) continue;
+      ++checked;
+      EXPECT_EQ(row["Steps"], std::to_string(*n)) << stage;
+      EXPECT_EQ(row["Min"], std::to_string(*lo)) << stage;
+      EXPECT_EQ(row["Max"], std::to_string(*hi)) << stage;
+      char mean[32];
+      std::snprintf(mean, sizeof(mean), "%.1f", double(*sum) / double(*n));
+      EXPECT_EQ(row["Mean"], mean) << stage;
+    }
+  }
+  EXPECT_EQ(checked, 4);  // every stage of the left arm has its row
 }
 
 TEST_F(ReportTest, Table3CellsMatchAnIndependentSqlCount) {

@@ -32,11 +32,16 @@ std::vector<std::string> EnvKindNames();
 // The skills' physics mode by name ("hybrid", "full"), or an InputError naming `where`.
 skills::PhysicsMode ParsePhysicsOrThrow(std::string_view name, std::string_view where);
 
+inline constexpr int kPaperFunnelSamples = 100;
+
 struct EnvironmentOptions {
   EnvKind kind = EnvKind::kMujoco;
   // the cell's settings (ignored by the stand-in)
   skills::PhysicsMode physics = skills::PhysicsMode::kHybrid;
   bool high_quality = false;  // shadows and MSAA in the webcam renders
+  // grasps sampled per candidate set: the paper's 100; fewer thins the funnel (65 brings the
+  // cell's plannable count to the paper's 15.1 +- 3.3, docs/ARCHITECTURE.md, report)
+  int funnel_samples = kPaperFunnelSamples;
   // take over executions and captures already made with the same inputs (MemoEnvironment);
   // false plays and renders everything (the results are the same)
   bool reuse = true;

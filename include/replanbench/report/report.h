@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "replanbench/report/funnel.h"
 #include "replanbench/report/metrics.h"
 #include "replanbench/report/table.h"
 #include "replanbench/store/store.h"
@@ -46,6 +47,10 @@ std::vector<PaperValue> LoadPaperValues(const std::filesystem::path& file);
 // Selection Success, selection latency), and the adversarial tests (10/10 internal, 10/10
 // external).
 const std::vector<PaperValue>& PaperValues();
+// The paper's funnel from kPaperValuesFile's "funnel": {"samples", "mean", "sd", "min", "max"}
+// (strict: a missing or unknown key, or min > max, is an InputError naming the file).
+PaperFunnel LoadPaperFunnel(const std::filesystem::path& file);
+const PaperFunnel& PaperFunnelValue();
 
 // Table 3's row label for a correction configuration ("w/o Both (Baseline)", ...).
 const char* Table3RowLabel(store::CorrectionMode mode);
@@ -66,6 +71,7 @@ struct ReportTables {
   Table tokens;           // tokens and cost
   Table paired;           // clustered paired tests between correction configurations
   Table harness_checks;   // physics warnings and infeasible steps per cell (checks.h)
+  Table funnel;           // the fixation task's candidate funnel per arm (funnel.h)
   Table sweep;            // sensitivity sweeps of a synthetic-profile parameter (sweep.h)
   Table grip;             // the grip task by instruction class (grip.h)
   Table grip_figures;     // the grip task's slip and pad force per step (grip.h)
