@@ -32,7 +32,7 @@ loop::LoopOptions ParseLoopOptions(JsonReader& r) {
   o.annotate_images = r.Bool("annotate_images", false);
   o.shuffle_candidates = r.Bool("shuffle_candidates", false);
   o.occlusion_free_render = r.Bool("occlusion_free_render", false);
-  loop::ParseSecondView(r.Enum("second_view", {"none", "head"}, "none"), &o.second_view);
+  o.second_view = *loop::ParseSecondView(r.Enum("second_view", {"none", "head"}, "none"));
   o.max_internal_rejections = static_cast<int>(r.Int("max_internal_rejections", 3));
   o.max_external_failures = static_cast<int>(r.Int("max_external_failures", 3));
   if (o.max_internal_rejections < 1) {

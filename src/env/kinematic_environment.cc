@@ -318,12 +318,12 @@ class KinematicEnvironment : public loop::Environment,
   }
 
   // the stand-in's grip: the setting is taken, the worker's action applied (grip_rules.h)
-  void PlayGrip(const std::string& target, const std::string& fault, loop::ExecutionResult* r) {
+  void PlayGrip(const std::string& target, FaultKind fault, loop::ExecutionResult* r) {
     const std::optional<GripSetting> setting = ParseGripId(target);
     RB_CHECK(setting.has_value() && expectation_.grip.has_value());
     state_.grip = *setting;
     GripMeasurement m = StandInGrip(*setting, expectation_.grip->requirement);
-    if (fault == "grasp_slip" || fault == "missed_pick") {
+    if (fault == FaultKind::kGraspSlip || fault == FaultKind::kMissedPick) {
       m.slip_mm = kStandInPadLength;
       m.held = false;
     }
@@ -331,7 +331,7 @@ class KinematicEnvironment : public loop::Environment,
     state_.piece_held = m.held;
     r->grip = m;
     r->detail = GripMeasurementText(m);
-    if (!m.held && fault.empty()) r->failure_kind = FailureKind::kDrop;
+    if (!m.held && fault == FaultKind::kNone) r->failure_kind = FailureKind::kDrop;
   }
 
   double SizeOf(const std::string& tool) const { return ToolSize(tools_, tool); }

@@ -42,8 +42,8 @@ static_assert(CoversEnum(kSecondViewNames));
 
 const char* SecondViewName(SecondView v) { return NameOf(kSecondViewNames, v); }
 
-bool ParseSecondView(std::string_view s, SecondView* out) {
-  return ParseNameInto(kSecondViewNames, s, out);
+std::optional<SecondView> ParseSecondView(std::string_view s) {
+  return ParseName(kSecondViewNames, s);
 }
 
 nlohmann::json ToJson(const LoopOptions& o) {

@@ -61,7 +61,7 @@ enum class SecondView {
   kHead,  // the robot's head camera (head_left): the same moments seen from above the bench
 };
 const char* SecondViewName(SecondView v);  // "none", "head"
-bool ParseSecondView(std::string_view s, SecondView* out);
+std::optional<SecondView> ParseSecondView(std::string_view s);  // nullopt: unknown
 
 struct LoopOptions {
   Corrections corrections = Corrections::kFull;
