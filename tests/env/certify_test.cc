@@ -32,7 +32,7 @@ TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
   const KinematicEnvironmentFactory env;
   const std::vector<loop::Scenario> library =
       loop::LoadScenarios(fs::path(RB_SOURCE_DIR) / "scenarios");
-  ASSERT_EQ(library.size(), 94u);  // table1 30, table3 20, adversarial 20, grip 24
+  ASSERT_EQ(library.size(), 124u);  // table1 30, table3 20, adversarial 20, grip 24, faults 30
   const std::set<std::uint64_t> seeds = GridSeeds();
   ASSERT_FALSE(seeds.empty());
   int steps = 0;
