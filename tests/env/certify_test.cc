@@ -49,7 +49,8 @@ TEST(CertifyTest, TheLibraryIsCertifiedInTheStandIn) {
       }
     }
   }
-  EXPECT_EQ(steps, static_cast<int>(seeds.size()) * (20 * 5 + 20 + 10 * 2 + 20 + 96));
+  // table3, table1 (fixation, tools), adversarial, grip, faults (table1 with one fault each)
+  EXPECT_EQ(steps, static_cast<int>(seeds.size()) * (20 * 5 + 20 + 10 * 2 + 20 + 96 + 20 + 10 * 2));
 }
 
 loop::Scenario Inline(const std::string& task, const std::string& arm, const std::string& steps) {

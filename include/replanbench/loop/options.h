@@ -60,7 +60,7 @@ enum class SecondView {
   kNone,
   kHead,  // the robot's head camera (head_left): the same moments seen from above the bench
 };
-const char* SecondViewName(SecondView v);  // "none", "head"
+const char* SecondViewName(SecondView v);                       // "none", "head"
 std::optional<SecondView> ParseSecondView(std::string_view s);  // nullopt: unknown
 
 struct LoopOptions {
